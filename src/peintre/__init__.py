@@ -1,0 +1,43 @@
+"""peintre — redundant planar robot arms: kinematics, redundancy resolution, dynamics, control.
+
+Examples
+--------
+>>> import peintre
+>>> arm = peintre.PlanarArm.default()
+>>> peintre.forward_kinematics(arm, [0.0, 0.0, 0.0, 0.0]).tolist()
+[2.0, 0.0]
+"""
+
+from __future__ import annotations
+
+from .errors import (
+    ConfigError,
+    ExperimentFailed,
+    IntegrationFailed,
+    PeintreError,
+    ShapeError,
+    SimulationDiverged,
+)
+from .kinematics import (
+    com_jacobians,
+    com_positions,
+    forward_kinematics,
+    jacobian,
+    jacobian_dot,
+    jacobian_dot_qd,
+    joint_positions,
+    link_transforms,
+    manipulability,
+    singular_values,
+)
+from .model import PlanarArm, bar_inertia
+from .results import Result
+from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
+
+# -- robot files (robotfile.py, urdf.py) --
+# -- dynamics (dynamics.py) --
+# -- simulation (simulate/) --
+# -- redundancy and tasks (redundancy/, tasks/) --
+# -- control (control/) --
+
+__version__ = "0.1.0"

@@ -1,0 +1,336 @@
+"""Forward and differential kinematics of a planar arm, broadcasting over batch axes ``(..., N)``.
+
+With the absolute angles ``theta_i = q_1 + ... + q_i`` the tip is
+``r = sum_i l_i (cos theta_i, sin theta_i)`` and column k of the Jacobian is
+``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._validate import broadcast, joint_array
+from .model import PlanarArm
+
+__all__ = [
+    "forward_kinematics",
+    "joint_positions",
+    "com_positions",
+    "link_transforms",
+    "jacobian",
+    "jacobian_dot",
+    "jacobian_dot_qd",
+    "com_jacobians",
+    "manipulability",
+    "singular_values",
+]
+
+
+def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.ndarray]:
+    qa = joint_array(q, arm.n, name)
+    return qa, np.cumsum(qa, axis=-1)
+
+
+def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
+    """Tip position (and orientation) of the arm.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        The robot.
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+    orientation : bool, optional
+        Append the tip angle ``phi = q_1 + ... + q_N`` (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 2) or (..., 3)
+        ``(x, y)`` in m, or ``(x, y, phi)``.
+
+    Notes
+    -----
+    ``r = sum_i l_i (cos theta_i, sin theta_i)``, ``theta_i = q_1 + ... + q_i``.
+
+    Examples
+    --------
+    >>> forward_kinematics(PlanarArm.default(), [0, 0, 0, 0]).tolist()
+    [2.0, 0.0]
+    """
+    _, th = _angles(arm, q)
+    x = np.sum(arm.lengths * np.cos(th), axis=-1)
+    y = np.sum(arm.lengths * np.sin(th), axis=-1)
+    parts = [x, y] + ([th[..., -1]] if orientation else [])
+    return np.stack(parts, axis=-1)
+
+
+def joint_positions(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Positions of the base, every joint and the tip.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N + 1, 2)
+        Row 0 is the base (origin), row i the origin of joint i+1, row N the tip (m).
+
+    Examples
+    --------
+    >>> joint_positions(PlanarArm.default(), [0, 0, 0, 0])[:, 0].round(6).tolist()
+    [0.0, 0.8, 1.4, 1.8, 2.0]
+    """
+    _, th = _angles(arm, q)
+    seg = np.stack([arm.lengths * np.cos(th), arm.lengths * np.sin(th)], axis=-1)
+    pts = np.cumsum(seg, axis=-2)
+    zero = np.zeros(pts.shape[:-2] + (1, 2))
+    return np.concatenate([zero, pts], axis=-2)
+
+
+def com_positions(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Positions of the links' centres of mass.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N, 2)
+        CoM of each link (m): ``p_ci = p_i + c_i (cos theta_i, sin theta_i)``.
+
+    Examples
+    --------
+    >>> com_positions(PlanarArm.default(), [0, 0, 0, 0])[:, 0].round(6).tolist()
+    [0.4, 1.1, 1.6, 1.9]
+    """
+    _, th = _angles(arm, q)
+    joints = joint_positions(arm, q)[..., :-1, :]
+    off = np.stack([arm.com * np.cos(th), arm.com * np.sin(th)], axis=-1)
+    return joints + off
+
+
+def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Homogeneous transforms between consecutive frames (the report's T01, T12, ...).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N + 1, 4, 4)
+        ``T[i]`` for i < N is ``T_{i,i+1} = Trans_x(l_i) Rot_z(q_{i+1})`` (with ``l_0 = 0``): the pose of
+        frame i+1 (attached to link i+1 at its joint) in frame i. ``T[N]`` is ``Trans_x(l_N)``, the tip
+        frame in frame N. Their product is the tip pose in the base frame.
+
+    Examples
+    --------
+    >>> T = link_transforms(PlanarArm.default(), [0.1, 0.2, 0.3, 0.4])
+    >>> tip = np.linalg.multi_dot(list(T))
+    >>> bool(np.allclose(tip[:2, 3], forward_kinematics(PlanarArm.default(), [0.1, 0.2, 0.3, 0.4])))
+    True
+    """
+    qa = joint_array(q, arm.n, "q")
+    n = arm.n
+    shift = np.concatenate([[0.0], arm.lengths])  # translation before each rotation
+    c, s = np.cos(qa), np.sin(qa)
+    T = np.zeros(qa.shape[:-1] + (n + 1, 4, 4))
+    T[..., :, 2, 2] = 1.0
+    T[..., :, 3, 3] = 1.0
+    T[..., :n, 0, 0] = c
+    T[..., :n, 0, 1] = -s
+    T[..., :n, 1, 0] = s
+    T[..., :n, 1, 1] = c
+    T[..., n, 0, 0] = 1.0
+    T[..., n, 1, 1] = 1.0
+    T[..., :, 0, 3] = shift
+    return T
+
+
+def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
+    """Analytic Jacobian of the tip position (and orientation).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+    orientation : bool, optional
+        Append the orientation row ``[1, ..., 1]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 2, N) or (..., 3, N)
+        ``J = dr/dq`` (m/rad; the orientation row is dimensionless).
+
+    Notes
+    -----
+    ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``: a reversed cumulative sum.
+
+    Examples
+    --------
+    >>> jacobian(PlanarArm.default(), [0, 0, 0, 0]).round(6).tolist()
+    [[0.0, 0.0, 0.0, 0.0], [2.0, 1.2, 0.6, 0.2]]
+    """
+    _, th = _angles(arm, q)
+    sx = -arm.lengths * np.sin(th)
+    sy = arm.lengths * np.cos(th)
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    rows = [jx, jy] + ([np.ones_like(jx)] if orientation else [])
+    return np.stack(rows, axis=-2)
+
+
+def jacobian_dot(arm: PlanarArm, q: Any, qd: Any, *, orientation: bool = False) -> np.ndarray:
+    """Time derivative of the Jacobian along a motion.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+    qd : array_like, shape (..., N)
+        Joint velocities (rad/s).
+    orientation : bool, optional
+        Append the (zero) orientation row.
+
+    Returns
+    -------
+    ndarray, shape (..., 2, N) or (..., 3, N)
+        ``dJ/dt`` (m/(rad s)).
+
+    Notes
+    -----
+    ``Jdot_k = sum_{i >= k} l_i (-cos theta_i, -sin theta_i) thetadot_i``.
+
+    Examples
+    --------
+    >>> jacobian_dot(PlanarArm.default(), [0, 0, 0, 0], [1, 0, 0, 0])[0].round(6).tolist()
+    [-2.0, -1.2, -0.6, -0.2]
+    """
+    qa, th = _angles(arm, q)
+    qda = joint_array(qd, arm.n, "qd")
+    th, qda = broadcast(("q", th), ("qd", qda))
+    thd = np.cumsum(qda, axis=-1)
+    sx = -arm.lengths * np.cos(th) * thd
+    sy = -arm.lengths * np.sin(th) * thd
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    rows = [jx, jy] + ([np.zeros_like(jx)] if orientation else [])
+    return np.stack(rows, axis=-2)
+
+
+def jacobian_dot_qd(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """The product ``Jdot(q, qd) qd``: the tip acceleration when ``qdd = 0``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``Jdot qd = -sum_i l_i thetadot_i^2 (cos theta_i, sin theta_i)`` (m/s^2).
+
+    Examples
+    --------
+    >>> jacobian_dot_qd(PlanarArm.default(), [0, 0, 0, 0], [1, 0, 0, 0]).round(6).tolist()
+    [-2.0, 0.0]
+    """
+    _, th = _angles(arm, q)
+    qda = joint_array(qd, arm.n, "qd")
+    th, qda = broadcast(("q", th), ("qd", qda))
+    thd2 = np.cumsum(qda, axis=-1) ** 2
+    return -np.stack(
+        [np.sum(arm.lengths * thd2 * np.cos(th), -1), np.sum(arm.lengths * thd2 * np.sin(th), -1)], -1
+    )
+
+
+def com_jacobians(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Jacobians of the links' centres of mass.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N, 2, N)
+        ``Jc[i] = d p_ci / dq``; column k is zero for k > i.
+
+    Examples
+    --------
+    >>> com_jacobians(PlanarArm.default(), [0, 0, 0, 0])[1].round(6).tolist()
+    [[0.0, 0.0, 0.0, 0.0], [1.1, 0.3, 0.0, 0.0]]
+    """
+    _, th = _angles(arm, q)
+    n = arm.n
+    # a[i, j]: lever of link j in the CoM of link i (l_j for j < i, c_i for j == i, 0 after)
+    a = np.tril(np.broadcast_to(arm.lengths, (n, n)), -1) + np.diag(arm.com)
+    sx = -a * np.sin(th)[..., None, :]
+    sy = a * np.cos(th)[..., None, :]
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    return np.stack([jx, jy], axis=-2)
+
+
+def singular_values(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
+    """Singular values of the Jacobian, largest first.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+    orientation : bool, optional
+        Use the 3 x N Jacobian.
+
+    Returns
+    -------
+    ndarray, shape (..., M)
+        ``sigma_1 >= ... >= sigma_M >= 0``.
+
+    Examples
+    --------
+    >>> float(singular_values(PlanarArm.default(), [0, 0, 0, 0])[-1]) < 1e-12
+    True
+    """
+    return np.linalg.svd(jacobian(arm, q, orientation=orientation), compute_uv=False)
+
+
+def manipulability(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
+    """Yoshikawa manipulability ``w = sqrt(det(J J^T))``, the product of singular values.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+    orientation : bool, optional
+        Use the 3 x N Jacobian.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``w >= 0`` (m^2 for the position task); 0 at a singularity.
+
+    Examples
+    --------
+    >>> float(manipulability(PlanarArm.default(), [0, 0, 0, 0]))
+    0.0
+    """
+    return np.prod(singular_values(arm, q, orientation=orientation), axis=-1)

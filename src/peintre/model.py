@@ -1,0 +1,329 @@
+"""The robot model: :class:`PlanarArm`, a frozen set of parameters (never a state).
+
+A serial planar chain of N revolute joints, all axes along +z, moving in the x-y plane with
+the base joint at the origin. ``q[0]`` is measured from the x-axis and ``q[i]`` relative to
+link ``i-1``, so link ``i`` points at the absolute angle ``q[0] + ... + q[i]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["PlanarArm", "bar_inertia", "check_value"]
+
+#: Per-link array fields, with the rule each value obeys and its default.
+LINK_FIELDS: dict[str, tuple[str, float | None]] = {
+    "lengths": ("positive", None),
+    "masses": ("nonnegative", None),
+    "com": ("finite", None),
+    "inertia": ("positive", None),
+    "width": ("positive", 0.05),
+    "q_min": ("angle_min", -math.inf),
+    "q_max": ("angle_max", math.inf),
+    "qd_max": ("positive_or_inf", math.inf),
+    "tau_max": ("positive_or_inf", math.inf),
+    "viscous": ("nonnegative", 0.0),
+    "coulomb": ("nonnegative", 0.0),
+}
+
+_RULE_TEXT = {
+    "positive": "a positive finite number",
+    "nonnegative": "a non-negative finite number",
+    "finite": "a finite number",
+    "positive_or_inf": "a positive number (or inf for no limit)",
+    "angle_min": "a finite angle in radians (or -inf for no limit)",
+    "angle_max": "a finite angle in radians (or inf for no limit)",
+}
+
+
+def check_value(value: Any, rule: str) -> str | None:
+    """Return ``None`` if ``value`` obeys ``rule``, else a text saying what was expected.
+
+    Parameters
+    ----------
+    value : object
+        The value to check (a number is expected; ``bool`` is refused).
+    rule : str
+        One of ``"positive"``, ``"nonnegative"``, ``"finite"``, ``"positive_or_inf"``,
+        ``"angle_min"``, ``"angle_max"``.
+
+    Examples
+    --------
+    >>> check_value(0.5, "positive") is None
+    True
+    >>> check_value(-1.0, "positive")
+    'expected a positive finite number, got -1.0'
+    """
+    expected = "expected " + _RULE_TEXT[rule]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return f"{expected}, got {value!r} ({type(value).__name__})"
+    v = float(value)
+    if math.isnan(v):
+        return f"{expected}, got nan"
+    ok = {
+        "positive": math.isfinite(v) and v > 0,
+        "nonnegative": math.isfinite(v) and v >= 0,
+        "finite": math.isfinite(v),
+        "positive_or_inf": v > 0,
+        "angle_min": math.isfinite(v) or v == -math.inf,
+        "angle_max": math.isfinite(v) or v == math.inf,
+    }[rule]
+    return None if ok else f"{expected}, got {value!r}"
+
+
+def bar_inertia(mass: Any, length: Any, width: Any) -> np.ndarray:
+    """Inertia about the centre of mass, about z, of uniform rectangular bars.
+
+    Parameters
+    ----------
+    mass, length, width : array_like, shape (...)
+        Mass (kg), length (m) and width (m) of each bar.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``I_zz`` (kg m^2).
+
+    Notes
+    -----
+    ``I = m (l^2 + w^2) / 12``.
+
+    Examples
+    --------
+    >>> float(bar_inertia(12.0, 1.0, 0.0))
+    1.0
+    """
+    m, l, w = (np.asarray(a, dtype=float) for a in (mass, length, width))
+    return m * (l**2 + w**2) / 12.0
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarArm:
+    """Parameters of an N-link planar arm (SI units, radians). Holds no state.
+
+    Parameters
+    ----------
+    lengths : array_like, shape (N,)
+        Link lengths l_i (m), joint i to joint i+1.
+    masses : array_like, shape (N,)
+        Link masses m_i (kg).
+    com : array_like, shape (N,)
+        Distance of each link's centre of mass from its joint, along the link (m).
+    inertia : array_like, shape (N,)
+        Inertia of each link about its centre of mass, about z (kg m^2).
+    width : array_like, shape (N,), optional
+        Bar width (m), for drawing and URDF geometry. Default 0.05.
+    q_min, q_max : array_like, shape (N,), optional
+        Joint position limits (rad). Default unlimited.
+    qd_max : array_like, shape (N,), optional
+        Joint speed limits (rad/s). Default unlimited.
+    tau_max : array_like, shape (N,), optional
+        Joint torque limits (N m). Default unlimited.
+    gravity : array_like, shape (2,), optional
+        Gravity acceleration in the plane (m/s^2). Default ``(0, -9.81)``: a vertical plane.
+    viscous, coulomb : array_like, shape (N,), optional
+        Viscous (N m s/rad) and Coulomb (N m) joint friction. Default 0.
+    name : str, optional
+        A label.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> arm.n, float(arm.lengths.sum())
+    (4, 2.0)
+    """
+
+    lengths: np.ndarray
+    masses: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    width: np.ndarray = field(default=None)  # type: ignore[assignment]
+    q_min: np.ndarray = field(default=None)  # type: ignore[assignment]
+    q_max: np.ndarray = field(default=None)  # type: ignore[assignment]
+    qd_max: np.ndarray = field(default=None)  # type: ignore[assignment]
+    tau_max: np.ndarray = field(default=None)  # type: ignore[assignment]
+    gravity: np.ndarray = field(default=None)  # type: ignore[assignment]
+    viscous: np.ndarray = field(default=None)  # type: ignore[assignment]
+    coulomb: np.ndarray = field(default=None)  # type: ignore[assignment]
+    name: str = "arm"
+
+    def __post_init__(self) -> None:
+        try:
+            n = len(np.atleast_1d(np.asarray(self.lengths, dtype=float)))
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(
+                f"expected an array of numbers, got {self.lengths!r}", key="lengths"
+            ) from exc
+        if n < 1:
+            raise ConfigError("expected at least one link, got 0", key="lengths")
+        for key, (rule, default) in LINK_FIELDS.items():
+            raw = getattr(self, key)
+            if raw is None:
+                if default is None:
+                    raise ConfigError("is required", key=key)
+                raw = np.full(n, default)
+            try:
+                arr = np.array(raw, dtype=float).reshape(-1) if np.ndim(raw) else np.full(n, float(raw))
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"expected numbers, got {raw!r}", key=key, value=raw) from exc
+            if arr.shape != (n,):
+                raise ConfigError(
+                    f"expected {n} values (one per link, as many as lengths), got {arr.shape[0]}",
+                    key=key,
+                    value=raw,
+                )
+            for i, v in enumerate(arr):
+                msg = check_value(float(v), rule)
+                if msg:
+                    raise ConfigError(msg, key=f"{key}[{i}]", value=float(v))
+            arr.setflags(write=False)
+            object.__setattr__(self, key, arr)
+        bad = np.nonzero(self.q_min > self.q_max)[0]
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError(
+                f"q_min = {self.q_min[i]} > q_max = {self.q_max[i]}: expected q_min <= q_max",
+                key=f"q_min[{i}]",
+                value=float(self.q_min[i]),
+            )
+        g = self.gravity if self.gravity is not None else (0.0, -9.81)
+        try:
+            garr = np.array(g, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"expected 2 numbers, got {g!r}", key="gravity", value=g) from exc
+        if garr.shape != (2,) or not np.all(np.isfinite(garr)):
+            raise ConfigError(
+                f"expected 2 finite numbers (gx, gy) in m/s^2, got {g!r}", key="gravity", value=g
+            )
+        garr.setflags(write=False)
+        object.__setattr__(self, "gravity", garr)
+        if not isinstance(self.name, str):
+            raise ConfigError(f"expected a string, got {self.name!r}", key="name", value=self.name)
+
+    # -- constructors ---------------------------------------------------------------------
+    @classmethod
+    def default(cls) -> PlanarArm:
+        """The reference arm of the study: 4 uniform bars, 0.8/0.6/0.4/0.2 m, 4/3/2/1 kg, w = 0.05 m.
+
+        Examples
+        --------
+        >>> PlanarArm.default().masses.tolist()
+        [4.0, 3.0, 2.0, 1.0]
+        """
+        return cls.from_bars([0.8, 0.6, 0.4, 0.2], [4.0, 3.0, 2.0, 1.0], width=0.05, name="peintre-4r")
+
+    @classmethod
+    def from_bars(
+        cls,
+        lengths: Any,
+        masses: Any,
+        width: Any = 0.05,
+        **kwargs: Any,
+    ) -> PlanarArm:
+        """An arm of uniform rectangular bars: CoM at mid-length, ``I = m (l^2 + w^2) / 12``.
+
+        Parameters
+        ----------
+        lengths, masses : array_like, shape (N,)
+            Link lengths (m) and masses (kg).
+        width : float or array_like, shape (N,)
+            Bar widths (m).
+        **kwargs
+            Any other :class:`PlanarArm` field (limits, gravity, friction, name).
+
+        Examples
+        --------
+        >>> arm = PlanarArm.from_bars([1.0], [12.0], width=0.0)
+        >>> float(arm.com[0]), float(arm.inertia[0])
+        (0.5, 1.0)
+        """
+        l_arr = np.atleast_1d(np.asarray(lengths, dtype=float))
+        m_arr = np.atleast_1d(np.asarray(masses, dtype=float))
+        if l_arr.shape != m_arr.shape:
+            raise ConfigError(
+                f"lengths has {l_arr.size} values but masses has {m_arr.size}: expected one per link",
+                key="masses",
+                value=masses,
+            )
+        w_arr = np.broadcast_to(np.asarray(width, dtype=float), l_arr.shape).copy()
+        inertia = bar_inertia(m_arr, l_arr, w_arr)
+        # A massless bar has no inertia; keep it tiny but positive so M stays definite.
+        inertia = np.where(inertia > 0, inertia, 1e-12)
+        return cls(lengths=l_arr, masses=m_arr, com=l_arr / 2, inertia=inertia, width=w_arr, **kwargs)
+
+    # -- derived --------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of joints N."""
+        return int(self.lengths.shape[0])
+
+    @property
+    def reach(self) -> float:
+        """Sum of the link lengths (m): the radius of the workspace."""
+        return float(self.lengths.sum())
+
+    def replace(self, **changes: Any) -> PlanarArm:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_payload(self, mass: float, *, offset: float | None = None) -> PlanarArm:
+        """A copy with a point mass added to the last link (at its tip by default).
+
+        Parameters
+        ----------
+        mass : float
+            Payload mass (kg), >= 0.
+        offset : float, optional
+            Distance of the payload from the last joint along the link (m). Default: the tip.
+
+        Notes
+        -----
+        The last link's CoM moves to ``(m c + m_p d) / (m + m_p)`` and its inertia about the new
+        CoM follows the parallel-axis theorem.
+
+        Examples
+        --------
+        >>> arm = PlanarArm.default().with_payload(0.5)
+        >>> float(arm.masses[-1])
+        1.5
+        """
+        msg = check_value(mass, "nonnegative")
+        if msg:
+            raise ConfigError(msg, key="payload", value=mass)
+        d = float(self.lengths[-1] if offset is None else offset)
+        m, c, i_c = float(self.masses[-1]), float(self.com[-1]), float(self.inertia[-1])
+        mt = m + mass
+        if mt <= 0:
+            return self
+        c_new = (m * c + mass * d) / mt
+        i_new = i_c + m * (c - c_new) ** 2 + mass * (d - c_new) ** 2
+        masses, com, inertia = self.masses.copy(), self.com.copy(), self.inertia.copy()
+        masses[-1], com[-1], inertia[-1] = mt, c_new, i_new
+        return self.replace(masses=masses, com=com, inertia=inertia, name=f"{self.name}+{mass:g}kg")
+
+    # -- value semantics ------------------------------------------------------------------
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PlanarArm):
+            return NotImplemented
+        return self.name == other.name and all(
+            np.array_equal(getattr(self, k), getattr(other, k)) for k in (*LINK_FIELDS, "gravity")
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        def fmt(a: np.ndarray) -> str:
+            return "[" + ", ".join(f"{v:.6g}" for v in a) + "]"
+
+        lines = [f"PlanarArm(name={self.name!r}, n={self.n},"]
+        for key in LINK_FIELDS:
+            lines.append(f"    {key}={fmt(getattr(self, key))},")
+        lines.append(f"    gravity={fmt(self.gravity)})")
+        return "\n".join(lines)

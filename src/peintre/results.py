@@ -1,0 +1,137 @@
+"""The :class:`Result` of a run: frozen time series plus metadata. Plotting takes a Result."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .model import PlanarArm
+
+__all__ = ["Result"]
+
+
+def _frozen(a: Any) -> np.ndarray | None:
+    if a is None:
+        return None
+    arr = np.array(a, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Time series of a simulation (kinematic or dynamic), sampled on one time grid.
+
+    Parameters
+    ----------
+    t : ndarray, shape (K,)
+        Sample times (s).
+    q, qd : ndarray, shape (K, N)
+        Joint angles (rad) and velocities (rad/s).
+    qdd : ndarray, shape (K, N), optional
+        Joint accelerations (rad/s^2).
+    tau : ndarray, shape (K, N), optional
+        Applied joint torques (N m), as held over each control period.
+    series : mapping of str to ndarray, optional
+        Further series with first axis K: ``r`` and ``r_d`` (K, 2) tip and desired tip (m),
+        ``task_error`` (K,) (m), ``q_d`` (K, N), lower-task errors, ``sigma_min``, ``energy`` ...
+    meta : mapping, optional
+        Integrator, step (s), control period (s), wall time (s), success, message, warnings,
+        numerical health (energy drift, smallest singular value met).
+    arm : PlanarArm, optional
+        The simulated arm.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [1.0]], qd=[[1.0], [1.0]])
+    >>> r.n_samples, r.n_joints
+    (2, 1)
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray | None = None
+    tau: np.ndarray | None = None
+    series: Mapping[str, np.ndarray] = field(default_factory=dict)
+    meta: Mapping[str, Any] = field(default_factory=dict)
+    arm: PlanarArm | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("t", "q", "qd", "qdd", "tau"):
+            object.__setattr__(self, key, _frozen(getattr(self, key)))
+        k = self.t.shape[0]
+        for key in ("q", "qd", "qdd", "tau"):
+            a = getattr(self, key)
+            if a is not None and (a.ndim != 2 or a.shape[0] != k):
+                raise ValueError(f"Result.{key}: expected shape ({k}, N), got {a.shape}")
+        ser = {}
+        for key, a in dict(self.series).items():
+            arr = _frozen(a)
+            if arr.shape[:1] != (k,):
+                raise ValueError(f"Result.series[{key!r}]: expected first axis {k}, got {arr.shape}")
+            ser[key] = arr
+        object.__setattr__(self, "series", MappingProxyType(ser))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples K."""
+        return int(self.t.shape[0])
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints N."""
+        return int(self.q.shape[1])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        """A time series by name: ``t``, ``q``, ``qd``, ``qdd``, ``tau`` or any of ``series``."""
+        if key in ("t", "q", "qd", "qdd", "tau"):
+            v = getattr(self, key)
+            if v is None:
+                raise KeyError(f"this Result has no {key!r}")
+            return v
+        try:
+            return self.series[key]
+        except KeyError:
+            known = ", ".join(["t", "q", "qd"] + sorted(self.series))
+            raise KeyError(f"no series {key!r} in this Result; it has: {known}") from None
+
+    def __contains__(self, key: object) -> bool:
+        if key in ("t", "q", "qd"):
+            return True
+        if key in ("qdd", "tau"):
+            return getattr(self, str(key)) is not None
+        return key in self.series
+
+    def head(self, k: int) -> Result:
+        """The first ``k`` samples (a partial result, e.g. up to a divergence)."""
+        cut = slice(0, k)
+        return Result(
+            t=self.t[cut],
+            q=self.q[cut],
+            qd=self.qd[cut],
+            qdd=None if self.qdd is None else self.qdd[cut],
+            tau=None if self.tau is None else self.tau[cut],
+            series={key: v[cut] for key, v in self.series.items()},
+            meta=dict(self.meta),
+            arm=self.arm,
+        )
+
+    def with_meta(self, **meta: Any) -> Result:
+        """A copy with more metadata."""
+        return Result(
+            t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, tau=self.tau,
+            series=self.series, meta={**self.meta, **meta}, arm=self.arm,
+        )
+
+    def with_series(self, **series: Any) -> Result:
+        """A copy with more time series."""
+        return Result(
+            t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, tau=self.tau,
+            series={**self.series, **series}, meta=self.meta, arm=self.arm,
+        )
