@@ -1,0 +1,133 @@
+"""The experiment registry."""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import inspect
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ConfigError
+from ..model import PlanarArm
+from ..results import Result
+
+__all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all"]
+
+#: Modules defining experiments, imported by :func:`load_all` (in study order).
+EXPERIMENT_MODULES: tuple[str, ...] = (
+    "peintre.experiments.dynamics",
+    "peintre.experiments.kinematic",
+    "peintre.experiments.control",
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What an experiment yields: its Result, scalar metrics and short notes.
+
+    Parameters
+    ----------
+    result : Result
+        The time series (with ``series`` such as ``r``, ``r_d``, ``task_error``, ``q_d``).
+    metrics : mapping of str to float
+        Named scalar metrics (SI units), written to ``metrics.json``.
+    notes : tuple of str
+        Observations worth showing on the report (warnings, what the numbers mean).
+    """
+
+    result: Result
+    metrics: Mapping[str, float]
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A registered experiment.
+
+    Parameters
+    ----------
+    name : str
+        Kebab-case name, e.g. ``"ik-pinv"``.
+    part : str
+        Section of the study: ``"kinematics"``, ``"redundancy"``, ``"dynamics"``, ``"regulation"``,
+        ``"tracking"``, ``"task-space"``.
+    title : str
+        One line for the report.
+    equation : str
+        The method's defining equation (LaTeX-free plain text, shown on the report).
+    fn : callable
+        ``fn(arm, **params) -> Outcome``.
+    defaults : mapping
+        The parameters and their defaults (taken from ``fn``'s keyword-only arguments).
+    """
+
+    name: str
+    part: str
+    title: str
+    equation: str
+    fn: Callable[..., Outcome]
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+
+    def run(self, arm: PlanarArm, **params: Any) -> Outcome:
+        """Run with ``params`` overriding the defaults; unknown parameters are refused."""
+        unknown = [k for k in params if k not in self.defaults]
+        if unknown:
+            k = unknown[0]
+            close = difflib.get_close_matches(k, list(self.defaults), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(
+                f"unknown parameter {k!r} for experiment {self.name!r}{hint} "
+                f"(known: {', '.join(sorted(self.defaults))})",
+                key=k,
+                value=params[k],
+            )
+        return self.fn(arm, **{**self.defaults, **params})
+
+
+EXPERIMENTS: dict[str, Experiment] = {}
+
+
+def experiment(name: str, *, part: str, title: str, equation: str = "") -> Callable:
+    """Register ``fn(arm, *, param=default, ...) -> Outcome`` as the experiment ``name``."""
+
+    def wrap(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
+        sig = inspect.signature(fn)
+        defaults = {
+            p.name: p.default
+            for p in sig.parameters.values()
+            if p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is not inspect.Parameter.empty
+        }
+        if name in EXPERIMENTS:
+            raise RuntimeError(f"experiment {name!r} registered twice")
+        EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults)
+        return fn
+
+    return wrap
+
+
+def load_all() -> dict[str, Experiment]:
+    """Import every experiment module and return the registry."""
+    for mod in EXPERIMENT_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:
+                raise
+    return EXPERIMENTS
+
+
+def names() -> list[str]:
+    """Names of all registered experiments, in study order."""
+    return list(load_all())
+
+
+def get(name: str) -> Experiment:
+    """The experiment called ``name``, or a :class:`ConfigError` with the closest names."""
+    reg = load_all()
+    if name not in reg:
+        close = difflib.get_close_matches(name, list(reg), n=3)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        raise ConfigError(f"no experiment named {name!r}{hint} (see `peintre list`)", key="experiment", value=name)
+    return reg[name]
