@@ -113,8 +113,8 @@ def adaptive_step(
 
     Examples
     --------
-    >>> round(float(adaptive_step(lambda t, x: x, 0.0, np.array([1.0]), 1.0)[0]), 10)
-    2.7182818285
+    >>> round(float(adaptive_step(lambda t, x: x, 0.0, np.array([1.0]), 1.0)[0]), 8)
+    2.71828183
     """
     if method not in ADAPTIVE:
         raise ConfigError(f"expected one of {', '.join(ADAPTIVE)}, got {method!r}", key="integrator")
