@@ -1,12 +1,341 @@
-"""The command line (placeholder until the study issue lands)."""
+"""The command line: parse, call, print; every command returns an exit code.
+
+Exit codes: 0 ok, 1 an experiment failed (or a simulation diverged), 2 bad usage or configuration,
+130 interrupted.
+"""
 
 from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError, PeintreError, ShapeError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # usage errors exit 2 without a traceback
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def _arm(path: str | None):
+    from .model import PlanarArm
+
+    if path is None:
+        return PlanarArm.default()
+    from .robotfile import load_robot
+
+    return load_robot(path)
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(stderr=False, highlight=False)
+
+
+# -- commands ---------------------------------------------------------------------------------
+def cmd_list(args: argparse.Namespace) -> int:
+    from .experiments import registry
+
+    reg = registry.load_all()
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults)}
+                    for n, e in reg.items()
+                },
+                indent=2,
+            )
+        )
+        return EXIT_OK
+    from rich.table import Table
+
+    table = Table(title="peintre experiments", show_lines=False)
+    for col in ("name", "part", "title"):
+        table.add_column(col)
+    for n, e in reg.items():
+        table.add_row(n, e.part, e.title)
+    _console().print(table)
+    return EXIT_OK
+
+
+def _jsonable(obj: Any) -> Any:
+    from .io import to_jsonable
+
+    return to_jsonable(obj)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .experiments import registry
+    from .study import ExperimentSpec, parse_override, run_experiment
+
+    exp = registry.get(args.name)
+    params = dict(parse_override(s) for s in args.set or [])
+    for k in params:
+        if k not in exp.defaults:
+            import difflib
+
+            close = difflib.get_close_matches(k, list(exp.defaults), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(
+                f"unknown parameter {k!r} for {args.name}{hint} (known: {', '.join(sorted(exp.defaults))})",
+                source="--set",
+                value=k,
+            )
+    arm = _arm(args.robot)
+    out = Path(args.out)
+    video = () if args.no_video else ("gif",)
+    rep = run_experiment(
+        ExperimentSpec(name=args.name, id=args.name, params=params), arm, out, video=video, figures=not args.no_figures
+    )
+    if args.json:
+        print(json.dumps(rep.to_json(), indent=2, sort_keys=True))
+    else:
+        from rich.table import Table
+
+        table = Table(title=f"{args.name}: {rep.status}")
+        table.add_column("metric")
+        table.add_column("value", justify="right")
+        for k, v in rep.metrics.items():
+            table.add_row(k, f"{v:.6g}" if isinstance(v, (int, float)) else str(v))
+        con = _console()
+        con.print(table)
+        if rep.error:
+            con.print(f"[red]{rep.error}[/red]")
+        con.print(f"written to {out / args.name}/")
+    if not rep.ok:
+        return EXIT_USAGE if rep.error_type in ("ConfigError", "ShapeError") else EXIT_FAILED
+    return EXIT_OK
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .study import load_study, run_study, versions, write_report
+
+    study = load_study(args.study)
+    robot = args.robot or (str(study.robot) if study.robot else None)
+    arm = _arm(robot)
+    out = Path(args.out)
+    video = () if args.no_video else tuple(args.video.split(","))
+    for v in video:
+        if v not in ("gif", "mp4"):
+            raise ConfigError(f"expected gif and/or mp4, got {v!r}", source="--video", value=v)
+    done: list = []
+    t0 = time.perf_counter()
+    kw = dict(title=study.title, robot=arm.name, versions=versions())
+    n_total = len(args.only) if args.only else len(study.experiments)
+    interrupted = False
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        console=_console(),
+        transient=False,
+    ) as progress:
+        task = progress.add_task("study", total=n_total)
+
+        def on_done(rep) -> None:
+            done.append(rep)
+            mark = "ok" if rep.ok else f"[red]{rep.status}[/red]"
+            progress.console.print(
+                f"  {rep.id}: {mark} ({rep.compute_s:.2f} s + render {rep.render_s:.2f} s)"
+                + (f" — {rep.error}" if rep.error else "")
+            )
+            progress.advance(task)
+            write_report(_ordered(done, study), out, **kw)
+
+        try:
+            run_study(
+                study,
+                arm,
+                out,
+                only=args.only,
+                video=video,
+                jobs=args.jobs,
+                on_done=on_done,
+                figures=not args.no_figures,
+            )
+        except KeyboardInterrupt:
+            interrupted = True
+    page = write_report(_ordered(done, study), out, interrupted=interrupted, **kw)
+    failed = [r for r in done if not r.ok]
+    con = _console()
+    con.print(f"{len(done)} experiments in {time.perf_counter() - t0:.1f} s, {len(failed)} failed; report: {page}")
+    if interrupted:
+        con.print("[red]interrupted: the finished experiments are whole and on the report[/red]")
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _ordered(done: list, study) -> list:
+    order = {s.id: i for i, s in enumerate(study.experiments)}
+    return sorted(done, key=lambda r: order.get(r.id, 1 << 30))
+
+
+def cmd_derive(args: argparse.Namespace) -> int:
+    from . import symbolic
+
+    t0 = time.perf_counter()
+    tex = symbolic.derive_latex(args.n)
+    dt = time.perf_counter() - t0
+    if args.latex:
+        from .io import atomic_write_text
+
+        atomic_write_text(args.latex, tex)
+        print(f"M, C, G of the {args.n}-link arm ({dt:.2f} s) written to {args.latex}")
+    else:
+        print(tex)
+    return EXIT_OK
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from . import viz
+    from .io import load_result
+
+    path = Path(args.result)
+    if path.is_dir():
+        path = path / "data.npz"
+    if not path.exists():
+        raise ConfigError("no such result file (expected a data.npz written by `peintre run`)", source=str(path))
+    try:
+        result = load_result(path)
+    except (OSError, ValueError, KeyError) as exc:
+        raise ConfigError(f"not a peintre result file: {exc}", source=str(path)) from None
+    if result.arm is None:
+        result = type(result)(
+            t=result.t,
+            q=result.q,
+            qd=result.qd,
+            qdd=result.qdd,
+            tau=result.tau,
+            series=result.series,
+            meta=result.meta,
+            arm=_arm(args.robot),
+        )
+    out = Path(args.out) if args.out else path.with_name("animation.gif")
+    p = viz.animate(result, out, fps=args.fps)
+    print(f"animation written to {p}")
+    return EXIT_OK
+
+
+def cmd_robot(args: argparse.Namespace) -> int:
+    arm = _arm(args.file)
+    if args.action == "show":
+        print(arm)
+        print(f"reach {arm.reach:.6g} m, total mass {float(arm.masses.sum()):.6g} kg")
+        return EXIT_OK
+    from .urdf import to_urdf
+
+    xml = to_urdf(arm)
+    if args.out:
+        from .io import atomic_write_text
+
+        atomic_write_text(args.out, xml)
+        print(f"URDF written to {args.out}")
+    else:
+        print(xml)
+    return EXIT_OK
+
+
+# -- parser -----------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="peintre",
+        description="Redundant planar robot arms: kinematics, redundancy resolution, "
+        "dynamics, control, and a one-command study report.",
+        epilog="Exit codes: 0 ok, 1 an experiment failed, 2 bad usage or configuration.",
+    )
+    p.add_argument("--version", action="version", version=f"peintre {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    s = sub.add_parser("list", help="list the experiments")
+    s.add_argument("--json", action="store_true", help="print JSON (names, parts, parameters)")
+    s.set_defaults(fn=cmd_list)
+
+    s = sub.add_parser("run", help="run one experiment")
+    s.add_argument("name", help="experiment name (see `peintre list`)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (TOML value)")
+    s.add_argument("--robot", metavar="FILE", help="robot TOML file (default: the reference arm)")
+    s.add_argument("--out", default="peintre-out", metavar="DIR", help="output folder (default peintre-out)")
+    s.add_argument("--json", action="store_true", help="print the report as JSON")
+    s.add_argument("--no-video", action="store_true", help="skip the animation")
+    s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    s.set_defaults(fn=cmd_run)
+
+    s = sub.add_parser("study", help="run the whole study and write DIR/report.html")
+    s.add_argument("--out", default="study-output", metavar="DIR", help="output folder (default study-output)")
+    s.add_argument("--robot", metavar="FILE", help="robot TOML file replacing the default arm everywhere")
+    s.add_argument("--study", metavar="FILE", help="a study TOML file (default: the shipped study)")
+    s.add_argument("--only", nargs="+", metavar="NAME", help="run only these experiments (ids or names)")
+    s.add_argument("--no-video", action="store_true", help="skip the animations")
+    s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    s.add_argument("--video", default="gif,mp4", help="animation formats: gif, mp4 or gif,mp4 (default)")
+    s.add_argument("--jobs", type=int, default=None, metavar="N", help="parallel processes (default: cores)")
+    s.set_defaults(fn=cmd_study)
+
+    s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")
+    s.add_argument("--n", type=int, default=4, help="number of links (default 4)")
+    s.add_argument("--latex", metavar="FILE", help="write the LaTeX to FILE")
+    s.set_defaults(fn=cmd_derive)
+
+    s = sub.add_parser("animate", help="animate a saved result (data.npz or its folder)")
+    s.add_argument("result", help="data.npz written by `peintre run` / `peintre study`, or its folder")
+    s.add_argument("--out", metavar="FILE", help="animation file (.gif or .mp4; default beside the data)")
+    s.add_argument("--fps", type=int, default=25)
+    s.add_argument("--robot", metavar="FILE", help="robot file, if the result does not carry its arm")
+    s.set_defaults(fn=cmd_animate)
+
+    s = sub.add_parser("robot", help="show a robot file or export it as URDF")
+    s.add_argument("action", choices=("show", "urdf"))
+    s.add_argument("file", nargs="?", default=None, help="robot TOML file (default: the reference arm)")
+    s.add_argument("--out", metavar="FILE", help="URDF file to write (default: print)")
+    s.set_defaults(fn=cmd_robot)
+    return p
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``peintre``; returns the exit code."""
-    import argparse
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args.fn(args))
+    except (ConfigError, ShapeError) as exc:
+        print(f"peintre: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except PeintreError as exc:
+        print(f"peintre: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print("peintre: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return EXIT_OK
 
-    parser = argparse.ArgumentParser(prog="peintre", description="Redundant planar robot arms.")
-    parser.parse_args(argv)
-    return 0
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""Studies as data: a TOML file listing experiments and their parameters.
+
+Format::
+
+    title = "The redundant painter arm"
+    robot = "my_arm.toml"          # optional; a robot file (relative to this file) for every experiment
+
+    [[experiment]]
+    name = "ik-pinv"               # a registered experiment (see `peintre list`)
+    id = "ik-pinv"                 # optional: folder name, unique (default: name)
+    title = "..."                  # optional: overrides the experiment's title on the report
+    [experiment.params]            # optional: overrides of the experiment's defaults
+    gain = 10.0
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..experiments import registry
+
+__all__ = ["StudySpec", "ExperimentSpec", "load_study", "default_study_path", "parse_study", "parse_override"]
+
+_TOP_KEYS = ("title", "robot", "experiment", "description")
+_EXP_KEYS = ("name", "id", "title", "params")
+_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """One experiment of a study: a registered name, a unique id and parameter overrides."""
+
+    name: str
+    id: str
+    params: dict[str, Any] = field(default_factory=dict)
+    title: str | None = None
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A whole study: its title, an optional robot file and the experiments in order."""
+
+    title: str
+    experiments: tuple[ExperimentSpec, ...]
+    robot: Path | None = None
+    source: str = "<study>"
+    description: str = ""
+
+
+def default_study_path() -> Path:
+    """The study that ships with peintre (every experiment of STUDY.md)."""
+    return Path(str(resources.files("peintre.study") / "default_study.toml"))
+
+
+def _unknown(key: str, known: tuple[str, ...] | list[str], where: str, source: str) -> ConfigError:
+    close = difflib.get_close_matches(key, list(known), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return ConfigError(
+        f"unknown key {key!r}{hint} (expected one of: {', '.join(known)})", source=source, key=where, value=key
+    )
+
+
+def _check_param_value(value: Any, source: str, key: str) -> None:
+    if isinstance(value, float) and value != value:
+        raise ConfigError("expected a number, got nan", source=source, key=key, value=value)
+    if isinstance(value, dict):
+        raise ConfigError(
+            f"expected a number, string, boolean or list, got a table {value!r}", source=source, key=key, value=value
+        )
+
+
+def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | None = None) -> StudySpec:
+    """Validate a parsed study table and return a :class:`StudySpec`.
+
+    Every experiment name and parameter is checked against the registry, with "did you mean" hints.
+
+    Examples
+    --------
+    >>> spec = parse_study({"title": "t", "experiment": [{"name": "free-fall"}]})
+    >>> spec.experiments[0].id
+    'free-fall'
+    """
+    for k in data:
+        if k not in _TOP_KEYS:
+            raise _unknown(k, _TOP_KEYS, k, source)
+    title = data.get("title", "peintre study")
+    if not isinstance(title, str):
+        raise ConfigError(f"expected a string, got {title!r}", source=source, key="title", value=title)
+    robot = data.get("robot")
+    robot_path = None
+    if robot is not None:
+        if not isinstance(robot, str):
+            raise ConfigError(f"expected a path string, got {robot!r}", source=source, key="robot", value=robot)
+        robot_path = Path(robot) if base is None or Path(robot).is_absolute() else base / robot
+    exps = data.get("experiment", [])
+    if not isinstance(exps, list) or not exps:
+        raise ConfigError("expected at least one [[experiment]] table", source=source, key="experiment")
+    reg = registry.load_all()
+    specs: list[ExperimentSpec] = []
+    seen: set[str] = set()
+    for i, e in enumerate(exps):
+        where = f"experiment[{i}]"
+        if not isinstance(e, dict):
+            raise ConfigError(f"expected a table, got {e!r}", source=source, key=where, value=e)
+        for k in e:
+            if k not in _EXP_KEYS:
+                raise _unknown(k, _EXP_KEYS, f"{where}.{k}", source)
+        name = e.get("name")
+        if not isinstance(name, str):
+            raise ConfigError(
+                f"expected an experiment name (string), got {name!r}", source=source, key=f"{where}.name", value=name
+            )
+        if name not in reg:
+            close = difflib.get_close_matches(name, list(reg), n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise ConfigError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name", value=name)
+        eid = e.get("id", name)
+        if not isinstance(eid, str) or not _ID.match(eid):
+            raise ConfigError(
+                f"expected a folder-safe id (letters, digits, . _ -), got {eid!r}",
+                source=source,
+                key=f"{where}.id",
+                value=eid,
+            )
+        if eid in seen:
+            raise ConfigError(
+                f"id {eid!r} is used twice: give each experiment a unique id",
+                source=source,
+                key=f"{where}.id",
+                value=eid,
+            )
+        seen.add(eid)
+        params = e.get("params", {})
+        if not isinstance(params, dict):
+            raise ConfigError(f"expected a table, got {params!r}", source=source, key=f"{where}.params")
+        known = reg[name].defaults
+        for k, v in params.items():
+            if k not in known:
+                raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
+            _check_param_value(v, source, f"{where}.params.{k}")
+        t = e.get("title")
+        if t is not None and not isinstance(t, str):
+            raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)
+        specs.append(ExperimentSpec(name=name, id=eid, params=dict(params), title=t))
+    desc = data.get("description", "")
+    return StudySpec(title=title, experiments=tuple(specs), robot=robot_path, source=source, description=str(desc))
+
+
+def load_study(path: str | Path | None = None) -> StudySpec:
+    """Read a study TOML file (default: the shipped study) with errors naming the file and key."""
+    p = default_study_path() if path is None else Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError("no such study file", source=str(p)) from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the study file: {exc.strerror}", source=str(p)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"malformed TOML: {exc}", source=str(p)) from None
+    return parse_study(data, source=str(p), base=p.parent)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse a ``key=value`` override from the command line; the value is read as TOML.
+
+    Examples
+    --------
+    >>> parse_override("gain=10")
+    ('gain', 10)
+    >>> parse_override("q0=[0.1, 0.2]")
+    ('q0', [0.1, 0.2])
+    >>> parse_override("integrator=rk4")
+    ('integrator', 'rk4')
+    """
+    if "=" not in text:
+        raise ConfigError(f"expected key=value, got {text!r}", source="--set", value=text)
+    key, raw = (s.strip() for s in text.split("=", 1))
+    if not key:
+        raise ConfigError(f"expected key=value, got {text!r}", source="--set", value=text)
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word is a string
+    return key, value

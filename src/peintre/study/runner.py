@@ -1,0 +1,311 @@
+"""Run experiments into folders, one folder per experiment, written atomically.
+
+``DIR/<id>/`` holds ``metrics.json``, ``data.npz``, the figures (``*.png``) and the animation
+(``animation.gif``, and ``animation.mp4``). Each experiment is built in a staging folder and swapped
+into place whole, so an interrupt or a second run into the same folder never leaves a half-written one.
+A failing experiment is recorded (with whatever partial result it produced) and the others still run.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing as mp
+import os
+import shutil
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .. import io as pio
+from ..errors import ConfigError, PeintreError
+from ..experiments import registry
+from ..model import PlanarArm
+from ..results import Result
+from .config import ExperimentSpec, StudySpec
+
+__all__ = ["ExperimentReport", "run_experiment", "run_study", "VIDEO_FORMATS"]
+
+VIDEO_FORMATS = ("gif", "mp4")
+_META_KEYS = (
+    "integrator",
+    "dt",
+    "control_dt",
+    "wall_time_s",
+    "success",
+    "message",
+    "warnings",
+    "energy_drift_rel",
+    "sigma_min_min",
+    "saturated_fraction",
+)
+
+
+@dataclass(frozen=True)
+class ExperimentReport:
+    """What one experiment produced: status, metrics, notes, files (relative to the study folder)."""
+
+    id: str
+    name: str
+    part: str
+    title: str
+    equation: str
+    params: dict[str, Any]
+    status: str  # "ok", "failed" or "interrupted"
+    metrics: dict[str, Any] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    meta: dict[str, Any] = field(default_factory=dict)
+    error: str = ""
+    error_type: str = ""
+    figures: tuple[str, ...] = ()
+    animations: tuple[str, ...] = ()
+    data: str = ""
+    compute_s: float = 0.0
+    render_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["notes"] = list(self.notes)
+        return pio.to_jsonable(d)
+
+
+def _swap_into_place(staging: Path, final: Path) -> None:
+    old = None
+    if final.exists():
+        old = final.with_name(f".old-{final.name}-{os.getpid()}-{time.monotonic_ns()}")
+        os.replace(final, old)
+    os.replace(staging, final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _describe(exc: BaseException) -> str:
+    if isinstance(exc, PeintreError):
+        return f"{type(exc).__name__}: {exc}"
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {tb[-1].filename.split('/src/')[-1]}:{tb[-1].lineno})" if tb else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def run_experiment(
+    spec: ExperimentSpec,
+    arm: PlanarArm,
+    out: str | os.PathLike[str],
+    *,
+    video: Sequence[str] = VIDEO_FORMATS,
+    figures: bool = True,
+    fps: int = 25,
+) -> ExperimentReport:
+    """Run one experiment and write its folder ``out/<id>``; never raises for a failing experiment.
+
+    Parameters
+    ----------
+    spec : ExperimentSpec
+        Which experiment, its folder id and parameter overrides.
+    arm : PlanarArm
+        The robot.
+    out : path-like
+        The study folder.
+    video : sequence of {"gif", "mp4"}
+        Animation formats to write (empty: none).
+    figures : bool
+        Write the PNG figures.
+    fps : int
+        Animation frame rate.
+
+    Returns
+    -------
+    ExperimentReport
+    """
+    out = Path(out)
+    exp = registry.get(spec.name)
+    params = {**exp.defaults, **spec.params}
+    title = spec.title or exp.title
+    base = dict(
+        id=spec.id, name=spec.name, part=exp.part, title=title, equation=exp.equation, params=pio.to_jsonable(params)
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    staging = out / f".staging-{spec.id}-{os.getpid()}-{time.monotonic_ns()}"
+    staging.mkdir()
+    try:
+        t0 = time.perf_counter()
+        result: Result | None = None
+        status, error, error_type, metrics, notes = "ok", "", "", {}, ()
+        try:
+            outcome = exp.run(arm, **spec.params)
+            result, metrics, notes = outcome.result, dict(outcome.metrics), tuple(outcome.notes)
+        except Exception as exc:  # a failing experiment is reported, the others still run
+            status, error, error_type = "failed", _describe(exc), type(exc).__name__
+            partial = getattr(exc, "result", None)
+            result = partial if isinstance(partial, Result) else None
+        compute_s = time.perf_counter() - t0
+        meta = {k: result.meta[k] for k in _META_KEYS if result is not None and k in result.meta}
+        fig_files: list[str] = []
+        anim_files: list[str] = []
+        data = ""
+        t1 = time.perf_counter()
+        if result is not None and result.n_samples > 0:
+            if result.arm is None:
+                result = Result(
+                    t=result.t,
+                    q=result.q,
+                    qd=result.qd,
+                    qdd=result.qdd,
+                    tau=result.tau,
+                    series=result.series,
+                    meta=result.meta,
+                    arm=arm,
+                )
+            result = result.with_meta(experiment=spec.id)
+            pio.save_result(result, staging / "data.npz")
+            data = f"{spec.id}/data.npz"
+            try:
+                from .. import viz  # plotting only here, above the computation
+
+                if figures:
+                    for p in viz.save_figures(result, staging):
+                        fig_files.append(f"{spec.id}/{p.name}")
+                for fmt in video:
+                    p = viz.animate(result, staging / f"animation.{fmt}", fps=fps)
+                    anim_files.append(f"{spec.id}/{p.name}")
+            except Exception as exc:
+                if status == "ok":
+                    status, error = "failed", "rendering failed: " + _describe(exc)
+                    error_type = type(exc).__name__
+        render_s = time.perf_counter() - t1
+        report = ExperimentReport(
+            **base,
+            status=status,
+            metrics=pio.to_jsonable(metrics),
+            notes=notes,
+            meta=pio.to_jsonable(meta),
+            error=error,
+            error_type=error_type,
+            figures=tuple(fig_files),
+            animations=tuple(anim_files),
+            data=data,
+            compute_s=compute_s,
+            render_s=render_s,
+        )
+        pio.save_json(
+            staging / "metrics.json",
+            {
+                "experiment": spec.name,
+                "id": spec.id,
+                "status": status,
+                "error": error,
+                "params": params,
+                "metrics": metrics,
+                "notes": list(notes),
+                "meta": meta,
+                "robot": arm.name,
+            },
+        )
+        _swap_into_place(staging, out / spec.id)
+        return report
+    finally:
+        if staging.exists():
+            shutil.rmtree(staging, ignore_errors=True)
+
+
+def _worker(args: tuple) -> ExperimentReport:
+    spec, arm, out, video, figures, fps = args
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    return run_experiment(spec, arm, out, video=video, figures=figures, fps=fps)
+
+
+def run_study(
+    study: StudySpec,
+    arm: PlanarArm,
+    out: str | os.PathLike[str],
+    *,
+    only: Sequence[str] | None = None,
+    video: Sequence[str] = VIDEO_FORMATS,
+    figures: bool = True,
+    jobs: int | None = None,
+    fps: int = 25,
+    on_done: Callable[[ExperimentReport], None] | None = None,
+) -> list[ExperimentReport]:
+    """Run the experiments of a study, in parallel over ``jobs`` processes, in study order.
+
+    Parameters
+    ----------
+    study : StudySpec
+    arm : PlanarArm
+    out : path-like
+        The study folder.
+    only : sequence of str, optional
+        Ids or names to run (default all); an unknown one is a :class:`ConfigError`.
+    video, figures, fps
+        As for :func:`run_experiment`.
+    jobs : int, optional
+        Worker processes (default: the number of cores, at most the number of experiments).
+    on_done : callable, optional
+        Called with each report as it completes (progress, incremental report).
+
+    Returns
+    -------
+    list of ExperimentReport
+        In study order. On KeyboardInterrupt the finished ones are returned through ``on_done``
+        before the interrupt propagates.
+    """
+    specs = list(study.experiments)
+    if only:
+        known = {s.id for s in specs} | {s.name for s in specs}
+        for o in only:
+            if o not in known:
+                import difflib
+
+                close = difflib.get_close_matches(o, sorted(known), n=3)
+                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                raise ConfigError(f"no experiment {o!r} in this study{hint}", source="--only", value=o)
+        specs = [s for s in specs if s.id in only or s.name in only]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
+    reports: dict[str, ExperimentReport] = {}
+
+    def done(r: ExperimentReport) -> None:
+        reports[r.id] = r
+        if on_done:
+            on_done(r)
+
+    if jobs == 1:
+        for s in specs:
+            done(run_experiment(s, arm, out, video=video, figures=figures, fps=fps))
+    else:
+        ctx = mp.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futs = {pool.submit(_worker, (s, arm, out, tuple(video), figures, fps)): s for s in specs}
+            try:
+                for fut in cf.as_completed(futs):
+                    s = futs[fut]
+                    try:
+                        done(fut.result())
+                    except Exception as exc:  # a worker died: record it, go on
+                        exp = registry.get(s.name)
+                        done(
+                            ExperimentReport(
+                                id=s.id,
+                                name=s.name,
+                                part=exp.part,
+                                title=s.title or exp.title,
+                                equation=exp.equation,
+                                params=pio.to_jsonable(s.params),
+                                status="failed",
+                                error=_describe(exc),
+                            )
+                        )
+            except KeyboardInterrupt:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            finally:
+                for stale in out.glob(".staging-*"):
+                    shutil.rmtree(stale, ignore_errors=True)
+    return [reports[s.id] for s in specs if s.id in reports]

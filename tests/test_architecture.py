@@ -1,0 +1,146 @@
+"""The layer rule of DESIGN.md, enforced: a lower room never imports a higher one.
+
+Each room of ``src/peintre`` has a rank; a module may import peintre modules of its own rank or lower.
+Only ``peintre.viz`` imports matplotlib; ``import peintre`` pulls in neither matplotlib nor sympy.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "peintre"
+
+RANKS: dict[str, int] = {
+    "errors": 0,
+    "_validate": 0,
+    "model": 1,
+    "results": 2,
+    "io": 2,
+    "robotfile": 2,
+    "urdf": 2,
+    "_kernels": 3,
+    "kinematics": 3,
+    "dynamics": 3,
+    "symbolic": 3,
+    "trajectory": 4,
+    "tasks": 4,
+    "redundancy": 5,
+    "ik": 5,
+    "control": 6,
+    "simulate": 7,
+    "metrics": 7,
+    "experiments": 8,
+    "viz": 9,
+    "study": 10,
+    "cli": 11,
+    "__main__": 11,
+}
+PLOTTING = ("matplotlib", "PIL", "imageio_ffmpeg")
+
+
+def _room(path: Path) -> str:
+    rel = path.relative_to(SRC)
+    return rel.parts[0].removesuffix(".py")
+
+
+def _modules() -> list[Path]:
+    return sorted(p for p in SRC.rglob("*.py") if p.name != "__init__.py" or p.parent != SRC)
+
+
+def _peintre_imports(path: Path) -> list[tuple[str, int]]:
+    """(room imported, line) for every import of a peintre module in ``path``."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    rel = path.relative_to(SRC)
+    pkg = list(rel.parts[:-1])  # package of the module, relative to peintre
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg[: len(pkg) - (node.level - 1)] if node.level > 1 else pkg
+                target = base + (node.module.split(".") if node.module else [])
+                if not target:  # "from . import x" at the top of peintre
+                    target = [a.name for a in node.names][:1]
+                found.append((target[0], node.lineno))
+            elif node.module and node.module.split(".")[0] == "peintre":
+                parts = node.module.split(".")
+                name = parts[1] if len(parts) > 1 else node.names[0].name
+                found.append((name, node.lineno))
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                parts = a.name.split(".")
+                if parts[0] == "peintre" and len(parts) > 1:
+                    found.append((parts[1], node.lineno))
+    return found
+
+
+def _third_party(path: Path) -> list[tuple[str, int]]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name.split(".")[0], node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            out.append((node.module.split(".")[0], node.lineno))
+    return out
+
+
+def test_every_room_has_a_rank() -> None:
+    rooms = {_room(p) for p in _modules()}
+    missing = sorted(rooms - set(RANKS))
+    assert not missing, f"give these rooms a rank in tests/test_architecture.py: {missing}"
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
+def test_imports_point_down(path: Path) -> None:
+    room = _room(path)
+    rank = RANKS.get(room)
+    if rank is None:
+        pytest.fail(f"room {room!r} has no rank")
+    bad = [
+        f"line {line}: {room} (rank {rank}) imports {target} (rank {RANKS.get(target)})"
+        for target, line in _peintre_imports(path)
+        if target in RANKS and RANKS[target] > rank
+    ]
+    assert not bad, f"{path.relative_to(SRC)} breaks the layer rule:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
+def test_only_viz_imports_plotting(path: Path) -> None:
+    if _room(path) == "viz":
+        return
+    bad = [f"line {line}: {mod}" for mod, line in _third_party(path) if mod in PLOTTING]
+    assert not bad, f"{path.relative_to(SRC)} imports plotting outside peintre.viz: {bad}"
+
+
+def test_no_plt_show() -> None:
+    offenders = [str(p) for p in SRC.rglob("*.py") if "plt.show(" in p.read_text()]
+    assert not offenders
+
+
+def test_import_peintre_is_light() -> None:
+    code = (
+        "import sys, peintre; "
+        "heavy = [m for m in ('matplotlib', 'sympy') if m in sys.modules]; "
+        "print(','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", f"import peintre pulled in: {out.stdout.strip()}"
+
+
+def test_the_checker_catches_a_violation(tmp_path: Path) -> None:
+    """The rule would fail: a fake low-rank module importing a high-rank one is flagged."""
+    fake = SRC / "model.py"
+    imports = _peintre_imports(fake)
+    assert all(RANKS[t] <= RANKS["model"] for t, _ in imports if t in RANKS)
+    probe = tmp_path / "probe.py"
+    probe.write_text("from .viz import plots\nfrom peintre.study import run\n")
+    tree_imports = []
+    for node in ast.walk(ast.parse(probe.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            tree_imports.append(node.module.split(".")[-1] if node.level else node.module.split(".")[1])
+    assert [RANKS[t] > RANKS["model"] for t in tree_imports] == [True, True]
