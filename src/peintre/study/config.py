@@ -83,9 +83,10 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
 
     Examples
     --------
-    >>> spec = parse_study({"title": "t", "experiment": [{"name": "free-fall"}]})
-    >>> spec.experiments[0].id
-    'free-fall'
+    >>> parse_study({"titel": "t"})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ConfigError: <study>: titel: unknown key 'titel'; did you mean 'title'? ...
     """
     for k in data:
         if k not in _TOP_KEYS:
