@@ -54,9 +54,7 @@ def jacobian_fd(f: Callable[[np.ndarray], Any], q: Any, h: float = DEFAULT_H) ->
     return np.stack(cols, axis=-1)
 
 
-def directional_fd(
-    f: Callable[[np.ndarray], Any], q: Any, direction: Any, h: float = DEFAULT_H
-) -> np.ndarray:
+def directional_fd(f: Callable[[np.ndarray], Any], q: Any, direction: Any, h: float = DEFAULT_H) -> np.ndarray:
     """Central difference of ``f`` along ``direction``: ``[f(q + h d) - f(q - h d)] / 2h``.
 
     With ``f = J`` and ``d = qd`` this is ``Jdot(q, qd)``.

@@ -224,9 +224,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         gravity = [_number(ctx, v, "finite", f"gravity[{k}]", "m/s^2", None) for k, v in enumerate(g)]
         norm = math.hypot(*gravity)
         if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL:
-            ctx.warn(
-                f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity"
-            )
+            ctx.warn(f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity")
 
     links = data.get("link")
     if links is None:
@@ -265,8 +263,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
     for i, c in enumerate(fields["com"]):
         if not 0.0 <= c <= lengths[i]:
             ctx.warn(
-                f"CoM {float(c)!r} m is outside the link: expected 0 <= com <= length "
-                f"= {float(lengths[i])!r} m",
+                f"CoM {float(c)!r} m is outside the link: expected 0 <= com <= length = {float(lengths[i])!r} m",
                 f"link[{i}].com",
                 link=i,
             )
@@ -369,8 +366,7 @@ def load_robot(path: str | os.PathLike[str]) -> PlanarArm:
         else:
             what = "is a directory" if p.is_dir() else "no such file"
             raise ConfigError(
-                f"{what}; expected a TOML robot file or a shipped robot name "
-                f"({', '.join(shipped)})",
+                f"{what}; expected a TOML robot file or a shipped robot name ({', '.join(shipped)})",
                 source=str(path),
             )
     try:
