@@ -1,0 +1,159 @@
+"""Compiled (numba) kernels for the hot loops: kinematics and dynamics of ONE state of a planar chain.
+
+Internal: no validation, no allocation, every kernel is ``@njit(cache=True, fastmath=False)`` and writes
+into caller-provided ``out`` arrays (float64, C-contiguous). Call them from other njit code (simulation
+loops, controllers) or from Python once validated. The public, validated, broadcasting API is
+:mod:`peintre.kinematics` and :mod:`peintre.dynamics`.
+
+Packed parameters
+-----------------
+``P = pack_arm(arm)`` is a read-only float64 C-contiguous array of shape ``(8, max(N, 2))``:
+
+======  =========================================================
+row     content (entry i = link/joint i, 0-based)
+======  =========================================================
+0       lengths l_i (m)
+1       masses m_i (kg)
+2       com: distance of the CoM of link i from joint i (m)
+3       inertia about the CoM, about z (kg m^2)
+4       viscous friction (N m s/rad)
+5       Coulomb friction (N m)
+6       tau_max (N m; ``inf`` = unlimited)
+7       gravity: ``P[7, 0] = gx``, ``P[7, 1] = gy`` (m/s^2), rest 0
+======  =========================================================
+
+**N is never read from P**: every kernel takes N from its joint argument (``q.shape[0]``, or
+``qd.shape[0]`` for ``friction_k``). P has ``max(N, 2)`` columns only so that row 7 can hold gravity
+for a one-link arm; for N = 1 the second column of rows 0..6 is padding (zero). Use ``arm.n`` (or
+``q.shape[0]``), not ``P.shape[1]``.
+
+Kernels (N = number of joints; shapes of the ``out`` arrays)
+------------------------------------------------------------
+Kinematics (:mod:`peintre._kernels.kinematics`)::
+
+    fk_k(P, q, out)            out (2,)    tip position
+    jac_k(P, q, out)           out (2, N)  tip Jacobian dr/dq
+    jdot_qd_k(P, q, qd, out)   out (2,)    Jdot(q, qd) qd
+
+Dynamics (:mod:`peintre._kernels.dynamics`), equation ``M qdd + C qd + G + tau_f = tau``::
+
+    mass_k(P, q, out)                         out (N, N)  M(q), symmetric, O(N^2)
+    coriolis_k(P, q, qd, out)                 out (N, N)  C(q, qd), Christoffel form (Mdot - 2C skew)
+    gravity_k(P, q, out)                      out (N,)    G(q) = dU/dq
+    bias_k(P, q, qd, out)                     out (N,)    C qd + G  (Newton-Euler, O(N), no friction)
+    friction_k(P, qd, out)                    out (N,)    tau_f = viscous qd + coulomb sign(qd)
+    forward_dynamics_k(P, q, qd, tau, work, out)
+                                              out (N,)    qdd = M^-1 (tau - C qd - G - tau_f);
+                                              work (N, N+1) scratch (in-place Cholesky); NaN if M not SPD
+    inverse_dynamics_k(P, q, qd, qdd, out)    out (N,)    M qdd + C qd + G + tau_f (Newton-Euler, O(N))
+    energy_k(P, q, qd) -> (T, U)              floats (J): T = 1/2 qd^T M qd, U = -sum m_i g . p_ci
+
+Lower-level pieces, also allocation-free: ``mass_upper_k(P, q, M)`` (upper triangle of M into
+``M[:N, :N]``, M may be wider), ``rnea_k(P, q, qd, qdd, with_qdd, out)`` (Newton-Euler without friction;
+``with_qdd=False`` ignores ``qdd``), ``cholesky_solve_k(A, n, out) -> bool`` (solves
+``A[:n, :n] x = A[:n, n]`` in place).
+
+The ``out`` arrays must not alias the inputs. Kernels are re-entrant (no global state), so batch
+loops may run them in parallel with one ``out``/``work`` per thread.
+
+Examples
+--------
+>>> import numpy as np
+>>> from peintre import PlanarArm
+>>> P = pack_arm(PlanarArm.default())
+>>> r = np.empty(2)
+>>> fk_k(P, np.zeros(4), r)
+>>> r.tolist()
+[2.0, 0.0]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .dynamics import (
+    bias_k,
+    cholesky_solve_k,
+    coriolis_k,
+    energy_k,
+    forward_dynamics_k,
+    friction_k,
+    gravity_k,
+    inverse_dynamics_k,
+    mass_k,
+    mass_upper_k,
+    rnea_k,
+)
+from .kinematics import fk_k, jac_k, jdot_qd_k
+
+__all__ = [
+    "pack_arm",
+    "packed",
+    "fk_k",
+    "jac_k",
+    "jdot_qd_k",
+    "mass_k",
+    "coriolis_k",
+    "gravity_k",
+    "bias_k",
+    "friction_k",
+    "forward_dynamics_k",
+    "inverse_dynamics_k",
+    "energy_k",
+    "mass_upper_k",
+    "rnea_k",
+    "cholesky_solve_k",
+]
+
+_ATTR = "_peintre_packed"
+
+
+def pack_arm(arm) -> np.ndarray:
+    """Pack the parameters of a :class:`~peintre.model.PlanarArm` into ``P`` (see the module doc).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+
+    Returns
+    -------
+    ndarray, shape (8, max(N, 2))
+        Read-only, float64, C-contiguous. A new array on each call (see :func:`packed` for the cached
+        one).
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> P = pack_arm(PlanarArm.default())
+    >>> P.shape, P[0].tolist(), P[7, :2].tolist()
+    ((8, 4), [0.8, 0.6, 0.4, 0.2], [0.0, -9.81])
+    """
+    n = arm.n
+    P = np.zeros((8, max(n, 2)))
+    for row, key in enumerate(("lengths", "masses", "com", "inertia", "viscous", "coulomb", "tau_max")):
+        P[row, :n] = getattr(arm, key)
+    P[7, :2] = arm.gravity
+    P.setflags(write=False)
+    return P
+
+
+def packed(arm) -> np.ndarray:
+    """The packed parameters of ``arm``, computed once and cached on the (frozen) instance.
+
+    :class:`~peintre.model.PlanarArm` is frozen and unhashable, so the cache is a private attribute set
+    with ``object.__setattr__``; it is never part of equality or ``repr``, and a changed arm
+    (``arm.replace(...)``) is a new instance with its own cache.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> arm = PlanarArm.default()
+    >>> packed(arm) is packed(arm)
+    True
+    """
+    try:
+        return arm.__dict__[_ATTR]
+    except KeyError:
+        P = pack_arm(arm)
+        object.__setattr__(arm, _ATTR, P)
+        return P

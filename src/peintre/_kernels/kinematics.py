@@ -1,0 +1,61 @@
+"""Compiled kinematics kernels of the planar chain (one state, allocation-free).
+
+See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["fk_k", "jac_k", "jdot_qd_k"]
+
+
+@njit(cache=True, fastmath=False)
+def fk_k(P, q, out):
+    """Tip position ``r = sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
+    n = q.shape[0]
+    th = 0.0
+    x = 0.0
+    y = 0.0
+    for i in range(n):
+        th += q[i]
+        li = P[0, i]
+        x += li * math.cos(th)
+        y += li * math.sin(th)
+    out[0] = x
+    out[1] = y
+
+
+@njit(cache=True, fastmath=False)
+def jac_k(P, q, out):
+    """Tip Jacobian into ``out`` (2, N): ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
+    n = q.shape[0]
+    th = 0.0
+    for i in range(n):
+        th += q[i]
+        li = P[0, i]
+        out[0, i] = -li * math.sin(th)
+        out[1, i] = li * math.cos(th)
+    for i in range(n - 2, -1, -1):
+        out[0, i] += out[0, i + 1]
+        out[1, i] += out[1, i + 1]
+
+
+@njit(cache=True, fastmath=False)
+def jdot_qd_k(P, q, qd, out):
+    """``Jdot qd = -sum_i l_i thetadot_i^2 (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
+    n = q.shape[0]
+    th = 0.0
+    om = 0.0
+    x = 0.0
+    y = 0.0
+    for i in range(n):
+        th += q[i]
+        om += qd[i]
+        w = P[0, i] * om * om
+        x -= w * math.cos(th)
+        y -= w * math.sin(th)
+    out[0] = x
+    out[1] = y
