@@ -1,7 +1,10 @@
 """Compiled (numba) kernels for the hot loops: kinematics and dynamics of ONE state of a planar chain.
 
-Internal: no validation, no allocation, every kernel is ``@njit(cache=True, fastmath=False)`` and writes
-into caller-provided ``out`` arrays (float64, C-contiguous). Call them from other njit code (simulation
+Internal: no validation, no allocation, every kernel is ``@njit(cache=True, fastmath=False, _nrt=False)``
+and writes into caller-provided ``out`` arrays (float64, C-contiguous). ``_nrt=False`` (no numba runtime:
+the kernels never allocate) removes the reference-count updates of the array arguments that numba
+otherwise leaves at the entry and exit of a kernel whose control flow defeats its refcount pruning;
+they cost ~35 ns per call (half the cost of ``gravity_k`` for N = 4). Call them from other njit code (simulation
 loops, controllers) or from Python once validated. The public, validated, broadcasting API is
 :mod:`peintre.kinematics` and :mod:`peintre.dynamics`.
 

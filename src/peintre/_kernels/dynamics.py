@@ -32,7 +32,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def mass_upper_k(P, q, M):
     """Upper triangle (``j <= k``) of ``M(q)`` into ``M[:N, :N]`` (composite rigid bodies, O(N^2)).
 
@@ -88,7 +88,7 @@ def mass_upper_k(P, q, M):
             M[0, k] = ic + dx * hx + dy * hy
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def mass_k(P, q, out):
     """Joint-space inertia matrix ``M(q)`` into ``out`` (N, N), symmetric."""
     mass_upper_k(P, q, out)
@@ -98,7 +98,7 @@ def mass_k(P, q, out):
             out[k, j] = out[j, k]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def coriolis_k(P, q, qd, out):
     """Coriolis matrix ``C(q, qd)`` (Christoffel form) into ``out`` (N, N), O(N^2).
 
@@ -172,7 +172,7 @@ def coriolis_k(P, q, qd, out):
         om -= qd[L]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def gravity_k(P, q, out):
     """Gravity torque ``G(q) = dU/dq`` into ``out`` (N,): ``G_k = -h_k x g`` (2-D cross product)."""
     n = q.shape[0]
@@ -196,7 +196,7 @@ def gravity_k(P, q, out):
         out[k] = hy * gx - hx * gy
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def rnea_k(P, q, qd, qdd, with_qdd, out):
     """Recursive Newton-Euler: ``M qdd + C qd + G`` (or ``C qd + G`` if not ``with_qdd``) into ``out``.
 
@@ -247,13 +247,13 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
             al -= qdd[i]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def bias_k(P, q, qd, out):
     """Bias torque ``C(q, qd) qd + G(q)`` into ``out`` (N,) (Newton-Euler with ``qdd = 0``, no friction)."""
     rnea_k(P, q, qd, qd, False, out)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def friction_k(P, qd, out):
     """Friction torque ``viscous qd + coulomb sign(qd)`` into ``out`` (N,) (``sign(0) = 0``)."""
     n = qd.shape[0]
@@ -267,7 +267,7 @@ def friction_k(P, qd, out):
         out[i] = f
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def inverse_dynamics_k(P, q, qd, qdd, out):
     """Joint torque ``M qdd + C qd + G + tau_f`` into ``out`` (N,) (Newton-Euler, O(N))."""
     rnea_k(P, q, qd, qdd, True, out)
@@ -282,7 +282,7 @@ def inverse_dynamics_k(P, q, qd, qdd, out):
         out[i] += f
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def cholesky_solve_k(A, n, out):
     """Solve ``A[:n, :n] x = A[:n, n]`` in place (upper Cholesky ``A = R^T R``), ``x`` into ``out``.
 
@@ -318,29 +318,98 @@ def cholesky_solve_k(A, n, out):
     return True
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def forward_dynamics_k(P, q, qd, tau, work, out):
     """Joint acceleration ``qdd = M^-1 (tau - C qd - G - tau_f)`` into ``out`` (N,).
 
     ``work`` is an (N, N + 1) scratch array: ``M`` in its first N columns, the right-hand side in the
     last; solved by an in-place Cholesky factorisation (never an explicit inverse). NaN if ``M`` is not
     positive definite (cannot happen for a valid arm).
+
+    One fused pass pair: the forward pass computes the angles (one ``cos``/``sin`` per link) and the
+    velocity-product accelerations; the backward pass runs the Newton-Euler force recursion (``C qd +
+    G``) and the composite-rigid-body recursion (``M``) together.
     """
     n = q.shape[0]
-    rnea_k(P, q, qd, qd, False, out)
-    for i in range(n):
-        v = qd[i]
-        f = P[4, i] * v
+    ax = -P[7, 0]
+    ay = -P[7, 1]
+    th = q[0]
+    om = qd[0]
+    c0 = math.cos(th)
+    s0 = math.sin(th)
+    l0 = P[0, 0]
+    ax -= l0 * om * om * c0
+    ay -= l0 * om * om * s0
+    for m in range(1, n):
+        th += q[m]
+        om += qd[m]
+        c = math.cos(th)
+        s = math.sin(th)
+        work[0, m] = c
+        work[m, m] = s
+        w = P[0, m] * om * om
+        ax -= w * c
+        ay -= w * s
+    fx = 0.0  # Newton-Euler: force of link k on link k+1
+    fy = 0.0
+    nz = 0.0
+    s_mass = 0.0  # composite k+1..N: mass, first moment, inertia (about p_{k+1}, then p_k)
+    hx = 0.0
+    hy = 0.0
+    ic = 0.0
+    for k in range(n - 1, -1, -1):
+        if k == 0:
+            c = c0
+            s = s0
+        else:
+            c = work[0, k]
+            s = work[k, k]
+        lk = P[0, k]
+        mk = P[1, k]
+        ck = P[2, k]
+        # Newton-Euler (qdd = 0): undo a_{k+1} = a_k - l_k omega_k^2 u_k
+        o2 = om * om
+        ax += lk * o2 * c
+        ay += lk * o2 * s
+        gx = mk * (ax - ck * o2 * c)
+        gy = mk * (ay - ck * o2 * s)
+        nz += lk * (c * fy - s * fx) + ck * (c * gy - s * gx)
+        fx += gx
+        fy += gy
+        v = qd[k]
+        f = P[4, k] * v
         if v > 0.0:
-            f += P[5, i]
+            f += P[5, k]
         elif v < 0.0:
-            f -= P[5, i]
-        work[i, n] = tau[i] - out[i] - f
-    mass_upper_k(P, q, work)
+            f -= P[5, k]
+        work[k, n] = tau[k] - nz - f
+        om -= v
+        # composite rigid body: column k of M (upper part)
+        rx = lk * c
+        ry = lk * s
+        ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk
+        hx += s_mass * rx
+        hy += s_mass * ry
+        ic += P[3, k] + mk * ck * ck
+        hx += mk * ck * c
+        hy += mk * ck * s
+        s_mass += mk
+        work[k, k] = ic
+        dx = 0.0
+        dy = 0.0
+        for j in range(k - 1, 0, -1):
+            lj = P[0, j]
+            dx += lj * work[0, j]
+            dy += lj * work[j, j]
+            work[j, k] = ic + dx * hx + dy * hy
+        if k > 0:
+            dx += l0 * c0
+            dy += l0 * s0
+            work[0, k] = ic + dx * hx + dy * hy
     cholesky_solve_k(work, n, out)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def energy_k(P, q, qd):
     """``(T, U)``: kinetic ``sum 1/2 m |vc|^2 + 1/2 I omega^2`` and potential ``-sum m g . pc`` (J)."""
     n = q.shape[0]

@@ -12,7 +12,7 @@ from numba import njit
 __all__ = ["fk_k", "jac_k", "jdot_qd_k"]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def fk_k(P, q, out):
     """Tip position ``r = sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
     n = q.shape[0]
@@ -28,7 +28,7 @@ def fk_k(P, q, out):
     out[1] = y
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def jac_k(P, q, out):
     """Tip Jacobian into ``out`` (2, N): ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
     n = q.shape[0]
@@ -43,7 +43,7 @@ def jac_k(P, q, out):
         out[1, i] += out[1, i + 1]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, _nrt=False)
 def jdot_qd_k(P, q, qd, out):
     """``Jdot qd = -sum_i l_i thetadot_i^2 (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
     n = q.shape[0]
