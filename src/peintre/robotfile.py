@@ -139,7 +139,8 @@ class _Ctx:
         self.text = text
 
     def where(self, key: str, link: int | None) -> str:
-        line = _key_line(self.text, key.rsplit(".", 1)[-1], link) if key else None
+        leaf = re.sub(r"\[\d+\]$", "", key.rsplit(".", 1)[-1])  # gravity[1] -> gravity
+        line = _key_line(self.text, leaf, link) if key else None
         if line:
             return f" (line {line})"
         header = _link_header_line(self.text, link) if link is not None else None
@@ -154,6 +155,8 @@ class _Ctx:
 
 
 def _did_you_mean(key: str, known: tuple[str, ...] | list[str]) -> str:
+    if key.endswith("_rad") and key[:-4] in known:
+        return f"unknown key {key!r}; did you mean {key[:-4]!r}? (radians are the default unit)"
     close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return f"unknown key {key!r}{hint} Expected one of: {', '.join(known)}"
@@ -223,7 +226,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
             raise ctx.error(f"expected 2 numbers [gx, gy] in m/s^2, got {g!r}", "gravity", g)
         gravity = [_number(ctx, v, "finite", f"gravity[{k}]", "m/s^2", None) for k, v in enumerate(g)]
         norm = math.hypot(*gravity)
-        if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL:
+        if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL + 1e-12:  # 1e-12: 9.7 is inside
             ctx.warn(f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity")
 
     links = data.get("link")
