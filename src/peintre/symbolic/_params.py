@@ -8,7 +8,7 @@ from typing import Any
 
 from ..errors import ConfigError
 
-#: Largest N accepted (the derivation grows like N^5 terms; N = 12 takes about a minute).
+#: Largest N accepted (the cost grows like N^5: N = 4 takes < 1 s, N = 8 about 13 s with the code).
 MAX_N = 12
 
 

@@ -209,8 +209,11 @@ def _load(n: int) -> SymbolicDynamics | None:
     try:
         M, C, G, T, U = eval(body, _namespace())  # written by _store: srepr of sympy objects
         s = symbols(n)
+        known = {x for v in s.values() for x in v}
         if M.shape != (n, n) or C.shape != (n, n) or G.shape != (n, 1):
             raise ValueError("wrong shapes")
+        if not all(e.free_symbols <= known for e in (M, C, G, T, U)):
+            raise ValueError("foreign symbols")
         sd = SymbolicDynamics(n=n, **s, M=M, C=C, G=G, T=T, U=U)
     except Exception:  # noqa: BLE001 (any unusable file means: derive again)
         _cache.reject("expr", n)
