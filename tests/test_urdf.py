@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import sys
 import warnings
 import xml.etree.ElementTree as ET
@@ -119,6 +120,10 @@ def test_mujoco_option_adds_the_compiler_element():
 def test_to_urdf_refuses_a_non_arm():
     with pytest.raises(ConfigError, match="expected a PlanarArm"):
         to_urdf("arm")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"name: holds the character '\\x01', which XML 1.0 cannot represent"):
+        to_urdf(ARM.replace(name="a\x01b"))
+    odd = ARM.replace(name='tab\tnewline\n "quoted" <&> é')
+    assert from_urdf(to_urdf(odd)) == odd  # escaped, and read back intact
 
 
 # -- round trips ------------------------------------------------------------------------------
@@ -179,13 +184,17 @@ def arms(draw):
         viscous=per(finite(0.0, 5.0)),
         coulomb=per(finite(0.0, 5.0)),
         gravity=(draw(finite(-20.0, 20.0)), draw(finite(-20.0, 20.0))),
-        name=draw(st.text(st.characters(codec="utf-8", exclude_categories=["Cc", "Cs"]), max_size=10)),
+        name=draw(st.text(st.characters(codec="utf-8", exclude_categories=["Cs"]), max_size=10)),
     )
 
 
 @settings(max_examples=80, deadline=None)
 @given(arms())
 def test_property_urdf_round_trip(arm):
+    if re.search("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]", arm.name):
+        with pytest.raises(ConfigError, match="name: holds the character .* which XML 1.0 cannot represent"):
+            to_urdf(arm)
+        return
     back = from_urdf(to_urdf(arm), gravity=arm.gravity)
     # exact, not just close: every float is written with repr
     assert back == arm

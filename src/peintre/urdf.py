@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import warnings
 import xml.etree.ElementTree as ET
@@ -38,6 +39,9 @@ __all__ = ["UrdfWarning", "to_urdf", "save_urdf", "from_urdf"]
 DBL_MAX = sys.float_info.max
 DEFAULT_WIDTH = 0.05
 _ZERO_TOL = 1e-12  # |value| below which an origin coordinate or angle counts as zero
+
+#: Characters XML 1.0 cannot hold, even escaped.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 MUJOCO_COMPILER = '<mujoco><compiler discardvisual="false" fusestatic="false"/></mujoco>'
 
@@ -85,6 +89,11 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     """
     if not isinstance(arm, PlanarArm):
         raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+    bad = _NOT_XML.search(arm.name)
+    if bad:
+        raise ConfigError(
+            f"holds the character {bad.group()!r}, which XML 1.0 cannot represent", key="name", value=arm.name
+        )
     robot = ET.Element("robot", name=arm.name)
     ET.SubElement(robot, "link", name="base_link")
     parent = "base_link"
