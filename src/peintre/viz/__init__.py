@@ -1,0 +1,60 @@
+"""Plots and animations of peintre Results — the only room that imports matplotlib (never pyplot state).
+
+Import it on demand (``import peintre.viz``); ``import peintre`` does not load matplotlib. When no
+matplotlib backend has been chosen, the headless Agg backend is selected.
+
+Examples
+--------
+>>> from peintre.viz import plot_joints
+>>> from peintre.results import Result
+>>> plot_joints(Result(t=[0.0, 1.0], q=[[0.0], [1.0]], qd=[[1.0], [1.0]])).axes[0].get_title()
+'joint angles'
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib
+
+_get = getattr(matplotlib.rcParams, "_get_backend_or_none", None)
+if (_get() if _get is not None else None) is None and "matplotlib.pyplot" not in sys.modules:
+    matplotlib.use("Agg")
+
+from .animate import ArmAnimator, animate, gif_palette, quantize, write_gif, write_mp4  # noqa: E402
+from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
+from .plots import (  # noqa: E402
+    FIGURE_NAMES,
+    figures_for,
+    plot_energy,
+    plot_joints,
+    plot_manipulability,
+    plot_path,
+    plot_task_error,
+    plot_torques,
+    save_figures,
+    uses_log_scale,
+)
+
+__all__ = [
+    "ArmAnimator",
+    "FIGURE_NAMES",
+    "animate",
+    "figures_for",
+    "frame_count",
+    "frame_poses",
+    "frame_times",
+    "gif_palette",
+    "plot_energy",
+    "plot_joints",
+    "plot_manipulability",
+    "plot_path",
+    "plot_task_error",
+    "plot_torques",
+    "quantize",
+    "save_figures",
+    "tip_path",
+    "uses_log_scale",
+    "write_gif",
+    "write_mp4",
+]

@@ -1,0 +1,565 @@
+"""Animations of the arm drawing its path: GIF (Pillow) or MP4 (the ffmpeg that imageio-ffmpeg ships).
+
+Frames are rendered by :class:`ArmAnimator`: one persistent matplotlib Figure on an Agg canvas whose
+static part (axes, workspace, desired path, title, band gauge) is drawn once; each frame restores that
+background and draws only the moving artists (links, joints, tip, traced path, current target, time
+stamp and readouts) — blitting, with no FuncAnimation and no pyplot. Frame times and poses follow
+:mod:`peintre.viz.draw`: ``F = round(duration * fps) + 1`` frames at evenly spaced times of the run,
+joint angles linearly interpolated.
+
+GIF frames are mapped to one fixed palette (the style colours blended with white, and greys; no
+dithering), so consecutive frames differ only where something moved and Pillow stores only those
+rectangles. Frame delays are whole hundredths of a second in a GIF (25 fps is exact).
+"""
+
+from __future__ import annotations
+
+import functools
+import io as _io
+import os
+import subprocess
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgb
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle as CirclePatch
+from PIL import Image
+
+from ..errors import ConfigError
+from ..io import atomic_write_bytes
+from ..kinematics import forward_kinematics, joint_positions
+from ..model import PlanarArm
+from ..results import Result
+from ._glyphs import GlyphText
+from .draw import (
+    band_of,
+    decimate,
+    frame_times,
+    interpolate_rows,
+    lower_task_keys,
+    lower_task_label,
+    resolve_arm,
+    task_error_series,
+    view_limits,
+)
+from .style import COLORS, JOINT_COLORS, RC, experiment_name, joint_label
+
+__all__ = ["ArmAnimator", "animate", "write_gif", "write_mp4", "gif_palette", "quantize"]
+
+_BLEND_LEVELS = 8  # colour + (white - colour) * k / 8, k = 0..7
+
+
+def gif_palette() -> Image.Image:
+    """The fixed GIF palette: every style colour blended with white in 8 steps, plus 16 greys.
+
+    Ordered by priority: the pure style colours first, then their blends, then the greys; a colour whose
+    6-bit RGB cell is taken by an earlier one is left out, so :func:`quantize` maps each to itself.
+
+    Returns
+    -------
+    PIL.Image.Image
+        A 1x1 ``"P"`` image holding the palette (fewer than 256 colours, so one index stays free
+        for transparency).
+
+    Examples
+    --------
+    >>> len(gif_palette().getpalette()) // 3 < 256
+    True
+    """
+    base = [to_rgb(c) for c in (*COLORS.values(), *JOINT_COLORS)]
+    cols: list[tuple[int, int, int]] = []
+    for k in range(_BLEND_LEVELS):  # by priority: the pure colours first
+        f = k / _BLEND_LEVELS
+        for c in base:
+            cols.append(tuple(int(round(255 * (v + (1.0 - v) * f))) for v in c))  # type: ignore[misc]
+    cols += [(v, v, v) for v in np.linspace(0, 255, 16).round().astype(int).tolist()]
+    # one colour per 6-bit RGB cell (see quantize), so that every palette colour maps to itself
+    by_cell: dict[tuple[int, int, int], tuple[int, int, int]] = {}
+    for c in cols:
+        by_cell.setdefault((c[0] >> 2, c[1] >> 2, c[2] >> 2), c)
+    uniq = list(by_cell.values())[:255]
+    pal = Image.new("P", (1, 1))
+    pal.putpalette([v for c in uniq for v in c])
+    return pal
+
+
+@functools.lru_cache(maxsize=1)
+def _palette_lut() -> tuple[np.ndarray, np.ndarray]:
+    """(palette (P, 3) uint8, lookup table (64**3,) uint8): nearest palette colour of each 6-bit RGB cell."""
+    from scipy.spatial import cKDTree
+
+    pal = np.array(gif_palette().getpalette(), dtype=np.uint8).reshape(-1, 3)
+    centre = np.arange(64) * 4 + 1.5
+    cells = np.stack(np.meshgrid(centre, centre, centre, indexing="ij"), axis=-1).reshape(-1, 3)
+    _, nearest = cKDTree(pal.astype(float)).query(cells)
+    lut = nearest.astype(np.uint8)
+    # Exact palette colours map to themselves; where two share a cell, the earlier (purer) one wins.
+    for i in range(len(pal) - 1, -1, -1):
+        lut[_cell_index(pal[i][None, None, :])[0, 0]] = i
+    return pal, lut
+
+
+def _cell_index(rgb: np.ndarray) -> np.ndarray:
+    c = (rgb >> 2).astype(np.uint32)
+    return (c[..., 0] << 12) | (c[..., 1] << 6) | c[..., 2]
+
+
+def quantize(rgb: np.ndarray) -> np.ndarray:
+    """Palette indices (H, W) uint8 of an RGB frame: the nearest :func:`gif_palette` colour (6-bit cells).
+
+    Parameters
+    ----------
+    rgb : ndarray of uint8, shape (H, W, 3)
+
+    Examples
+    --------
+    >>> pal = np.array(gif_palette().getpalette()).reshape(-1, 3)
+    >>> white = np.full((1, 1, 3), 255, dtype=np.uint8)
+    >>> pal[quantize(white)[0, 0]].tolist()
+    [255, 255, 255]
+    """
+    arr = np.asarray(rgb)
+    if arr.dtype != np.uint8 or arr.ndim != 3 or arr.shape[2] != 3:
+        raise ConfigError(f"expected an (H, W, 3) uint8 RGB image, got {arr.dtype} {arr.shape}", key="frames")
+    return _palette_lut()[1][_cell_index(arr)]
+
+
+class ArmAnimator:
+    """Renders the frames of an animation of ``result`` (RGB arrays), with blitting on an Agg canvas.
+
+    Parameters
+    ----------
+    result : Result
+    arm : PlanarArm, optional
+        Default ``result.arm``.
+    fps : float, optional
+        Playback frames per second. Default 25.
+    duration : float, optional
+        Playback length (s). Default the run's length (real time).
+    dpi : float, optional
+        Pixels per inch; the frame is ``size * dpi`` pixels square. Default 80 (480 x 480).
+    size : float, optional
+        Frame side (inches). Default 6.
+    trail : bool, optional
+        Draw the tip path traced so far. Default True.
+
+    Attributes
+    ----------
+    times : ndarray, shape (F,)
+        The run's time at each frame (s).
+    q : ndarray, shape (F, N)
+        Joint angles drawn at each frame (rad).
+    poses : ndarray, shape (F, N + 1, 2)
+        Base, joints and tip drawn at each frame (m).
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+    >>> anim = ArmAnimator(res, fps=4, dpi=20)
+    >>> anim.n_frames, anim.render(0).shape
+    (5, (120, 120, 3))
+    """
+
+    def __init__(self, result: Result, *, arm: PlanarArm | None = None, fps: float = 25.0,
+                 duration: float | None = None, dpi: float = 80.0, size: float = 6.0, trail: bool = True) -> None:
+        if not (np.isfinite(float(dpi)) and float(dpi) > 0):
+            raise ConfigError(f"expected a positive dpi, got {dpi!r}", key="dpi", value=dpi)
+        if not (np.isfinite(float(size)) and float(size) > 0):
+            raise ConfigError(f"expected a positive frame size in inches, got {size!r}", key="size", value=size)
+        self.result = result
+        self.arm = resolve_arm(result, arm)
+        self.fps = float(fps)
+        self.times = frame_times(result, fps=fps, duration=duration)
+        self.q = interpolate_rows(result.t, result.q, self.times)
+        self.poses = joint_positions(self.arm, self.q)
+        self.trail = bool(trail)
+        ser = result.series
+        self._rd_path = ser["r_d"][:, :2] if "r_d" in ser and ser["r_d"].ndim == 2 else None
+        self._rd = None if self._rd_path is None else interpolate_rows(result.t, self._rd_path, self.times)
+        err = task_error_series(result)
+        self._err = None if err is None else interpolate_rows(result.t, err, self.times)
+        self._levels = []
+        for k in lower_task_keys(result):
+            e = np.asarray(ser[k]).reshape(result.n_samples, -1)[:, 0]
+            self._levels.append((lower_task_label(result, k), interpolate_rows(result.t, e, self.times)))
+        self._level_unit = str(result.meta.get("level_unit", "rad"))
+        self._band = band_of(result)
+        idx = decimate(result.n_samples, max(4 * len(self.times), 400))
+        self._trail_t = result.t[idx]
+        self._trail_xy = forward_kinematics(self.arm, result.q[idx])
+        step = (self.times[-1] - self.times[0]) / max(len(self.times) - 1, 1)
+        self._decimals = 2 if step <= 0 else int(np.clip(np.ceil(-np.log10(step) - 1e-9), 2, 6))
+        with matplotlib.rc_context(RC):
+            self._build(float(dpi), float(size))
+
+    # -- construction ---------------------------------------------------------------------
+    def _build(self, dpi: float, size: float) -> None:
+        fig = Figure(figsize=(size, size), dpi=dpi)
+        self._canvas = FigureCanvasAgg(fig)
+        self._fig = fig
+        band = self._band
+        main_rect = [0.13, 0.27, 0.83, 0.65] if band else [0.13, 0.09, 0.83, 0.83]
+        ax = fig.add_axes(main_rect)
+        self._ax = ax
+        fig.text(0.5, 0.975, experiment_name(self.result), ha="center", va="top",
+                 fontsize=RC["axes.titlesize"] + 1, color=COLORS["text"])
+        pts = [self.poses.reshape(-1, 2), self._trail_xy]
+        if self._rd_path is not None:
+            pts.append(self._rd_path)
+        xlim, ylim = view_limits(*pts, margin=0.06)
+        ratio = (main_rect[2] * fig.get_figwidth()) / (main_rect[3] * fig.get_figheight())
+        xlim, ylim = _stretch(xlim, ratio), _stretch(ylim, 1.0 / ratio)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_autoscale_on(False)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.add_patch(CirclePatch((0.0, 0.0), self.arm.reach, fill=False, ls=":", lw=1.0, ec=COLORS["workspace"]))
+        if self._rd_path is not None:
+            i = decimate(len(self._rd_path), 2000)
+            ax.plot(self._rd_path[i, 0], self._rd_path[i, 1], color=COLORS["desired"], ls="--", lw=1.2)
+        ax.plot(0.0, 0.0, marker="^", ms=11, color=COLORS["base"], ls="none", zorder=2)
+        lw = 6.0 * dpi / 80.0
+        anim: list[Any] = []
+        if self.trail:
+            (self._trail_line,) = ax.plot([], [], color=COLORS["tip"], lw=1.5, zorder=3, animated=True)
+            anim.append(self._trail_line)
+        if self._rd is not None:
+            (self._target,) = ax.plot([], [], ls="none", marker="x", ms=7, mew=1.8, color=COLORS["target"],
+                                      zorder=4, animated=True)
+            anim.append(self._target)
+        (self._links,) = ax.plot([], [], color=COLORS["link"], lw=lw, solid_capstyle="round",
+                                 solid_joinstyle="round", zorder=5, animated=True)
+        face = [COLORS["joint_face"]] * self.arm.n
+        self._joints = ax.scatter(np.zeros(self.arm.n), np.zeros(self.arm.n), s=(lw * 1.6) ** 2, c=face,
+                                  edgecolors=COLORS["link"], linewidths=1.2, zorder=6, animated=True)
+        (self._tip,) = ax.plot([], [], ls="none", marker="o", ms=lw * 0.8, color=COLORS["tip"], zorder=7,
+                               animated=True)
+        anim += [self._links, self._joints, self._tip]
+        self._gauge_marks: list[Any] = []
+        if band:
+            anim += self._build_gauge(fig, dpi)
+        self._animated = anim
+        self._canvas.draw()
+        self._background = self._canvas.copy_from_bbox(fig.bbox)
+        w, h = self._canvas.get_width_height()
+        self.width, self.height = int(w), int(h)
+        self._glyphs = GlyphText(8.0, dpi)
+        bb = ax.get_window_extent()
+        self._readout_xy = (int(bb.x0) + 5, int(self.height - bb.y1) + 5)
+        self._lines = [self._readout(i) for i in range(self.n_frames)]
+        self._n_chars = max(len(s) for lines in self._lines for s in lines)
+        bw, bh = self._glyphs.size(self._n_chars, len(self._lines[0]))
+        x, y = self._readout_xy
+        #: Pixel box (x0, y0, x1, y1) of the text readout (row 0 at the top, end exclusive).
+        self.readout_box = (x, y, min(x + bw, self.width), min(y + bh, self.height))
+
+    def _build_gauge(self, fig: Figure, dpi: float) -> list[Any]:
+        half, joints = self._band  # type: ignore[misc]
+        g = fig.add_axes([0.13, 0.085, 0.83, 0.09])
+        deg = np.degrees(self.q[:, list(joints)])
+        lim = float(min(180.0, max(3.0 * np.degrees(half), 1.05 * float(np.max(np.abs(deg))))))
+        g.set_xlim(-lim, lim)
+        g.set_ylim(-0.6, len(joints) - 0.4)
+        g.axvspan(-np.degrees(half), np.degrees(half), color=COLORS["band_fill"], alpha=0.25, lw=0)
+        g.set_yticks(range(len(joints)), [joint_label(j) for j in joints])
+        g.tick_params(axis="y", length=0)
+        g.set_xlabel(f"angle (deg), ±{np.degrees(half):g}° band", fontsize=7, labelpad=1)
+        g.grid(False)
+        for row in range(len(joints)):
+            g.axhline(row, color=COLORS["workspace"], lw=1.0, zorder=1)
+            (m,) = g.plot([], [], ls="none", marker="o", ms=7 * dpi / 80.0, mec=COLORS["link"], zorder=3,
+                          animated=True)
+            self._gauge_marks.append(m)
+        self._gauge = g
+        return list(self._gauge_marks)
+
+    # -- frames ---------------------------------------------------------------------------
+    @property
+    def n_frames(self) -> int:
+        """Number of frames F."""
+        return int(self.times.shape[0])
+
+    def _update(self, i: int) -> None:
+        p = self.poses[i]
+        s = float(self.times[i])
+        self._links.set_data(p[:, 0], p[:, 1])
+        self._joints.set_offsets(p[:-1])
+        self._tip.set_data([p[-1, 0]], [p[-1, 1]])
+        if self.trail:
+            n = int(np.searchsorted(self._trail_t, s, side="right"))
+            xy = np.vstack([self._trail_xy[:n], p[-1:]])
+            self._trail_line.set_data(xy[:, 0], xy[:, 1])
+        if self._rd is not None:
+            self._target.set_data([self._rd[i, 0]], [self._rd[i, 1]])
+        if self._band is not None:
+            half, joints = self._band
+            face = [COLORS["joint_face"]] * self.arm.n
+            for row, j in enumerate(joints):
+                colour = COLORS["in_band"] if abs(self.q[i, j]) <= half else COLORS["out_band"]
+                face[j] = colour
+                self._gauge_marks[row].set_data([np.degrees(self.q[i, j])], [row])
+                self._gauge_marks[row].set_markerfacecolor(colour)
+            self._joints.set_facecolor(face)
+
+    def _readout(self, i: int) -> list[str]:
+        """The text lines of frame ``i``: time, task error, lower-task errors, band status."""
+        stamp = f"t = {float(self.times[i]):.{self._decimals}f} s"
+        if self.times[-1] == self.times[0]:
+            stamp += f"  ({i + 1}/{self.n_frames})"
+        lines = [stamp]
+        if self._err is not None:
+            lines.append(f"task error {self._err[i]:.2e} m")
+        for label, e in self._levels:
+            lines.append(f"{label}  e = {e[i]:+.2e} {self._level_unit}")
+        if self._band is not None:
+            half, joints = self._band
+            state = ", ".join(f"{joint_label(j)} {'in' if abs(self.q[i, j]) <= half else 'OUT'}" for j in joints)
+            lines.append(f"±{np.degrees(half):g}° band: {state}")
+        return lines
+
+    def render(self, i: int) -> np.ndarray:
+        """Frame ``i`` as an RGB image.
+
+        Parameters
+        ----------
+        i : int
+            Frame index, ``0 <= i < n_frames``.
+
+        Returns
+        -------
+        ndarray of uint8, shape (height, width, 3)
+        """
+        if not 0 <= int(i) < self.n_frames:
+            raise IndexError(f"frame {i} out of range: this animation has {self.n_frames} frames")
+        self._update(int(i))
+        self._canvas.restore_region(self._background)
+        for a in self._animated:
+            self._fig.draw_artist(a)
+        rgb = np.asarray(self._canvas.buffer_rgba())[:, :, :3].copy()
+        x, y = self._readout_xy
+        self._glyphs.draw(rgb, self._lines[int(i)], x, y, n_chars=self._n_chars, color=COLORS["text"],
+                          edge=COLORS["workspace"])
+        return rgb
+
+    def frames(self) -> Iterator[np.ndarray]:
+        """All frames in order (RGB arrays, see :meth:`render`)."""
+        for i in range(self.n_frames):
+            yield self.render(i)
+
+    def to_pixels(self, xy: Any) -> np.ndarray:
+        """Pixel coordinates ``(column, row)`` (row 0 at the top) of plane points ``xy`` (m), shape (..., 2).
+
+        Examples
+        --------
+        >>> arm = PlanarArm.default()
+        >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+        >>> ArmAnimator(res, fps=1, dpi=20).to_pixels([0.0, 0.0]).shape
+        (2,)
+        """
+        pts = np.asarray(xy, dtype=float)
+        disp = self._ax.transData.transform(pts.reshape(-1, 2))
+        out = np.stack([disp[:, 0], self.height - disp[:, 1]], axis=-1)
+        return out.reshape(pts.shape)
+
+
+def _stretch(lim: tuple[float, float], factor: float) -> tuple[float, float]:
+    """Widen an interval about its centre by ``factor`` when ``factor > 1``."""
+    if factor <= 1.0:
+        return lim
+    c, h = (lim[0] + lim[1]) / 2, (lim[1] - lim[0]) / 2 * factor
+    return c - h, c + h
+
+
+def write_gif(frames: Iterable[np.ndarray], fps: float) -> bytes:
+    """Encode RGB frames as an animated GIF (fixed palette, no dithering, loops forever).
+
+    Parameters
+    ----------
+    frames : iterable of ndarray, shape (H, W, 3), uint8
+        All of one size.
+    fps : float
+        Frames per second (a GIF stores the delay in whole 10 ms).
+
+    Returns
+    -------
+    bytes
+        The GIF file, with exactly one GIF frame per input frame.
+
+    Notes
+    -----
+    Each frame is mapped to :func:`gif_palette` (nearest colour, :func:`quantize`). From the second frame
+    on, pixels equal to the previous frame's become the transparent index, so a frame stores only what
+    moved (the first frame is complete; frames are kept in place, GIF disposal 1). A frame equal to the
+    previous one keeps one pixel (of the same colour) opaque, so that it is not merged with it and the
+    frame count holds.
+
+    Examples
+    --------
+    >>> frames = [np.full((8, 8, 3), v, dtype=np.uint8) for v in (0, 255, 255)]
+    >>> Image.open(_io.BytesIO(write_gif(frames, 10))).n_frames
+    3
+    """
+    pal = gif_palette()
+    clear = len(pal.getpalette()) // 3  # first unused index: transparent
+    full = pal.getpalette() + [255, 255, 255]
+    images: list[Image.Image] = []
+    prev: np.ndarray | None = None
+    shape = None
+    for k, f in enumerate(frames):
+        arr = np.asarray(f)
+        if shape is None:
+            shape = arr.shape
+        elif arr.shape != shape:
+            raise ConfigError(f"frame {k} has shape {arr.shape}, expected {shape}", key="frames")
+        idx = quantize(arr)
+        if prev is None:
+            out = idx
+        else:
+            out = np.where(idx == prev, np.uint8(clear), idx)
+            if not np.any(out != clear):
+                out[0, k % out.shape[1]] = idx[0, k % out.shape[1]]
+        prev = idx
+        im = Image.fromarray(np.ascontiguousarray(out, dtype=np.uint8), "P")
+        im.putpalette(full)
+        images.append(im)
+    if not images:
+        raise ConfigError("no frames to write", key="frames")
+    buf = _io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=1000.0 / fps,
+                   loop=0, optimize=False, disposal=1, transparency=clear)
+    return buf.getvalue()
+
+
+def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: float, *,
+              crf: int = 23) -> int:
+    """Encode RGB frames as an H.264 MP4 with the ffmpeg shipped by ``imageio-ffmpeg`` (raw RGB piped in).
+
+    Parameters
+    ----------
+    frames : iterable of ndarray, shape (H, W, 3), uint8
+        All of one size; odd sizes are padded by one pixel (yuv420p needs even sides).
+    path : path-like
+        Target file, written through a temporary file and a rename.
+    fps : float
+    crf : int, optional
+        x264 quality (lower is better). Default 23.
+
+    Returns
+    -------
+    int
+        Frames written.
+    """
+    import imageio_ffmpeg
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    it = iter(frames)
+    first = next(it, None)
+    if first is None:
+        raise ConfigError("no frames to write", key="frames")
+    h, w = first.shape[:2]
+    ph, pw = h + h % 2, w + w % 2
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".mp4", dir=path.parent)
+    os.close(fd)
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
+           "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{pw}x{ph}", "-r", f"{fps:g}", "-i", "-",
+           "-an", "-c:v", "libx264", "-preset", "veryfast", "-crf", str(int(crf)), "-pix_fmt", "yuv420p",
+           "-threads", "1", "-movflags", "+faststart", tmp]
+    n = 0
+    try:
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        try:
+            for f in _chain(first, it):
+                if f.shape[:2] != (h, w):
+                    raise ConfigError(f"frame {n} has shape {f.shape}, expected ({h}, {w}, 3)", key="frames")
+                if (ph, pw) != (h, w):
+                    f = np.pad(f, ((0, ph - h), (0, pw - w), (0, 0)), mode="edge")
+                proc.stdin.write(np.ascontiguousarray(f, dtype=np.uint8).tobytes())  # type: ignore[union-attr]
+                n += 1
+        finally:
+            proc.stdin.close()  # type: ignore[union-attr]
+            err = proc.stderr.read().decode(errors="replace")  # type: ignore[union-attr]
+            code = proc.wait()
+        if code != 0:
+            raise RuntimeError(f"ffmpeg failed (exit {code}) writing {path}: {err.strip()[-500:]}")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp made it private
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return n
+
+
+def _chain(first: np.ndarray, rest: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
+    yield first
+    yield from rest
+
+
+def animate(result: Result, path: str | os.PathLike[str], *, fps: float = 25.0, duration: float | None = None,
+            dpi: float = 80.0, trail: bool = True, arm: PlanarArm | None = None, size: float = 6.0,
+            format: str | None = None) -> Path:
+    """Write an animation of the arm drawing its path: a GIF or an MP4.
+
+    Parameters
+    ----------
+    result : Result
+    path : path-like
+        Target file; its suffix (``.gif`` or ``.mp4``) chooses the format unless ``format`` is given.
+    fps : float, optional
+        Playback frames per second. Default 25.
+    duration : float, optional
+        Playback length (s). Default: the run's length (real time).
+    dpi : float, optional
+        Pixels per inch. Default 80 (a 480 x 480 frame with ``size = 6``).
+    trail : bool, optional
+        Draw the tip path traced so far. Default True.
+    arm : PlanarArm, optional
+        Default ``result.arm``.
+    size : float, optional
+        Frame side (inches). Default 6.
+    format : {"gif", "mp4"}, optional
+
+    Returns
+    -------
+    Path
+        The file written (atomically: through a temporary file and a rename).
+
+    Notes
+    -----
+    ``F = round(duration * fps) + 1`` frames at ``linspace(t[0], t[-1], F)``; the joint angles of each
+    frame are linearly interpolated between samples (:func:`peintre.viz.draw.frame_poses`), so a 10 s run
+    at 25 fps gives 251 frames whose first and last poses are those of ``q[0]`` and ``q[-1]``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> arm = PlanarArm.default()
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = animate(res, Path(d) / "a.gif", fps=5, dpi=20)
+    ...     Image.open(path).n_frames
+    6
+    """
+    path = Path(path)
+    fmt = (format or path.suffix.lstrip(".")).lower()
+    if fmt not in ("gif", "mp4"):
+        raise ConfigError(f"expected a .gif or .mp4 file (or format='gif'/'mp4'), got {str(path)!r}",
+                          key="path", value=str(path))
+    anim = ArmAnimator(result, arm=arm, fps=fps, duration=duration, dpi=dpi, size=size, trail=trail)
+    if fmt == "gif":
+        data = write_gif(anim.frames(), fps)
+        atomic_write_bytes(path, data)
+    else:
+        write_mp4(anim.frames(), path, fps)
+    return path

@@ -1,0 +1,526 @@
+"""Static figures of a Result: joints, torques, task error, path in the plane, manipulability, energy.
+
+Every function takes a :class:`peintre.results.Result`, plots what it holds and returns a new
+``matplotlib.figure.Figure`` (no pyplot state, never ``plt.show()``). :func:`figures_for` picks the
+figures that make sense for a result and :func:`save_figures` writes them as PNG files.
+
+Series read (each optional): ``r``, ``r_d`` (K, 2) m; ``task_error`` (K,) m; ``q_d``, ``qd_d`` (K, N);
+``level2_error``, ``level3_error``, ... (K,) lower-task errors; ``manipulability``, ``sigma_min``,
+``cond`` (K,); ``energy``, ``kinetic``, ``potential`` (K,) J. Metadata read: ``experiment`` (title),
+``band_deg`` and ``band_joints`` (the band drawn on joint angles), ``level_labels`` (names of the lower
+tasks, level 2 first) and ``level_unit`` (their unit, default ``"rad"``).
+"""
+
+from __future__ import annotations
+
+import io as _io
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle as CirclePatch
+
+from ..errors import ConfigError
+from ..io import atomic_write_bytes
+from ..kinematics import joint_positions, manipulability, singular_values
+from ..model import PlanarArm
+from ..results import Result
+from .draw import (
+    band_of,
+    decimate,
+    draw_arm,
+    interpolate_rows,
+    lower_task_keys,
+    lower_task_label,
+    task_error_series,
+    tip_path,
+    view_limits,
+)
+from .style import COLORS, FIG_DPI, RC, experiment_name, joint_color, joint_label
+
+__all__ = [
+    "uses_log_scale",
+    "plot_joints",
+    "plot_torques",
+    "plot_task_error",
+    "plot_path",
+    "plot_manipulability",
+    "plot_energy",
+    "figures_for",
+    "save_figures",
+    "FIGURE_NAMES",
+]
+
+#: The figures :func:`figures_for` may return, in this order.
+FIGURE_NAMES = ("joints", "torques", "task_error", "path", "manipulability", "energy")
+
+
+def _figure(nrows: int, *, width: float = 7.0, row_height: float = 2.3, sharex: bool = True) -> tuple:
+    with matplotlib.rc_context(RC):
+        fig = Figure(figsize=(width, 0.5 + row_height * nrows), layout="constrained")
+        axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _finish(fig: Figure, result: Result, what: str, axes: list, *, xlabel: str = "time (s)") -> Figure:
+    with matplotlib.rc_context(RC):
+        fig.suptitle(f"{experiment_name(result)}: {what}", fontsize=RC["axes.titlesize"] + 1)
+        axes[-1].set_xlabel(xlabel)
+        for ax in axes:
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(loc="best", ncols=min(5, max(1, len(ax.get_legend_handles_labels()[0]) // 2 + 1)))
+    return fig
+
+
+def uses_log_scale(values: Any, *, decades: float = 2.0) -> bool:
+    """Whether a non-negative series spans at least ``decades`` decades (then plot it on a log axis).
+
+    Parameters
+    ----------
+    values : array_like
+        The series (its absolute value is used; non-finite values are ignored).
+    decades : float, optional
+        Threshold on ``log10(max / min)`` over the positive values. Default 2.
+
+    Examples
+    --------
+    >>> uses_log_scale([1.0, 0.5, 1e-4]), uses_log_scale([1.0, 0.5, 0.2])
+    (True, False)
+    """
+    v = np.abs(np.asarray(values, dtype=float)).reshape(-1)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size < 2:
+        return False
+    return bool(np.log10(v.max() / v.min()) >= decades)
+
+
+def _plot_error(ax: Any, t: np.ndarray, e: np.ndarray, log: bool, **kw: Any) -> None:
+    """Plot ``e``; on a log axis, ``|e|`` with zeros lifted to the smallest positive value."""
+    if log:
+        a = np.abs(e)
+        pos = a[np.isfinite(a) & (a > 0)]
+        floor = pos.min() if pos.size else 1.0
+        ax.plot(t, np.where(a > 0, a, floor), **kw)
+    else:
+        ax.plot(t, e, **kw)
+
+
+def plot_joints(result: Result) -> Figure:
+    """Joint angles (with the desired ones dashed and the +-band), joint velocities, joint errors.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``q``, ``qd``, and when present ``series["q_d"]``, ``series["qd_d"]`` and the band metadata.
+
+    Returns
+    -------
+    Figure
+        Panels: angles (rad, with a degree axis on the right), velocities (rad/s), and when ``q_d`` is
+        present the tracking error ``q_d - q`` (rad).
+
+    Examples
+    --------
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0, 0.1], [0.2, 0.3]], qd=[[0.2, 0.2], [0.2, 0.2]])
+    >>> fig = plot_joints(res)
+    >>> fig.axes[0].get_ylabel(), fig.axes[1].get_ylabel()
+    ('joint angle (rad)', 'joint velocity (rad/s)')
+    """
+    t, q, qd = result.t, result.q, result.qd
+    ser = result.series
+    has_qd_ref = "q_d" in ser and ser["q_d"].shape == q.shape
+    fig, axes = _figure(3 if has_qd_ref else 2)
+    with matplotlib.rc_context(RC):
+        ax = axes[0]
+        band = band_of(result)
+        if band is not None:
+            half, joints = band
+            names = ", ".join(joint_label(j) for j in joints)
+            ax.axhspan(-half, half, color=COLORS["band_fill"], alpha=0.12, lw=0,
+                       label=f"±{np.degrees(half):g}° band ({names})")
+        for j in range(result.n_joints):
+            emph = band is not None and j in band[1]
+            ax.plot(t, q[:, j], color=joint_color(j), lw=2.0 if emph else 1.4, label=joint_label(j))
+            if has_qd_ref:
+                ax.plot(t, ser["q_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+        if has_qd_ref:
+            ax.plot([], [], color=COLORS["desired"], ls="--", lw=1.0, label="desired")
+        ax.set_ylabel("joint angle (rad)")
+        sec = ax.secondary_yaxis("right", functions=(np.degrees, np.radians))
+        sec.set_ylabel("(deg)")
+        ax.set_title("joint angles")
+
+        ax = axes[1]
+        for j in range(result.n_joints):
+            ax.plot(t, qd[:, j], color=joint_color(j), label=joint_label(j))
+            if "qd_d" in ser and ser["qd_d"].shape == q.shape:
+                ax.plot(t, ser["qd_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+        ax.set_ylabel("joint velocity (rad/s)")
+        ax.set_title("joint velocities")
+
+        if has_qd_ref:
+            ax = axes[2]
+            err = ser["q_d"] - q
+            for j in range(result.n_joints):
+                ax.plot(t, err[:, j], color=joint_color(j), label=joint_label(j))
+            ax.set_ylabel("q_d − q (rad)")
+            ax.set_title("joint tracking error")
+    return _finish(fig, result, "joints", axes)
+
+
+def plot_torques(result: Result) -> Figure:
+    """Joint torques over time (held over each control period), with the torque limits when finite.
+
+    Parameters
+    ----------
+    result : Result
+        Must hold ``tau`` (K, N) in N m.
+
+    Returns
+    -------
+    Figure
+        One panel; each legend entry gives the joint's peak ``max |tau|``. The arm's finite torque limits
+        are dotted when within 1.5 times the largest torque.
+
+    Examples
+    --------
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]], tau=[[1.0], [2.0]])
+    >>> plot_torques(res).axes[0].get_ylabel()
+    'joint torque (N m)'
+    """
+    if result.tau is None:
+        raise ConfigError("this Result has no joint torques (tau is None): nothing to plot", key="tau")
+    fig, axes = _figure(1, row_height=3.0)
+    ax = axes[0]
+    with matplotlib.rc_context(RC):
+        overall = float(np.max(np.abs(result.tau))) if result.tau.size else 0.0
+        for j in range(result.n_joints):
+            tau = result.tau[:, j]
+            peak = float(np.max(np.abs(tau))) if tau.size else 0.0
+            ax.plot(result.t, tau, color=joint_color(j), drawstyle="steps-post",
+                    label=f"τ{j + 1} (peak {peak:.3g} N m)")
+        ylim = ax.get_ylim()
+        arm = result.arm
+        if arm is not None and arm.n == result.n_joints:
+            # torque limits, drawn when they are near the data (otherwise they would flatten it)
+            for j in range(result.n_joints):
+                lim = float(arm.tau_max[j])
+                if np.isfinite(lim) and lim <= 1.5 * overall:
+                    ax.axhline(lim, color=joint_color(j), ls=":", lw=0.9)
+                    ax.axhline(-lim, color=joint_color(j), ls=":", lw=0.9)
+                    ylim = (min(ylim[0], -1.05 * lim), max(ylim[1], 1.05 * lim))
+            ax.set_ylim(*ylim)
+        ax.set_ylabel("joint torque (N m)")
+        ax.set_title("applied joint torques")
+    return _finish(fig, result, "torques", axes)
+
+
+def plot_task_error(result: Result) -> Figure:
+    """The task error ``||r_d - r||`` and, on a second panel, the errors of the lower tasks.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``series["task_error"]`` (or ``r`` and ``r_d``) and ``series["level<k>_error"]``.
+
+    Returns
+    -------
+    Figure
+        Each panel is on a log scale when its values span two decades or more
+        (:func:`uses_log_scale`); then the absolute value is plotted.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> res = Result(t=t, q=np.zeros((11, 1)), qd=np.zeros((11, 1)), series={"task_error": np.exp(-10 * t)})
+    >>> plot_task_error(res).axes[0].get_yscale()
+    'log'
+    """
+    e = task_error_series(result)
+    levels = lower_task_keys(result)
+    if e is None and not levels:
+        raise ConfigError(
+            "this Result has no task error: expected series 'task_error', 'r' with 'r_d', or 'level<k>_error'",
+            key="series",
+        )
+    nrows = (e is not None) + bool(levels)
+    fig, axes = _figure(nrows)
+    with matplotlib.rc_context(RC):
+        i = 0
+        if e is not None:
+            ax = axes[i]
+            log = uses_log_scale(e)
+            _plot_error(ax, result.t, e, log, color=COLORS["tip"], label="‖r_d − r‖")
+            if log:
+                ax.set_yscale("log")
+            ax.set_ylabel("task error (m)")
+            ax.set_title("main task: tip position error")
+            i += 1
+        if levels:
+            ax = axes[i]
+            unit = str(result.meta.get("level_unit", "rad"))
+            vals = np.concatenate([result.series[k].reshape(-1) for k in levels])
+            log = uses_log_scale(vals)
+            for n, k in enumerate(levels):
+                e2 = result.series[k].reshape(result.n_samples, -1)
+                e2 = np.linalg.norm(e2, axis=1) if e2.shape[1] > 1 else e2[:, 0]
+                _plot_error(ax, result.t, e2, log, color=joint_color(n + 4), label=lower_task_label(result, k))
+            if log:
+                ax.set_yscale("log")
+            ax.set_ylabel(f"{'|error|' if log else 'error'} ({unit})")
+            ax.set_title("lower-priority tasks")
+    return _finish(fig, result, "task error", axes)
+
+
+def plot_path(result: Result, *, arm: PlanarArm | None = None, n_poses: int = 5) -> Figure:
+    """The tip path in the plane against the desired path, the arm at a few instants, the workspace.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``series["r"]`` (else ``f(q)``) and ``series["r_d"]``.
+    arm : PlanarArm, optional
+        Default ``result.arm``; without an arm, only the paths are drawn.
+    n_poses : int, optional
+        Number of arm poses drawn, evenly spaced in time (first and last included). Default 5.
+
+    Returns
+    -------
+    Figure
+        Equal-aspect x-y axes in m; the circle of radius ``sum l_i`` is the workspace boundary.
+
+    Examples
+    --------
+    >>> from peintre.model import PlanarArm
+    >>> arm = PlanarArm.default()
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.4] * 4], qd=np.zeros((2, 4)), arm=arm)
+    >>> ax = plot_path(res).axes[0]
+    >>> ax.get_xlabel(), ax.get_ylabel()
+    ('x (m)', 'y (m)')
+    """
+    a = arm if arm is not None else result.arm
+    if a is not None and a.n != result.n_joints:
+        a = None
+    tip = tip_path(result, a)
+    rd = result.series.get("r_d")
+    if tip is None and rd is None:
+        raise ConfigError("nothing to draw: the Result has neither series 'r' / 'r_d' nor an arm", key="arm")
+    with matplotlib.rc_context(RC):
+        fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+        ax = fig.add_subplot()
+        poses = None
+        if a is not None:
+            times = np.linspace(result.t[0], result.t[-1], max(int(n_poses), 1))
+            q_at = interpolate_rows(result.t, result.q, times)
+            poses = joint_positions(a, q_at)
+        xlim, ylim = view_limits(tip, None if rd is None else rd[:, :2],
+                                 None if poses is None else poses.reshape(-1, 2))
+        if a is not None:
+            ax.add_patch(CirclePatch((0.0, 0.0), a.reach, fill=False, ls=":", lw=1.0,
+                                     ec=COLORS["workspace"], label=f"workspace (r = {a.reach:g} m)"))
+            inner = float(a.lengths[0] - a.lengths[1:].sum())
+            if inner > 0:
+                ax.add_patch(CirclePatch((0.0, 0.0), inner, fill=False, ls=":", lw=1.0, ec=COLORS["workspace"]))
+        if rd is not None:
+            idx = decimate(len(rd), 4000)
+            ax.plot(rd[idx, 0], rd[idx, 1], color=COLORS["desired"], ls="--", lw=1.4, label="desired path", zorder=2)
+        if tip is not None:
+            idx = decimate(len(tip), 4000)
+            ax.plot(tip[idx, 0], tip[idx, 1], color=COLORS["tip"], lw=1.6, label="tip path", zorder=4)
+            ax.plot(*tip[0], "o", color=COLORS["tip"], ms=5, zorder=5, label="start")
+            ax.plot(*tip[-1], "s", color=COLORS["tip"], ms=5, zorder=5, label="end")
+        if poses is not None:
+            k = len(times)
+            for n in range(k):
+                alpha = 0.25 + 0.75 * (n / (k - 1) if k > 1 else 1.0)
+                lbl = f"arm at t = {times[0]:.3g} … {times[-1]:.3g} s" if n == k - 1 else None
+                draw_arm(ax, a, q_at[n], alpha=alpha, linewidth=3.0, label=lbl)
+            ax.plot(0.0, 0.0, marker="^", ms=9, color=COLORS["base"], ls="none", zorder=6)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(loc="upper left", fontsize=7)
+        fig.suptitle(f"{experiment_name(result)}: path in the plane", fontsize=RC["axes.titlesize"] + 1)
+    return fig
+
+
+def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figure:
+    """Manipulability, smallest singular value and condition number of the Jacobian over time.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``series["manipulability"]``, ``["sigma_min"]``, ``["cond"]``; when none is present they are
+        computed from ``q`` with the arm (``result.arm`` or ``arm``).
+    arm : PlanarArm, optional
+
+    Returns
+    -------
+    Figure
+        One panel per quantity; the condition number is on a log scale when it spans decades.
+
+    Notes
+    -----
+    ``w = sqrt(det(J J^T))`` (m^2 for the 2-D tip task), ``sigma_min`` (m), ``cond = sigma_max / sigma_min``.
+
+    Examples
+    --------
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]], series={"manipulability": [1.0, 0.9]})
+    >>> plot_manipulability(res).axes[0].get_ylabel()
+    'manipulability w (m²)'
+    """
+    ser = dict(result.series)
+    keys = [k for k in ("manipulability", "sigma_min", "cond") if k in ser]
+    if not keys:
+        a = arm if arm is not None else result.arm
+        if a is None or a.n != result.n_joints:
+            raise ConfigError("no 'manipulability', 'sigma_min' or 'cond' series, and no arm to compute them",
+                              key="series")
+        ser["manipulability"] = manipulability(a, result.q)
+        ser["sigma_min"] = singular_values(a, result.q)[..., -1]
+        keys = ["manipulability", "sigma_min"]
+    labels = {"manipulability": ("manipulability w (m²)", "w = √det(J Jᵀ)"),
+              "sigma_min": ("σ_min (m)", "smallest singular value of J"),
+              "cond": ("condition number (–)", "σ_max / σ_min")}
+    fig, axes = _figure(len(keys), row_height=2.0)
+    with matplotlib.rc_context(RC):
+        for ax, k in zip(axes, keys, strict=True):
+            v = np.asarray(ser[k], dtype=float).reshape(result.n_samples, -1)[:, 0]
+            ax.plot(result.t, v, color=COLORS["link"])
+            if k == "cond" and uses_log_scale(v):
+                ax.set_yscale("log")
+            ax.set_ylabel(labels[k][0])
+            ax.set_title(labels[k][1])
+    return _finish(fig, result, "manipulability", axes)
+
+
+def plot_energy(result: Result) -> Figure:
+    """Kinetic, potential and total energy, and the drift of the total energy ``E(t) - E(0)``.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``series["kinetic"]``, ``["potential"]``, ``["energy"]`` (J); the total is
+        ``kinetic + potential`` when ``energy`` is absent.
+
+    Returns
+    -------
+    Figure
+        Panel 1 the energies (J); panel 2 (when a total exists) the drift (J).
+
+    Examples
+    --------
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]],
+    ...              series={"kinetic": [0.0, 1.0], "potential": [1.0, 0.0]})
+    >>> [ax.get_ylabel() for ax in plot_energy(res).axes]
+    ['energy (J)', 'E(t) − E(0) (J)']
+    """
+    ser = result.series
+    total = ser.get("energy")
+    if total is None and "kinetic" in ser and "potential" in ser:
+        total = ser["kinetic"] + ser["potential"]
+    if total is None and not any(k in ser for k in ("kinetic", "potential")):
+        raise ConfigError("this Result has no 'energy', 'kinetic' or 'potential' series", key="series")
+    fig, axes = _figure(2 if total is not None else 1)
+    with matplotlib.rc_context(RC):
+        ax = axes[0]
+        for k, lbl in (("kinetic", "kinetic T"), ("potential", "potential U")):
+            if k in ser:
+                ax.plot(result.t, ser[k], color=COLORS[k], label=lbl)
+        if total is not None:
+            ax.plot(result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
+        ax.set_ylabel("energy (J)")
+        ax.set_title("energy")
+        if total is not None:
+            ax = axes[1]
+            drift = total - total[0]
+            ax.plot(result.t, drift, color=COLORS["total"],
+                    label=f"max |drift| = {float(np.max(np.abs(drift))):.3g} J")
+            ax.set_ylabel("E(t) − E(0) (J)")
+            ax.set_title("total energy drift")
+    return _finish(fig, result, "energy", axes)
+
+
+def figures_for(result: Result) -> dict[str, Figure]:
+    """The figures that make sense for ``result``, by name (in :data:`FIGURE_NAMES` order).
+
+    ``joints`` always; ``torques`` when ``tau`` exists; ``task_error`` with a task error (or ``r`` and
+    ``r_d``, or lower-task errors); ``path`` with ``r``, ``r_d`` or an arm; ``manipulability`` with one of
+    its series; ``energy`` with one of the energy series.
+
+    Examples
+    --------
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]], tau=[[1.0], [1.0]])
+    >>> list(figures_for(res))
+    ['joints', 'torques']
+    """
+    return {name: build(result) for name, build in _relevant(result).items()}
+
+
+def _relevant(result: Result) -> dict[str, Any]:
+    ser = result.series
+    out: dict[str, Any] = {"joints": plot_joints}
+    if result.tau is not None:
+        out["torques"] = plot_torques
+    if task_error_series(result) is not None or lower_task_keys(result):
+        out["task_error"] = plot_task_error
+    has_arm = result.arm is not None and result.arm.n == result.n_joints
+    if "r" in ser or "r_d" in ser or has_arm:
+        out["path"] = plot_path
+    if any(k in ser for k in ("manipulability", "sigma_min", "cond")):
+        out["manipulability"] = plot_manipulability
+    if any(k in ser for k in ("energy", "kinetic", "potential")):
+        out["energy"] = plot_energy
+    return out
+
+
+def save_figures(result: Result, folder: str | os.PathLike[str], *, dpi: float = FIG_DPI,
+                 names: Iterable[str] | None = None) -> list[Path]:
+    """Write the figures of :func:`figures_for` as ``folder/<name>.png`` (atomic writes).
+
+    Parameters
+    ----------
+    result : Result
+    folder : path-like
+        Created when missing.
+    dpi : float, optional
+        Resolution. Default 110.
+    names : iterable of str, optional
+        Only these figures (among those that apply).
+
+    Returns
+    -------
+    list of Path
+        The files written, in :data:`FIGURE_NAMES` order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]])
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     [p.name for p in save_figures(res, d, dpi=40)]
+    ['joints.png']
+    """
+    wanted = None if names is None else set(names)
+    if wanted is not None:
+        unknown = sorted(wanted - set(FIGURE_NAMES))
+        if unknown:
+            raise ConfigError(f"unknown figure {unknown[0]!r}; expected among {', '.join(FIGURE_NAMES)}",
+                              key="names", value=unknown[0])
+    folder = Path(folder)
+    written = []
+    for name, build in _relevant(result).items():
+        if wanted is not None and name not in wanted:
+            continue
+        fig = build(result)
+        buf = _io.BytesIO()
+        with matplotlib.rc_context(RC):
+            fig.savefig(buf, format="png", dpi=dpi, facecolor=COLORS["background"])
+        written.append(atomic_write_bytes(folder / f"{name}.png", buf.getvalue()))
+    return written
