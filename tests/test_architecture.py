@@ -118,7 +118,13 @@ def test_only_viz_imports_plotting(path: Path) -> None:
 
 
 def test_no_plt_show() -> None:
-    offenders = [str(p) for p in SRC.rglob("*.py") if "plt.show(" in p.read_text()]
+    """The library never opens a window: no ``plt.show()`` / ``pyplot.show()`` call anywhere."""
+    offenders = []
+    for p in SRC.rglob("*.py"):
+        for node in ast.walk(ast.parse(p.read_text())):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "show"
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id in ("plt", "pyplot")):
+                offenders.append(f"{p.relative_to(SRC)}:{node.lineno}")
     assert not offenders
 
 

@@ -20,7 +20,7 @@ def joint_array(x: Any, n: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         bad = np.argwhere(~np.isfinite(a))[0]
         raise ShapeError(
-            f"{name}: holds a non-finite value {a[tuple(bad)]!r} at index {tuple(int(i) for i in bad)}"
+            f"{name}: holds a non-finite value {float(a[tuple(bad)])} at index {tuple(int(i) for i in bad)}"
         )
     return a
 

@@ -240,9 +240,9 @@ class PlanarArm:
 
         Examples
         --------
-        >>> arm = PlanarArm.from_bars([1.0], [12.0], width=0.0)
-        >>> float(arm.com[0]), float(arm.inertia[0])
-        (0.5, 1.0)
+        >>> arm = PlanarArm.from_bars([1.0], [12.0], width=0.1)
+        >>> float(arm.com[0]), round(float(arm.inertia[0]), 12)
+        (0.5, 1.01)
         """
         l_arr = np.atleast_1d(np.asarray(lengths, dtype=float))
         m_arr = np.atleast_1d(np.asarray(masses, dtype=float))
