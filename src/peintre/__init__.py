@@ -36,6 +36,19 @@ from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
 
 # -- robot files (robotfile.py, urdf.py) --
 # -- dynamics (dynamics.py) --
+from .dynamics import (
+    bias_forces,
+    coriolis_matrix,
+    forward_dynamics,
+    friction_torque,
+    gravity_vector,
+    inverse_dynamics,
+    kinetic_energy,
+    mass_matrix,
+    mass_matrix_dot,
+    potential_energy,
+    total_energy,
+)
 # -- simulation (simulate/) --
 # -- redundancy and tasks (redundancy/, tasks/) --
 # -- control (control/) --

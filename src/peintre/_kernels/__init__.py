@@ -92,6 +92,7 @@ from .kinematics import fk_k, jac_k, jdot_qd_k
 __all__ = [
     "pack_arm",
     "packed",
+    "packed_n",
     "fk_k",
     "jac_k",
     "jdot_qd_k",
@@ -144,8 +145,8 @@ def packed(arm) -> np.ndarray:
     """The packed parameters of ``arm``, computed once and cached on the (frozen) instance.
 
     :class:`~peintre.model.PlanarArm` is frozen and unhashable, so the cache is a private attribute set
-    with ``object.__setattr__``; it is never part of equality or ``repr``, and a changed arm
-    (``arm.replace(...)``) is a new instance with its own cache.
+    with ``object.__setattr__`` (holding ``(P, N)``); it is never part of equality or ``repr``, and a
+    changed arm (``arm.replace(...)``) is a new instance with its own cache.
 
     Examples
     --------
@@ -154,9 +155,21 @@ def packed(arm) -> np.ndarray:
     >>> packed(arm) is packed(arm)
     True
     """
+    return packed_n(arm)[0]
+
+
+def packed_n(arm) -> tuple[np.ndarray, int]:
+    """``(packed(arm), arm.n)``, from the same cache (one dictionary look-up when cached).
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> packed_n(PlanarArm.default())[1]
+    4
+    """
     try:
         return arm.__dict__[_ATTR]
     except KeyError:
-        P = pack_arm(arm)
-        object.__setattr__(arm, _ATTR, P)
-        return P
+        pn = (pack_arm(arm), arm.n)
+        object.__setattr__(arm, _ATTR, pn)
+        return pn

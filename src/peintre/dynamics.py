@@ -1,0 +1,525 @@
+"""Rigid-body dynamics of a planar arm (Lagrange form), fast and broadcasting over batch axes ``(..., N)``.
+
+The equation of motion is
+
+    ``M(q) qdd + C(q, qd) qd + G(q) + tau_f(qd) = tau``
+
+with ``M`` the joint-space inertia matrix (symmetric positive definite), ``C`` the Coriolis matrix in
+Christoffel form (so ``Mdot - 2 C`` is skew-symmetric), ``G = dU/dq`` the gravity torque and ``tau_f`` the
+joint friction (viscous + Coulomb) that opposes the motion.
+
+Every function validates its inputs (shapes, finiteness), then runs compiled kernels
+(:mod:`peintre._kernels`): composite rigid bodies for ``M`` (O(N^2)), recursive Newton-Euler for
+``C qd + G`` and the inverse dynamics (O(N)), a Cholesky solve for the forward dynamics. A single state
+``(N,)`` takes a fast path of about a microsecond; a batch ``(..., N)`` is looped in compiled code.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._kernels import packed_n
+from ._kernels.batch import (
+    bias_batch,
+    coriolis_batch,
+    energy_batch,
+    forward_batch,
+    friction_batch,
+    gravity_batch,
+    inverse_batch,
+    mass_batch,
+)
+from ._validate import broadcast, joint_array
+from .errors import ShapeError
+from .kinematics import com_jacobians
+from .model import PlanarArm
+
+__all__ = [
+    "mass_matrix",
+    "mass_matrix_dot",
+    "coriolis_matrix",
+    "gravity_vector",
+    "bias_forces",
+    "friction_torque",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "kinetic_energy",
+    "potential_energy",
+    "total_energy",
+]
+
+_F64 = np.float64
+_arr = np.ascontiguousarray
+_KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
+_FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)  # -> the validating slow path
+
+
+def _arm(arm: Any) -> tuple[np.ndarray, int]:
+    """``(P, N)`` of ``arm``, cached on the instance."""
+    try:
+        return arm.__dict__[_KEY]
+    except (KeyError, AttributeError):
+        if not isinstance(arm, PlanarArm):
+            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
+        return packed_n(arm)
+
+
+def _slow(n: int, named: tuple[tuple[str, Any], ...]) -> tuple[list[np.ndarray], tuple[int, ...]]:
+    """Validate (clear errors), broadcast, and flatten the batch: arrays ``(B, N)`` and the batch shape."""
+    arrs = broadcast(*((name, joint_array(v, n, name)) for name, v in named))
+    shape = arrs[0].shape[:-1]
+    return [np.ascontiguousarray(a).reshape(-1, n) for a in arrs], shape
+
+
+def _failed() -> ShapeError:  # pragma: no cover - the inputs were validated just before
+    return ShapeError("internal error: validated inputs were refused by the compiled driver")
+
+
+def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Joint-space inertia matrix ``M(q)``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        The robot.
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N, N)
+        ``M`` (kg m^2), symmetric positive definite; independent of ``q_1``.
+
+    Notes
+    -----
+    ``M = sum_i m_i Jc_i^T Jc_i + I_i Jw_i^T Jw_i`` with ``Jc_i`` the CoM Jacobian of link i and ``Jw_i =
+    [1 .. 1 0 .. 0]`` (i ones), i.e. ``M_jk = sum_{i >= max(j, k)} m_i Jc_i[:, j] . Jc_i[:, k] + I_i``.
+    Computed by composite rigid bodies: ``M_jk = Ic_k + (p_k - p_j) . h_k`` (``j <= k``) with ``Ic_k`` and
+    ``h_k`` the inertia and first moment of links ``k..N`` about joint k.
+
+    Examples
+    --------
+    >>> arm = PlanarArm([1.0], [3.0], [0.5], [0.25])  # rod about its end: m l^2 / 3
+    >>> mass_matrix(arm, [0.3]).tolist()
+    [[1.0]]
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q = _arr(q, _F64)
+        if Q.ndim == 1 and n > 1:
+            out = np.empty((n, n))
+            if mass_batch(P, n, Q, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q,), shape = _slow(n, (("q", q),))
+    out = np.empty((Q.shape[0], n, n))
+    if not mass_batch(P, n, Q, out):
+        raise _failed()
+    return out.reshape((*shape, n, n))
+
+
+def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """Coriolis and centrifugal matrix ``C(q, qd)`` in Christoffel form.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s), broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., N, N)
+        ``C`` (kg m^2 / s); ``C qd`` is the velocity-product torque (N m).
+
+    Notes
+    -----
+    ``C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) qd_k``, which for the planar chain equals
+    ``sum_l m_l Jc_l^T Jcdot_l``. Hence ``Mdot = C + C^T`` and ``Mdot - 2 C`` is skew-symmetric;
+    ``C(q, 0) = 0``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> C = coriolis_matrix(arm, [0.1, 0.2, 0.3, 0.4], [1.0, -1.0, 0.5, 2.0])
+    >>> S = mass_matrix_dot(arm, [0.1, 0.2, 0.3, 0.4], [1.0, -1.0, 0.5, 2.0]) - 2 * C
+    >>> bool(np.abs(S + S.T).max() < 1e-12)
+    True
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q, QD = _arr(q, _F64), _arr(qd, _F64)
+        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
+            out = np.empty((n, n))
+            if coriolis_batch(P, n, Q, QD, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
+    out = np.empty((Q.shape[0], n, n))
+    if not coriolis_batch(P, n, Q, QD, out):
+        raise _failed()
+    return out.reshape((*shape, n, n))
+
+
+def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Gravity torque ``G(q) = dU/dq``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., N)
+        ``G`` (N m): the torque that holds the arm still at ``q``.
+
+    Notes
+    -----
+    ``U = -sum_i m_i g . p_ci`` (``= sum m_i g y_ci`` for gravity ``(0, -g)``), so
+    ``G_k = -sum_{i >= k} m_i (p_ci - p_k) x g`` (2-D cross product).
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0], [2.0])  # horizontal rod: m g l / 2
+    >>> gravity_vector(arm, [0.0]).round(6).tolist()
+    [9.81]
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q = _arr(q, _F64)
+        if Q.ndim == 1 and n > 1:
+            out = np.empty(n)
+            if gravity_batch(P, n, Q, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q,), shape = _slow(n, (("q", q),))
+    out = np.empty(Q.shape)
+    if not gravity_batch(P, n, Q, out):
+        raise _failed()
+    return out.reshape((*shape, n))
+
+
+def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """Bias torque ``C(q, qd) qd + G(q)`` (no friction): the torque needed for ``qdd = 0``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (..., N)
+        ``C qd + G`` (N m).
+
+    Notes
+    -----
+    Recursive Newton-Euler with ``qdd = 0`` and the base accelerated by ``-g``: O(N).
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> q = [0.1, 0.2, 0.3, 0.4]
+    >>> bool(np.allclose(bias_forces(arm, q, [0, 0, 0, 0]), gravity_vector(arm, q)))
+    True
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q, QD = _arr(q, _F64), _arr(qd, _F64)
+        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
+            out = np.empty(n)
+            if bias_batch(P, n, Q, QD, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
+    out = np.empty(Q.shape)
+    if not bias_batch(P, n, Q, QD, out):
+        raise _failed()
+    return out.reshape((*shape, n))
+
+
+def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
+    """Joint friction torque, which opposes the motion.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    qd : array_like, shape (..., N)
+        Joint velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (..., N)
+        ``tau_f`` (N m), on the same side of the equation as ``G``.
+
+    Notes
+    -----
+    ``tau_f = viscous qd + coulomb sign(qd)`` with ``sign(0) = 0``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0, 1.0], [1.0, 1.0], viscous=[0.5, 0.5], coulomb=[0.1, 0.1])
+    >>> friction_torque(arm, [2.0, -1.0]).tolist()
+    [1.1, -0.6]
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        QD = _arr(qd, _F64)
+        if QD.ndim == 1 and n > 1:
+            out = np.empty(n)
+            if friction_batch(P, n, QD, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (QD,), shape = _slow(n, (("qd", qd),))
+    out = np.empty(QD.shape)
+    if not friction_batch(P, n, QD, out):
+        raise _failed()
+    return out.reshape((*shape, n))
+
+
+def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
+    """Joint torques that produce the acceleration ``qdd`` at the state ``(q, qd)``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd, qdd : array_like, shape (..., N)
+        Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., N)
+        ``tau`` (N m).
+
+    Notes
+    -----
+    ``tau = M(q) qdd + C(q, qd) qd + G(q) + tau_f(qd)``, by recursive Newton-Euler (O(N)): forward pass
+    ``a_{i+1} = a_i + l_i (alpha_i z x u_i - omega_i^2 u_i)`` from ``a_1 = -g``, backward pass
+    ``f_i = f_{i+1} + m_i a_ci``, ``n_i = n_{i+1} + l_i u_i x f_{i+1} + c_i u_i x m_i a_ci + I_i alpha_i``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm([1.0], [3.0], [0.5], [0.25], gravity=(0.0, 0.0))
+    >>> inverse_dynamics(arm, [0.0], [0.0], [2.0]).tolist()  # (m l^2 / 3) qdd
+    [2.0]
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q, QD, QDD = _arr(q, _F64), _arr(qd, _F64), _arr(qdd, _F64)
+        if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1 and n > 1:
+            out = np.empty(n)
+            if inverse_batch(P, n, Q, QD, QDD, out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q, QD, QDD), shape = _slow(n, (("q", q), ("qd", qd), ("qdd", qdd)))
+    out = np.empty(Q.shape)
+    if not inverse_batch(P, n, Q, QD, QDD, out):
+        raise _failed()
+    return out.reshape((*shape, n))
+
+
+def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
+    """Joint accelerations under the torques ``tau`` at the state ``(q, qd)``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+    tau : array_like, shape (..., N)
+        Joint torques (N m). All three broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., N)
+        ``qdd`` (rad/s^2).
+
+    Notes
+    -----
+    ``qdd = M(q)^-1 (tau - C(q, qd) qd - G(q) - tau_f(qd))``, solved with a Cholesky factorisation of
+    ``M`` (never an explicit inverse).
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> q = [-0.8, -0.8, -0.8, -0.8]
+    >>> forward_dynamics(arm, q, [0, 0, 0, 0], gravity_vector(arm, q)).round(12).tolist()  # held still
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q, QD, TAU = _arr(q, _F64), _arr(qd, _F64), _arr(tau, _F64)
+        if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1 and n > 1:
+            out = np.empty(n)
+            if forward_batch(P, n, Q, QD, TAU, np.empty((n, n + 1)), out):
+                return out
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q, QD, TAU), shape = _slow(n, (("q", q), ("qd", qd), ("tau", tau)))
+    out = np.empty(Q.shape)
+    if not forward_batch(P, n, Q, QD, TAU, np.empty((n, n + 1)), out):
+        raise _failed()
+    return out.reshape((*shape, n))
+
+
+def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
+    try:  # fast path: one cached (N,) state
+        P, n = arm.__dict__[_KEY]
+        Q, QD = _arr(q, _F64), _arr(qd, _F64)
+        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
+            kin, pot = np.empty(()), np.empty(())
+            if energy_batch(P, n, Q, QD, kin, pot):
+                return kin, pot
+    except _FAST_MISS:
+        pass
+    P, n = _arm(arm)
+    (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
+    kin, pot = np.empty(Q.shape[0]), np.empty(Q.shape[0])
+    if not energy_batch(P, n, Q, QD, kin, pot):
+        raise _failed()
+    return kin.reshape(shape), pot.reshape(shape)
+
+
+def kinetic_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """Kinetic energy of the arm.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``T`` (J); a 0-d array for a single state.
+
+    Notes
+    -----
+    ``T = sum_i 1/2 m_i |v_ci|^2 + 1/2 I_i omega_i^2 = 1/2 qd^T M(q) qd``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm([1.0], [3.0], [0.5], [0.25])
+    >>> float(kinetic_energy(arm, [0.0], [2.0]))  # 1/2 (m l^2 / 3) w^2
+    2.0
+    """
+    return _energies(arm, q, qd)[0]
+
+
+def potential_energy(arm: PlanarArm, q: Any) -> np.ndarray:
+    """Gravitational potential energy of the arm (zero at the base height).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``U`` (J).
+
+    Notes
+    -----
+    ``U = -sum_i m_i g . p_ci`` (``= sum m_i g y_ci`` for gravity ``(0, -g)``), so that ``G = dU/dq``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0], [2.0])
+    >>> float(potential_energy(arm, [np.pi / 2]).round(12))  # m g l / 2, pointing up
+    9.81
+    """
+    qa = joint_array(q, arm.n, "q")
+    return _energies(arm, qa, np.zeros(qa.shape))[1]
+
+
+def total_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """Total mechanical energy ``T + U`` (J), conserved without torque and friction.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``E = T + U`` (J).
+
+    Notes
+    -----
+    See :func:`kinetic_energy` and :func:`potential_energy`.
+
+    Examples
+    --------
+    >>> arm = PlanarArm([1.0], [3.0], [0.5], [0.25])
+    >>> float(total_energy(arm, [0.0], [2.0]))
+    2.0
+    """
+    kin, pot = _energies(arm, q, qd)
+    return kin + pot
+
+
+def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+    """Time derivative of the inertia matrix along the motion, analytic.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint angles (rad) and velocities (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (..., N, N)
+        ``Mdot = dM/dt = sum_k dM/dq_k qd_k`` (kg m^2 / s).
+
+    Notes
+    -----
+    ``Mdot = sum_i m_i (Jcdot_i^T Jc_i + Jc_i^T Jcdot_i)`` with
+    ``Jcdot_i[:, k] = -sum_{j=k..i} a_ij omega_j (cos theta_j, sin theta_j)`` (``a_ij = l_j`` for
+    ``j < i``, ``c_i`` for ``j = i``). Plain numpy, independent of the compiled kernels (so it can check
+    them: ``Mdot - 2 C`` skew-symmetric).
+
+    Examples
+    --------
+    >>> arm = PlanarArm.default()
+    >>> bool(np.allclose(mass_matrix_dot(arm, [0.1, 0.2, 0.3, 0.4], [0, 0, 0, 0]), 0))
+    True
+    """
+    qa = joint_array(q, arm.n, "q")
+    qda = joint_array(qd, arm.n, "qd")
+    qa, qda = broadcast(("q", qa), ("qd", qda))
+    n = arm.n
+    th = np.cumsum(qa, axis=-1)
+    om = np.cumsum(qda, axis=-1)
+    lever = np.tril(np.broadcast_to(arm.lengths, (n, n)), -1) + np.diag(arm.com)
+    sx = -lever * (np.cos(th) * om)[..., None, :]
+    sy = -lever * (np.sin(th) * om)[..., None, :]
+    jdx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
+    jdy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    jcdot = np.stack([jdx, jdy], axis=-2)  # (..., N, 2, N)
+    jc = com_jacobians(arm, qa)
+    half = np.einsum("i,...iak,...iaj->...kj", arm.masses, jcdot, jc)
+    return half + np.swapaxes(half, -1, -2)
