@@ -77,11 +77,26 @@ class GlyphText:
         self.line_height = th
 
     def size(self, n_chars: int, n_lines: int, *, pad: int = 3) -> tuple[int, int]:
-        """Pixel size ``(width, height)`` of a box for ``n_lines`` lines of ``n_chars`` characters."""
+        """Pixel size ``(width, height)`` of a box for ``n_lines`` lines of ``n_chars`` characters.
+
+        Examples
+        --------
+        >>> g = GlyphText(8, 80)
+        >>> g.size(10, 2, pad=0) == (10 * g.cell_width, 2 * g.line_height)
+        True
+        """
         return n_chars * self.cell_width + 2 * pad, n_lines * self.line_height + 2 * pad
 
     def coverage(self, lines: list[str], n_chars: int | None = None) -> np.ndarray:
-        """Ink coverage in [0, 1] of the text, shape ``(len(lines) * line_height, n_chars * cell_width)``."""
+        """Ink coverage in [0, 1] of the text, shape ``(len(lines) * line_height, n_chars * cell_width)``.
+
+        Examples
+        --------
+        >>> g = GlyphText(8, 80)
+        >>> c = g.coverage(["ab", " "])
+        >>> c.shape == (2 * g.line_height, 2 * g.cell_width), float(c[g.line_height:].max())
+        (True, 0.0)
+        """
         n = max((len(s) for s in lines), default=0) if n_chars is None else int(n_chars)
         cw, th = self.cell_width, self.line_height
         out = np.zeros((len(lines) * th, n * cw), dtype=np.float32)

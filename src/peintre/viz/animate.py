@@ -18,6 +18,7 @@ import functools
 import io as _io
 import os
 import subprocess
+import sys
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -128,6 +129,17 @@ def quantize(rgb: np.ndarray) -> np.ndarray:
     if arr.dtype != np.uint8 or arr.ndim != 3 or arr.shape[2] != 3:
         raise ConfigError(f"expected an (H, W, 3) uint8 RGB image, got {arr.dtype} {arr.shape}", key="frames")
     return _palette_lut()[1][_cell_index(arr)]
+
+
+def _quantize_rgba(rgba: np.ndarray) -> np.ndarray:
+    """:func:`quantize` of a C-contiguous (H, W, 4) uint8 RGBA image, reading each pixel as one uint32."""
+    if sys.byteorder != "little" or not rgba.flags.c_contiguous:
+        return quantize(np.ascontiguousarray(rgba[:, :, :3]))
+    v = rgba.view(np.uint32)[:, :, 0]
+    cell = ((v >> 2) & 0x3F) << 12
+    cell |= ((v >> 10) & 0x3F) << 6
+    cell |= (v >> 18) & 0x3F
+    return _palette_lut()[1][cell]
 
 
 class ArmAnimator:
@@ -337,21 +349,54 @@ class ArmAnimator:
         Returns
         -------
         ndarray of uint8, shape (height, width, 3)
+
+        Examples
+        --------
+        >>> arm = PlanarArm.default()
+        >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+        >>> anim = ArmAnimator(res, fps=2, dpi=20)
+        >>> bool((anim.render(0) != anim.render(2)).any())
+        True
         """
+        return self._draw(i)[:, :, :3].copy()
+
+    def _draw(self, i: int) -> np.ndarray:
+        """Draw frame ``i`` on the canvas and return the canvas's own RGBA buffer (H, W, 4) (no copy)."""
         if not 0 <= int(i) < self.n_frames:
             raise IndexError(f"frame {i} out of range: this animation has {self.n_frames} frames")
         self._update(int(i))
         self._canvas.restore_region(self._background)
         for a in self._animated:
             self._fig.draw_artist(a)
-        rgb = np.asarray(self._canvas.buffer_rgba())[:, :, :3].copy()
+        rgba = np.asarray(self._canvas.buffer_rgba())
         x, y = self._readout_xy
-        self._glyphs.draw(rgb, self._lines[int(i)], x, y, n_chars=self._n_chars, color=COLORS["text"],
-                          edge=COLORS["workspace"])
-        return rgb
+        self._glyphs.draw(rgba[:, :, :3], self._lines[int(i)], x, y, n_chars=self._n_chars,
+                          color=COLORS["text"], edge=COLORS["workspace"])
+        return rgba
+
+    def palette_indices(self, i: int) -> np.ndarray:
+        """Frame ``i`` as :func:`gif_palette` indices, shape (height, width), uint8 (as ``quantize(render(i))``).
+
+        Examples
+        --------
+        >>> arm = PlanarArm.default()
+        >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+        >>> anim = ArmAnimator(res, fps=2, dpi=20)
+        >>> bool(np.array_equal(anim.palette_indices(1), quantize(anim.render(1))))
+        True
+        """
+        return _quantize_rgba(self._draw(i))
 
     def frames(self) -> Iterator[np.ndarray]:
-        """All frames in order (RGB arrays, see :meth:`render`)."""
+        """All frames in order (RGB arrays, see :meth:`render`).
+
+        Examples
+        --------
+        >>> arm = PlanarArm.default()
+        >>> res = Result(t=[0.0, 1.0], q=[[0.0] * 4, [0.3] * 4], qd=np.zeros((2, 4)), arm=arm)
+        >>> len(list(ArmAnimator(res, fps=2, dpi=20).frames()))
+        3
+        """
         for i in range(self.n_frames):
             yield self.render(i)
 
@@ -408,19 +453,19 @@ def write_gif(frames: Iterable[np.ndarray], fps: float) -> bytes:
     >>> Image.open(_io.BytesIO(write_gif(frames, 10))).n_frames
     3
     """
+    return _encode_gif((quantize(np.asarray(f)) for f in frames), fps)
+
+
+def _encode_gif(indexed: Iterable[np.ndarray], fps: float) -> bytes:
+    """The GIF of frames given as :func:`gif_palette` indices (H, W) uint8 (see :func:`write_gif`)."""
     pal = gif_palette()
     clear = len(pal.getpalette()) // 3  # first unused index: transparent
     full = pal.getpalette() + [255, 255, 255]
     images: list[Image.Image] = []
     prev: np.ndarray | None = None
-    shape = None
-    for k, f in enumerate(frames):
-        arr = np.asarray(f)
-        if shape is None:
-            shape = arr.shape
-        elif arr.shape != shape:
-            raise ConfigError(f"frame {k} has shape {arr.shape}, expected {shape}", key="frames")
-        idx = quantize(arr)
+    for k, idx in enumerate(indexed):
+        if prev is not None and idx.shape != prev.shape:
+            raise ConfigError(f"frame {k} has shape {idx.shape}, expected {prev.shape}", key="frames")
         if prev is None:
             out = idx
         else:
@@ -441,12 +486,14 @@ def write_gif(frames: Iterable[np.ndarray], fps: float) -> bytes:
 
 def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: float, *,
               crf: int = 23) -> int:
-    """Encode RGB frames as an H.264 MP4 with the ffmpeg shipped by ``imageio-ffmpeg`` (raw RGB piped in).
+    """Encode frames as an H.264 MP4 with the ffmpeg shipped by ``imageio-ffmpeg`` (raw RGB piped in).
 
     Parameters
     ----------
-    frames : iterable of ndarray, shape (H, W, 3), uint8
-        All of one size; odd sizes are padded by one pixel (yuv420p needs even sides).
+    frames : iterable of ndarray, shape (H, W, 3) or (H, W, 4), uint8
+        RGB (or RGBA, alpha ignored) frames, all of one shape; odd sides are padded by one pixel (yuv420p
+        needs even sides). Each frame is written before the next is taken, so a frame may be a view of a
+        buffer that the iterator reuses.
     path : path-like
         Target file, written through a temporary file and a rename.
     fps : float
@@ -457,6 +504,15 @@ def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: f
     -------
     int
         Frames written.
+
+    Examples
+    --------
+    >>> import imageio_ffmpeg, tempfile
+    >>> frames = [np.full((16, 16, 3), v, dtype=np.uint8) for v in (0, 128, 255)]
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     n = write_mp4(frames, Path(d) / "a.mp4", 10)
+    ...     n, imageio_ffmpeg.count_frames_and_secs(str(Path(d) / "a.mp4"))[0]
+    (3, 3)
     """
     import imageio_ffmpeg
 
@@ -466,12 +522,15 @@ def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: f
     first = next(it, None)
     if first is None:
         raise ConfigError("no frames to write", key="frames")
-    h, w = first.shape[:2]
+    if first.ndim != 3 or first.shape[2] not in (3, 4):
+        raise ConfigError(f"expected (H, W, 3) or (H, W, 4) frames, got shape {first.shape}", key="frames")
+    h, w, ch = first.shape
     ph, pw = h + h % 2, w + w % 2
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".mp4", dir=path.parent)
     os.close(fd)
+    pix_in = "rgb24" if ch == 3 else "rgba"
     cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
-           "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{pw}x{ph}", "-r", f"{fps:g}", "-i", "-",
+           "-f", "rawvideo", "-pix_fmt", pix_in, "-s", f"{pw}x{ph}", "-r", f"{fps:g}", "-i", "-",
            "-an", "-c:v", "libx264", "-preset", "veryfast", "-crf", str(int(crf)), "-pix_fmt", "yuv420p",
            "-threads", "1", "-movflags", "+faststart", tmp]
     n = 0
@@ -479,8 +538,8 @@ def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: f
         proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             for f in _chain(first, it):
-                if f.shape[:2] != (h, w):
-                    raise ConfigError(f"frame {n} has shape {f.shape}, expected ({h}, {w}, 3)", key="frames")
+                if f.shape != first.shape:
+                    raise ConfigError(f"frame {n} has shape {f.shape}, expected {first.shape}", key="frames")
                 if (ph, pw) != (h, w):
                     f = np.pad(f, ((0, ph - h), (0, pw - w), (0, 0)), mode="edge")
                 proc.stdin.write(np.ascontiguousarray(f, dtype=np.uint8).tobytes())  # type: ignore[union-attr]
@@ -558,8 +617,8 @@ def animate(result: Result, path: str | os.PathLike[str], *, fps: float = 25.0, 
                           key="path", value=str(path))
     anim = ArmAnimator(result, arm=arm, fps=fps, duration=duration, dpi=dpi, size=size, trail=trail)
     if fmt == "gif":
-        data = write_gif(anim.frames(), fps)
+        data = _encode_gif((anim.palette_indices(i) for i in range(anim.n_frames)), fps)
         atomic_write_bytes(path, data)
     else:
-        write_mp4(anim.frames(), path, fps)
+        write_mp4((anim._draw(i) for i in range(anim.n_frames)), path, fps)
     return path

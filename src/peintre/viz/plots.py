@@ -44,6 +44,7 @@ from .style import COLORS, FIG_DPI, RC, experiment_name, joint_color, joint_labe
 
 __all__ = [
     "uses_log_scale",
+    "thin",
     "plot_joints",
     "plot_torques",
     "plot_task_error",
@@ -98,15 +99,66 @@ def uses_log_scale(values: Any, *, decades: float = 2.0) -> bool:
     return bool(np.log10(v.max() / v.min()) >= decades)
 
 
+#: Longest series drawn as is; longer ones keep each bucket's first, smallest and largest sample.
+MAX_POINTS = 3000
+
+
+def thin(t: Any, y: Any, *, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """Fewer samples of a long time series that look the same when drawn (spikes kept).
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Times (s).
+    y : array_like, shape (K,)
+        Values.
+    max_points : int, optional
+        Up to this many samples are returned unchanged.
+
+    Returns
+    -------
+    t, y : ndarray, shape (M,)
+        ``M <= max_points``: in each of ``max_points // 3`` buckets, its first, smallest and largest sample
+        (in time order), plus the last sample.
+
+    Examples
+    --------
+    >>> t = np.arange(10_000.0)
+    >>> y = np.zeros(10_000); y[5_001] = 7.0
+    >>> tt, yy = thin(t, y, max_points=300)
+    >>> len(tt) <= 300, float(yy.max()), float(tt[-1])
+    (True, 7.0, 9999.0)
+    """
+    ta, ya = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    k = ta.shape[0]
+    if k <= max_points:
+        return ta, ya
+    nb = max(int(max_points) // 3, 1)
+    size = -(-k // nb)
+    pad = nb * size - k
+    yb = np.concatenate([ya, np.full(pad, ya[-1])]).reshape(nb, size)
+    fin = np.where(np.isfinite(yb), yb, 0.0)
+    base = np.arange(nb) * size
+    idx = np.concatenate([base, base + np.argmin(fin, axis=1), base + np.argmax(fin, axis=1), [k - 1]])
+    idx = np.unique(np.minimum(idx, k - 1))
+    return ta[idx], ya[idx]
+
+
+def _plot(ax: Any, t: np.ndarray, y: np.ndarray, **kw: Any) -> Any:
+    """``ax.plot`` of a time series, thinned when long (:func:`thin`)."""
+    tt, yy = thin(t, y)
+    return ax.plot(tt, yy, **kw)
+
+
 def _plot_error(ax: Any, t: np.ndarray, e: np.ndarray, log: bool, **kw: Any) -> None:
     """Plot ``e``; on a log axis, ``|e|`` with zeros lifted to the smallest positive value."""
     if log:
         a = np.abs(e)
         pos = a[np.isfinite(a) & (a > 0)]
         floor = pos.min() if pos.size else 1.0
-        ax.plot(t, np.where(a > 0, a, floor), **kw)
+        _plot(ax, t, np.where(a > 0, a, floor), **kw)
     else:
-        ax.plot(t, e, **kw)
+        _plot(ax, t, e, **kw)
 
 
 def plot_joints(result: Result) -> Figure:
@@ -144,9 +196,9 @@ def plot_joints(result: Result) -> Figure:
                        label=f"±{np.degrees(half):g}° band ({names})")
         for j in range(result.n_joints):
             emph = band is not None and j in band[1]
-            ax.plot(t, q[:, j], color=joint_color(j), lw=2.0 if emph else 1.4, label=joint_label(j))
+            _plot(ax, t, q[:, j], color=joint_color(j), lw=2.0 if emph else 1.4, label=joint_label(j))
             if has_qd_ref:
-                ax.plot(t, ser["q_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+                _plot(ax, t, ser["q_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
         if has_qd_ref:
             ax.plot([], [], color=COLORS["desired"], ls="--", lw=1.0, label="desired")
         ax.set_ylabel("joint angle (rad)")
@@ -156,9 +208,9 @@ def plot_joints(result: Result) -> Figure:
 
         ax = axes[1]
         for j in range(result.n_joints):
-            ax.plot(t, qd[:, j], color=joint_color(j), label=joint_label(j))
+            _plot(ax, t, qd[:, j], color=joint_color(j), label=joint_label(j))
             if "qd_d" in ser and ser["qd_d"].shape == q.shape:
-                ax.plot(t, ser["qd_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+                _plot(ax, t, ser["qd_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
         ax.set_ylabel("joint velocity (rad/s)")
         ax.set_title("joint velocities")
 
@@ -166,7 +218,7 @@ def plot_joints(result: Result) -> Figure:
             ax = axes[2]
             err = ser["q_d"] - q
             for j in range(result.n_joints):
-                ax.plot(t, err[:, j], color=joint_color(j), label=joint_label(j))
+                _plot(ax, t, err[:, j], color=joint_color(j), label=joint_label(j))
             ax.set_ylabel("q_d − q (rad)")
             ax.set_title("joint tracking error")
     return _finish(fig, result, "joints", axes)
@@ -201,7 +253,7 @@ def plot_torques(result: Result) -> Figure:
         for j in range(result.n_joints):
             tau = result.tau[:, j]
             peak = float(np.max(np.abs(tau))) if tau.size else 0.0
-            ax.plot(result.t, tau, color=joint_color(j), drawstyle="steps-post",
+            _plot(ax, result.t, tau, color=joint_color(j), drawstyle="steps-post",
                     label=f"τ{j + 1} (peak {peak:.3g} N m)")
         ylim = ax.get_ylim()
         arm = result.arm
@@ -327,18 +379,18 @@ def plot_path(result: Result, *, arm: PlanarArm | None = None, n_poses: int = 5)
                 ax.add_patch(CirclePatch((0.0, 0.0), inner, fill=False, ls=":", lw=1.0, ec=COLORS["workspace"]))
         if rd is not None:
             idx = decimate(len(rd), 4000)
-            ax.plot(rd[idx, 0], rd[idx, 1], color=COLORS["desired"], ls="--", lw=1.4, label="desired path", zorder=2)
+            ax.plot(rd[idx, 0], rd[idx, 1], color=COLORS["desired"], ls="--", lw=1.3, label="desired path", zorder=5)
         if tip is not None:
             idx = decimate(len(tip), 4000)
-            ax.plot(tip[idx, 0], tip[idx, 1], color=COLORS["tip"], lw=1.6, label="tip path", zorder=4)
-            ax.plot(*tip[0], "o", color=COLORS["tip"], ms=5, zorder=5, label="start")
-            ax.plot(*tip[-1], "s", color=COLORS["tip"], ms=5, zorder=5, label="end")
+            ax.plot(tip[idx, 0], tip[idx, 1], color=COLORS["tip"], lw=2.0, label="tip path", zorder=4)
+            ax.plot(*tip[0], "o", color=COLORS["tip"], ms=5, zorder=6, label="start")
+            ax.plot(*tip[-1], "s", color=COLORS["tip"], ms=5, zorder=6, label="end")
         if poses is not None:
             k = len(times)
             for n in range(k):
                 alpha = 0.25 + 0.75 * (n / (k - 1) if k > 1 else 1.0)
                 lbl = f"arm at t = {times[0]:.3g} … {times[-1]:.3g} s" if n == k - 1 else None
-                draw_arm(ax, a, q_at[n], alpha=alpha, linewidth=3.0, label=lbl)
+                draw_arm(ax, a, q_at[n], alpha=alpha, linewidth=3.0, label=lbl, zorder=2.0)
             ax.plot(0.0, 0.0, marker="^", ms=9, color=COLORS["base"], ls="none", zorder=6)
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
@@ -392,7 +444,7 @@ def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figu
     with matplotlib.rc_context(RC):
         for ax, k in zip(axes, keys, strict=True):
             v = np.asarray(ser[k], dtype=float).reshape(result.n_samples, -1)[:, 0]
-            ax.plot(result.t, v, color=COLORS["link"])
+            _plot(ax, result.t, v, color=COLORS["link"])
             if k == "cond" and uses_log_scale(v):
                 ax.set_yscale("log")
             ax.set_ylabel(labels[k][0])
@@ -432,15 +484,15 @@ def plot_energy(result: Result) -> Figure:
         ax = axes[0]
         for k, lbl in (("kinetic", "kinetic T"), ("potential", "potential U")):
             if k in ser:
-                ax.plot(result.t, ser[k], color=COLORS[k], label=lbl)
+                _plot(ax, result.t, ser[k], color=COLORS[k], label=lbl)
         if total is not None:
-            ax.plot(result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
+            _plot(ax, result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
         ax.set_ylabel("energy (J)")
         ax.set_title("energy")
         if total is not None:
             ax = axes[1]
             drift = total - total[0]
-            ax.plot(result.t, drift, color=COLORS["total"],
+            _plot(ax, result.t, drift, color=COLORS["total"],
                     label=f"max |drift| = {float(np.max(np.abs(drift))):.3g} J")
             ax.set_ylabel("E(t) − E(0) (J)")
             ax.set_title("total energy drift")
