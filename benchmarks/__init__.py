@@ -1,0 +1,1 @@
+"""peintre benchmarks against Pinocchio, MuJoCo, Robotics Toolbox and Modern Robotics (see README.md)."""
