@@ -50,7 +50,19 @@ from .dynamics import (
     total_energy,
 )
 # -- simulation (simulate/) --
+from .simulate.dynamic import BatchResult, simulate, simulate_batch
 # -- redundancy and tasks (redundancy/, tasks/) --
 # -- control (control/) --
+from .control import (
+    PD,
+    PID,
+    ComputedTorque,
+    ConstantTorque,
+    Gains,
+    PDFeedforward,
+    PDGravity,
+    TaskSpaceOneLayer,
+    TaskSpaceTwoLayer,
+)
 
 __version__ = "0.1.0"

@@ -1,0 +1,44 @@
+"""Controllers of the dynamic robot: joint space, task space, gains.
+
+Controllers are small frozen objects of parameters; :func:`peintre.simulate` runs the built-in ones
+inside its compiled loop at the control rate (zero-order hold). A user's own Python function
+``controller(t, q, qd) -> tau`` works too, through a slower path with the same semantics.
+"""
+
+from __future__ import annotations
+
+from .gains import PRESETS, Gains, joint_inertia
+from .joint_space import (
+    DEFAULT_OMEGA,
+    PD,
+    PID,
+    ComputedTorque,
+    ConstantTorque,
+    JointController,
+    PDFeedforward,
+    PDGravity,
+    ZeroTorque,
+    as_gains,
+    torque_limits,
+)
+from .task_space import TaskSpaceOneLayer, TaskSpaceTwoLayer, task_table
+
+__all__ = [
+    "DEFAULT_OMEGA",
+    "PRESETS",
+    "Gains",
+    "joint_inertia",
+    "JointController",
+    "PD",
+    "PID",
+    "PDGravity",
+    "PDFeedforward",
+    "ComputedTorque",
+    "ConstantTorque",
+    "ZeroTorque",
+    "TaskSpaceTwoLayer",
+    "TaskSpaceOneLayer",
+    "as_gains",
+    "torque_limits",
+    "task_table",
+]

@@ -1,0 +1,208 @@
+"""Compiled control laws (numba), evaluated once per control period inside the simulation loop.
+
+A built-in controller becomes a :class:`ControlSpec` of plain arrays; :func:`control_law` computes
+its torque for one state. The task-space laws use :func:`resolve_acc_k`, the acceleration-level
+redundancy resolution with the closed-form inverse of the 2 x 2 matrix ``J J^T + lambda^2 I``.
+
+Layout of a spec (N joints, K control ticks):
+
+- ``gains`` (3, N): rows Kp, Kd, Ki.
+- ``Pm``: the controller's model of the arm, packed by :func:`peintre._kernels.pack_arm`.
+- ``jref`` (Kj, 3, N): joint reference ``q_d, qd_d, qdd_d`` at the ticks (``Kj = 1``: constant).
+- ``tref`` (Kt, 3, 2): task reference ``r_d, rd_d, rdd_d`` on the half-tick grid ``t = j h / 2``
+  (``Kt = 2 K - 1``), or a dummy (1, 3, 2).
+- ``fpar`` (8,): task gains ``kp_t, kd_t, k_null, lambda^2`` (one-layer law or two-layer reference).
+- ``tau_c`` (N,): the constant torque of :data:`KIND_CONST`.
+- ``flags`` (4,) int: ``anti_windup``, ``two_layer``, ``has_integral``, unused.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._kernels import fk_k, gravity_k, inverse_dynamics_k, jac_k, jdot_qd_k
+
+__all__ = [
+    "KIND_ZERO",
+    "KIND_CONST",
+    "KIND_PD",
+    "KIND_PID",
+    "KIND_PDG",
+    "KIND_FFW",
+    "KIND_CT",
+    "KIND_TASK1",
+    "KIND_NAMES",
+    "ControlSpec",
+    "control_law",
+    "resolve_acc_k",
+    "reference_step",
+    "WORK_ROWS",
+]
+
+KIND_ZERO = 0
+KIND_CONST = 1
+KIND_PD = 2
+KIND_PID = 3
+KIND_PDG = 4
+KIND_FFW = 5
+KIND_CT = 6
+KIND_TASK1 = 7
+KIND_NAMES = ("zero", "constant", "pd", "pid", "pd-gravity", "pd-feedforward", "computed-torque", "task-one-layer")
+
+#: Rows of the (WORK_ROWS, max(N, 2)) scratch array the law needs.
+WORK_ROWS = 12
+
+
+class ControlSpec(NamedTuple):
+    """Arrays describing a built-in controller for the compiled loop (see the module docstring)."""
+
+    kind: int
+    gains: np.ndarray
+    Pm: np.ndarray
+    jref: np.ndarray
+    tref: np.ndarray
+    fpar: np.ndarray
+    tau_c: np.ndarray
+    tau_lim: np.ndarray
+    flags: np.ndarray
+    label: str = ""
+
+
+@njit(cache=True)
+def resolve_acc_k(P, q, qd, rd_pos, rd_vel, rd_acc, kp_t, kd_t, k_null, lam2, w, out):  # noqa: ANN001, ANN201
+    """Acceleration-level resolution into ``out`` (N,).
+
+    ``qdd = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)``
+    with ``J# = J^T (J J^T + lambda^2 I)^-1``. ``w``: scratch (>= 6 rows, >= N columns).
+    """
+    n = q.shape[0]
+    J = w[0:2, :n]
+    r = w[2, :2]
+    jdq = w[3, :2]
+    jac_k(P, q, J)
+    fk_k(P, q, r)
+    jdot_qd_k(P, q, qd, jdq)
+    # task acceleration command a (2,) and the null-space damping v0 = -K_N qd
+    a0 = rd_acc[0] - jdq[0] + kp_t * (rd_pos[0] - r[0])
+    a1 = rd_acc[1] - jdq[1] + kp_t * (rd_pos[1] - r[1])
+    jq0 = 0.0
+    jq1 = 0.0
+    for i in range(n):
+        jq0 += J[0, i] * qd[i]
+        jq1 += J[1, i] * qd[i]
+    a0 += kd_t * (rd_vel[0] - jq0)
+    a1 += kd_t * (rd_vel[1] - jq1)
+    # J v0 with v0 = -k_null qd is -k_null J qd
+    a0 -= -k_null * jq0
+    a1 -= -k_null * jq1
+    # A = J J^T + lam2 I, closed-form inverse
+    s00 = lam2
+    s01 = 0.0
+    s11 = lam2
+    for i in range(n):
+        s00 += J[0, i] * J[0, i]
+        s01 += J[0, i] * J[1, i]
+        s11 += J[1, i] * J[1, i]
+    det = s00 * s11 - s01 * s01
+    y0 = (s11 * a0 - s01 * a1) / det
+    y1 = (-s01 * a0 + s00 * a1) / det
+    # qdd = J^T A^-1 (a - J v0) + v0  ==  J# a + (I - J# J) v0
+    for i in range(n):
+        out[i] = J[0, i] * y0 + J[1, i] * y1 - k_null * qd[i]
+
+
+@njit(cache=True)
+def reference_step(Pm, tref, k, fpar, ref, h, w):  # noqa: ANN001, ANN201
+    """Advance the two-layer reference ``ref`` (3, N) = (q_d, qd_d, qdd_d) from tick k to k+1 (RK4).
+
+    On entry ``ref[2]`` must hold ``qdd_d`` at tick k; on exit ``ref`` holds tick k+1 with its ``qdd_d``.
+    The task reference is read from the half-tick table ``tref`` rows 2k, 2k+1, 2k+2.
+    """
+    n = ref.shape[1]
+    kp_t = fpar[0]
+    kd_t = fpar[1]
+    k_null = fpar[2]
+    lam2 = fpar[3]
+    q0 = ref[0]
+    v0 = ref[1]
+    qs = w[6, :n]
+    vs = w[7, :n]
+    k2 = w[8, :n]
+    k3 = w[9, :n]
+    k4 = w[10, :n]
+    acc = w[11, :n]
+    j = 2 * k
+    # stage 1 uses ref[2] = a(q0, v0, t_k)
+    for i in range(n):
+        qs[i] = q0[i] + 0.5 * h * v0[i]
+        vs[i] = v0[i] + 0.5 * h * ref[2, i]
+    resolve_acc_k(Pm, qs, vs, tref[j + 1, 0], tref[j + 1, 1], tref[j + 1, 2], kp_t, kd_t, k_null, lam2, w, k2)
+    # stage 2 velocity = vs (stored before overwrite)
+    for i in range(n):
+        acc[i] = vs[i]  # v2
+        qs[i] = q0[i] + 0.5 * h * vs[i]
+        vs[i] = v0[i] + 0.5 * h * k2[i]
+    resolve_acc_k(Pm, qs, vs, tref[j + 1, 0], tref[j + 1, 1], tref[j + 1, 2], kp_t, kd_t, k_null, lam2, w, k3)
+    for i in range(n):
+        # acc holds v2; accumulate velocity increments: dq = h/6 (v1 + 2 v2 + 2 v3 + v4)
+        acc[i] = v0[i] + 2.0 * acc[i] + 2.0 * vs[i]  # v1 + 2 v2 + 2 v3
+        qs[i] = q0[i] + h * vs[i]
+        vs[i] = v0[i] + h * k3[i]
+    resolve_acc_k(Pm, qs, vs, tref[j + 2, 0], tref[j + 2, 1], tref[j + 2, 2], kp_t, kd_t, k_null, lam2, w, k4)
+    for i in range(n):
+        q0[i] = q0[i] + h / 6.0 * (acc[i] + vs[i])
+        v0[i] = v0[i] + h / 6.0 * (ref[2, i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    resolve_acc_k(Pm, q0, v0, tref[j + 2, 0], tref[j + 2, 1], tref[j + 2, 2], kp_t, kd_t, k_null, lam2, w, k2)
+    for i in range(n):
+        ref[2, i] = k2[i]
+
+
+@njit(cache=True)
+def control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, q, qd, z, tau, w):  # noqa: ANN001, ANN201
+    """Torque of a built-in controller into ``tau`` (N,), before saturation.
+
+    ``ref`` (3, N) holds ``q_d, qd_d, qdd_d`` at this tick; ``z`` (N,) the PID integral of ``q_d - q``;
+    ``w`` scratch (``WORK_ROWS``, >= max(N, 2)).
+    """
+    n = q.shape[0]
+    kp = gains[0]
+    kd = gains[1]
+    if kind == KIND_ZERO:
+        for i in range(n):
+            tau[i] = 0.0
+        return
+    if kind == KIND_CONST:
+        for i in range(n):
+            tau[i] = tau_c[i]
+        return
+    if kind == KIND_PD or kind == KIND_PID or kind == KIND_PDG:
+        for i in range(n):
+            tau[i] = kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+        if kind == KIND_PID:
+            ki = gains[2]
+            for i in range(n):
+                tau[i] += ki[i] * z[i]
+        elif kind == KIND_PDG:
+            g = w[4, :n]
+            gravity_k(Pm, q, g)
+            for i in range(n):
+                tau[i] += g[i]
+        return
+    if kind == KIND_FFW:
+        # tau = M(q_d) qdd_d + C(q_d, qd_d) qd_d + G(q_d) + Kp e + Kd edot
+        inverse_dynamics_k(Pm, ref[0], ref[1], ref[2], tau)
+        for i in range(n):
+            tau[i] += kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+        return
+    v = w[4, :n]
+    if kind == KIND_CT:
+        for i in range(n):
+            v[i] = ref[2, i] + kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+    else:  # KIND_TASK1: computed torque on the resolved acceleration
+        j = 2 * k
+        resolve_acc_k(Pm, q, qd, tref[j, 0], tref[j, 1], tref[j, 2], fpar[0], fpar[1], fpar[2], fpar[3], w, v)
+    # tau = M(q) v + C(q, qd) qd + G(q) (+ the model's friction)
+    inverse_dynamics_k(Pm, q, qd, v, tau)

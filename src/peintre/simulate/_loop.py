@@ -1,0 +1,291 @@
+"""The compiled closed loop (numba): plant integrator, divergence guard and built-in controllers.
+
+One call of :func:`run_loop` simulates one robot over the whole run; :func:`run_batch` runs many in
+parallel (``prange`` over robots). Both share :func:`plant_advance` (the fixed-step integrators over one
+control period) and :func:`tick`, which the Python-controller path also calls, so every path does the
+same arithmetic.
+
+Conventions: K = n_ticks + 1 samples at ``t_k = k h`` (h: control period = nsub dt). At each tick the
+state is checked, the controller computes a torque (``tcmd``), it is saturated and held over
+``[t_k, t_k + h)`` while the plant takes ``nsub`` steps of ``dt``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .._kernels import energy_k, forward_dynamics_k
+from ..control._law import KIND_PID, WORK_ROWS, control_law, reference_step, resolve_acc_k
+from .guard import first_bad
+
+__all__ = [
+    "INTEGRATOR_CODES",
+    "VARIABLES",
+    "STAGE_ROWS",
+    "plant_advance",
+    "rhs",
+    "saturate",
+    "integral_mask",
+    "run_loop",
+    "run_batch",
+]
+
+INTEGRATOR_CODES = {"rk4": 0, "semi-implicit-euler": 1, "euler": 2}
+#: Names of the guarded variables, by code.
+VARIABLES = ("q", "qd", "qdd", "tau", "energy")
+VAR_Q, VAR_QD, VAR_QDD, VAR_TAU, VAR_E = 0, 1, 2, 3, 4
+STAGE_ROWS = 10
+
+
+@njit(cache=True)
+def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, s, fw, qdd0):  # noqa: ANN001, ANN201
+    """Advance ``q, qd`` (and the PID integral ``z``) in place by ``nsub`` steps of ``dt``, ``tau`` held.
+
+    ``z' = zmask (zq - q)``. ``s``: stage scratch (STAGE_ROWS, N); ``fw``: forward-dynamics work (N, N+1);
+    ``qdd0``: the acceleration at the entry state, ``M^-1 (tau - C qd - G - tau_f)`` (the caller has it).
+    Integrators: 0 RK4, 1 semi-implicit Euler (``qd += h qdd; q += h qd``), 2 explicit Euler.
+    """
+    n = q.shape[0]
+    h = dt
+    a1 = s[0]
+    qs = s[1]
+    v2 = s[2]
+    a2 = s[3]
+    v3 = s[4]
+    a3 = s[5]
+    v4 = s[6]
+    a4 = s[7]
+    zs = s[8]
+    for step in range(nsub):
+        if step == 0:
+            for i in range(n):
+                a1[i] = qdd0[i]
+        else:
+            forward_dynamics_k(P, q, qd, tau, fw, a1)
+        if integ == 0:
+            for i in range(n):
+                zs[i] = zq[i] - q[i]
+                qs[i] = q[i] + 0.5 * h * qd[i]
+                v2[i] = qd[i] + 0.5 * h * a1[i]
+            forward_dynamics_k(P, qs, v2, tau, fw, a2)
+            for i in range(n):
+                zs[i] += 2.0 * (zq[i] - qs[i])
+                qs[i] = q[i] + 0.5 * h * v2[i]
+                v3[i] = qd[i] + 0.5 * h * a2[i]
+            forward_dynamics_k(P, qs, v3, tau, fw, a3)
+            for i in range(n):
+                zs[i] += 2.0 * (zq[i] - qs[i])
+                qs[i] = q[i] + h * v3[i]
+                v4[i] = qd[i] + h * a3[i]
+            forward_dynamics_k(P, qs, v4, tau, fw, a4)
+            for i in range(n):
+                zs[i] += zq[i] - qs[i]
+                q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+                qd[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+                if has_z:
+                    z[i] += h / 6.0 * zmask[i] * zs[i]
+        else:
+            for i in range(n):
+                if has_z:
+                    z[i] += h * zmask[i] * (zq[i] - q[i])
+                if integ == 1:
+                    qd[i] += h * a1[i]
+                    q[i] += h * qd[i]
+                else:
+                    q[i] += h * qd[i]
+                    qd[i] += h * a1[i]
+
+
+@njit(cache=True)
+def rhs(P, x, tau, zq, zmask, has_z, fw, out):  # noqa: ANN001, ANN201
+    """``dx/dt`` of the state ``x = (q, qd[, z])`` with ``tau`` held (for the adaptive solvers)."""
+    n = tau.shape[0]
+    q = x[:n]
+    qd = x[n : 2 * n]
+    forward_dynamics_k(P, q, qd, tau, fw, out[n : 2 * n])
+    for i in range(n):
+        out[i] = qd[i]
+        if has_z:
+            out[2 * n + i] = zmask[i] * (zq[i] - q[i])
+
+
+@njit(cache=True)
+def saturate(tcmd, tau_lim, tau):  # noqa: ANN001, ANN201
+    """``tau = clip(tcmd, -tau_lim, tau_lim)``; returns a bit mask of the saturated joints (0: none)."""
+    mask = 0
+    for i in range(tcmd.shape[0]):
+        lim = tau_lim[i]
+        v = tcmd[i]
+        if v > lim:
+            tau[i] = lim
+            mask |= 1 << i
+        elif v < -lim:
+            tau[i] = -lim
+            mask |= 1 << i
+        else:
+            tau[i] = v
+    return mask
+
+
+@njit(cache=True)
+def integral_mask(ref, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
+    """Conditional integration: freeze joint i's integral while saturated and pushed further out."""
+    for i in range(qm.shape[0]):
+        zmask[i] = 1.0
+        if aw:
+            e = ref[0, i] - qm[i]
+            if (tcmd[i] > tau_lim[i] and e > 0.0) or (tcmd[i] < -tau_lim[i] and e < 0.0):
+                zmask[i] = 0.0
+
+
+@njit(cache=True)
+def run_loop(  # noqa: ANN201, PLR0913
+    P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,  # noqa: ANN001
+    q0, qd0, n_ticks, nsub, dt, integ, max_abs, e_lim, rec, full,  # noqa: ANN001
+    Q, QD, QDD, TAU, TCMD, E, REF, Z, SAT, info, fout,  # noqa: ANN001
+):
+    """Simulate one robot with a built-in controller; write the logs; report the status in ``info``.
+
+    ``info`` (5,) int: status (0 ok, 1 diverged), tick reached (K when complete, else the first
+    unhealthy tick), variable code, joint, number of applied samples with a saturated joint.
+    Logs are written every ``rec`` ticks (row ``k // rec``); ``full = 0`` writes only Q, QD, TAU.
+    ``fout`` (4, N): q, qd, tcmd, qdd at the last tick reached (the offending values on divergence).
+    """
+    n = q0.shape[0]
+    nw = max(n, 2)
+    w = np.zeros((WORK_ROWS, nw))
+    s = np.zeros((STAGE_ROWS, n))
+    fw = np.zeros((n, n + 1))
+    q = q0.copy()
+    qd = qd0.copy()
+    z = np.zeros(n)
+    zmask = np.ones(n)
+    zq = np.zeros(n)
+    qm = np.zeros(n)
+    qdm = np.zeros(n)
+    tcmd = np.zeros(n)
+    tau = np.zeros(n)
+    qdd = np.zeros(n)
+    ref = np.zeros((3, n))
+    aw = flags[0]
+    two_layer = flags[1]
+    has_z = kind == KIND_PID
+    has_noise = noise.shape[0] > 0
+    kj = jref.shape[0]
+    h = nsub * dt
+    if two_layer:
+        for i in range(n):
+            ref[0, i] = q0[i]
+            ref[1, i] = qd0[i]
+        resolve_acc_k(Pm, ref[0], ref[1], tref[0, 0], tref[0, 1], tref[0, 2],
+                      fpar[0], fpar[1], fpar[2], fpar[3], w, ref[2])
+    ke0, pe0 = energy_k(P, q0, qd0)
+    e0 = ke0 + pe0
+    en = e0
+    status = 0
+    var = -1
+    joint = -1
+    nsat = 0
+    k = 0
+    while k <= n_ticks:
+        if not two_layer:
+            kk = min(k, kj - 1)
+            for r in range(3):
+                for i in range(n):
+                    ref[r, i] = jref[kk, r, i]
+        b = first_bad(q, max_abs)
+        if b >= 0:
+            status, var, joint = 1, VAR_Q, b
+            break
+        b = first_bad(qd, max_abs)
+        if b >= 0:
+            status, var, joint = 1, VAR_QD, b
+            break
+        for i in range(n):
+            if has_noise:
+                qm[i] = q[i] + noise[k, i]
+                qdm[i] = qd[i] + noise[k, n + i]
+            else:
+                qm[i] = q[i]
+                qdm[i] = qd[i]
+        control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, qm, qdm, z, tcmd, w)
+        b = first_bad(tcmd, max_abs)
+        if b >= 0:
+            status, var, joint = 1, VAR_TAU, b
+            break
+        mask = saturate(tcmd, tau_lim, tau)
+        if mask != 0 and k < n_ticks:
+            nsat += 1
+            for i in range(n):
+                if mask & (1 << i):
+                    SAT[i] += 1
+        forward_dynamics_k(P, q, qd, tau, fw, qdd)
+        b = first_bad(qdd, max_abs)
+        if b >= 0:
+            status, var, joint = 1, VAR_QDD, b
+            break
+        ke, pe = energy_k(P, q, qd)
+        en = ke + pe
+        if not (abs(en - e0) <= e_lim):
+            status, var, joint = 1, VAR_E, -1
+            break
+        if k % rec == 0:
+            row = k // rec
+            for i in range(n):
+                Q[row, i] = q[i]
+                QD[row, i] = qd[i]
+                TAU[row, i] = tau[i]
+            if full:
+                E[row] = en
+                for i in range(n):
+                    QDD[row, i] = qdd[i]
+                    TCMD[row, i] = tcmd[i]
+                    Z[row, i] = z[i]
+                    for r in range(3):
+                        REF[row, r, i] = ref[r, i]
+        if k == n_ticks:
+            k += 1
+            break
+        if has_z:
+            integral_mask(ref, qm, tcmd, tau_lim, aw, zmask)
+            for i in range(n):
+                zq[i] = ref[0, i] - (qm[i] - q[i])
+        plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, s, fw, qdd)
+        if two_layer:
+            reference_step(Pm, tref, k, fpar, ref, h, w)
+        k += 1
+    for i in range(n):
+        fout[0, i] = q[i]
+        fout[1, i] = qd[i]
+        fout[2, i] = tcmd[i]
+        fout[3, i] = qdd[i]
+    if var == VAR_E:
+        fout[0, 0] = en - e0
+    info[0] = status
+    info[1] = k
+    info[2] = var
+    info[3] = joint
+    info[4] = nsat
+
+
+@njit(cache=True, parallel=True)
+def run_batch(  # noqa: ANN201
+    P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags,  # noqa: ANN001
+    q0s, qd0s, n_ticks, nsub, dt, integ, max_abs, e_lim, rec,  # noqa: ANN001
+    Qb, QDb, TAUb, SATb, infos,  # noqa: ANN001
+):
+    """:func:`run_loop` over robots ``b`` in parallel (logs Q, QD, TAU every ``rec`` ticks)."""
+    nb = q0s.shape[0]
+    n = q0s.shape[1]
+    noise = np.zeros((0, 2 * n))
+    for b in prange(nb):
+        qdd_d = np.zeros((1, n))
+        tcmd_d = np.zeros((1, n))
+        e_d = np.zeros(1)
+        ref_d = np.zeros((1, 3, n))
+        z_d = np.zeros((1, n))
+        f_d = np.zeros((4, n))
+        run_loop(P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,
+                 q0s[b], qd0s[b], n_ticks, nsub, dt, integ, max_abs, e_lim, rec, 0,
+                 Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, SATb[b], infos[b], f_d)

@@ -1,0 +1,94 @@
+"""Divergence guard: NaN, inf, huge values and energy blow-up stop a run with a clear message.
+
+A run is healthy at a sample when every entry of ``q``, ``qd``, ``qdd`` and ``tau`` is finite and at
+most ``max_abs`` (default 1e10) in magnitude, and the total energy has changed by at most
+``energy_ratio * E_ref`` (default 1e6 ``E_ref``, ``E_ref = sum m |g| sum l``) since the start. The
+first unhealthy sample stops the run: :class:`~peintre.errors.SimulationDiverged` names the time, the
+variable and the joint, suggests what to change, and carries the partial Result up to the last
+healthy sample.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from numba import njit
+
+from ..errors import PeintreError
+
+__all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message"]
+
+#: Largest magnitude accepted in q, qd, qdd, tau.
+MAX_ABS = 1e10
+#: Largest energy change accepted, in units of E_ref.
+ENERGY_RATIO = 1e6
+
+
+class ControllerFailed(PeintreError, RuntimeError):
+    """A user's Python controller raised or returned a torque of the wrong shape.
+
+    Attributes
+    ----------
+    result : Result or None
+        The partial result up to the last completed sample.
+    time : float
+        Simulated time (s) of the failing call.
+    """
+
+    def __init__(self, message: str, *, result: Any = None, time: float = math.nan) -> None:
+        self.result = result
+        self.time = time
+        super().__init__(message)
+
+
+@njit(cache=True)
+def first_bad(x, max_abs):  # noqa: ANN001, ANN201
+    """Index of the first entry of ``x`` that is NaN, infinite or above ``max_abs`` in magnitude, else -1."""
+    for i in range(x.shape[0]):
+        if not (abs(x[i]) <= max_abs):
+            return i
+    return -1
+
+
+def divergence_message(
+    *,
+    time: float,
+    variable: str,
+    joint: int | None,
+    value: float,
+    max_abs: float,
+    dt: float,
+    control_dt: float,
+    integrator: str,
+    controller: str,
+    energy_change: float = math.nan,
+    energy_limit: float = math.nan,
+) -> str:
+    """The text of a :class:`~peintre.errors.SimulationDiverged`: when, what, why, what to change.
+
+    Examples
+    --------
+    >>> print(divergence_message(time=0.5, variable="tau", joint=2, value=float("nan"), max_abs=1e10,
+    ...                          dt=1e-3, control_dt=1e-3, integrator="rk4", controller="pd"))
+    ... # doctest: +ELLIPSIS
+    simulation diverged at t = 0.5 s: tau[2] = nan (the controller pd returned a non-finite torque)...
+    """
+    where = f"{variable}[{joint}]" if joint is not None and joint >= 0 else variable
+    if variable == "energy":
+        what = (
+            f"the total energy changed by {energy_change:.3g} J, more than the limit {energy_limit:.3g} J "
+            "(energy blow-up)"
+        )
+    elif math.isfinite(value):
+        what = f"{where} = {value:.6g}, above the limit |x| <= {max_abs:g}"
+    elif variable == "tau":
+        what = f"{where} = {value} (the controller {controller} returned a non-finite torque)"
+    else:
+        what = f"{where} = {value} (non-finite)"
+    return (
+        f"simulation diverged at t = {time:.6g} s: {what}. The step is probably too large for the gains "
+        f"(integrator {integrator}, dt = {dt:g} s, control period {control_dt:g} s, controller {controller}): "
+        "use a smaller dt and control_dt, or smaller gains. The partial result up to the last healthy "
+        "sample is in the exception's .result."
+    )
