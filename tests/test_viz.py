@@ -26,7 +26,8 @@ from peintre.errors import ConfigError, ShapeError
 from peintre.kinematics import forward_kinematics, joint_positions, manipulability
 from peintre.model import PlanarArm
 from peintre.results import Result
-from peintre.viz.animate import ArmAnimator, gif_palette, quantize, write_gif
+from peintre.viz.animate import ArmAnimator
+from peintre.viz.encode import gif_palette, quantize, write_gif
 from peintre.viz.style import COLORS
 
 ARM = PlanarArm.default()
@@ -373,3 +374,18 @@ def test_animate_refuses_bad_inputs(tmp_path: Path) -> None:
         viz.animate(res, tmp_path / "a.gif", fps=0)
     with pytest.raises(ConfigError, match="joints"):
         viz.animate(res, tmp_path / "a.gif", arm=PlanarArm.from_bars([1.0, 1.0], [1.0, 1.0]))
+
+
+def test_duration_maps_the_whole_run_and_trail_can_be_off() -> None:
+    res = kinematic_result()
+    short = ArmAnimator(res, fps=25, duration=2.0, dpi=40)
+    assert short.n_frames == 51 and short.times[0] == 0.0 and short.times[-1] == 10.0
+    tip = np.array(to_rgb(COLORS["tip"])) * 255
+
+    def tip_pixels(anim: ArmAnimator) -> int:
+        img = anim.render(anim.n_frames - 1).astype(float)
+        return int(np.sum(np.linalg.norm(img - tip, axis=-1) < 40))
+
+    with_trail = tip_pixels(ArmAnimator(res, fps=2, dpi=40))
+    without = tip_pixels(ArmAnimator(res, fps=2, dpi=40, trail=False))
+    assert with_trail > 3 * max(without, 1)
