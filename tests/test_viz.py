@@ -389,3 +389,13 @@ def test_duration_maps_the_whole_run_and_trail_can_be_off() -> None:
     with_trail = tip_pixels(ArmAnimator(res, fps=2, dpi=40))
     without = tip_pixels(ArmAnimator(res, fps=2, dpi=40, trail=False))
     assert with_trail > 3 * max(without, 1)
+
+
+def test_plot_energy_with_only_the_total_shows_the_drift() -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    res = Result(t=t, q=np.zeros((11, 1)), qd=np.zeros((11, 1)), series={"energy": -27.0 + 1e-4 * t})
+    fig = viz.plot_energy(res)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["E(t) − E(0) (J)"]
+    np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), 1e-4 * t, atol=1e-12)
+    with pytest.raises(ConfigError, match="energy"):
+        viz.plot_energy(Result(t=t, q=np.zeros((11, 1)), qd=np.zeros((11, 1))))

@@ -408,8 +408,9 @@ def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figu
     Parameters
     ----------
     result : Result
-        Uses ``series["manipulability"]``, ``["sigma_min"]``, ``["cond"]``; when none is present they are
-        computed from ``q`` with the arm (``result.arm`` or ``arm``).
+        Uses ``series["manipulability"]``, ``["sigma_min"]``, ``["cond"]`` (a simulation's ``sigma_min`` and
+        ``cond`` are those of the matrix it inverted); when none is present, ``w`` and ``sigma_min`` of the
+        tip Jacobian are computed from ``q`` with the arm (``result.arm`` or ``arm``).
     arm : PlanarArm, optional
 
     Returns
@@ -429,7 +430,8 @@ def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figu
     """
     ser = dict(result.series)
     keys = [k for k in ("manipulability", "sigma_min", "cond") if k in ser]
-    if not keys:
+    computed = not keys
+    if computed:
         a = arm if arm is not None else result.arm
         if a is None or a.n != result.n_joints:
             raise ConfigError("no 'manipulability', 'sigma_min' or 'cond' series, and no arm to compute them",
@@ -437,9 +439,11 @@ def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figu
         ser["manipulability"] = manipulability(a, result.q)
         ser["sigma_min"] = singular_values(a, result.q)[..., -1]
         keys = ["manipulability", "sigma_min"]
+    # a simulation's sigma_min / cond are those of the matrix it inverted (J, J_A, J_k P_k-1, ...)
+    which = "of J" if computed else "of the inverted matrix"
     labels = {"manipulability": ("manipulability w (m²)", "w = √det(J Jᵀ)"),
-              "sigma_min": ("σ_min (m)", "smallest singular value of J"),
-              "cond": ("condition number (–)", "σ_max / σ_min")}
+              "sigma_min": ("σ_min (m)" if computed else "σ_min (task units)", f"smallest singular value {which}"),
+              "cond": ("condition number (–)", f"σ_max / σ_min {which}")}
     fig, axes = _figure(len(keys), row_height=2.0)
     with matplotlib.rc_context(RC):
         for ax, k in zip(axes, keys, strict=True):
@@ -464,7 +468,8 @@ def plot_energy(result: Result) -> Figure:
     Returns
     -------
     Figure
-        Panel 1 the energies (J); panel 2 (when a total exists) the drift (J).
+        The energies (J) when ``kinetic`` or ``potential`` exists; the drift of the total (J) when a total
+        exists.
 
     Examples
     --------
@@ -479,21 +484,23 @@ def plot_energy(result: Result) -> Figure:
         total = ser["kinetic"] + ser["potential"]
     if total is None and not any(k in ser for k in ("kinetic", "potential")):
         raise ConfigError("this Result has no 'energy', 'kinetic' or 'potential' series", key="series")
-    fig, axes = _figure(2 if total is not None else 1)
+    parts = any(k in ser for k in ("kinetic", "potential"))
+    fig, axes = _figure(int(parts) + int(total is not None))
     with matplotlib.rc_context(RC):
-        ax = axes[0]
-        for k, lbl in (("kinetic", "kinetic T"), ("potential", "potential U")):
-            if k in ser:
-                _plot(ax, result.t, ser[k], color=COLORS[k], label=lbl)
+        if parts:
+            ax = axes[0]
+            for k, lbl in (("kinetic", "kinetic T"), ("potential", "potential U")):
+                if k in ser:
+                    _plot(ax, result.t, ser[k], color=COLORS[k], label=lbl)
+            if total is not None:
+                _plot(ax, result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
+            ax.set_ylabel("energy (J)")
+            ax.set_title("energy")
         if total is not None:
-            _plot(ax, result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
-        ax.set_ylabel("energy (J)")
-        ax.set_title("energy")
-        if total is not None:
-            ax = axes[1]
+            ax = axes[-1]
             drift = total - total[0]
             _plot(ax, result.t, drift, color=COLORS["total"],
-                    label=f"max |drift| = {float(np.max(np.abs(drift))):.3g} J")
+                  label=f"E(0) = {float(total[0]):.6g} J, max |drift| = {float(np.max(np.abs(drift))):.3g} J")
             ax.set_ylabel("E(t) − E(0) (J)")
             ax.set_title("total energy drift")
     return _finish(fig, result, "energy", axes)
