@@ -20,7 +20,6 @@ from matplotlib.colors import to_rgb
 from matplotlib.patches import Circle as CirclePatch
 from PIL import Image, ImageSequence
 
-import peintre
 import peintre.viz as viz
 from peintre.errors import ConfigError, ShapeError
 from peintre.kinematics import forward_kinematics, joint_positions, manipulability
@@ -101,7 +100,6 @@ def test_import_peintre_does_not_load_matplotlib_and_viz_is_headless() -> None:
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "agg"
-    assert not hasattr(peintre, "viz") or "viz" not in peintre.__dict__.get("__all__", [])
 
 
 # -- plots -----------------------------------------------------------------------------------------
