@@ -22,17 +22,24 @@ import numpy as np
 
 from ._kernels import packed_n
 from ._kernels.batch import (
-    bias_batch,
-    coriolis_batch,
-    energy_batch,
-    forward_batch,
-    friction_batch,
-    gravity_batch,
-    inverse_batch,
-    mass_batch,
+    bias_many,
+    bias_one,
+    coriolis_many,
+    coriolis_one,
+    energy_many,
+    energy_one,
+    forward_many,
+    forward_one,
+    friction_many,
+    friction_one,
+    gravity_many,
+    gravity_one,
+    inverse_many,
+    inverse_one,
+    mass_many,
+    mass_one,
 )
 from ._validate import broadcast, joint_array
-from .errors import ShapeError
 from .kinematics import com_jacobians
 from .model import PlanarArm
 
@@ -73,10 +80,6 @@ def _slow(n: int, named: tuple[tuple[str, Any], ...]) -> tuple[list[np.ndarray],
     return [np.ascontiguousarray(a).reshape(-1, n) for a in arrs], shape
 
 
-def _failed() -> ShapeError:  # pragma: no cover - the inputs were validated just before
-    return ShapeError("internal error: validated inputs were refused by the compiled driver")
-
-
 def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
     """Joint-space inertia matrix ``M(q)``.
 
@@ -105,20 +108,19 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> mass_matrix(arm, [0.3]).tolist()
     [[1.0]]
     """
-    try:  # fast path: one cached (N,) state
+    try:  # fast path: one (N,) state of a cached arm, a single compiled call
         P, n = arm.__dict__[_KEY]
         Q = _arr(q, _F64)
-        if Q.ndim == 1 and n > 1:
+        if Q.ndim == 1:
             out = np.empty((n, n))
-            if mass_batch(P, n, Q, out):
+            if mass_one(P, Q, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty((Q.shape[0], n, n))
-    if not mass_batch(P, n, Q, out):
-        raise _failed()
+    mass_many(P, Q, out)
     return out.reshape((*shape, n, n))
 
 
@@ -150,20 +152,19 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.abs(S + S.T).max() < 1e-12)
     True
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
+        if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty((n, n))
-            if coriolis_batch(P, n, Q, QD, out):
+            if coriolis_one(P, Q, QD, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty((Q.shape[0], n, n))
-    if not coriolis_batch(P, n, Q, QD, out):
-        raise _failed()
+    coriolis_many(P, Q, QD, out)
     return out.reshape((*shape, n, n))
 
 
@@ -192,20 +193,19 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> gravity_vector(arm, [0.0]).round(6).tolist()
     [9.81]
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q = _arr(q, _F64)
-        if Q.ndim == 1 and n > 1:
+        if Q.ndim == 1:
             out = np.empty(n)
-            if gravity_batch(P, n, Q, out):
+            if gravity_one(P, Q, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty(Q.shape)
-    if not gravity_batch(P, n, Q, out):
-        raise _failed()
+    gravity_many(P, Q, out)
     return out.reshape((*shape, n))
 
 
@@ -234,20 +234,19 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.allclose(bias_forces(arm, q, [0, 0, 0, 0]), gravity_vector(arm, q)))
     True
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
+        if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty(n)
-            if bias_batch(P, n, Q, QD, out):
+            if bias_one(P, Q, QD, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty(Q.shape)
-    if not bias_batch(P, n, Q, QD, out):
-        raise _failed()
+    bias_many(P, Q, QD, out)
     return out.reshape((*shape, n))
 
 
@@ -275,20 +274,19 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
     >>> friction_torque(arm, [2.0, -1.0]).tolist()
     [1.1, -0.6]
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         QD = _arr(qd, _F64)
-        if QD.ndim == 1 and n > 1:
+        if QD.ndim == 1:
             out = np.empty(n)
-            if friction_batch(P, n, QD, out):
+            if friction_one(P, QD, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (QD,), shape = _slow(n, (("qd", qd),))
     out = np.empty(QD.shape)
-    if not friction_batch(P, n, QD, out):
-        raise _failed()
+    friction_many(P, QD, out)
     return out.reshape((*shape, n))
 
 
@@ -318,20 +316,19 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     >>> inverse_dynamics(arm, [0.0], [0.0], [2.0]).tolist()  # (m l^2 / 3) qdd
     [2.0]
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q, QD, QDD = _arr(q, _F64), _arr(qd, _F64), _arr(qdd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1 and n > 1:
+        if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1:
             out = np.empty(n)
-            if inverse_batch(P, n, Q, QD, QDD, out):
+            if inverse_one(P, Q, QD, QDD, out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q, QD, QDD), shape = _slow(n, (("q", q), ("qd", qd), ("qdd", qdd)))
     out = np.empty(Q.shape)
-    if not inverse_batch(P, n, Q, QD, QDD, out):
-        raise _failed()
+    inverse_many(P, Q, QD, QDD, out)
     return out.reshape((*shape, n))
 
 
@@ -363,38 +360,36 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     >>> forward_dynamics(arm, q, [0, 0, 0, 0], gravity_vector(arm, q)).round(12).tolist()  # held still
     [0.0, 0.0, 0.0, 0.0]
     """
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q, QD, TAU = _arr(q, _F64), _arr(qd, _F64), _arr(tau, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1 and n > 1:
+        if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1:
             out = np.empty(n)
-            if forward_batch(P, n, Q, QD, TAU, np.empty((n, n + 1)), out):
+            if forward_one(P, Q, QD, TAU, np.empty((n, n + 1)), out):
                 return out
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q, QD, TAU), shape = _slow(n, (("q", q), ("qd", qd), ("tau", tau)))
     out = np.empty(Q.shape)
-    if not forward_batch(P, n, Q, QD, TAU, np.empty((n, n + 1)), out):
-        raise _failed()
+    forward_many(P, Q, QD, TAU, np.empty((n, n + 1)), out)
     return out.reshape((*shape, n))
 
 
 def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
-    try:  # fast path: one cached (N,) state
+    try:
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and n > 1:
-            kin, pot = np.empty(()), np.empty(())
-            if energy_batch(P, n, Q, QD, kin, pot):
-                return kin, pot
+        if Q.ndim == 1 and QD.ndim == 1:
+            out = np.empty(2)
+            if energy_one(P, Q, QD, out):
+                return out[0], out[1]
     except _FAST_MISS:
         pass
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     kin, pot = np.empty(Q.shape[0]), np.empty(Q.shape[0])
-    if not energy_batch(P, n, Q, QD, kin, pot):
-        raise _failed()
+    energy_many(P, Q, QD, kin, pot)
     return kin.reshape(shape), pot.reshape(shape)
 
 

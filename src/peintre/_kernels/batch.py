@@ -1,13 +1,15 @@
-"""Compiled drivers behind :mod:`peintre.dynamics`: check the inputs, loop a kernel over the states.
+"""Compiled drivers behind :mod:`peintre.dynamics`: one checked state, or a loop over a batch.
 
-Each driver takes C-contiguous float64 arrays of shape ``(N,)`` (one state: the fast path of the public
-functions) or ``(B, N)`` (a batch, already broadcast), and ``out`` arrays of the matching shape. It first
-checks that every input has the same shape, that its last axis is N, and that every value is finite;
-if not it computes nothing and returns False, and the Python layer raises a clear error (or takes its
-slow, broadcasting path). ``N`` is ``arm.n``, passed explicitly because ``P`` has ``max(N, 2)`` columns.
+``*_one`` drivers take one state, arrays of shape ``(N,)``: they check that every input has N entries
+(``N = P.shape[1]``, so they refuse one-link arms, whose P has a padding column: those take the batch
+path) and is finite, then call the kernel and return True; otherwise they compute nothing and return
+False, and the Python layer takes its validating path, which raises a clear error. This keeps the
+fast path of a public call at one numba dispatch.
 
-The drivers are serial: one kernel evaluation costs 30 to 150 ns for N = 4, so a batch of 10^4 states
-takes about a millisecond and threads would not pay for their start-up on a few shared cores.
+``*_many`` drivers take validated, broadcast, C-contiguous batches ``(B, N)`` (and outputs ``(B, N)``
+or ``(B, N, N)``) and loop the kernel over the rows. They are serial: one kernel evaluation costs 30 to
+180 ns for N = 4, so a batch of 10^4 states takes about a millisecond and threads would not pay for
+their start-up on a few shared cores.
 """
 
 from __future__ import annotations
@@ -27,142 +29,136 @@ from .dynamics import (
     mass_k,
 )
 
-__all__ = [
-    "mass_batch",
-    "coriolis_batch",
-    "gravity_batch",
-    "bias_batch",
-    "friction_batch",
-    "inverse_batch",
-    "forward_batch",
-    "energy_batch",
-]
-
 _OPTS = {"cache": True, "fastmath": False, "_nrt": False}
 
 
 @njit(**_OPTS)
-def _good(n, x):
-    """Last axis N and every value finite."""
-    if x.shape[x.ndim - 1] != n:
+def _ok(P, x):
+    """x has N = P.shape[1] entries, all finite."""
+    n = P.shape[1]
+    if x.shape[0] != n:
         return False
-    f = x.reshape(x.size)
-    for i in range(f.shape[0]):
-        if not math.isfinite(f[i]):
+    for i in range(n):
+        if not math.isfinite(x[i]):
             return False
     return True
 
 
+# -- one state ---------------------------------------------------------------------------------
 @njit(**_OPTS)
-def mass_batch(P, n, Q, O):
-    """``O[b] = M(Q[b])``; O has shape ``Q.shape + (N,)``."""
-    if not _good(n, Q):
+def mass_one(P, q, out):
+    if not _ok(P, q):
         return False
-    qf = Q.reshape(Q.size)
-    of = O.reshape(O.size)
-    nn = n * n
-    for b in range(qf.shape[0] // n):
-        mass_k(P, qf[b * n : (b + 1) * n], of[b * nn : (b + 1) * nn].reshape((n, n)))
+    mass_k(P, q, out)
     return True
 
 
 @njit(**_OPTS)
-def coriolis_batch(P, n, Q, QD, O):
-    """``O[b] = C(Q[b], QD[b])``."""
-    if not (Q.shape == QD.shape and _good(n, Q) and _good(n, QD)):
+def coriolis_one(P, q, qd, out):
+    if not (_ok(P, q) and _ok(P, qd)):
         return False
-    qf = Q.reshape(Q.size)
-    vf = QD.reshape(QD.size)
-    of = O.reshape(O.size)
-    nn = n * n
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        coriolis_k(P, qf[s], vf[s], of[b * nn : (b + 1) * nn].reshape((n, n)))
+    coriolis_k(P, q, qd, out)
     return True
 
 
 @njit(**_OPTS)
-def gravity_batch(P, n, Q, O):
-    """``O[b] = G(Q[b])``."""
-    if not _good(n, Q):
+def gravity_one(P, q, out):
+    if not _ok(P, q):
         return False
-    qf = Q.reshape(Q.size)
-    of = O.reshape(O.size)
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        gravity_k(P, qf[s], of[s])
+    gravity_k(P, q, out)
     return True
 
 
 @njit(**_OPTS)
-def bias_batch(P, n, Q, QD, O):
-    """``O[b] = C(Q[b], QD[b]) QD[b] + G(Q[b])``."""
-    if not (Q.shape == QD.shape and _good(n, Q) and _good(n, QD)):
+def bias_one(P, q, qd, out):
+    if not (_ok(P, q) and _ok(P, qd)):
         return False
-    qf = Q.reshape(Q.size)
-    vf = QD.reshape(QD.size)
-    of = O.reshape(O.size)
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        bias_k(P, qf[s], vf[s], of[s])
+    bias_k(P, q, qd, out)
     return True
 
 
 @njit(**_OPTS)
-def friction_batch(P, n, QD, O):
-    """``O[b] = tau_f(QD[b])``."""
-    if not _good(n, QD):
+def friction_one(P, qd, out):
+    if not _ok(P, qd):
         return False
-    vf = QD.reshape(QD.size)
-    of = O.reshape(O.size)
-    for b in range(vf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        friction_k(P, vf[s], of[s])
+    friction_k(P, qd, out)
     return True
 
 
 @njit(**_OPTS)
-def inverse_batch(P, n, Q, QD, QDD, O):
-    """``O[b] = M qdd + C qd + G + tau_f`` at state b."""
-    if not (Q.shape == QD.shape == QDD.shape and _good(n, Q) and _good(n, QD) and _good(n, QDD)):
+def inverse_one(P, q, qd, qdd, out):
+    if not (_ok(P, q) and _ok(P, qd) and _ok(P, qdd)):
         return False
-    qf = Q.reshape(Q.size)
-    vf = QD.reshape(QD.size)
-    af = QDD.reshape(QDD.size)
-    of = O.reshape(O.size)
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        inverse_dynamics_k(P, qf[s], vf[s], af[s], of[s])
+    inverse_dynamics_k(P, q, qd, qdd, out)
     return True
 
 
 @njit(**_OPTS)
-def forward_batch(P, n, Q, QD, TAU, work, O):
-    """``O[b] = M^-1 (tau - C qd - G - tau_f)`` at state b; ``work`` is one (N, N + 1) scratch."""
-    if not (Q.shape == QD.shape == TAU.shape and _good(n, Q) and _good(n, QD) and _good(n, TAU)):
+def forward_one(P, q, qd, tau, work, out):
+    if not (_ok(P, q) and _ok(P, qd) and _ok(P, tau)):
         return False
-    qf = Q.reshape(Q.size)
-    vf = QD.reshape(QD.size)
-    tf = TAU.reshape(TAU.size)
-    of = O.reshape(O.size)
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        forward_dynamics_k(P, qf[s], vf[s], tf[s], work, of[s])
+    forward_dynamics_k(P, q, qd, tau, work, out)
     return True
 
 
 @njit(**_OPTS)
-def energy_batch(P, n, Q, QD, K, U):
-    """``K[b], U[b]``: kinetic and potential energy (J) at state b (K, U of shape ``Q.shape[:-1]``)."""
-    if not (Q.shape == QD.shape and _good(n, Q) and _good(n, QD)):
+def energy_one(P, q, qd, out):
+    """``out[0], out[1] = T, U``."""
+    if not (_ok(P, q) and _ok(P, qd)):
         return False
-    qf = Q.reshape(Q.size)
-    vf = QD.reshape(QD.size)
-    kf = K.reshape(K.size)
-    uf = U.reshape(U.size)
-    for b in range(qf.shape[0] // n):
-        s = slice(b * n, (b + 1) * n)
-        kin, pot = energy_k(P, qf[s], vf[s])
-        kf[b] = kin
-        uf[b] = pot
+    kin, pot = energy_k(P, q, qd)
+    out[0] = kin
+    out[1] = pot
     return True
+
+
+# -- validated batches (B, N) ------------------------------------------------------------------
+@njit(**_OPTS)
+def mass_many(P, Q, O):
+    for b in range(Q.shape[0]):
+        mass_k(P, Q[b], O[b])
+
+
+@njit(**_OPTS)
+def coriolis_many(P, Q, QD, O):
+    for b in range(Q.shape[0]):
+        coriolis_k(P, Q[b], QD[b], O[b])
+
+
+@njit(**_OPTS)
+def gravity_many(P, Q, O):
+    for b in range(Q.shape[0]):
+        gravity_k(P, Q[b], O[b])
+
+
+@njit(**_OPTS)
+def bias_many(P, Q, QD, O):
+    for b in range(Q.shape[0]):
+        bias_k(P, Q[b], QD[b], O[b])
+
+
+@njit(**_OPTS)
+def friction_many(P, QD, O):
+    for b in range(QD.shape[0]):
+        friction_k(P, QD[b], O[b])
+
+
+@njit(**_OPTS)
+def inverse_many(P, Q, QD, QDD, O):
+    for b in range(Q.shape[0]):
+        inverse_dynamics_k(P, Q[b], QD[b], QDD[b], O[b])
+
+
+@njit(**_OPTS)
+def forward_many(P, Q, QD, TAU, work, O):
+    """``work`` is one (N, N + 1) scratch, reused for every state."""
+    for b in range(Q.shape[0]):
+        forward_dynamics_k(P, Q[b], QD[b], TAU[b], work, O[b])
+
+
+@njit(**_OPTS)
+def energy_many(P, Q, QD, K, U):
+    for b in range(Q.shape[0]):
+        kin, pot = energy_k(P, Q[b], QD[b])
+        K[b] = kin
+        U[b] = pot
