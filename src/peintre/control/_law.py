@@ -39,6 +39,7 @@ __all__ = [
     "control_law",
     "resolve_acc_k",
     "reference_step",
+    "generate_reference",
     "WORK_ROWS",
 ]
 
@@ -206,3 +207,22 @@ def control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, q, qd, z, tau, w):  
         resolve_acc_k(Pm, q, qd, tref[j, 0], tref[j, 1], tref[j, 2], fpar[0], fpar[1], fpar[2], fpar[3], w, v)
     # tau = M(q) v + C(q, qd) qd + G(q) (+ the model's friction)
     inverse_dynamics_k(Pm, q, qd, v, tau)
+
+
+@njit(cache=True)
+def generate_reference(Pm, tref, fpar, q0, qd0, n_ticks, h, out):  # noqa: ANN001, ANN201
+    """The two-layer joint reference at every tick into ``out`` (n_ticks + 1, 3, N), as the loop makes it."""
+    n = q0.shape[0]
+    w = np.zeros((WORK_ROWS, max(n, 2)))
+    ref = np.zeros((3, n))
+    for i in range(n):
+        ref[0, i] = q0[i]
+        ref[1, i] = qd0[i]
+    resolve_acc_k(Pm, ref[0], ref[1], tref[0, 0], tref[0, 1], tref[0, 2], fpar[0], fpar[1], fpar[2], fpar[3], w,
+                  ref[2])
+    for k in range(n_ticks + 1):
+        for r in range(3):
+            for i in range(n):
+                out[k, r, i] = ref[r, i]
+        if k < n_ticks:
+            reference_step(Pm, tref, k, fpar, ref, h, w)

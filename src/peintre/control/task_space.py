@@ -26,7 +26,7 @@ from .._kernels import packed
 from .._validate import positive_scalar
 from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
-from ._law import KIND_TASK1, ControlSpec
+from ._law import KIND_TASK1, ControlSpec, generate_reference
 from .joint_space import ComputedTorque, JointController, torque_limits
 
 __all__ = ["TaskSpaceTwoLayer", "TaskSpaceOneLayer", "task_table"]
@@ -131,6 +131,41 @@ class TaskSpaceTwoLayer(_TaskBase):
         if self.tau_max is not None and inner.tau_max is None:
             inner = dataclasses.replace(inner, tau_max=self.tau_max)
         return inner
+
+    def reference(self, arm: PlanarArm, times: Any, q0: Any, qd0: Any = None) -> np.ndarray:
+        """The joint reference ``(q_d, qd_d, qdd_d)`` the scheme generates at ``times`` (uniform ticks).
+
+        Parameters
+        ----------
+        arm : PlanarArm
+        times : array_like, shape (K,)
+            Control ticks ``k h`` (s).
+        q0, qd0 : array_like, shape (N,)
+            Start of the reference (rad, rad/s); ``qd0=None``: at rest.
+
+        Returns
+        -------
+        ndarray, shape (K, 3, N)
+            The same numbers the simulation loop produces (RK4 at the control rate).
+
+        Examples
+        --------
+        >>> import peintre
+        >>> arm = peintre.PlanarArm.default()
+        >>> ref = TaskSpaceTwoLayer(peintre.Circle()).reference(arm, [0.0, 0.001], [0.1, 0.2, 0.3, 0.4])
+        >>> ref.shape
+        (2, 3, 4)
+        """
+        t = np.asarray(times, dtype=float)
+        qa = np.ascontiguousarray(np.asarray(q0, dtype=float))
+        qda = np.zeros(arm.n) if qd0 is None else np.ascontiguousarray(np.asarray(qd0, dtype=float))
+        if qa.shape != (arm.n,) or qda.shape != (arm.n,):
+            raise ShapeError(f"q0, qd0: expected shape ({arm.n},), got {qa.shape} and {qda.shape}")
+        out = np.zeros((t.shape[0], 3, arm.n))
+        h = float(t[1] - t[0]) if t.shape[0] > 1 else 0.0
+        generate_reference(packed(self.model_for(arm)), task_table(self.path, t),
+                           _task_fpar(self.kp, self.kd, self.k_null, self.damping), qa, qda, t.shape[0] - 1, h, out)
+        return out
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the compiled loop: the inner law with the online reference flag set."""

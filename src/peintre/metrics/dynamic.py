@@ -73,23 +73,49 @@ def steady_state_error(result: Result, q_d: Any = None, *, window: float = 0.0) 
     return float(np.linalg.norm(e[-1]))
 
 
-def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: float = 1e-3) -> float:
-    """Time (s) after which every joint stays within ``band`` of its step (or ``atol`` rad) of the target.
+def _final_or_target(result: Result, q_d: Any, relative_to: str) -> np.ndarray:
+    if relative_to == "final":
+        return np.broadcast_to(result.q[-1], result.q.shape)
+    if relative_to == "target":
+        return _target(result, q_d)
+    raise ConfigError(f"expected 'final' or 'target', got {relative_to!r}", key="relative_to", value=relative_to)
 
-    Returns ``inf`` if the run ends outside the band.
+
+def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: float = 1e-3,
+                  relative_to: str = "final") -> float:
+    """Time (s) after which every joint stays within ``band`` of its step (or ``atol`` rad) of its final value.
+
+    Parameters
+    ----------
+    result : Result
+    q_d : array_like, optional
+        Target (only for ``relative_to="target"``); default the Result's ``q_d``.
+    band : float, optional
+        Fraction of the step. Default 0.02 (2 %).
+    atol : float, optional
+        Smallest half-width of the band (rad). Default 1e-3.
+    relative_to : {"final", "target"}, optional
+        Settle around the final value ``q(T)`` (the usual definition, meaningful for PD's offset too)
+        or around ``q_d``.
+
+    Returns
+    -------
+    float
+        ``inf`` if the run ends outside the band.
 
     Notes
     -----
-    Joint i is settled at t when ``|e_i(t)| <= max(band |q_d,i - q_i(0)|, atol)``; the settling
-    time is the first sample after the last one at which some joint was outside its band.
+    Joint i is settled at t when ``|q_i(t) - y_i| <= max(band |y_i - q_i(0)|, atol)`` with ``y`` the final
+    value (or target); the settling time is the first sample after the last one outside.
 
     Examples
     --------
     >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0], [0.9], [1.0]], qd=[[0.0], [0.0], [0.0]])
-    >>> settling_time(r, [1.0])
+    >>> settling_time(r)
     2.0
     """
-    e = np.abs(_errors(result, q_d))
+    y = _final_or_target(result, q_d, relative_to)
+    e = np.abs(y - result.q)
     tol = np.maximum(band * e[0], atol)
     outside = np.any(e > tol, axis=1)
     if outside[-1]:
@@ -98,21 +124,21 @@ def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: 
     return float(result.t[0] if idx.size == 0 else result.t[idx[-1] + 1])
 
 
-def overshoot(result: Result, q_d: Any = None) -> float:
-    """Largest overshoot beyond the target, as a fraction of the step, over the joints that move.
+def overshoot(result: Result, q_d: Any = None, *, relative_to: str = "final") -> float:
+    """Largest overshoot beyond the final value (or the target), as a fraction of the step.
 
     Notes
     -----
-    ``max_i max_t (q_i(t) - q_d,i) sign(s_i) / |s_i|`` with the step ``s_i = q_d,i - q_i(0)``, clipped
-    at 0; joints with ``|s_i| < 1e-6`` rad are skipped.
+    ``max_i max_t (q_i(t) - y_i) sign(s_i) / |s_i|`` with ``y`` the final value ``q(T)`` (default) or
+    ``q_d``, and the step ``s_i = y_i - q_i(0)``; clipped at 0; joints with ``|s_i| < 1e-6`` rad are skipped.
 
     Examples
     --------
     >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0], [1.1], [1.0]], qd=[[0.0], [0.0], [0.0]])
-    >>> round(overshoot(r, [1.0]), 12)
+    >>> round(overshoot(r), 12)
     0.1
     """
-    target = _target(result, q_d)
+    target = _final_or_target(result, q_d, relative_to)
     step = target[-1] - result.q[0]
     moving = np.abs(step) >= 1e-6
     if not np.any(moving):
