@@ -193,3 +193,40 @@ def test_cholesky_solve_kernel_and_not_spd():
     y = np.empty(2)
     assert not cholesky_solve_k(bad, 2, y)
     assert np.isnan(y).all()
+
+
+def test_single_state_drivers_refuse_bad_inputs():
+    from peintre._kernels import batch
+
+    arm = general_arm(3, np.random.default_rng(20))
+    P = packed(arm)
+    q = np.array([0.1, 0.2, 0.3])
+    out = np.full(3, -1.0)
+    assert batch.gravity_one(P, q, out) and np.all(out != -1.0)
+    for bad in (np.array([0.1, np.nan, 0.3]), np.array([0.1, 0.2]), np.array([0.1, 0.2, 0.3, 0.4])):
+        out[:] = -1.0
+        assert not batch.gravity_one(P, bad, out)
+        assert not batch.inverse_one(P, q, bad, q, out)
+        assert not batch.forward_one(P, q, q, bad, np.empty((3, 4)), out)
+        assert np.all(out == -1.0)  # nothing computed
+    one = packed(PlanarArm.from_bars([1.0], [1.0]))  # P has a padding column: never the fast path
+    assert not batch.gravity_one(one, np.zeros(1), np.empty(1))
+
+
+def test_batch_drivers_equal_the_kernels_row_by_row():
+    from peintre._kernels import batch
+
+    rng = np.random.default_rng(21)
+    arm = general_arm(4, rng)
+    P = packed(arm)
+    Q, QD, X = (rng.normal(size=(6, 4)) for _ in range(3))
+    out, ref = np.empty((6, 4)), np.empty(4)
+    batch.forward_many(P, Q, QD, X, np.empty((4, 5)), out)
+    for b in range(6):
+        forward_dynamics_k(P, Q[b], QD[b], X[b], np.empty((4, 5)), ref)
+        np.testing.assert_array_equal(out[b], ref)
+    mats, m = np.empty((6, 4, 4)), np.empty((4, 4))
+    batch.coriolis_many(P, Q, QD, mats)
+    for b in range(6):
+        coriolis_k(P, Q[b], QD[b], m)
+        np.testing.assert_array_equal(mats[b], m)

@@ -405,7 +405,7 @@ def kinetic_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     Returns
     -------
     ndarray, shape (...)
-        ``T`` (J); a 0-d array for a single state.
+        ``T`` (J); a numpy float64 scalar for a single state.
 
     Notes
     -----

@@ -56,6 +56,12 @@ Lower-level pieces, also allocation-free: ``mass_upper_k(P, q, M)`` (upper trian
 ``with_qdd=False`` ignores ``qdd``), ``cholesky_solve_k(A, n, out) -> bool`` (solves
 ``A[:n, :n] x = A[:n, n]`` in place).
 
+Caching caveat (development only): numba's on-disk cache (``cache=True``) is invalidated by a change
+of the *caller's own* source file, not of the functions it calls in other files. After editing a
+kernel here, delete the ``__pycache__/*.nbi``/``*.nbc`` files of the modules that call it (for example
+``peintre/_kernels/batch.py`` and the simulation loops), or run with a fresh ``NUMBA_CACHE_DIR``;
+otherwise they keep running the old kernel code. Users installing a release are not affected.
+
 The ``out`` arrays must not alias the inputs. Kernels are re-entrant (no global state), so batch
 loops may run them in parallel with one ``out``/``work`` per thread.
 
