@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import os
+import tempfile
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# The symbolic derivation caches generated code; tests keep theirs out of the user's home.
+os.environ.setdefault("PEINTRE_CACHE_DIR", tempfile.mkdtemp(prefix="peintre-test-cache-"))
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 
