@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from ._kernels import packed_n
+from ._kernels.batch import fk_one, jac_one, jdot_qd_one
 from ._validate import broadcast, joint_array
 from .model import PlanarArm
 
@@ -26,6 +28,20 @@ __all__ = [
     "manipulability",
     "singular_values",
 ]
+
+
+_KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
+_FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)  # -> the validating numpy path
+
+
+def _packed(arm: Any) -> tuple[np.ndarray, int]:
+    """``(P, N)`` of the arm for the compiled single-state path, cached on the instance."""
+    try:
+        return arm.__dict__[_KEY]
+    except (KeyError, AttributeError):
+        if not isinstance(arm, PlanarArm):
+            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
+        return packed_n(arm)
 
 
 def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +75,14 @@ def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> 
     >>> forward_kinematics(PlanarArm.default(), [0, 0, 0, 0]).tolist()
     [2.0, 0.0]
     """
+    if not orientation and type(q) is np.ndarray and q.ndim == 1 and q.dtype == np.float64:
+        try:  # fast path: one state, one compiled call (about a microsecond)
+            P, _ = _packed(arm)
+            out = np.empty(2)
+            if fk_one(P, np.ascontiguousarray(q), out):
+                return out
+        except _FAST_MISS:
+            pass
     _, th = _angles(arm, q)
     x = np.sum(arm.lengths * np.cos(th), axis=-1)
     y = np.sum(arm.lengths * np.sin(th), axis=-1)
@@ -182,6 +206,14 @@ def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray
     >>> jacobian(PlanarArm.default(), [0, 0, 0, 0]).round(6).tolist()
     [[0.0, 0.0, 0.0, 0.0], [2.0, 1.2, 0.6, 0.2]]
     """
+    if not orientation and type(q) is np.ndarray and q.ndim == 1 and q.dtype == np.float64:
+        try:  # fast path: one state, one compiled call
+            P, n = _packed(arm)
+            out = np.empty((2, n))
+            if jac_one(P, np.ascontiguousarray(q), out):
+                return out
+        except _FAST_MISS:
+            pass
     _, th = _angles(arm, q)
     sx = -arm.lengths * np.sin(th)
     sy = arm.lengths * np.cos(th)
@@ -249,6 +281,15 @@ def jacobian_dot_qd(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> jacobian_dot_qd(PlanarArm.default(), [0, 0, 0, 0], [1, 0, 0, 0]).round(6).tolist()
     [-2.0, 0.0]
     """
+    if type(q) is np.ndarray and type(qd) is np.ndarray and q.ndim == 1 and qd.ndim == 1 and \
+            q.dtype == np.float64 and qd.dtype == np.float64:
+        try:  # fast path: one state, one compiled call
+            P, _ = _packed(arm)
+            out = np.empty(2)
+            if jdot_qd_one(P, np.ascontiguousarray(q), np.ascontiguousarray(qd), out):
+                return out
+        except _FAST_MISS:
+            pass
     _, th = _angles(arm, q)
     qda = joint_array(qd, arm.n, "qd")
     th, qda = broadcast(("q", th), ("qd", qda))

@@ -18,6 +18,7 @@ import math
 
 from numba import njit
 
+from .kinematics import fk_k, jac_k, jdot_qd_k
 from .dynamics import (
     bias_k,
     coriolis_k,
@@ -45,6 +46,30 @@ def _ok(P, x):
 
 
 # -- one state ---------------------------------------------------------------------------------
+@njit(**_OPTS)
+def fk_one(P, q, out):
+    if not _ok(P, q):
+        return False
+    fk_k(P, q, out)
+    return True
+
+
+@njit(**_OPTS)
+def jac_one(P, q, out):
+    if not _ok(P, q):
+        return False
+    jac_k(P, q, out)
+    return True
+
+
+@njit(**_OPTS)
+def jdot_qd_one(P, q, qd, out):
+    if not (_ok(P, q) and _ok(P, qd)):
+        return False
+    jdot_qd_k(P, q, qd, out)
+    return True
+
+
 @njit(**_OPTS)
 def mass_one(P, q, out):
     if not _ok(P, q):
