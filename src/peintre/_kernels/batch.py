@@ -18,7 +18,6 @@ import math
 
 from numba import njit
 
-from .kinematics import fk_k, jac_k, jdot_qd_k
 from .dynamics import (
     bias_k,
     coriolis_k,
@@ -29,6 +28,7 @@ from .dynamics import (
     inverse_dynamics_k,
     mass_k,
 )
+from .kinematics import fk_k, jac_k, jdot_qd_k
 
 _OPTS = {"cache": True, "fastmath": False, "_nrt": False}
 
