@@ -37,6 +37,7 @@ __all__ = [
     "rtb_loop",
     "rk4_loop",
     "random_states",
+    "mujoco_rollout",
 ]
 
 Q_GOAL = (math.pi / 3, -math.pi / 4, math.pi / 4, math.pi / 2)
@@ -219,6 +220,49 @@ def mujoco_loop(ref, spec: LoopSpec, qr, qdr, qddr):  # noqa: ANN001, ANN201
     TAU[steps] = TAU[steps - 1]
     qfrc_app[:] = 0.0
     return Q, QD, TAU
+
+
+def mujoco_rollout(
+    ref, spec, q0s: np.ndarray, steps: int, tau: np.ndarray, nthread: int, repeat: int = 3, warm: bool = True
+) -> dict:  # noqa: ANN001
+    """Time ``mujoco.rollout`` (open loop, ``tau`` replayed through ``qfrc_applied``) from the starts
+    ``q0s`` (B, N), ``nthread`` threads; adds ``robot_steps_per_s``."""
+    from mujoco import rollout
+
+    from benchmarks import timing
+
+    mujoco = ref.handles["mujoco"]
+
+    model = ref.handles["model"]
+    model.opt.timestep = spec.dt
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(model)
+    kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty((len(q0s), mujoco.mj_stateSize(model, kind)))
+    for b, q0 in enumerate(q0s):
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = q0
+        mujoco.mj_getState(model, data, state0[b], kind)
+    control = np.ascontiguousarray(tau[None, :steps, :])
+    datas = [mujoco.MjData(model) for _ in range(max(nthread, 1))]
+    kind_u = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+    if hasattr(rollout, "Rollout"):  # MuJoCo >= 3.2.7: a thread pool
+        with rollout.Rollout(nthread=nthread) as r:
+            t = timing.wall(
+                lambda: r.rollout(model, datas, state0, control, control_spec=kind_u),
+                repeat=repeat,
+                warm=warm,
+            )
+    else:  # older: one thread
+        nthread = 1
+        t = timing.wall(
+            lambda: rollout.rollout(model, data, state0, control, control_spec=kind_u),
+            repeat=repeat,
+            warm=warm,
+        )
+    t["robot_steps_per_s"] = len(q0s) * steps / t["median"]
+    t["nthread"] = nthread
+    return t
 
 
 #: library name -> closed-loop function ``(ref, spec, qr, qdr, qddr) -> (Q, QD, TAU)``.

@@ -146,26 +146,27 @@ def row_agreement(arm, refs: dict, missing: dict, spec: cases.LoopSpec, out: dic
 
 
 def row_closed_loop(arm, refs: dict, spec, quick: bool, out: dict) -> None:  # noqa: ANN001
+    """peintre, Pinocchio and MuJoCo in interleaved rounds; RTB (seconds per run) on its own, once."""
     repeat = 3 if quick else 7
-    qr, qdr, qddr = spec.reference()
     res: dict = {"steps": spec.steps, "dt": spec.dt, "duration": spec.duration}
+
+    def loop_of(name: str):  # noqa: ANN202
+        ref, loop = refs[name], cases.LOOPS[name]
+        # the reference table is sampled inside the timed region, as peintre does
+        return lambda: loop(ref, spec, *spec.reference())
+
+    fns = {}
     try:
-        res["peintre"] = timing.wall(lambda: peintre_side.closed_loop(arm, spec), repeat=repeat)
+        peintre_side.closed_loop(arm, spec)
+        fns["peintre"] = lambda: peintre_side.closed_loop(arm, spec)
     except Exception as exc:  # noqa: BLE001
         res["peintre"] = {"error": f"{type(exc).__name__}: {exc}"}
-
-    for name in ("pinocchio", "mujoco", "rtb"):
-        if name not in refs:
-            continue
-        loop = cases.LOOPS[name]
-
-        def run(ref=refs[name], loop=loop):  # noqa: ANN001, ANN202
-            # the reference table is sampled inside the timed region, as peintre does
-            q, qd, qdd = spec.reference()
-            return loop(ref, spec, q, qd, qdd)
-
-        res[name] = timing.wall(run, repeat=1 if name == "rtb" else repeat, warm=name != "rtb")
-    del qr, qdr, qddr
+    for name in ("pinocchio", "mujoco"):
+        if name in refs:
+            fns[name] = loop_of(name)
+    res.update(timing.wall_interleaved(fns, repeat=repeat))
+    if "rtb" in refs:
+        res["rtb"] = timing.wall(loop_of("rtb"), repeat=1, warm=False)
     out["closed_loop"] = res
 
 
@@ -202,42 +203,26 @@ def row_per_call(arm, refs: dict, quick: bool, out: dict) -> None:  # noqa: ANN0
     tau = rng.normal(size=arm.n) * 5.0
     repeat, target = (3, 0.02) if quick else (7, 0.05)
     res: dict = {name: {} for name in ("peintre", "peintre_kernel", *refs)}
+    fns = {}
     for key, fn in peintre_side.public_calls(arm, q, qd, qdd, tau).items():
-        res["peintre"][key] = fn if isinstance(fn, str) else timing.per_call(fn, repeat=repeat, target=target)
+        if isinstance(fn, str):
+            res["peintre"][key] = fn
+        else:
+            fns[("peintre", key)] = fn
+    for name, ref in refs.items():
+        if name != "modern_robotics":
+            fns.update({(name, key): fn for key, fn in ref.calls(q, qd, qdd, tau).items()})
+    for (name, key), t in timing.per_call_interleaved(fns, repeat=repeat, target=target).items():
+        res[name][key] = t
+    if "modern_robotics" in refs:  # ~10 ms per call: a few calls, not interleaved
+        for key, fn in refs["modern_robotics"].calls(q, qd, qdd, tau).items():
+            res["modern_robotics"][key] = timing.per_call(fn, repeat=3, target=target)
     try:
         kern = peintre_side.kernel_per_call(arm, q, qd, qdd, tau, reps=50_000 if quick else 200_000)
         res["peintre_kernel"] = {k: {"median": v} for k, v in kern.items()}
     except Exception as exc:  # noqa: BLE001
         res["peintre_kernel"] = {k: f"{type(exc).__name__}: {exc}" for k in CALLS}
-    for name, ref in refs.items():
-        mr_slow = name == "modern_robotics"
-        for key, fn in ref.calls(q, qd, qdd, tau).items():
-            res[name][key] = timing.per_call(fn, repeat=3 if mr_slow else repeat, target=target)
     out["per_call"] = res
-
-
-def _mujoco_rollout(ref, spec, q0s: np.ndarray, steps: int, tau: np.ndarray, nthread: int) -> dict:  # noqa: ANN001
-    mujoco = ref.handles["mujoco"]
-    from mujoco import rollout
-
-    model = ref.handles["model"]
-    model.opt.timestep = spec.dt
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    data = mujoco.MjData(model)
-    kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state0 = np.empty((len(q0s), mujoco.mj_stateSize(model, kind)))
-    for b, q0 in enumerate(q0s):
-        mujoco.mj_resetData(model, data)
-        data.qpos[:] = q0
-        mujoco.mj_getState(model, data, state0[b], kind)
-    control = np.ascontiguousarray(tau[None, :steps, :])
-    datas = [mujoco.MjData(model) for _ in range(max(nthread, 1))]
-    spec_ctrl = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-    with rollout.Rollout(nthread=nthread) as r:
-        t = timing.wall(lambda: r.rollout(model, datas, state0, control, control_spec=spec_ctrl), repeat=3)
-    t["robot_steps_per_s"] = len(q0s) * steps / t["median"]
-    t["nthread"] = nthread
-    return t
 
 
 def row_batch(arm, refs: dict, spec, quick: bool, out: dict) -> None:  # noqa: ANN001
@@ -276,7 +261,7 @@ def row_batch(arm, refs: dict, spec, quick: bool, out: dict) -> None:  # noqa: A
             qr, qdr, qddr = spec.reference()
             tau = cases.mujoco_loop(refs["mujoco"], cases.LoopSpec(duration=duration), qr, qdr, qddr)[2]
         nproc = out.get("machine", {}).get("nproc", 2)
-        res["mujoco_rollout"] = _mujoco_rollout(refs["mujoco"], spec, q0s, steps, tau, nthread=nproc)
+        res["mujoco_rollout"] = cases.mujoco_rollout(refs["mujoco"], spec, q0s, steps, tau, nthread=nproc)
     out["batch"] = res
 
 

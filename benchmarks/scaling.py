@@ -126,9 +126,16 @@ def run_batch(quick: bool = False) -> list[dict]:
         row: dict = {"size": size, "steps": steps, "peintre": t}
         t["robot_steps_per_s"] = size * steps / t["median"]
         if mj is not None:
-            from benchmarks.run import _mujoco_rollout
-
-            r = _mujoco_rollout(mj, spec, q0s, steps, tau_full, nthread=len(os.sched_getaffinity(0)))
+            r = cases.mujoco_rollout(
+                mj,
+                spec,
+                q0s,
+                steps,
+                tau_full,
+                nthread=len(os.sched_getaffinity(0)),
+                repeat=1,
+                warm=size <= 1000,
+            )
             row["mujoco_rollout"] = r
         rows.append(row)
     return rows

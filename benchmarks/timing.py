@@ -13,7 +13,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["per_call", "wall", "in_subprocess", "Timing"]
+__all__ = [
+    "per_call",
+    "per_call_interleaved",
+    "wall",
+    "wall_interleaved",
+    "in_subprocess",
+    "command",
+    "Timing",
+]
 
 
 class Timing(dict):
@@ -27,17 +35,7 @@ class Timing(dict):
 
 def per_call(fn: Callable[[], object], *, repeat: int = 7, target: float = 0.05) -> Timing:
     """Median time of one call of ``fn`` (s): ``repeat`` batches of as many calls as fill ``target`` s."""
-    fn()  # warm (allocations, caches, JIT)
-    number = 1
-    while True:
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        dt = time.perf_counter() - t0
-        if dt >= target / 5 or number >= 1 << 24:
-            break
-        number *= 4
-    number = max(1, int(number * target / max(dt, 1e-9)))
+    number = _calibrate(fn, target)  # warm (allocations, caches, JIT) and size the batches
     runs = []
     gc_was = gc.isenabled()
     gc.disable()
@@ -51,6 +49,57 @@ def per_call(fn: Callable[[], object], *, repeat: int = 7, target: float = 0.05)
         if gc_was:
             gc.enable()
     return Timing.of(runs, number=number)
+
+
+def _calibrate(fn: Callable[[], object], target: float) -> int:
+    """Number of calls of ``fn`` that take about ``target`` seconds (after one warm call)."""
+    fn()
+    number = 1
+    while True:
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        dt = time.perf_counter() - t0
+        if dt >= target / 5 or number >= 1 << 24:
+            break
+        number *= 4
+    return max(1, int(number * target / max(dt, 1e-9)))
+
+
+def per_call_interleaved(
+    fns: dict[str, Callable[[], object]], *, repeat: int = 7, target: float = 0.05
+) -> dict[str, Timing]:
+    """:func:`per_call` of several functions measured in rounds (one batch of each per round), so that
+    a change of the machine's load during the run hits them all alike."""
+    numbers = {k: _calibrate(fn, target) for k, fn in fns.items()}
+    runs: dict[str, list[float]] = {k: [] for k in fns}
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        for _ in range(repeat):
+            for k, fn in fns.items():
+                number = numbers[k]
+                t0 = time.perf_counter()
+                for _ in range(number):
+                    fn()
+                runs[k].append((time.perf_counter() - t0) / number)
+    finally:
+        if gc_was:
+            gc.enable()
+    return {k: Timing.of(v, number=numbers[k]) for k, v in runs.items()}
+
+
+def wall_interleaved(fns: dict[str, Callable[[], object]], *, repeat: int = 5) -> dict[str, Timing]:
+    """:func:`wall` of several functions in rounds (each warmed once first)."""
+    for fn in fns.values():
+        fn()
+    runs: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            runs[k].append(time.perf_counter() - t0)
+    return {k: Timing.of(v) for k, v in runs.items()}
 
 
 def wall(fn: Callable[[], object], *, repeat: int = 5, warm: bool = True) -> Timing:
