@@ -17,7 +17,7 @@ from scipy.optimize import fsolve
 import peintre
 from peintre import PlanarArm
 from peintre.control import Gains, joint_inertia
-from peintre.control._law import WORK_ROWS, resolve_acc_k
+from peintre.control._law import resolve_acc_k
 from peintre.errors import ConfigError
 
 ARM = PlanarArm.default()
@@ -198,8 +198,9 @@ def test_acceleration_resolution_matches_numpy_and_peintre_redundancy(seed: int)
     Jp = np.linalg.pinv(J)
     expect = Jp @ (xdd - jdqd) + (np.eye(4) - Jp @ J) @ (-kn * qd)
     out = np.zeros(4)
-    resolve_acc_k(peintre._kernels.packed(ARM), q, qd, r_d, rd_d, rdd_d, kp, kd, kn, 0.0,
-                  np.zeros((WORK_ROWS, 4)), out)
+    tref = np.stack([r_d, rd_d, rdd_d])[None]
+    resolve_acc_k(peintre._kernels.packed(ARM), q, qd, tref, 0, kp, kd, kn, 0.0, np.zeros((2, 4)), np.zeros(2),
+                  np.zeros(2), out)
     assert np.allclose(out, expect, rtol=0, atol=1e-9 * (1 + np.abs(expect).max()))
     ref, _ = peintre.PseudoInverse().resolve_acceleration([(J, jdqd, xdd)], qd, null_damping=kn)
     assert np.allclose(out, ref, rtol=0, atol=1e-9 * (1 + np.abs(expect).max()))

@@ -50,7 +50,8 @@ from .dynamics import (
     total_energy,
 )
 # -- simulation (simulate/) --
-from .simulate.dynamic import BatchResult, simulate, simulate_batch
+from .simulate.batch import BatchResult, simulate_batch
+from .simulate.dynamic import simulate
 # -- redundancy and tasks (redundancy/, tasks/) --
 # -- control (control/) --
 from .control import (

@@ -36,11 +36,11 @@ __all__ = [
     "KIND_TASK1",
     "KIND_NAMES",
     "ControlSpec",
+    "make_scratch",
     "control_law",
     "resolve_acc_k",
     "reference_step",
     "generate_reference",
-    "WORK_ROWS",
 ]
 
 KIND_ZERO = 0
@@ -52,10 +52,6 @@ KIND_FFW = 5
 KIND_CT = 6
 KIND_TASK1 = 7
 KIND_NAMES = ("zero", "constant", "pd", "pid", "pd-gravity", "pd-feedforward", "computed-torque", "task-one-layer")
-
-#: Rows of the (WORK_ROWS, max(N, 2)) scratch array the law needs.
-WORK_ROWS = 12
-
 
 class ControlSpec(NamedTuple):
     """Arrays describing a built-in controller for the compiled loop (see the module docstring)."""
@@ -73,32 +69,24 @@ class ControlSpec(NamedTuple):
 
 
 @njit(cache=True)
-def resolve_acc_k(P, q, qd, rd_pos, rd_vel, rd_acc, kp_t, kd_t, k_null, lam2, w, out):  # noqa: ANN001, ANN201
-    """Acceleration-level resolution into ``out`` (N,).
+def resolve_acc_k(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN201
+    """Acceleration-level resolution into ``out`` (N,), with the task reference ``tref[j]`` (3, 2).
 
     ``qdd = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)``
-    with ``J# = J^T (J J^T + lambda^2 I)^-1``. ``w``: scratch (>= 6 rows, >= N columns).
+    with ``J# = J^T (J J^T + lambda^2 I)^-1``. Scratch: ``J`` (2, N), ``r`` (2,), ``jdq`` (2,).
     """
     n = q.shape[0]
-    J = w[0:2, :n]
-    r = w[2, :2]
-    jdq = w[3, :2]
     jac_k(P, q, J)
     fk_k(P, q, r)
     jdot_qd_k(P, q, qd, jdq)
-    # task acceleration command a (2,) and the null-space damping v0 = -K_N qd
-    a0 = rd_acc[0] - jdq[0] + kp_t * (rd_pos[0] - r[0])
-    a1 = rd_acc[1] - jdq[1] + kp_t * (rd_pos[1] - r[1])
     jq0 = 0.0
     jq1 = 0.0
     for i in range(n):
         jq0 += J[0, i] * qd[i]
         jq1 += J[1, i] * qd[i]
-    a0 += kd_t * (rd_vel[0] - jq0)
-    a1 += kd_t * (rd_vel[1] - jq1)
-    # J v0 with v0 = -k_null qd is -k_null J qd
-    a0 -= -k_null * jq0
-    a1 -= -k_null * jq1
+    # task acceleration command minus J v0 (v0 = -K_N qd, so J v0 = -K_N J qd)
+    a0 = tref[j, 2, 0] - jdq[0] + kp_t * (tref[j, 0, 0] - r[0]) + kd_t * (tref[j, 1, 0] - jq0) + k_null * jq0
+    a1 = tref[j, 2, 1] - jdq[1] + kp_t * (tref[j, 0, 1] - r[1]) + kd_t * (tref[j, 1, 1] - jq1) + k_null * jq1
     # A = J J^T + lam2 I, closed-form inverse
     s00 = lam2
     s01 = 0.0
@@ -116,61 +104,53 @@ def resolve_acc_k(P, q, qd, rd_pos, rd_vel, rd_acc, kp_t, kd_t, k_null, lam2, w,
 
 
 @njit(cache=True)
-def reference_step(Pm, tref, k, fpar, ref, h, w):  # noqa: ANN001, ANN201
-    """Advance the two-layer reference ``ref`` (3, N) = (q_d, qd_d, qdd_d) from tick k to k+1 (RK4).
+def make_scratch(n):  # noqa: ANN001, ANN201
+    """Scratch arrays of the laws for N joints: ``v, g, J (2, N), r (2,), jdq (2,), qs, vs, k2, k3, k4, acc``."""
+    return (np.zeros(n), np.zeros(n), np.zeros((2, n)), np.zeros(2), np.zeros(2), np.zeros(n), np.zeros(n),
+            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
 
-    On entry ``ref[2]`` must hold ``qdd_d`` at tick k; on exit ``ref`` holds tick k+1 with its ``qdd_d``.
-    The task reference is read from the half-tick table ``tref`` rows 2k, 2k+1, 2k+2.
+
+@njit(cache=True)
+def reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J, r, jdq):  # noqa: ANN001, ANN201
+    """Advance the two-layer reference (q_d, qd_d, qdd_d) = (qr, vr, ar) from tick k to k+1 (RK4).
+
+    On entry ``ar`` holds ``qdd_d`` at tick k; on exit the arrays hold tick k+1. The task reference is
+    read from the half-tick table ``tref`` rows 2k, 2k+1, 2k+2.
     """
-    n = ref.shape[1]
+    n = qr.shape[0]
     kp_t = fpar[0]
     kd_t = fpar[1]
     k_null = fpar[2]
     lam2 = fpar[3]
-    q0 = ref[0]
-    v0 = ref[1]
-    qs = w[6, :n]
-    vs = w[7, :n]
-    k2 = w[8, :n]
-    k3 = w[9, :n]
-    k4 = w[10, :n]
-    acc = w[11, :n]
     j = 2 * k
-    # stage 1 uses ref[2] = a(q0, v0, t_k)
     for i in range(n):
-        qs[i] = q0[i] + 0.5 * h * v0[i]
-        vs[i] = v0[i] + 0.5 * h * ref[2, i]
-    resolve_acc_k(Pm, qs, vs, tref[j + 1, 0], tref[j + 1, 1], tref[j + 1, 2], kp_t, kd_t, k_null, lam2, w, k2)
-    # stage 2 velocity = vs (stored before overwrite)
+        qs[i] = qr[i] + 0.5 * h * vr[i]
+        vs[i] = vr[i] + 0.5 * h * ar[i]
+    resolve_acc_k(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k2)
     for i in range(n):
         acc[i] = vs[i]  # v2
-        qs[i] = q0[i] + 0.5 * h * vs[i]
-        vs[i] = v0[i] + 0.5 * h * k2[i]
-    resolve_acc_k(Pm, qs, vs, tref[j + 1, 0], tref[j + 1, 1], tref[j + 1, 2], kp_t, kd_t, k_null, lam2, w, k3)
+        qs[i] = qr[i] + 0.5 * h * vs[i]
+        vs[i] = vr[i] + 0.5 * h * k2[i]
+    resolve_acc_k(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k3)
     for i in range(n):
-        # acc holds v2; accumulate velocity increments: dq = h/6 (v1 + 2 v2 + 2 v3 + v4)
-        acc[i] = v0[i] + 2.0 * acc[i] + 2.0 * vs[i]  # v1 + 2 v2 + 2 v3
-        qs[i] = q0[i] + h * vs[i]
-        vs[i] = v0[i] + h * k3[i]
-    resolve_acc_k(Pm, qs, vs, tref[j + 2, 0], tref[j + 2, 1], tref[j + 2, 2], kp_t, kd_t, k_null, lam2, w, k4)
+        acc[i] = vr[i] + 2.0 * acc[i] + 2.0 * vs[i]  # v1 + 2 v2 + 2 v3
+        qs[i] = qr[i] + h * vs[i]
+        vs[i] = vr[i] + h * k3[i]
+    resolve_acc_k(Pm, qs, vs, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, k4)
     for i in range(n):
-        q0[i] = q0[i] + h / 6.0 * (acc[i] + vs[i])
-        v0[i] = v0[i] + h / 6.0 * (ref[2, i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    resolve_acc_k(Pm, q0, v0, tref[j + 2, 0], tref[j + 2, 1], tref[j + 2, 2], kp_t, kd_t, k_null, lam2, w, k2)
-    for i in range(n):
-        ref[2, i] = k2[i]
+        qr[i] = qr[i] + h / 6.0 * (acc[i] + vs[i])
+        vr[i] = vr[i] + h / 6.0 * (ar[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    resolve_acc_k(Pm, qr, vr, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, ar)
 
 
 @njit(cache=True)
-def control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, q, qd, z, tau, w):  # noqa: ANN001, ANN201
+def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau, v, g, J, r, jdq):  # noqa: ANN001, ANN201, PLR0913
     """Torque of a built-in controller into ``tau`` (N,), before saturation.
 
-    ``ref`` (3, N) holds ``q_d, qd_d, qdd_d`` at this tick; ``z`` (N,) the PID integral of ``q_d - q``;
-    ``w`` scratch (``WORK_ROWS``, >= max(N, 2)).
+    ``qr, vr, ar`` (N,): ``q_d, qd_d, qdd_d`` at this tick; ``z`` (N,): the PID integral of ``q_d - q``;
+    scratch ``v, g`` (N,), ``J`` (2, N), ``r, jdq`` (2,). Shared inputs are indexed, never sliced.
     """
     n = q.shape[0]
-    kp = gains[0]
-    kd = gains[1]
     if kind == KIND_ZERO:
         for i in range(n):
             tau[i] = 0.0
@@ -181,30 +161,26 @@ def control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, q, qd, z, tau, w):  
         return
     if kind == KIND_PD or kind == KIND_PID or kind == KIND_PDG:
         for i in range(n):
-            tau[i] = kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+            tau[i] = gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
         if kind == KIND_PID:
-            ki = gains[2]
             for i in range(n):
-                tau[i] += ki[i] * z[i]
+                tau[i] += gains[2, i] * z[i]
         elif kind == KIND_PDG:
-            g = w[4, :n]
             gravity_k(Pm, q, g)
             for i in range(n):
                 tau[i] += g[i]
         return
     if kind == KIND_FFW:
         # tau = M(q_d) qdd_d + C(q_d, qd_d) qd_d + G(q_d) + Kp e + Kd edot
-        inverse_dynamics_k(Pm, ref[0], ref[1], ref[2], tau)
+        inverse_dynamics_k(Pm, qr, vr, ar, tau)
         for i in range(n):
-            tau[i] += kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+            tau[i] += gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
         return
-    v = w[4, :n]
     if kind == KIND_CT:
         for i in range(n):
-            v[i] = ref[2, i] + kp[i] * (ref[0, i] - q[i]) + kd[i] * (ref[1, i] - qd[i])
+            v[i] = ar[i] + gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
     else:  # KIND_TASK1: computed torque on the resolved acceleration
-        j = 2 * k
-        resolve_acc_k(Pm, q, qd, tref[j, 0], tref[j, 1], tref[j, 2], fpar[0], fpar[1], fpar[2], fpar[3], w, v)
+        resolve_acc_k(Pm, q, qd, tref, 2 * k, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, v)
     # tau = M(q) v + C(q, qd) qd + G(q) (+ the model's friction)
     inverse_dynamics_k(Pm, q, qd, v, tau)
 
@@ -213,16 +189,15 @@ def control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, q, qd, z, tau, w):  
 def generate_reference(Pm, tref, fpar, q0, qd0, n_ticks, h, out):  # noqa: ANN001, ANN201
     """The two-layer joint reference at every tick into ``out`` (n_ticks + 1, 3, N), as the loop makes it."""
     n = q0.shape[0]
-    w = np.zeros((WORK_ROWS, max(n, 2)))
-    ref = np.zeros((3, n))
-    for i in range(n):
-        ref[0, i] = q0[i]
-        ref[1, i] = qd0[i]
-    resolve_acc_k(Pm, ref[0], ref[1], tref[0, 0], tref[0, 1], tref[0, 2], fpar[0], fpar[1], fpar[2], fpar[3], w,
-                  ref[2])
+    v, g, J, r, jdq, qs, vs, k2, k3, k4, acc = make_scratch(n)
+    qr = q0.copy()
+    vr = qd0.copy()
+    ar = np.zeros(n)
+    resolve_acc_k(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, ar)
     for k in range(n_ticks + 1):
-        for r in range(3):
-            for i in range(n):
-                out[k, r, i] = ref[r, i]
+        for i in range(n):
+            out[k, 0, i] = qr[i]
+            out[k, 1, i] = vr[i]
+            out[k, 2, i] = ar[i]
         if k < n_ticks:
-            reference_step(Pm, tref, k, fpar, ref, h, w)
+            reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J, r, jdq)

@@ -2,12 +2,15 @@
 
 One call of :func:`run_loop` simulates one robot over the whole run; :func:`run_batch` runs many in
 parallel (``prange`` over robots). Both share :func:`plant_advance` (the fixed-step integrators over one
-control period) and :func:`tick`, which the Python-controller path also calls, so every path does the
-same arithmetic.
+control period), which the Python-controller path also calls, so every path does the same arithmetic.
 
 Conventions: K = n_ticks + 1 samples at ``t_k = k h`` (h: control period = nsub dt). At each tick the
 state is checked, the controller computes a torque (``tcmd``), it is saturated and held over
 ``[t_k, t_k + h)`` while the plant takes ``nsub`` steps of ``dt``.
+
+Performance: the hot loop never slices an array (a view costs reference counting, and on arrays shared
+by the threads of a batch that counting is contended); every work array is a separate 1-D or 2-D array
+allocated once per run.
 """
 
 from __future__ import annotations
@@ -15,14 +18,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .._kernels import energy_k, forward_dynamics_k
-from ..control._law import KIND_PID, WORK_ROWS, control_law, reference_step, resolve_acc_k
+from .._kernels import energy_k, fk_k, forward_dynamics_k
+from ..control._law import KIND_PID, control_law, make_scratch, reference_step, resolve_acc_k
 from .guard import first_bad
 
 __all__ = [
     "INTEGRATOR_CODES",
     "VARIABLES",
-    "STAGE_ROWS",
+    "make_stages",
     "plant_advance",
     "rhs",
     "saturate",
@@ -35,28 +38,26 @@ INTEGRATOR_CODES = {"rk4": 0, "semi-implicit-euler": 1, "euler": 2}
 #: Names of the guarded variables, by code.
 VARIABLES = ("q", "qd", "qdd", "tau", "energy")
 VAR_Q, VAR_QD, VAR_QDD, VAR_TAU, VAR_E = 0, 1, 2, 3, 4
-STAGE_ROWS = 10
 
 
 @njit(cache=True)
-def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, s, fw, qdd0):  # noqa: ANN001, ANN201
+def make_stages(n):  # noqa: ANN001, ANN201
+    """Stage arrays of :func:`plant_advance`: ``a1, qs, v2, a2, v3, a3, v4, a4, zs`` (N,) and ``fw`` (N, N+1)."""
+    return (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+            np.zeros(n), np.zeros(n), np.zeros((n, n + 1)))
+
+
+@njit(cache=True)
+def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd0,  # noqa: ANN001, ANN201
+                  a1, qs, v2, a2, v3, a3, v4, a4, zs, fw):  # noqa: ANN001
     """Advance ``q, qd`` (and the PID integral ``z``) in place by ``nsub`` steps of ``dt``, ``tau`` held.
 
-    ``z' = zmask (zq - q)``. ``s``: stage scratch (STAGE_ROWS, N); ``fw``: forward-dynamics work (N, N+1);
-    ``qdd0``: the acceleration at the entry state, ``M^-1 (tau - C qd - G - tau_f)`` (the caller has it).
-    Integrators: 0 RK4, 1 semi-implicit Euler (``qd += h qdd; q += h qd``), 2 explicit Euler.
+    ``z' = zmask (zq - q)``. ``qdd0``: the acceleration at the entry state (the caller has it). Stage
+    arrays from :func:`make_stages`. Integrators: 0 RK4, 1 semi-implicit Euler (``qd += h qdd;
+    q += h qd``), 2 explicit Euler.
     """
     n = q.shape[0]
     h = dt
-    a1 = s[0]
-    qs = s[1]
-    v2 = s[2]
-    a2 = s[3]
-    v3 = s[4]
-    a3 = s[5]
-    v4 = s[6]
-    a4 = s[7]
-    zs = s[8]
     for step in range(nsub):
         if step == 0:
             for i in range(n):
@@ -129,12 +130,12 @@ def saturate(tcmd, tau_lim, tau):  # noqa: ANN001, ANN201
 
 
 @njit(cache=True)
-def integral_mask(ref, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
+def integral_mask(qr, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
     """Conditional integration: freeze joint i's integral while saturated and pushed further out."""
     for i in range(qm.shape[0]):
         zmask[i] = 1.0
         if aw:
-            e = ref[0, i] - qm[i]
+            e = qr[i] - qm[i]
             if (tcmd[i] > tau_lim[i] and e > 0.0) or (tcmd[i] < -tau_lim[i] and e < 0.0):
                 zmask[i] = 0.0
 
@@ -143,20 +144,19 @@ def integral_mask(ref, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
 def run_loop(  # noqa: ANN201, PLR0913
     P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,  # noqa: ANN001
     q0, qd0, n_ticks, nsub, dt, integ, max_abs, e_lim, rec, full,  # noqa: ANN001
-    Q, QD, QDD, TAU, TCMD, E, REF, Z, SAT, info, fout,  # noqa: ANN001
+    Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, info, fout,  # noqa: ANN001
 ):
     """Simulate one robot with a built-in controller; write the logs; report the status in ``info``.
 
     ``info`` (5,) int: status (0 ok, 1 diverged), tick reached (K when complete, else the first
     unhealthy tick), variable code, joint, number of applied samples with a saturated joint.
-    Logs are written every ``rec`` ticks (row ``k // rec``); ``full = 0`` writes only Q, QD, TAU.
-    ``fout`` (4, N): q, qd, tcmd, qdd at the last tick reached (the offending values on divergence).
+    Logs are written every ``rec`` ticks (row ``k // rec``); ``full = 0`` writes only Q, QD, TAU;
+    ``R`` (K, 4): tip ``r`` and desired tip ``r_d``. ``fout`` (4, N): q, qd, tcmd, qdd at the last tick
+    reached (the offending values on divergence; ``fout[0, 0]`` the energy change for an energy stop).
     """
     n = q0.shape[0]
-    nw = max(n, 2)
-    w = np.zeros((WORK_ROWS, nw))
-    s = np.zeros((STAGE_ROWS, n))
-    fw = np.zeros((n, n + 1))
+    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = make_scratch(n)
+    a1, qs, v2, a2, v3, a3, v4, a4, zs, fw = make_stages(n)
     q = q0.copy()
     qd = qd0.copy()
     z = np.zeros(n)
@@ -167,19 +167,22 @@ def run_loop(  # noqa: ANN201, PLR0913
     tcmd = np.zeros(n)
     tau = np.zeros(n)
     qdd = np.zeros(n)
-    ref = np.zeros((3, n))
+    qr = np.zeros(n)
+    vr = np.zeros(n)
+    ar = np.zeros(n)
+    tip = np.zeros(2)
     aw = flags[0]
     two_layer = flags[1]
+    task = tref.shape[0] > 1
     has_z = kind == KIND_PID
     has_noise = noise.shape[0] > 0
     kj = jref.shape[0]
     h = nsub * dt
     if two_layer:
         for i in range(n):
-            ref[0, i] = q0[i]
-            ref[1, i] = qd0[i]
-        resolve_acc_k(Pm, ref[0], ref[1], tref[0, 0], tref[0, 1], tref[0, 2],
-                      fpar[0], fpar[1], fpar[2], fpar[3], w, ref[2])
+            qr[i] = q0[i]
+            vr[i] = qd0[i]
+        resolve_acc_k(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r2, jdq, ar)
     ke0, pe0 = energy_k(P, q0, qd0)
     e0 = ke0 + pe0
     en = e0
@@ -191,9 +194,10 @@ def run_loop(  # noqa: ANN201, PLR0913
     while k <= n_ticks:
         if not two_layer:
             kk = min(k, kj - 1)
-            for r in range(3):
-                for i in range(n):
-                    ref[r, i] = jref[kk, r, i]
+            for i in range(n):
+                qr[i] = jref[kk, 0, i]
+                vr[i] = jref[kk, 1, i]
+                ar[i] = jref[kk, 2, i]
         b = first_bad(q, max_abs)
         if b >= 0:
             status, var, joint = 1, VAR_Q, b
@@ -209,7 +213,7 @@ def run_loop(  # noqa: ANN201, PLR0913
             else:
                 qm[i] = q[i]
                 qdm[i] = qd[i]
-        control_law(kind, gains, Pm, ref, tref, fpar, tau_c, k, qm, qdm, z, tcmd, w)
+        control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, qm, qdm, z, tcmd, v, g, J, r2, jdq)
         b = first_bad(tcmd, max_abs)
         if b >= 0:
             status, var, joint = 1, VAR_TAU, b
@@ -242,18 +246,30 @@ def run_loop(  # noqa: ANN201, PLR0913
                     QDD[row, i] = qdd[i]
                     TCMD[row, i] = tcmd[i]
                     Z[row, i] = z[i]
-                    for r in range(3):
-                        REF[row, r, i] = ref[r, i]
+                    REF[row, 0, i] = qr[i]
+                    REF[row, 1, i] = vr[i]
+                    REF[row, 2, i] = ar[i]
+                fk_k(P, q, tip)
+                R[row, 0] = tip[0]
+                R[row, 1] = tip[1]
+                if task:
+                    R[row, 2] = tref[2 * k, 0, 0]
+                    R[row, 3] = tref[2 * k, 0, 1]
+                else:
+                    fk_k(P, qr, tip)
+                    R[row, 2] = tip[0]
+                    R[row, 3] = tip[1]
         if k == n_ticks:
             k += 1
             break
         if has_z:
-            integral_mask(ref, qm, tcmd, tau_lim, aw, zmask)
+            integral_mask(qr, qm, tcmd, tau_lim, aw, zmask)
             for i in range(n):
-                zq[i] = ref[0, i] - (qm[i] - q[i])
-        plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, s, fw, qdd)
+                zq[i] = qr[i] - (qm[i] - q[i])
+        plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd, a1, qs, v2, a2, v3, a3, v4, a4,
+                      zs, fw)
         if two_layer:
-            reference_step(Pm, tref, k, fpar, ref, h, w)
+            reference_step(Pm, tref, k, fpar, qr, vr, ar, h, rs, vs, k2, k3, k4, acc, J, r2, jdq)
         k += 1
     for i in range(n):
         fout[0, i] = q[i]
@@ -278,14 +294,15 @@ def run_batch(  # noqa: ANN201
     """:func:`run_loop` over robots ``b`` in parallel (logs Q, QD, TAU every ``rec`` ticks)."""
     nb = q0s.shape[0]
     n = q0s.shape[1]
-    noise = np.zeros((0, 2 * n))
     for b in prange(nb):
+        noise = np.zeros((0, 2 * n))
         qdd_d = np.zeros((1, n))
         tcmd_d = np.zeros((1, n))
         e_d = np.zeros(1)
         ref_d = np.zeros((1, 3, n))
         z_d = np.zeros((1, n))
+        r_d = np.zeros((1, 4))
         f_d = np.zeros((4, n))
         run_loop(P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,
                  q0s[b], qd0s[b], n_ticks, nsub, dt, integ, max_abs, e_lim, rec, 0,
-                 Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, SATb[b], infos[b], f_d)
+                 Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, r_d, SATb[b], infos[b], f_d)
