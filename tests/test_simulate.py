@@ -337,3 +337,13 @@ def test_batch_divergence_is_reported_per_robot() -> None:
     assert out.diverged.all() and np.all(out.n_valid < 501)
     with pytest.raises(ConfigError):
         peintre.simulate_batch(ARM, q0s, None, 0.5, controller=lambda t, q, qd: q)
+
+
+def test_batch_task_space_reference_is_per_robot() -> None:
+    circle = peintre.Circle((0.5, 0.5), 0.5, 1.0, timing="quintic")
+    q0s = np.array([[-1.22, 1.77, 1.25, 1.10], [-1.0, 1.5, 1.2, 1.0]])
+    for ctrl in (peintre.TaskSpaceTwoLayer(circle), peintre.TaskSpaceOneLayer(circle)):
+        batch = peintre.simulate_batch(ARM, q0s, None, 1.0, controller=ctrl)
+        for b in range(2):
+            single = peintre.simulate(ARM, q0s[b], None, 1.0, controller=ctrl)
+            assert np.array_equal(batch.q[b], single.q)
