@@ -52,6 +52,7 @@ from .dynamics import (
 # -- simulation (simulate/) --
 from .simulate.batch import BatchResult, simulate_batch
 from .simulate.dynamic import simulate
+from .simulate.guard import ControllerFailed
 # -- redundancy and tasks (redundancy/, tasks/) --
 # -- control (control/) --
 from .control import (
