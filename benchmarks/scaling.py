@@ -211,7 +211,7 @@ def plot_scaling(res: dict, path: Path = PNG) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5.4))
     links = res["links"]
     ns = [r["n"] for r in links]
 
@@ -239,7 +239,7 @@ def plot_scaling(res: dict, path: Path = PNG) -> Path:
     ax1.set_ylabel("time (s)")
     ax1.set_title("cost versus N")
     ax1.grid(True, which="both", alpha=0.3)
-    ax1.legend(fontsize=7, loc="upper left", framealpha=0.8)
+    ax1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
 
     batch = res["batch"]
     sizes = [r["size"] for r in batch]
@@ -258,7 +258,7 @@ def plot_scaling(res: dict, path: Path = PNG) -> Path:
     ax2.set_ylabel("robot-steps per second")
     ax2.set_title("batch throughput (N = 4)")
     ax2.grid(True, which="both", alpha=0.3)
-    ax2.legend(fontsize=7)
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
