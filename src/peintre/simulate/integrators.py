@@ -17,6 +17,7 @@ __all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "check_integrator", "rk4_ste
 FIXED_STEP = ("rk4", "euler", "semi-implicit-euler")
 ADAPTIVE = ("dop853", "rk45", "radau", "lsoda")
 INTEGRATORS = FIXED_STEP + ADAPTIVE
+_SCIPY_NAMES = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "lsoda": "LSODA"}
 
 Rhs = Callable[[float, np.ndarray], np.ndarray]
 
@@ -118,8 +119,7 @@ def adaptive_step(
     """
     if method not in ADAPTIVE:
         raise ConfigError(f"expected one of {', '.join(ADAPTIVE)}, got {method!r}", key="integrator")
-    sol = solve_ivp(f, (t0, t1), x0, method=method.upper() if method != "lsoda" else "LSODA",
-                    rtol=rtol, atol=atol)
+    sol = solve_ivp(f, (t0, t1), x0, method=_SCIPY_NAMES[method], rtol=rtol, atol=atol)
     if not sol.success:
         raise IntegrationFailed(f"{method} failed between t = {t0:g} s and {t1:g} s: {sol.message}")
     return sol.y[:, -1]
