@@ -142,8 +142,10 @@ def render_table(out: dict) -> str:
         mj = bt.get("mujoco_rollout", {})
         mrate = mj.get("robot_steps_per_s")
         pcell = f"{rate:.3g} robot-steps/s" if rate else _cell(pe)
+        one = bt.get("peintre_1_thread", {}).get("robot_steps_per_s")
         if rec:
-            pcell += f" ({rec:.3g} recording 1 sample in 100)"
+            pcell += f" ({rec:.3g} recording 1 sample in 100"
+            pcell += f"; on 1 thread {one:.3g}, parallel speedup {rec / one:.2g})" if one else ")"
         row(
             f"batch of {bt['size']} robots, same closed loop from scattered starts"
             f" ({bt['duration']:g} s each)",
@@ -244,6 +246,10 @@ def render_agreement(out: dict) -> list[str]:
             "Pinocchio model built from peintre's URDF export (continuous joints, nq = 2) vs the hand-built"
             f" JointModelRZ model: {ag['pinocchio']['urdf_vs_hand_built']:.1e} (M, rnea, aba)."
         )
+    diff = out.get("batch", {}).get("batch_vs_simulate_max_diff")
+    if diff is not None:
+        lines.append("")
+        lines.append(f"peintre `simulate_batch` robot vs `simulate` from the same start: {diff:.1e} rad.")
     if ag.get("peintre_loop_error"):
         lines.append(f"\npeintre's closed loop failed: {ag['peintre_loop_error']}")
     return lines

@@ -242,6 +242,17 @@ def row_batch(arm, refs: dict, spec, quick: bool, out: dict) -> None:  # noqa: A
         t = timing.wall(lambda: peintre_side.batch(arm, spec, q0s, duration, record_every=100), repeat=3)
         t["robot_steps_per_s"] = size * steps / t["median"]
         res["peintre_record_every_100"] = t
+        # the same on one thread: the parallel speedup shows whether both cores were really free
+        import numba
+
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            t = timing.wall(lambda: peintre_side.batch(arm, spec, q0s, duration, record_every=100), repeat=3)
+        finally:
+            numba.set_num_threads(threads)
+        t["robot_steps_per_s"] = size * steps / t["median"]
+        res["peintre_1_thread"] = t
         # agreement: robot 0 of the batch against one simulate from the same start
         b = peintre_side.batch(arm, spec, q0s[:3], 0.2)
         one = peintre_side._simulate()(
