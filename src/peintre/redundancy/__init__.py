@@ -1,0 +1,43 @@
+"""Redundancy resolution: pure linear algebra on a stack of levels ``(J_k, v_k)``.
+
+- :mod:`~peintre.redundancy.linalg`: :func:`pinv`, :func:`dls` (constant or variable damping),
+  :func:`nullspace_projector`, :func:`variable_damping`;
+- :mod:`~peintre.redundancy.resolvers`: :class:`PseudoInverse`, :class:`NullSpaceProjection`,
+  :class:`TaskAugmentation`, :class:`TaskPriority`, :class:`SingularityRobustPriority`, each returning
+  the joint velocity (or acceleration) and :class:`Diagnostics`.
+"""
+
+from __future__ import annotations
+
+from .linalg import condition_number, dls, nullspace_projector, pinv, smallest_singular_value, variable_damping
+from .resolvers import (
+    RESOLVERS,
+    Diagnostics,
+    Inverse,
+    NullSpaceProjection,
+    PseudoInverse,
+    Resolver,
+    SingularityRobustPriority,
+    TaskAugmentation,
+    TaskPriority,
+    make_resolver,
+)
+
+__all__ = [
+    "pinv",
+    "dls",
+    "variable_damping",
+    "nullspace_projector",
+    "condition_number",
+    "smallest_singular_value",
+    "Inverse",
+    "Diagnostics",
+    "Resolver",
+    "PseudoInverse",
+    "NullSpaceProjection",
+    "TaskAugmentation",
+    "TaskPriority",
+    "SingularityRobustPriority",
+    "make_resolver",
+    "RESOLVERS",
+]

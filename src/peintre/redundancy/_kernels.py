@@ -1,0 +1,281 @@
+"""Compiled kernels of redundancy resolution (internal; no validation: callers check their inputs).
+
+One implementation serves both the public resolvers (:mod:`peintre.redundancy.resolvers`) and the
+compiled CLIK loop (:mod:`peintre.simulate.kinematic`).
+
+Level stacks are passed as one stacked matrix ``J`` (m, n), one stacked vector ``v`` (m,) and the row
+offsets ``starts`` (L + 1,) of the L levels.
+
+Methods (``method``):
+
+- ``AUGMENTED`` (0): invert the whole stack at once, ``qd = J_A* v + P_A qd0``; with one level this is
+  the pseudo-inverse (or null-space projection) resolver.
+- ``PRIORITY`` (1): Siciliano-Slotine recursion,
+  ``qd_k = qd_{k-1} + (J_k P_{k-1})* (v_k - J_k qd_{k-1})``, ``P_k = P_{k-1} - (J_k P_{k-1})# (J_k P_{k-1})``.
+- ``ROBUST`` (2): Chiaverini's singularity-robust form, ``qd_k = qd_{k-1} + P_{k-1} J_k* v_k``.
+
+``*`` is the (possibly damped) inverse, ``#`` the exact Moore-Penrose inverse (used for projectors).
+
+Diagnostics are written to ``diag`` (L, 6), one row per level: residual ``||J_k qd - v_k||``, smallest
+singular value of the matrix inverted for that level, its numerical rank, the damping used, its
+condition number, and 1.0 when the augmented method switched to damped least squares.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+AUGMENTED = 0
+PRIORITY = 1
+ROBUST = 2
+METHOD_CODES = {"augmented": AUGMENTED, "priority": PRIORITY, "robust": ROBUST}
+
+#: Columns of the diagnostics array.
+D_RESIDUAL, D_SIGMA, D_RANK, D_DAMPING, D_COND, D_SWITCHED = 0, 1, 2, 3, 4, 5
+N_DIAG = 6
+
+_JACOBI_TOL = 1e-14
+_JACOBI_SWEEPS = 40
+
+
+@njit(cache=True)
+def svd_small(A):  # pragma: no cover - compiled
+    """Thin SVD ``A = U diag(s) V^T`` of a small matrix by one-sided (Hestenes) Jacobi rotations.
+
+    Returns ``U`` (m, k), ``s`` (k,) in decreasing order and ``V`` (n, k) with ``k = min(m, n)``.
+    Columns of ``U`` / ``V`` that belong to a zero singular value are zero.
+    """
+    m, n = A.shape
+    trans = m <= n
+    if trans:
+        B = A.T.copy()
+        k = m
+        length = n
+    else:
+        B = A.copy()
+        k = n
+        length = m
+    W = np.eye(k)
+    for _ in range(_JACOBI_SWEEPS):
+        rotated = False
+        for p in range(k - 1):
+            for r in range(p + 1, k):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(length):
+                    bp = B[i, p]
+                    br = B[i, r]
+                    alpha += bp * bp
+                    beta += br * br
+                    gamma += bp * br
+                if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                if abs(zeta) > 1e150:
+                    t = 0.5 / zeta
+                else:
+                    t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(length):
+                    bp = B[i, p]
+                    br = B[i, r]
+                    B[i, p] = c * bp - s * br
+                    B[i, r] = s * bp + c * br
+                for i in range(k):
+                    wp = W[i, p]
+                    wr = W[i, r]
+                    W[i, p] = c * wp - s * wr
+                    W[i, r] = s * wp + c * wr
+        if not rotated:
+            break
+    sv = np.empty(k)
+    for j in range(k):
+        acc = 0.0
+        for i in range(length):
+            acc += B[i, j] * B[i, j]
+        sv[j] = math.sqrt(acc)
+    order = np.argsort(-sv)
+    s_out = np.empty(k)
+    Bn = np.zeros((length, k))
+    Wo = np.empty((k, k))
+    for jj in range(k):
+        j = order[jj]
+        s_out[jj] = sv[j]
+        for i in range(k):
+            Wo[i, jj] = W[i, j]
+        if sv[j] > 0.0:
+            for i in range(length):
+                Bn[i, jj] = B[i, j] / sv[j]
+    if trans:
+        return Wo, s_out, Bn
+    return Bn, s_out, Wo
+
+
+@njit(cache=True)
+def damping_for(lam, eps, sigma_min):  # pragma: no cover - compiled
+    """Damping ``lambda`` for one inversion: constant (``eps <= 0``) or variable.
+
+    Variable: ``lambda^2 = lam^2 (1 - (sigma_min / eps)^2)`` when ``sigma_min < eps``, else 0.
+    """
+    if eps <= 0.0:
+        return lam
+    if sigma_min >= eps:
+        return 0.0
+    ratio = sigma_min / eps
+    return lam * math.sqrt(1.0 - ratio * ratio)
+
+
+@njit(cache=True)
+def inverse_from_svd(U, s, V, lam, cutoff):  # pragma: no cover - compiled
+    """``X = V diag(f(s)) U^T`` with ``f = s / (s^2 + lam^2)`` (``1/s`` when ``lam = 0``), 0 below cutoff."""
+    n = V.shape[0]
+    m = U.shape[0]
+    X = np.zeros((n, m))
+    for j in range(s.shape[0]):
+        sj = s[j]
+        if sj <= cutoff or sj == 0.0:
+            continue
+        f = 1.0 / sj if lam == 0.0 else sj / (sj * sj + lam * lam)
+        for a in range(n):
+            va = V[a, j] * f
+            for b in range(m):
+                X[a, b] += va * U[b, j]
+    return X
+
+
+@njit(cache=True)
+def rank_of(s, cutoff):  # pragma: no cover - compiled
+    r = 0
+    for j in range(s.shape[0]):
+        if s[j] > cutoff and s[j] > 0.0:
+            r += 1
+    return r
+
+
+@njit(cache=True)
+def remove_rowspace(P, V, r):  # pragma: no cover - compiled
+    """``P - sum_{j < r} v_j v_j^T``, symmetrised."""
+    n = P.shape[0]
+    out = P.copy()
+    for j in range(r):
+        for a in range(n):
+            va = V[a, j]
+            for b in range(n):
+                out[a, b] -= va * V[b, j]
+    for a in range(n):
+        for b in range(a + 1, n):
+            avg = 0.5 * (out[a, b] + out[b, a])
+            out[a, b] = avg
+            out[b, a] = avg
+    return out
+
+
+@njit(cache=True)
+def frobenius(A):  # pragma: no cover - compiled
+    acc = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            acc += A[i, j] * A[i, j]
+    return math.sqrt(acc)
+
+
+@njit(cache=True)
+def matvec(A, x):  # pragma: no cover - compiled
+    """``A @ x`` for small arrays (avoids the BLAS call overhead)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def matmul(A, B):  # pragma: no cover - compiled
+    """``A @ B`` for small arrays."""
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for k in range(A.shape[1]):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(B.shape[1]):
+                    out[i, j] += a * B[k, j]
+    return out
+
+
+@njit(cache=True)
+def _fill_diag(diag, k, s, r, lam, switched):  # pragma: no cover - compiled
+    smin = s[s.shape[0] - 1]
+    diag[k, D_SIGMA] = smin
+    diag[k, D_RANK] = r
+    diag[k, D_DAMPING] = lam
+    diag[k, D_COND] = s[0] / smin if smin > 0.0 else (np.inf if s[0] > 0.0 else np.nan)
+    diag[k, D_SWITCHED] = switched
+
+
+@njit(cache=True)
+def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
+    """Joint velocity from a stack of levels; see the module docstring. Writes ``diag`` (L, 6)."""
+    m, n = J.shape
+    L = starts.shape[0] - 1
+    qd = np.zeros(n)
+    if method == AUGMENTED:
+        U, s, V = svd_small(J)
+        cutoff = rcond * s[0]
+        smin = s[s.shape[0] - 1]
+        lk = damping_for(lam[0], eps[0], smin)
+        switched = 0.0
+        cond = s[0] / smin if smin > 0.0 else np.inf
+        if lk == 0.0 and cond > switch_cond:
+            lk = switch_lam
+            switched = 1.0
+        X = inverse_from_svd(U, s, V, lk, cutoff)
+        qd = matvec(X, v)
+        r = rank_of(s, cutoff)
+        P = remove_rowspace(np.eye(n), V, r)
+        for k in range(L):
+            _fill_diag(diag, k, s, r, lk, switched)
+    else:
+        P = np.eye(n)
+        for k in range(L):
+            a = starts[k]
+            b = starts[k + 1]
+            Jk = J[a:b, :].copy()
+            vk = v[a:b].copy()
+            cutoff = rcond * frobenius(Jk)
+            if method == PRIORITY:
+                A = matmul(Jk, P)
+                U, s, V = svd_small(A)
+                lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
+                X = inverse_from_svd(U, s, V, lk, cutoff)
+                qd = qd + matvec(X, vk - matvec(Jk, qd))
+                r = rank_of(s, cutoff)
+                _fill_diag(diag, k, s, r, lk, 0.0)
+                P = remove_rowspace(P, V, r)
+            else:
+                U, s, V = svd_small(Jk)
+                lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
+                X = inverse_from_svd(U, s, V, lk, cutoff)
+                qd = qd + matvec(P, matvec(X, vk))
+                _fill_diag(diag, k, s, rank_of(s, cutoff), lk, 0.0)
+                _, sp, Vp = svd_small(matmul(Jk, P))
+                P = remove_rowspace(P, Vp, rank_of(sp, cutoff))
+    qd = qd + matvec(P, qd0)
+    for k in range(L):
+        a = starts[k]
+        b = starts[k + 1]
+        acc = 0.0
+        for i in range(a, b):
+            d = -v[i]
+            for j in range(n):
+                d += J[i, j] * qd[j]
+            acc += d * d
+        diag[k, D_RESIDUAL] = math.sqrt(acc)
+    return qd
