@@ -1,0 +1,38 @@
+"""Metrics computed from a :class:`~peintre.results.Result` (scalars in SI units, for ``metrics.json``).
+
+- :mod:`~peintre.metrics.kinematic`: task error, joint speed and path length, time in the +-10 degree
+  band, manipulability, condition number, cyclicity, lower-level errors; :func:`kinematic_metrics`
+  gathers them all.
+"""
+
+from __future__ import annotations
+
+from .kinematic import (
+    band_fraction,
+    cyclicity,
+    jacobian_cond_max,
+    joint_path_length,
+    joint_speed_max,
+    kinematic_metrics,
+    level_error_rms,
+    manipulability_min,
+    task_error_final,
+    task_error_max,
+    task_error_max_tracking,
+    task_error_rms,
+)
+
+__all__ = [
+    "task_error_max",
+    "task_error_rms",
+    "task_error_final",
+    "task_error_max_tracking",
+    "joint_speed_max",
+    "joint_path_length",
+    "band_fraction",
+    "manipulability_min",
+    "jacobian_cond_max",
+    "cyclicity",
+    "level_error_rms",
+    "kinematic_metrics",
+]

@@ -1,0 +1,183 @@
+"""Metrics of a kinematic (CLIK) run, computed from its :class:`~peintre.results.Result`.
+
+Each function takes a Result with the series a kinematic simulation writes (``task_error``,
+``cond``, ``manipulability``, ``level2_error``, ...) and returns a float in SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..results import Result
+
+__all__ = [
+    "task_error_max",
+    "task_error_rms",
+    "task_error_final",
+    "task_error_max_tracking",
+    "joint_speed_max",
+    "joint_path_length",
+    "band_fraction",
+    "manipulability_min",
+    "jacobian_cond_max",
+    "cyclicity",
+    "level_error_rms",
+    "kinematic_metrics",
+]
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if x.size else math.nan
+
+
+def task_error_max(result: Result) -> float:
+    """Largest tip position error ``max_t ||r_d - r||`` (m).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.0]], qd=[[0.0], [0.0]], series={"task_error": [0.3, 0.1]})
+    >>> task_error_max(r)
+    0.3
+    """
+    return float(np.max(result["task_error"]))
+
+
+def task_error_rms(result: Result) -> float:
+    """Root mean square of the tip position error over the samples (m).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.0]], qd=[[0.0], [0.0]], series={"task_error": [0.3, 0.4]})
+    >>> round(task_error_rms(r), 6)
+    0.353553
+    """
+    return _rms(np.asarray(result["task_error"]))
+
+
+def task_error_final(result: Result) -> float:
+    """Tip position error at the last sample (m)."""
+    return float(result["task_error"][-1])
+
+
+def task_error_max_tracking(result: Result, *, from_fraction: float = 0.5) -> float:
+    """Largest tip error over the second half of the run (m), once the CLIK transient is long gone.
+
+    Parameters
+    ----------
+    result : Result
+    from_fraction : float, optional
+        Start of the window as a fraction of the duration. Default 0.5.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0]] * 3, qd=[[0.0]] * 3, series={"task_error": [1.0, 0.2, 0.1]})
+    >>> task_error_max_tracking(r)
+    0.2
+    """
+    t = result.t
+    start = t[0] + from_fraction * (t[-1] - t[0])
+    return float(np.max(np.asarray(result["task_error"])[t >= start]))
+
+
+def joint_speed_max(result: Result) -> float:
+    """Largest joint speed ``max_{t,i} |qd_i|`` (rad/s)."""
+    return float(np.max(np.abs(result.qd)))
+
+
+def joint_path_length(result: Result) -> float:
+    """Length of the path in joint space, ``sum_k ||q_{k+1} - q_k||`` (rad).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0, 0.0], [3.0, 4.0], [3.0, 4.0]], qd=[[0.0, 0.0]] * 3)
+    >>> joint_path_length(r)
+    5.0
+    """
+    return float(np.sum(np.linalg.norm(np.diff(result.q, axis=0), axis=-1)))
+
+
+def band_fraction(result: Result, *, joints: Sequence[int] = (0, 3), band_deg: float = 10.0) -> float:
+    """Fraction of the samples with every chosen joint inside ``+-band_deg`` (angles wrapped to [-pi, pi)).
+
+    Examples
+    --------
+    >>> import math
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0, 0.0], [math.radians(15), 0.0]], qd=[[0.0, 0.0]] * 2)
+    >>> band_fraction(r, joints=[0, 1])
+    0.5
+    """
+    q = _wrap(np.asarray(result.q)[:, list(joints)])
+    inside = np.all(np.abs(q) <= math.radians(band_deg), axis=1)
+    return float(np.mean(inside))
+
+
+def manipulability_min(result: Result) -> float:
+    """Smallest manipulability ``sqrt(det(J J^T))`` met (m^2)."""
+    return float(np.min(result["manipulability"]))
+
+
+def jacobian_cond_max(result: Result) -> float:
+    """Largest condition number of the matrix actually inverted (the extended one for augmentation)."""
+    return float(np.max(result["cond"]))
+
+
+def cyclicity(result: Result) -> float:
+    """``||q(T) - q(0)||`` (rad, differences wrapped): 0 when one closed turn of the task brings the joints back.
+
+    Examples
+    --------
+    >>> import math
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0, 0.0], [2 * math.pi, 0.5]], qd=[[0.0, 0.0]] * 2)
+    >>> round(cyclicity(r), 12)
+    0.5
+    """
+    return float(np.linalg.norm(_wrap(result.q[-1] - result.q[0])))
+
+
+def level_error_rms(result: Result, level: int) -> float:
+    """RMS of the error of a lower level (``level2_error``, ``level3_error``, ...) (task units)."""
+    return _rms(np.asarray(result[f"level{level}_error"]))
+
+
+def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), band_deg: float = 10.0) -> dict[str, Any]:
+    """Every metric of a kinematic run, by its name in ``metrics.json``.
+
+    Returns
+    -------
+    dict
+        ``task_error_max``, ``task_error_rms``, ``task_error_final``, ``task_error_max_tracking`` (m),
+        ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q1_q4``,
+        ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
+        ``level2_error_rms``, ``level3_error_rms``, ... when the run has lower levels.
+    """
+    out: dict[str, Any] = {}
+    if "task_error" in result:
+        out.update(
+            task_error_max=task_error_max(result),
+            task_error_rms=task_error_rms(result),
+            task_error_final=task_error_final(result),
+            task_error_max_tracking=task_error_max_tracking(result),
+        )
+    out.update(
+        joint_speed_max=joint_speed_max(result),
+        joint_path_length=joint_path_length(result),
+        band_fraction_q1_q4=band_fraction(result, joints=band_joints, band_deg=band_deg),
+    )
+    if "manipulability" in result:
+        out["manipulability_min"] = manipulability_min(result)
+    if "cond" in result:
+        out["jacobian_cond_max"] = jacobian_cond_max(result)
+    out["cyclicity"] = cyclicity(result)
+    level = 2
+    while f"level{level}_error" in result:
+        out[f"level{level}_error_rms"] = level_error_rms(result, level)
+        level += 1
+    return out

@@ -1,0 +1,505 @@
+"""Kinematic simulation (closed-loop inverse kinematics, CLIK): integrate ``qd = resolver(levels(t, q))``.
+
+Two engines give the same numbers: a compiled loop (fixed-step RK4 or Euler, built-in tasks and
+objectives; the whole 10 s circle at 1 kHz in a few milliseconds) and a Python loop (any
+:class:`~peintre.tasks.Task` or :class:`~peintre.tasks.Objective`, and the adaptive integrators).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+from scipy.integrate import solve_ivp
+
+from .._validate import joint_array
+from ..errors import ConfigError, IntegrationFailed, SimulationDiverged
+from ..kinematics import forward_kinematics, manipulability
+from ..model import PlanarArm
+from ..redundancy import _kernels as RK
+from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
+from ..results import Result
+from ..tasks import _kernels as TK
+from ..tasks.base import Objective, Task
+from ..tasks.end_effector import EndEffectorTask
+from ..tasks.joint import JointTask
+from ..tasks.objectives import JointLimitDistance, JointRange, Manipulability
+from .integrators import ADAPTIVE, check_integrator, euler_step, rk4_step
+
+__all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
+
+KINEMATIC_INTEGRATORS = ("rk4", "euler") + ADAPTIVE
+ENGINES = ("auto", "compiled", "python")
+#: Largest ``K dt`` accepted by the fixed-step integrators (the explicit Euler loop diverges at 2).
+MAX_GAIN_STEP = 2.0
+#: Joint angles or speeds beyond this magnitude stop the run (SimulationDiverged).
+HUGE = 1e10
+#: A level whose smallest singular value falls below this is reported in the warnings.
+SINGULAR_SIGMA = 1e-3
+
+_EE_POS, _EE_POSE, _JOINT = 0, 1, 2
+
+
+# ------------------------------------------------------------------------------------------------
+# compiled engine
+# ------------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _rhs(lengths, q, idx, kinds, jidx, targets, gains, starts, rdes, vdes, method, lam, eps, rcond,
+         sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax, diag, err):  # pragma: no cover
+    n = q.shape[0]
+    L = kinds.shape[0]
+    m = starts[L]
+    x, Jee = TK.fk_jac(lengths, q)
+    J = np.zeros((m, n))
+    v = np.zeros(m)
+    for k in range(L):
+        a = starts[k]
+        if kinds[k] == _JOINT:
+            i = jidx[k]
+            e = targets[k] - q[i]
+            J[a, i] = 1.0
+            v[a] = gains[k] * e
+            err[k] = abs(e)
+        else:
+            ex = rdes[k, idx, 0] - x[0]
+            ey = rdes[k, idx, 1] - x[1]
+            for j in range(n):
+                J[a, j] = Jee[0, j]
+                J[a + 1, j] = Jee[1, j]
+            v[a] = vdes[k, idx, 0] + gains[k] * ex
+            v[a + 1] = vdes[k, idx, 1] + gains[k] * ey
+            e2 = ex * ex + ey * ey
+            if kinds[k] == _EE_POSE:
+                ephi = targets[k] - x[2]
+                ephi = (ephi + math.pi) % (2.0 * math.pi) - math.pi
+                for j in range(n):
+                    J[a + 2, j] = 1.0
+                v[a + 2] = gains[k] * ephi
+                e2 += ephi * ephi
+            err[k] = math.sqrt(e2)
+    qd0 = obj_b - obj_a * q
+    if man_gain != 0.0:
+        _, g = TK.manipulability_grad(lengths, q)
+        qd0 = qd0 + man_gain * g
+    if lim_gain != 0.0:
+        qd0 = qd0 - lim_gain * TK.limit_barrier_grad(q, qmin, qmax)
+    return RK.resolve(J, v, starts, qd0, method, lam, eps, rcond, sw_cond, sw_lam, diag)
+
+
+@njit(cache=True)
+def _loop(lengths, q0, dt, nsteps, scheme, kinds, jidx, targets, gains, starts, rdes, vdes, method, lam, eps,
+          rcond, sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax,
+          out_q, out_qd, out_diag, out_err):  # pragma: no cover
+    L = kinds.shape[0]
+    q = q0.copy()
+    dg = np.zeros((L, 6))
+    er = np.zeros(L)
+    h = dt
+    for k in range(nsteps + 1):
+        out_q[k] = q
+        k1 = _rhs(lengths, q, 2 * k, kinds, jidx, targets, gains, starts, rdes, vdes, method, lam, eps, rcond,
+                  sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax, out_diag[k], out_err[k])
+        out_qd[k] = k1
+        bad = False
+        for j in range(q.shape[0]):
+            if not (abs(k1[j]) < 1e10):
+                bad = True
+        if bad:
+            return k, 1
+        if k == nsteps:
+            break
+        if scheme == 0:
+            q = q + h * k1
+        else:
+            k2 = _rhs(lengths, q + 0.5 * h * k1, 2 * k + 1, kinds, jidx, targets, gains, starts, rdes, vdes,
+                      method, lam, eps, rcond, sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax,
+                      dg, er)
+            k3 = _rhs(lengths, q + 0.5 * h * k2, 2 * k + 1, kinds, jidx, targets, gains, starts, rdes, vdes,
+                      method, lam, eps, rcond, sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax,
+                      dg, er)
+            k4 = _rhs(lengths, q + h * k3, 2 * k + 2, kinds, jidx, targets, gains, starts, rdes, vdes,
+                      method, lam, eps, rcond, sw_cond, sw_lam, obj_a, obj_b, man_gain, lim_gain, qmin, qmax,
+                      dg, er)
+            q = q + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        for j in range(q.shape[0]):
+            if not (abs(q[j]) < 1e10):
+                out_q[k + 1] = q
+                return k + 1, 0
+    return nsteps + 1, -1
+
+
+def _compilable(tasks: Sequence[Task], objectives: Sequence[Objective]) -> bool:
+    return all(type(t) in (EndEffectorTask, JointTask) for t in tasks) and all(
+        type(o) in (JointRange, Manipulability, JointLimitDistance) for o in objectives
+    )
+
+
+def _run_compiled(arm, tasks, objectives, resolver, q0, t_grid, dt, scheme):
+    n = arm.n
+    L = len(tasks)
+    nsteps = t_grid.shape[0] - 1
+    half = np.arange(2 * nsteps + 1) * (dt / 2.0)
+    kinds = np.zeros(L, dtype=np.int64)
+    jidx = np.zeros(L, dtype=np.int64)
+    targets = np.zeros(L)
+    gains = np.array([t.gain for t in tasks], dtype=float)
+    rdes = np.zeros((L, half.shape[0], 2))
+    vdes = np.zeros((L, half.shape[0], 2))
+    for k, task in enumerate(tasks):
+        if isinstance(task, JointTask):
+            kinds[k], jidx[k], targets[k] = _JOINT, task.joint, task.target
+        else:
+            kinds[k] = _EE_POS if task.orientation is None else _EE_POSE
+            targets[k] = 0.0 if task.orientation is None else task.orientation
+            r, rd, _ = task.trajectory.evaluate(half)
+            rdes[k], vdes[k] = np.asarray(r, float).reshape(-1, 2), np.asarray(rd, float).reshape(-1, 2)
+    starts = np.concatenate([[0], np.cumsum([t.dim for t in tasks])]).astype(np.int64)
+    obj_a, obj_b = np.zeros(n), np.zeros(n)
+    man_gain = lim_gain = 0.0
+    for obj in objectives:
+        if isinstance(obj, JointRange):
+            a, b = obj.weights(n)
+            obj_a += obj.gain * a
+            obj_b += obj.gain * b
+        elif isinstance(obj, Manipulability):
+            man_gain += obj.gain
+        else:
+            lim_gain += obj.gain
+    method, lam, eps, rcond, sw_cond, sw_lam = resolver.kernel_params(L)
+    K = t_grid.shape[0]
+    out_q, out_qd = np.zeros((K, n)), np.zeros((K, n))
+    out_diag, out_err = np.zeros((K, L, RK.N_DIAG)), np.zeros((K, L))
+    done, bad = _loop(np.ascontiguousarray(arm.lengths), q0, dt, nsteps, scheme, kinds, jidx, targets, gains,
+                      starts, rdes, vdes, method, lam, eps, rcond, sw_cond, sw_lam, obj_a, obj_b, man_gain,
+                      lim_gain, np.ascontiguousarray(arm.q_min), np.ascontiguousarray(arm.q_max),
+                      out_q, out_qd, out_diag, out_err)
+    return out_q, out_qd, out_diag, out_err, int(done), int(bad)
+
+
+# ------------------------------------------------------------------------------------------------
+# Python engine
+# ------------------------------------------------------------------------------------------------
+def _python_rhs(arm, tasks, objectives, resolver):
+    def evaluate(t: float, q: np.ndarray, errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        levels = [task.level(arm, t, q) for task in tasks]
+        qd0 = np.zeros(arm.n)
+        for obj in objectives:
+            qd0 = qd0 + obj.null_velocity(arm, q)
+        qd, diag = resolver.velocity(levels, qd0=qd0)
+        if not errors:
+            return qd, diag, None
+        errs = np.array([float(np.linalg.norm(task.error(arm, t, q))) for task in tasks])
+        return qd, diag, errs
+
+    return evaluate
+
+
+def _run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rtol, atol):
+    evaluate = _python_rhs(arm, tasks, objectives, resolver)
+    K, n, L = t_grid.shape[0], arm.n, len(tasks)
+    out_q, out_qd = np.zeros((K, n)), np.zeros((K, n))
+    out_diag, out_err = np.zeros((K, L, RK.N_DIAG)), np.zeros((K, L))
+
+    def f(t: float, q: np.ndarray) -> np.ndarray:
+        return evaluate(t, q, False)[0]
+
+    def sample(k: int, q: np.ndarray) -> np.ndarray:
+        qd, diag, errs = evaluate(float(t_grid[k]), q)
+        out_q[k], out_qd[k], out_diag[k], out_err[k] = q, qd, diag, errs
+        return qd
+
+    message = ""
+    if integrator in ADAPTIVE:
+        def huge(t: float, q: np.ndarray) -> float:
+            return HUGE - float(np.max(np.abs(q)))
+
+        huge.terminal = True  # type: ignore[attr-defined]
+        sol = solve_ivp(f, (float(t_grid[0]), float(t_grid[-1])), q0, method=integrator.upper()
+                        if integrator != "lsoda" else "LSODA", t_eval=t_grid, rtol=rtol, atol=atol, events=huge)
+        done = sol.y.shape[1]
+        for k in range(done):
+            qd = sample(k, sol.y[:, k].copy())
+            if not np.all(np.abs(qd) < HUGE):
+                return out_q, out_qd, out_diag, out_err, k, 1, message
+        if sol.status == 1:  # the state grew beyond HUGE (a terminal event)
+            out_q[min(done, K - 1)] = sol.y_events[0][0]
+            return out_q, out_qd, out_diag, out_err, min(done, K - 1), 0, message
+        if not sol.success:
+            return out_q, out_qd, out_diag, out_err, done, 2, f"{integrator} failed: {sol.message}"
+        return out_q, out_qd, out_diag, out_err, done, -1, message
+    step = rk4_step if integrator == "rk4" else euler_step
+    q = q0.copy()
+    for k in range(K):
+        qd = sample(k, q)
+        if not np.all(np.abs(qd) < HUGE):
+            return out_q, out_qd, out_diag, out_err, k, 1, message
+        if k == K - 1:
+            break
+        q = step(f, float(t_grid[k]), q, dt)
+        if not np.all(np.abs(q) < HUGE):
+            out_q[k + 1] = q
+            return out_q, out_qd, out_diag, out_err, k + 1, 0, message
+    return out_q, out_qd, out_diag, out_err, K, -1, message
+
+
+# ------------------------------------------------------------------------------------------------
+# the public function
+# ------------------------------------------------------------------------------------------------
+def _as_tasks(tasks: Any, arm: PlanarArm) -> list[Task]:
+    seq = [tasks] if isinstance(tasks, Task) else list(tasks)
+    if not seq:
+        raise ConfigError("expected at least one task", key="tasks")
+    for k, task in enumerate(seq):
+        if not isinstance(task, Task):
+            raise ConfigError(f"expected a Task, got {task!r}", key=f"tasks[{k}]")
+        task.check(arm)
+    return seq
+
+
+def _as_objectives(objectives: Any, arm: PlanarArm) -> list[Objective]:
+    seq = [objectives] if isinstance(objectives, Objective) else list(objectives or ())
+    for k, obj in enumerate(seq):
+        if not isinstance(obj, Objective):
+            raise ConfigError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]")
+        obj.check(arm)
+    return seq
+
+
+def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
+    return float(t[np.argmax(mask)])
+
+
+def simulate_kinematic(
+    arm: PlanarArm,
+    tasks: Task | Sequence[Task],
+    q0: Any,
+    *,
+    resolver: Resolver | None = None,
+    objectives: Objective | Sequence[Objective] = (),
+    duration: float | None = None,
+    dt: float = 1e-3,
+    integrator: str = "rk4",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    engine: str = "auto",
+) -> Result:
+    """Integrate closed-loop inverse kinematics over a trajectory.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    tasks : Task or sequence of Task
+        Levels, highest priority first (the first is usually an :class:`~peintre.tasks.EndEffectorTask`).
+        Each carries its CLIK gain K.
+    q0 : array_like, shape (N,)
+        Initial configuration (rad).
+    resolver : Resolver, optional
+        Default :class:`~peintre.redundancy.PseudoInverse` for one task, :class:`~peintre.redundancy.TaskPriority`
+        for several.
+    objectives : Objective or sequence of Objective, optional
+        Null-space objectives: ``qd0 = -sum_j k0_j grad H_j(q)`` is projected by the resolver.
+    duration : float, optional
+        Simulated time T (s); default the first task's trajectory duration. A whole number of steps.
+    dt : float, optional
+        Step of the fixed-step integrators and sampling period of the output (s). Default 1e-3.
+    integrator : {"rk4", "euler", "dop853", "rk45", "radau", "lsoda"}, optional
+        Default ``"rk4"``; the adaptive ones use ``rtol`` and ``atol`` and are sampled every ``dt``.
+    rtol, atol : float, optional
+        Tolerances of the adaptive integrators.
+    engine : {"auto", "compiled", "python"}, optional
+        ``auto`` uses the compiled loop when the integrator is fixed-step and every task and objective is
+        built in; both engines give the same numbers.
+
+    Returns
+    -------
+    Result
+        ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
+        ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
+        matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
+        ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
+
+    Raises
+    ------
+    ConfigError
+        Bad arguments, or ``K dt >= 2`` with a fixed-step integrator (the discrete loop would be unstable).
+    SimulationDiverged
+        Non-finite or huge joint angles or speeds; carries the partial result.
+    IntegrationFailed
+        An adaptive integrator failed; carries the partial result.
+
+    Notes
+    -----
+    ``qd = resolver([(J_k(q), xd_k(t) + K_k (x_k(t) - x_k(q)))], qd0(q))``; for one task and the
+    pseudo-inverse, ``qd = J# (rd_d + K e)``, and the error obeys ``edot = -K e``.
+
+    Examples
+    --------
+    >>> from peintre import Circle, PlanarArm
+    >>> from peintre.tasks import EndEffectorTask
+    >>> from peintre.ik import solve_ik
+    >>> arm, circle = PlanarArm.default(), Circle((0.5, 0.5), 0.5, 1.0)
+    >>> q0 = solve_ik(arm, circle.evaluate(0.0)[0], [0.5] * 4).q
+    >>> res = simulate_kinematic(arm, EndEffectorTask(circle, gain=10.0), q0, dt=1e-3)
+    >>> res.n_samples, bool(res["task_error"].max() < 1e-6)
+    (1001, True)
+    """
+    wall0 = time.perf_counter()
+    if not isinstance(arm, PlanarArm):
+        raise ConfigError(f"expected a PlanarArm, got {arm!r}", key="arm")
+    task_list = _as_tasks(tasks, arm)
+    obj_list = _as_objectives(objectives, arm)
+    qa = joint_array(q0, arm.n, "q0").reshape(arm.n).astype(float).copy()
+    if resolver is None:
+        resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
+    if not isinstance(resolver, Resolver):
+        raise ConfigError(f"expected a Resolver, got {resolver!r}", key="resolver")
+    resolver.kernel_params(len(task_list))  # checks the number of levels
+    if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
+        pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
+    if resolver.name == "nullspace" and not obj_list:
+        raise ConfigError("null-space projection needs at least one objective", key="objectives")
+    check_integrator(integrator)
+    if integrator not in KINEMATIC_INTEGRATORS:
+        raise ConfigError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
+                          f"{integrator!r}", key="integrator", value=integrator)
+    if engine not in ENGINES:
+        raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (dt > 0 and math.isfinite(dt)):
+        raise ConfigError(f"expected a positive step in s, got {dt!r}", key="dt", value=dt)
+    if duration is None:
+        durations = [getattr(t, "duration", None) for t in task_list]
+        durations = [d for d in durations if d is not None]
+        if not durations:
+            raise ConfigError("no task has a trajectory duration; pass duration", key="duration")
+        duration = durations[0]
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
+        duration > 0 and math.isfinite(duration)
+    ):
+        raise ConfigError(f"expected a positive duration in s, got {duration!r}", key="duration", value=duration)
+    nsteps = int(round(duration / dt))
+    if nsteps < 1 or abs(nsteps * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ConfigError(f"duration {duration!r} s is not a whole number of steps dt = {dt!r} s",
+                          key="duration", value=duration)
+    gains = [t.gain for t in task_list]
+    kdt = max(gains) * dt
+    fixed = integrator in ("rk4", "euler")
+    if fixed and kdt >= MAX_GAIN_STEP:
+        raise ConfigError(
+            f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
+            f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
+            "1/s or a smaller dt", key="gain", value=max(gains))
+    if engine == "compiled" and not (fixed and _compilable(task_list, obj_list)):
+        raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
+                          key="engine", value=engine)
+    use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
+    t_grid = np.arange(nsteps + 1) * dt
+    message = ""
+    if use_compiled:
+        out = _run_compiled(arm, task_list, obj_list, resolver, qa, t_grid, dt, 1 if integrator == "rk4" else 0)
+        out_q, out_qd, out_diag, out_err, done, bad = out
+    else:
+        out_q, out_qd, out_diag, out_err, done, bad, message = _run_python(
+            arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
+    result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
+                       integrator=integrator, dt=dt, engine="compiled" if use_compiled else "python",
+                       rtol=rtol, atol=atol, wall0=wall0)
+    if bad == 2:
+        raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
+    if bad in (0, 1):
+        var = "q" if bad == 0 else "qd"
+        arr = out_q[done] if bad == 0 else out_qd[done]
+        j = int(np.argmax(~(np.abs(arr) < HUGE)))
+        when = float(t_grid[done])
+        msg = (f"kinematic run diverged at t = {when:g} s: {var}[{j}] = {arr[j]:.3g} (non-finite or beyond "
+               f"{HUGE:g}); the resolver met a singularity it cannot cross: use damped least squares, "
+               "smaller gains or a smaller dt")
+        raise SimulationDiverged(msg, result=result.with_meta(success=False, message=msg), time=when,
+                                 variable=var, joint=j)
+    return result
+
+
+def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag, out_err, done, *, integrator,
+              dt, engine, rtol, atol, wall0) -> Result:
+    k = max(done, 1) if done else 0
+    t, q, qd = t_grid[:k], out_q[:k], out_qd[:k]
+    diag, err = out_diag[:k], out_err[:k]
+    L = len(tasks)
+    series: dict[str, np.ndarray] = {"r": forward_kinematics(arm, q)}
+    first_ee = next((task for task in tasks if isinstance(task, EndEffectorTask)), None)
+    if first_ee is not None:
+        r_d = np.asarray(first_ee.reference(t)[0], dtype=float)[..., :2].reshape(k, 2)
+        series["r_d"] = r_d
+        series["task_error"] = np.linalg.norm(r_d - series["r"], axis=-1)
+        if first_ee.orientation is not None:
+            phi = np.cumsum(q, axis=-1)[:, -1]
+            series["orientation_error"] = np.abs((first_ee.orientation - phi + np.pi) % (2 * np.pi) - np.pi)
+    for lev in range(L):
+        if lev == 0 and first_ee is tasks[0]:
+            continue
+        series[f"level{lev + 1}_error"] = err[:, lev]
+    rows = diag[:, :1] if resolver.name in ("pinv", "nullspace", "augmented") else diag
+    sigma = rows[:, :, RK.D_SIGMA].min(axis=1)
+    cond = rows[:, :, RK.D_COND].max(axis=1)
+    series["sigma_min"] = sigma
+    series["cond"] = cond
+    series["damping"] = rows[:, :, RK.D_DAMPING].max(axis=1)
+    series["manipulability"] = manipulability(arm, q)
+    warnings: list[str] = []
+    if k:
+        for lev in range(rows.shape[1]):
+            s = rows[:, lev, RK.D_SIGMA]
+            if s.min() < SINGULAR_SIGMA:
+                what = {"augmented": "J_A", "pinv": "J", "nullspace": "J"}.get(
+                    resolver.name, f"the matrix inverted at level {lev + 1}")
+                warnings.append(f"singular: sigma_min of {what} fell to {s.min():.3g} at t = "
+                                f"{float(t[np.argmin(s)]):g} s (below {SINGULAR_SIGMA:g} on "
+                                f"{100 * np.mean(s < SINGULAR_SIGMA):.1f} % of the samples)")
+        if resolver.name == "augmented":
+            over = cond > resolver.warn_cond
+            if over.any():
+                what = "switched to damped least squares" if resolver.switch_to_dls else "kept the pseudo-inverse"
+                warnings.append(
+                    f"algorithmic singularity: cond(J_A) exceeded {resolver.warn_cond:g} on "
+                    f"{100 * over.mean():.1f} % of the samples (first at t = {_first_time(t, over):g} s, "
+                    f"max {cond.max():.3g}); {what}")
+        if k > 1:
+            step = np.abs(np.diff(q, axis=0)) / dt
+            sampled = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
+            jump = step > 10.0 * sampled + 1.0
+            if jump.any():
+                i, j = np.unravel_index(int(np.argmax(np.where(jump, step, 0.0))), step.shape)
+                warnings.append(
+                    f"unreliable integration: q{j + 1} moved {step[i, j] * dt:.3g} rad in one step at t = {t[i]:g} s "
+                    f"(a speed of {step[i, j]:.3g} rad/s, while the sampled speed was {sampled[i, j]:.3g} rad/s) "
+                    f"on {int(jump.any(axis=1).sum())} steps: a singularity was crossed; use damped least squares "
+                    "or a smaller dt")
+        fast = np.abs(qd) > arm.qd_max
+        if fast.any():
+            j = int(np.argmax(fast.any(axis=0)))
+            warnings.append(f"joint {j} exceeded its speed limit {arm.qd_max[j]:g} rad/s "
+                            f"(first at t = {_first_time(t, fast[:, j]):g} s)")
+    meta: dict[str, Any] = {
+        "integrator": integrator,
+        "dt": float(dt),
+        "K": float(tasks[0].gain),
+        "gains": [float(x.gain) for x in tasks],
+        "method": resolver.name,
+        "resolver": resolver.describe(),
+        "tasks": [repr(x) for x in tasks],
+        "objectives": [f"{o.label} (k0 = {o.gain:g})" for o in objectives],
+        "engine": engine,
+        "duration": float(t_grid[-1]),
+        "warnings": warnings,
+        "sigma_min_min": float(sigma.min()) if k else math.nan,
+        "cond_max": float(cond.max()) if k else math.nan,
+        "success": done == t_grid.shape[0],
+        "message": "completed" if done == t_grid.shape[0] else f"stopped after {done} of {t_grid.shape[0]} samples",
+        "wall_time_s": time.perf_counter() - wall0,
+    }
+    if integrator in ADAPTIVE:
+        meta.update(rtol=float(rtol), atol=float(atol))
+    return Result(t=t, q=q, qd=qd, series=series, meta=meta, arm=arm)
