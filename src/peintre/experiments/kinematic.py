@@ -1,0 +1,252 @@
+"""The kinematic study (questions 4 to 7): six redundancy-resolution experiments on the circle.
+
+Every experiment follows the study's circle (centre (0.5, 0.5) m, radius 0.5 m, one turn in 10 s) with
+closed-loop inverse kinematics, integrated with RK4 at 1 kHz, and returns its Result and metrics.
+``start="initial-error"`` starts at ``q0`` (the study's ``(pi/6,) * 4``, about 1.5 m from the circle);
+``start="on-path"`` first solves the position IK for the circle's first point from the guess ``q0``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError, ExperimentFailed
+from ..ik import solve_ik
+from ..metrics.kinematic import kinematic_metrics
+from ..model import PlanarArm
+from ..redundancy import (
+    Inverse,
+    NullSpaceProjection,
+    PseudoInverse,
+    Resolver,
+    SingularityRobustPriority,
+    TaskAugmentation,
+    TaskPriority,
+)
+from ..results import Result
+from ..simulate.kinematic import simulate_kinematic
+from ..tasks import EndEffectorTask, JointRange, JointTask
+from ..trajectory import Circle
+from .registry import Outcome, experiment
+
+__all__ = ["STUDY_Q0", "BAND_JOINTS"]
+
+#: The study's initial configuration for the initial-error case (rad).
+STUDY_Q0 = [math.pi / 6] * 4
+#: q1 and q4 (0-based), the joints of the +-10 degree band.
+BAND_JOINTS = [0, 3]
+STARTS = ("initial-error", "on-path")
+
+
+def _circle(center: Any, radius: float, duration: float, timing: str) -> Circle:
+    return Circle(center=center, radius=radius, duration=duration, timing=timing)
+
+
+def _start(arm: PlanarArm, circle: Circle, start: str, q0: Any) -> np.ndarray:
+    if start not in STARTS:
+        raise ConfigError(f"expected one of {', '.join(STARTS)}, got {start!r}", key="start", value=start)
+    q = np.asarray(q0, dtype=float)
+    if q.shape != (arm.n,):
+        raise ConfigError(f"expected {arm.n} joint angles (rad), got {q0!r}", key="q0", value=q0)
+    if start == "initial-error":
+        return q
+    ik = solve_ik(arm, circle.evaluate(0.0)[0], q, max_iter=500)
+    if not ik.success:
+        raise ExperimentFailed(f"on-path start: the IK for the circle's first point failed: {ik.message}")
+    return np.array(ik.q)
+
+
+def _joint_tasks(arm: PlanarArm, joints: Sequence[int], targets: Sequence[float], gain: float) -> list[JointTask]:
+    if len(joints) != len(targets):
+        raise ConfigError(f"target_joints has {len(joints)} entries but targets has {len(targets)}: expected one "
+                          "target per joint", key="targets", value=list(targets))
+    tasks = [JointTask(int(j), float(x), gain=gain) for j, x in zip(joints, targets, strict=True)]
+    for task in tasks:
+        task.check(arm)
+    return tasks
+
+
+def _run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, resolver: Resolver, *, start: str, dt: float,
+         integrator: str, objectives: Sequence = (), band_deg: float = 10.0, **meta: Any) -> Result:
+    res = simulate_kinematic(arm, tasks, q0, resolver=resolver, objectives=objectives, dt=dt,
+                             integrator=integrator)
+    return res.with_meta(experiment=name, start=start, q0=[float(x) for x in q0], band_deg=float(band_deg),
+                         band_joints=list(BAND_JOINTS), **meta)
+
+
+def _outcome(result: Result, notes: list[str], band_deg: float = 10.0) -> Outcome:
+    metrics = kinematic_metrics(result, band_joints=BAND_JOINTS, band_deg=band_deg)
+    notes = list(notes) + [f"warning: {w}" for w in result.meta.get("warnings", [])]
+    return Outcome(result=result, metrics=metrics, notes=tuple(notes))
+
+
+def _tracking_note(m: dict[str, float]) -> str:
+    return (f"task error {m['task_error_max']:.3g} m at most, {m['task_error_max_tracking']:.3g} m over the second "
+            f"half; joint speed up to {m['joint_speed_max']:.3g} rad/s")
+
+
+@experiment("ik-pinv", part="redundancy", title="Pseudo-inverse CLIK on the circle",
+            equation="qd = J# (rd_d + K e)")
+def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+            center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+            start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4") -> Outcome:
+    """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion."""
+    circle = _circle(list(center), radius, duration, timing)
+    qs = _start(arm, circle, start, q0)
+    res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
+               integrator=integrator)
+    out = _outcome(res, [])
+    m = out.metrics
+    notes = [_tracking_note(m),
+             f"the joints wander: q1 and q4 spend {100 * m['band_fraction_q1_q4']:.1f} % of the time in the "
+             f"+-10 deg band; after one closed turn ||q(T) - q(0)|| = {m['cyclicity']:.3g} rad"]
+    return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
+
+
+@experiment("ik-nullspace", part="redundancy", title="Null-space projection: q1 and q4 kept in a +-10 deg band",
+            equation="qd = J# (rd_d + K e) + (I - J# J) (-k0 grad H), H = 1/2 sum ((q_i - c_i) / h)^2")
+def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+                 center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+                 start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
+                 band_deg: float = 10.0, band_joints: Sequence[int] = [0, 3],
+                 objective_gain: float = 1.0) -> Outcome:
+    """Gradient projection of the joint-range cost on q1 and q4 (half-width ``band_deg``)."""
+    circle = _circle(list(center), radius, duration, timing)
+    qs = _start(arm, circle, start, q0)
+    if not (isinstance(band_deg, (int, float)) and band_deg > 0):
+        raise ConfigError(f"expected a positive angle in degrees, got {band_deg!r}", key="band_deg")
+    objective = JointRange(list(band_joints), half_width=math.radians(band_deg), gain=objective_gain)
+    res = _run("ik-nullspace", arm, [EndEffectorTask(circle, gain=gain)], qs, NullSpaceProjection(),
+               objectives=[objective], start=start, dt=dt, integrator=integrator, band_deg=band_deg,
+               objective_gain=float(objective_gain))
+    res = res.with_meta(band_joints=[int(j) for j in band_joints])
+    metrics = kinematic_metrics(res, band_joints=list(band_joints), band_deg=band_deg)
+    notes = [_tracking_note(metrics),
+             f"q1 and q4 are inside the +-{band_deg:g} deg band on {100 * metrics['band_fraction_q1_q4']:.1f} % "
+             "of the samples (outside mostly during the initial transient)"]
+    notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
+    return Outcome(res, metrics, tuple(notes))
+
+
+def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius, timing, start, q0, integrator,
+               target_joints, targets, joint_gain, warn_cond, switch_to_dls) -> Outcome:
+    circle = _circle(list(center), radius, duration, timing)
+    qs = _start(arm, circle, start, q0)
+    tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
+    resolver = TaskAugmentation(warn_cond=warn_cond, switch_to_dls=switch_to_dls)
+    res = _run(name, arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator,
+               target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
+    out = _outcome(res, [])
+    m = out.metrics
+    t = res.t
+    i = int(np.argmax(res["cond"]))
+    notes = [_tracking_note(m),
+             f"cond(J_A) up to {m['jacobian_cond_max']:.3g} (at t = {t[i]:g} s); smallest sigma(J_A) "
+             f"{res.meta['sigma_min_min']:.3g}"]
+    lower = ", ".join(f"level {k} {m[f'level{k}_error_rms']:.3g} rad RMS" for k in range(2, 2 + len(targets)))
+    notes.append(f"joint tasks: {lower}")
+    return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
+
+
+@experiment("ik-augmented", part="redundancy", title="Task augmentation, compatible targets q4 = pi/2, q1 = pi/3",
+            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]")
+def ik_augmented(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+                 center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+                 start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
+                 target_joints: Sequence[int] = [3, 0], targets: Sequence[float] = [math.pi / 2, math.pi / 3],
+                 joint_gain: float = 10.0, warn_cond: float = 1e6, switch_to_dls: bool = True) -> Outcome:
+    """The report's extended Jacobian: the extra targets are compatible with the circle, so all are met."""
+    return _augmented("ik-augmented", arm, duration=duration, dt=dt, gain=gain, center=center, radius=radius,
+                      timing=timing, start=start, q0=q0, integrator=integrator, target_joints=target_joints,
+                      targets=targets, joint_gain=joint_gain, warn_cond=warn_cond, switch_to_dls=switch_to_dls)
+
+
+@experiment("ik-augmented-conflict", part="redundancy",
+            title="Task augmentation, conflicting targets q4 = pi/2, q1 = 0: the method breaks down",
+            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]")
+def ik_augmented_conflict(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+                          center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+                          start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4,
+                          integrator: str = "rk4", target_joints: Sequence[int] = [3, 0],
+                          targets: Sequence[float] = [math.pi / 2, 0.0], joint_gain: float = 10.0,
+                          warn_cond: float = 1e6, switch_to_dls: bool = False) -> Outcome:
+    """The priority experiment's targets stacked with the circle and inverted as is (no fallback)."""
+    return _augmented("ik-augmented-conflict", arm, duration=duration, dt=dt, gain=gain, center=center,
+                      radius=radius, timing=timing, start=start, q0=q0, integrator=integrator,
+                      target_joints=target_joints, targets=targets, joint_gain=joint_gain, warn_cond=warn_cond,
+                      switch_to_dls=switch_to_dls)
+
+
+@experiment("ik-priority", part="redundancy",
+            title="Task priority: the circle, then q4 = pi/2, then q1 = 0 (Siciliano-Slotine)",
+            equation="qd_k = qd_{k-1} + (J_k P_{k-1})* (v_k - J_k qd_{k-1}), "
+                     "P_k = P_{k-1} - (J_k P_{k-1})# J_k P_{k-1}")
+def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+                center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+                start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
+                target_joints: Sequence[int] = [3, 0], targets: Sequence[float] = [math.pi / 2, 0.0],
+                joint_gain: float = 10.0, method: str = "priority", lower_damping: float = 0.05,
+                lower_epsilon: float = 0.05) -> Outcome:
+    """Lower levels inverted with variable damping (0 for the plain pseudo-inverse), which never disturbs the circle.
+
+    ``method="priority-sr"`` runs Chiaverini's singularity-robust form instead.
+    """
+    circle = _circle(list(center), radius, duration, timing)
+    qs = _start(arm, circle, start, q0)
+    tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
+    lower = Inverse() if lower_damping == 0 else Inverse.variable(lower_damping, lower_epsilon)
+    if method == "priority":
+        resolver: Resolver = TaskPriority(lower=lower)
+    elif method == "priority-sr":
+        resolver = SingularityRobustPriority(lower=lower)
+    else:
+        raise ConfigError(f"expected priority or priority-sr, got {method!r}", key="method", value=method)
+    res = _run("ik-priority", arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator,
+               target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
+    out = _outcome(res, [])
+    m = out.metrics
+    half = res.t >= res.t[-1] / 2
+    lv = {k: res[f"level{k}_error"] for k in range(2, 2 + len(targets))}
+    settled = res.t >= min(res.t[-1], 10.0 / max(joint_gain, 1e-9))
+    notes = [_tracking_note(m)]
+    for k, e in lv.items():
+        notes.append(f"level {k} (q{tasks[k - 1].joint + 1} = {tasks[k - 1].target:.4g} rad): met to 1e-6 rad on "
+                     f"{100 * np.mean(e[settled] < 1e-6):.1f} % of the samples after the transient, "
+                     f"error up to {e[half].max():.3g} rad over the second half")
+    return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
+
+
+@experiment("ik-dls", part="redundancy",
+            title="Damped least squares from the stretched (singular) pose",
+            equation="qd = J^T (J J^T + lambda^2 I)^-1 (rd_d + K e), lambda^2 = lambda_max^2 (1 - (sigma_min/eps)^2)")
+def ik_dls(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
+           center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
+           start: str = "initial-error", q0: Sequence[float] = [0.0, 0.0, 0.0, 0.0], integrator: str = "rk4",
+           damping: float = 0.1, epsilon: float = 0.2, compare: bool = True) -> Outcome:
+    """Variable damping rises as sigma_min falls below ``epsilon``; the default start is the stretched pose.
+
+    With ``compare`` the pseudo-inverse is run from the same start and summarised in the notes.
+    """
+    circle = _circle(list(center), radius, duration, timing)
+    qs = _start(arm, circle, start, q0)
+    task = EndEffectorTask(circle, gain=gain)
+    res = _run("ik-dls", arm, [task], qs, PseudoInverse(Inverse.variable(damping, epsilon)), start=start, dt=dt,
+               integrator=integrator, lambda_max=float(damping), epsilon=float(epsilon))
+    out = _outcome(res, [])
+    m = out.metrics
+    damped = res["damping"] > 0
+    notes = [_tracking_note(m),
+             f"damping active on {100 * damped.mean():.2f} % of the samples (lambda up to {res['damping'].max():.3g}); "
+             f"joint path length {m['joint_path_length']:.3g} rad"]
+    if compare:
+        ref = simulate_kinematic(arm, [task], qs, resolver=PseudoInverse(), dt=dt, integrator=integrator)
+        jump = float(np.max(np.abs(np.diff(ref.q, axis=0)))) / dt if ref.n_samples > 1 else 0.0
+        path = float(np.sum(np.linalg.norm(np.diff(ref.q, axis=0), axis=-1)))
+        notes.append(f"pseudo-inverse from the same start: joint path length {path:.3g} rad, largest joint step "
+                     f"over one dt {jump * dt:.3g} rad (a speed of {jump:.3g} rad/s), task error "
+                     f"{float(ref['task_error'][ref.t >= ref.t[-1] / 2].max()):.3g} m over the second half")
+    return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
