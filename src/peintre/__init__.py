@@ -54,6 +54,24 @@ from .simulate.batch import BatchResult, simulate_batch
 from .simulate.dynamic import simulate
 from .simulate.guard import ControllerFailed
 # -- redundancy and tasks (redundancy/, tasks/) --
+from .ik import IKResult, solve_ik
+from .metrics import kinematic_metrics
+from .redundancy import (
+    Diagnostics,
+    Inverse,
+    NullSpaceProjection,
+    PseudoInverse,
+    SingularityRobustPriority,
+    TaskAugmentation,
+    TaskPriority,
+    dls,
+    make_resolver,
+    nullspace_projector,
+    pinv,
+    variable_damping,
+)
+from .simulate.kinematic import simulate_kinematic
+from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
 # -- control (control/) --
 from .control import (
     PD,
