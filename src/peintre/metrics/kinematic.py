@@ -63,7 +63,16 @@ def task_error_rms(result: Result) -> float:
 
 
 def task_error_final(result: Result) -> float:
-    """Tip position error at the last sample (m)."""
+    """Tip position error at the last sample (m).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.5]], qd=[[2.0], [-3.0]],
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2],
+    ...                    "level2_error": [0.0, 0.2]})
+    >>> task_error_final(r)
+    0.1
+    """
     return float(result["task_error"][-1])
 
 
@@ -88,7 +97,16 @@ def task_error_max_tracking(result: Result, *, from_fraction: float = 0.5) -> fl
 
 
 def joint_speed_max(result: Result) -> float:
-    """Largest joint speed ``max_{t,i} |qd_i|`` (rad/s)."""
+    """Largest joint speed ``max_{t,i} |qd_i|`` (rad/s).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.5]], qd=[[2.0], [-3.0]],
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2],
+    ...                    "level2_error": [0.0, 0.2]})
+    >>> joint_speed_max(r)
+    3.0
+    """
     return float(np.max(np.abs(result.qd)))
 
 
@@ -120,12 +138,30 @@ def band_fraction(result: Result, *, joints: Sequence[int] = (0, 3), band_deg: f
 
 
 def manipulability_min(result: Result) -> float:
-    """Smallest manipulability ``sqrt(det(J J^T))`` met (m^2)."""
+    """Smallest manipulability ``sqrt(det(J J^T))`` met (m^2).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.5]], qd=[[2.0], [-3.0]],
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2],
+    ...                    "level2_error": [0.0, 0.2]})
+    >>> manipulability_min(r)
+    0.2
+    """
     return float(np.min(result["manipulability"]))
 
 
 def jacobian_cond_max(result: Result) -> float:
-    """Largest condition number of the matrix actually inverted (the extended one for augmentation)."""
+    """Largest condition number of the matrix actually inverted (the extended one for augmentation).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.5]], qd=[[2.0], [-3.0]],
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2],
+    ...                    "level2_error": [0.0, 0.2]})
+    >>> jacobian_cond_max(r)
+    5.0
+    """
     return float(np.max(result["cond"]))
 
 
@@ -143,7 +179,16 @@ def cyclicity(result: Result) -> float:
 
 
 def level_error_rms(result: Result, level: int) -> float:
-    """RMS of the error of a lower level (``level2_error``, ``level3_error``, ...) (task units)."""
+    """RMS of the error of a lower level (``level2_error``, ``level3_error``, ...) (task units).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.5]], qd=[[2.0], [-3.0]],
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2],
+    ...                    "level2_error": [0.0, 0.2]})
+    >>> round(level_error_rms(r, 2), 6)
+    0.141421
+    """
     return _rms(np.asarray(result[f"level{level}_error"]))
 
 
@@ -157,6 +202,13 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
         ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q1_q4``,
         ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
         ``level2_error_rms``, ``level3_error_rms``, ... when the run has lower levels.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0, 0.0], [0.1, 0.0]], qd=[[0.0, 0.0]] * 2,
+    ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2]})
+    >>> sorted(kinematic_metrics(r, band_joints=[0, 1]))[:4]
+    ['band_fraction_q1_q4', 'cyclicity', 'jacobian_cond_max', 'joint_path_length']
     """
     out: dict[str, Any] = {}
     if "task_error" in result:

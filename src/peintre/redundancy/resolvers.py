@@ -236,6 +236,12 @@ class Resolver:
         """Like :meth:`resolve`, with the raw diagnostics array (L, 6) instead of :class:`Diagnostics`.
 
         Columns: residual, sigma_min, rank, damping, cond, switched (see :mod:`peintre.redundancy._kernels`).
+
+        Examples
+        --------
+        >>> qd, diag = TaskPriority().velocity([([[1.0, 0.0]], [1.0]), ([[0.0, 1.0]], [2.0])])
+        >>> qd.tolist(), diag.shape
+        ([1.0, 2.0], (2, 6))
         """
         J, v, starts = _stack(levels)
         n_levels = starts.shape[0] - 1

@@ -17,7 +17,13 @@ __all__ = ["Task", "Objective", "check_gain"]
 
 
 def check_gain(value: Any, key: str = "gain") -> float:
-    """Return ``value`` as a non-negative finite float, or raise a :class:`ConfigError` naming ``key``."""
+    """Return ``value`` as a non-negative finite float, or raise a :class:`ConfigError` naming ``key``.
+
+    Examples
+    --------
+    >>> check_gain(10)
+    10.0
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(f"expected a non-negative number, got {value!r}", key=key, value=value)
     v = float(value)
