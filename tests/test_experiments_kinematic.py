@@ -52,6 +52,8 @@ def test_outcomes_carry_the_metrics_and_meta(outcomes):
         assert all(isinstance(n, str) for n in out.notes)
     for name in ("ik-augmented", "ik-augmented-conflict", "ik-priority"):
         assert "level2_error_rms" in outcomes[name].metrics and "level3_error_rms" in outcomes[name].metrics
+        assert outcomes[name].result.meta["level_labels"][0] == "q4 = 1.571 rad"
+        assert outcomes[name].result.meta["level_unit"] == "rad"
 
 
 def test_pseudo_inverse_tracks_but_the_joints_wander(outcomes):

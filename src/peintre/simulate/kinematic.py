@@ -269,6 +269,12 @@ def _as_objectives(objectives: Any, arm: PlanarArm) -> list[Objective]:
     return seq
 
 
+def _level_label(task: Task) -> str:
+    if isinstance(task, JointTask):
+        return f"q{task.joint + 1} = {task.target:.4g} rad"
+    return str(getattr(task, "label", type(task).__name__))
+
+
 def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
     return float(t[np.argmax(mask)])
 
@@ -500,6 +506,9 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "message": "completed" if done == t_grid.shape[0] else f"stopped after {done} of {t_grid.shape[0]} samples",
         "wall_time_s": time.perf_counter() - wall0,
     }
+    if L > 1:
+        meta["level_labels"] = [_level_label(x) for x in tasks[1:]]
+        meta["level_unit"] = "rad" if all(isinstance(x, JointTask) for x in tasks[1:]) else "task units"
     if integrator in ADAPTIVE:
         meta.update(rtol=float(rtol), atol=float(atol))
     return Result(t=t, q=q, qd=qd, series=series, meta=meta, arm=arm)
