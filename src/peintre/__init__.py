@@ -10,32 +10,17 @@ Examples
 
 from __future__ import annotations
 
-from .errors import (
-    ConfigError,
-    ExperimentFailed,
-    IntegrationFailed,
-    PeintreError,
-    ShapeError,
-    SimulationDiverged,
+from .control import (
+    PD,
+    PID,
+    ComputedTorque,
+    ConstantTorque,
+    Gains,
+    PDFeedforward,
+    PDGravity,
+    TaskSpaceOneLayer,
+    TaskSpaceTwoLayer,
 )
-from .kinematics import (
-    com_jacobians,
-    com_positions,
-    forward_kinematics,
-    jacobian,
-    jacobian_dot,
-    jacobian_dot_qd,
-    joint_positions,
-    link_transforms,
-    manipulability,
-    singular_values,
-)
-from .model import PlanarArm, bar_inertia
-from .results import Result
-from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
-
-# -- robot files (robotfile.py, urdf.py) --
-# -- dynamics (dynamics.py) --
 from .dynamics import (
     bias_forces,
     coriolis_matrix,
@@ -49,13 +34,29 @@ from .dynamics import (
     potential_energy,
     total_energy,
 )
-# -- simulation (simulate/) --
-from .simulate.batch import BatchResult, simulate_batch
-from .simulate.dynamic import simulate
-from .simulate.guard import ControllerFailed
-# -- redundancy and tasks (redundancy/, tasks/) --
+from .errors import (
+    ConfigError,
+    ExperimentFailed,
+    IntegrationFailed,
+    PeintreError,
+    ShapeError,
+    SimulationDiverged,
+)
 from .ik import IKResult, solve_ik
+from .kinematics import (
+    com_jacobians,
+    com_positions,
+    forward_kinematics,
+    jacobian,
+    jacobian_dot,
+    jacobian_dot_qd,
+    joint_positions,
+    link_transforms,
+    manipulability,
+    singular_values,
+)
 from .metrics import kinematic_metrics
+from .model import PlanarArm, bar_inertia
 from .redundancy import (
     Diagnostics,
     Inverse,
@@ -70,19 +71,107 @@ from .redundancy import (
     pinv,
     variable_damping,
 )
+from .results import Result
+from .robotfile import (
+    REFERENCE_ROBOT,
+    RobotFileWarning,
+    load_robot,
+    robot_from_toml,
+    robot_to_toml,
+    save_robot,
+    shipped_robots,
+)
+from .simulate.batch import BatchResult, simulate_batch
+from .simulate.dynamic import simulate
+from .simulate.guard import ControllerFailed
 from .simulate.kinematic import simulate_kinematic
 from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
-# -- control (control/) --
-from .control import (
-    PD,
-    PID,
-    ComputedTorque,
-    ConstantTorque,
-    Gains,
-    PDFeedforward,
-    PDGravity,
-    TaskSpaceOneLayer,
-    TaskSpaceTwoLayer,
-)
+from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
+from .urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "BatchResult",
+    "Circle",
+    "ComputedTorque",
+    "ConfigError",
+    "ConstantTorque",
+    "ControllerFailed",
+    "CustomObjective",
+    "Diagnostics",
+    "EndEffectorTask",
+    "ExperimentFailed",
+    "Gains",
+    "IKResult",
+    "IntegrationFailed",
+    "Inverse",
+    "JointLimitDistance",
+    "JointRange",
+    "JointSpline",
+    "JointTask",
+    "Line",
+    "Manipulability",
+    "NullSpaceProjection",
+    "PD",
+    "PDFeedforward",
+    "PDGravity",
+    "PID",
+    "PeintreError",
+    "PlanarArm",
+    "Polyline",
+    "PseudoInverse",
+    "REFERENCE_ROBOT",
+    "Result",
+    "RobotFileWarning",
+    "ShapeError",
+    "SimulationDiverged",
+    "SingularityRobustPriority",
+    "TaskAugmentation",
+    "TaskPriority",
+    "TaskSpaceOneLayer",
+    "TaskSpaceTwoLayer",
+    "TimingLaw",
+    "UrdfWarning",
+    "bar_inertia",
+    "bias_forces",
+    "com_jacobians",
+    "com_positions",
+    "coriolis_matrix",
+    "dls",
+    "forward_dynamics",
+    "forward_kinematics",
+    "friction_torque",
+    "from_urdf",
+    "gravity_vector",
+    "inverse_dynamics",
+    "jacobian",
+    "jacobian_dot",
+    "jacobian_dot_qd",
+    "joint_positions",
+    "kinematic_metrics",
+    "kinetic_energy",
+    "link_transforms",
+    "load_robot",
+    "make_resolver",
+    "manipulability",
+    "mass_matrix",
+    "mass_matrix_dot",
+    "nullspace_projector",
+    "pinv",
+    "potential_energy",
+    "robot_from_toml",
+    "robot_to_toml",
+    "save_robot",
+    "save_urdf",
+    "shipped_robots",
+    "simulate",
+    "simulate_batch",
+    "simulate_kinematic",
+    "singular_values",
+    "solve_ik",
+    "to_urdf",
+    "total_energy",
+    "variable_damping",
+    "__version__",
+]

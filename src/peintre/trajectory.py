@@ -257,7 +257,7 @@ class Polyline:
         for i, (t0, seg) in enumerate(self._segments):
             mask = idx == i
             if np.any(mask):
-                for o, v in zip(out, seg.evaluate(t[mask] - t0)):
+                for o, v in zip(out, seg.evaluate(t[mask] - t0), strict=True):
                     o[mask] = v
         return out[0], out[1], out[2]
 

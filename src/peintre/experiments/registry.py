@@ -17,8 +17,8 @@ __all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names",
 
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
 EXPERIMENT_MODULES: tuple[str, ...] = (
-    "peintre.experiments.dynamics",
     "peintre.experiments.kinematic",
+    "peintre.experiments.dynamics",
     "peintre.experiments.control",
 )
 

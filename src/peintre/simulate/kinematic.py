@@ -28,7 +28,7 @@ from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance, JointRange, Manipulability
-from .integrators import ADAPTIVE, check_integrator, euler_step, rk4_step
+from .integrators import _SCIPY_NAMES, ADAPTIVE, check_integrator, euler_step, rk4_step
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
@@ -218,8 +218,8 @@ def _run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rt
             return HUGE - float(np.max(np.abs(q)))
 
         huge.terminal = True  # type: ignore[attr-defined]
-        sol = solve_ivp(f, (float(t_grid[0]), float(t_grid[-1])), q0, method=integrator.upper()
-                        if integrator != "lsoda" else "LSODA", t_eval=t_grid, rtol=rtol, atol=atol, events=huge)
+        sol = solve_ivp(f, (float(t_grid[0]), float(t_grid[-1])), q0, method=_SCIPY_NAMES[integrator],
+                        t_eval=t_grid, rtol=rtol, atol=atol, events=huge)
         done = sol.y.shape[1]
         for k in range(done):
             qd = sample(k, sol.y[:, k].copy())
