@@ -62,7 +62,11 @@ FIGURE_NAMES = ("joints", "torques", "task_error", "path", "manipulability", "en
 
 def _figure(nrows: int, *, width: float = 7.0, row_height: float = 2.3, sharex: bool = True) -> tuple:
     with matplotlib.rc_context(RC):
-        fig = Figure(figsize=(width, 0.5 + row_height * nrows), layout="constrained")
+        height = 0.5 + row_height * nrows
+        fig = Figure(figsize=(width, height))
+        # Fixed margins (in inches) instead of constrained layout: the same look, half the drawing time.
+        fig.subplots_adjust(left=0.85 / width, right=1 - 0.75 / width, bottom=0.5 / height, top=1 - 0.55 / height,
+                            hspace=0.3 * 2.3 / row_height)
         axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
     return fig, list(axes)
 
@@ -362,7 +366,8 @@ def plot_path(result: Result, *, arm: PlanarArm | None = None, n_poses: int = 5)
     if tip is None and rd is None:
         raise ConfigError("nothing to draw: the Result has neither series 'r' / 'r_d' nor an arm", key="arm")
     with matplotlib.rc_context(RC):
-        fig = Figure(figsize=(6.0, 6.0), layout="constrained")
+        fig = Figure(figsize=(6.0, 6.0))
+        fig.subplots_adjust(left=0.13, right=0.97, bottom=0.09, top=0.92)
         ax = fig.add_subplot()
         poses = None
         if a is not None:
