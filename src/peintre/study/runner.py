@@ -214,6 +214,25 @@ def run_experiment(
             shutil.rmtree(staging, ignore_errors=True)
 
 
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them and keeps what is finished."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _cleanup(out: Path) -> None:
+    """Remove staging folders; put back a folder whose replacement was cut off mid-swap."""
+    for stale in out.glob(".staging-*"):
+        shutil.rmtree(stale, ignore_errors=True)
+    for old in out.glob(".old-*"):
+        name = old.name[len(".old-"):].rsplit("-", 2)[0]
+        if not (out / name).exists():
+            os.replace(old, out / name)
+        else:
+            shutil.rmtree(old, ignore_errors=True)
+
+
 def _worker(args: tuple) -> ExperimentReport:
     spec, arm, out, video, figures, fps = args
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -281,7 +300,7 @@ def run_study(
             done(run_experiment(s, arm, out, video=video, figures=figures, fps=fps))
     else:
         ctx = mp.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_ignore_sigint) as pool:
             futs = {pool.submit(_worker, (s, arm, out, tuple(video), figures, fps)): s for s in specs}
             try:
                 for fut in cf.as_completed(futs):
@@ -303,9 +322,10 @@ def run_study(
                             )
                         )
             except KeyboardInterrupt:
-                pool.shutdown(wait=False, cancel_futures=True)
+                for proc in list(getattr(pool, "_processes", {}).values()):
+                    proc.terminate()  # stop now; unfinished experiments leave only staging folders
+                pool.shutdown(wait=True, cancel_futures=True)
                 raise
             finally:
-                for stale in out.glob(".staging-*"):
-                    shutil.rmtree(stale, ignore_errors=True)
+                _cleanup(out)
     return [reports[s.id] for s in specs if s.id in reports]
