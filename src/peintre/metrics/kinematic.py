@@ -195,6 +195,15 @@ def level_error_rms(result: Result, level: int) -> float:
 def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), band_deg: float = 10.0) -> dict[str, Any]:
     """Every metric of a kinematic run, by its name in ``metrics.json``.
 
+    Parameters
+    ----------
+    result : Result
+        A kinematic run (series ``task_error``, optionally ``level2_error``..., ``cond``, ``manipulability``).
+    band_joints : sequence of int, optional
+        Joints (0-based) whose time inside the band is measured. Default q1 and q4.
+    band_deg : float, optional
+        Half-width of the band (degrees). Default 10.
+
     Returns
     -------
     dict

@@ -503,6 +503,17 @@ RESOLVERS: dict[str, type[Resolver]] = {
 def make_resolver(name: str, **options: Any) -> Resolver:
     """A resolver by name (``pinv``, ``nullspace``, ``augmented``, ``priority``, ``priority-sr``).
 
+    Parameters
+    ----------
+    name : str
+        The resolver's name.
+    **options
+        Keyword arguments of the resolver's constructor (e.g. ``inverse``).
+
+    Returns
+    -------
+    Resolver
+
     Examples
     --------
     >>> make_resolver("priority").name
