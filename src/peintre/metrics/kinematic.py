@@ -26,6 +26,7 @@ __all__ = [
     "jacobian_cond_max",
     "cyclicity",
     "level_error_rms",
+    "level_error_fraction_met",
     "kinematic_metrics",
 ]
 
@@ -192,6 +193,32 @@ def level_error_rms(result: Result, level: int) -> float:
     return _rms(np.asarray(result[f"level{level}_error"]))
 
 
+def level_error_fraction_met(result: Result, level: int, *, tol: float = 1e-3, from_fraction: float = 0.5) -> float:
+    """Fraction of the samples of the second half of the run where a lower level is met to ``tol``.
+
+    Parameters
+    ----------
+    result : Result
+    level : int
+        2 for ``level2_error``, 3 for ``level3_error``, ...
+    tol : float, optional
+        Error below which the level counts as met (task units). Default 1e-3.
+    from_fraction : float, optional
+        Start of the window as a fraction of the duration. Default 0.5 (the CLIK transient is over).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0, 3.0], q=[[0.0]] * 4, qd=[[0.0]] * 4,
+    ...            series={"level2_error": [1.0, 1.0, 0.0, 0.5]})
+    >>> level_error_fraction_met(r, 2)
+    0.5
+    """
+    t = result.t
+    start = t[0] + from_fraction * (t[-1] - t[0])
+    err = np.asarray(result[f"level{level}_error"])[t >= start]
+    return float(np.mean(err <= tol)) if err.size else float("nan")
+
+
 def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), band_deg: float = 10.0) -> dict[str, Any]:
     """Every metric of a kinematic run, by its name in ``metrics.json``.
 
@@ -210,7 +237,8 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
         ``task_error_max``, ``task_error_rms``, ``task_error_final``, ``task_error_max_tracking`` (m),
         ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q1_q4``,
         ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
-        ``level2_error_rms``, ``level3_error_rms``, ... when the run has lower levels.
+        ``level2_error_rms``, ``level3_error_rms``, ... and ``level2_fraction_met``, ... (the fraction of the
+        second half where the level is met to 1e-3) when the run has lower levels.
 
     Examples
     --------
@@ -240,5 +268,6 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     level = 2
     while f"level{level}_error" in result:
         out[f"level{level}_error_rms"] = level_error_rms(result, level)
+        out[f"level{level}_fraction_met"] = level_error_fraction_met(result, level)
         level += 1
     return out

@@ -55,12 +55,14 @@ def _redundancy(rs: Sequence[ExperimentReport]) -> list[str]:
         )
     pr = _m(rs, "ik-priority", "task_error_max_tracking")
     if pr is not None:
-        l2, l3 = _m(rs, "ik-priority", "level2_error_rms"), _m(rs, "ik-priority", "level3_error_rms")
-        out.append(
-            f"Task priority, given the same conflicting tasks, keeps the circle to {pr:.2g} m"
-            + (f"; q4 = π/2 is met to {l2:.2g} rad RMS" if l2 is not None else "")
-            + (f" and q1 = 0 is given up where it must ({l3:.2g} rad RMS)." if l3 is not None else ".")
-        )
+        f2, f3 = _m(rs, "ik-priority", "level2_fraction_met"), _m(rs, "ik-priority", "level3_fraction_met")
+        txt = f"Task priority, given the same conflicting tasks, keeps the circle to {pr:.2g} m"
+        if f2 is not None and f3 is not None:
+            txt += (f"; once the transient is over q4 = π/2 is met {100 * f2:.0f} % of the time and q1 = 0 "
+                    f"{100 * f3:.0f} %: the lowest task gives way only where the circle makes it impossible.")
+        else:
+            txt += "."
+        out.append(txt)
     dls = _m(rs, "ik-dls", "joint_speed_max")
     if dls is not None:
         out.append(

@@ -49,6 +49,8 @@ def _fmt(v: Any) -> str:
         return f"{f:.3e}" if a < 1e-3 or a >= 1e5 else f"{f:.4g}"
     if isinstance(v, str) and v in ("inf", "-inf", "nan"):
         return v
+    if isinstance(v, (list, tuple)) and all(isinstance(x, (int, float)) for x in v):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
     return html.escape(str(v))
 
 
