@@ -444,6 +444,7 @@ def potential_energy(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> float(potential_energy(arm, [np.pi / 2]).round(12))  # m g l / 2, pointing up
     9.81
     """
+    _arm(arm)
     qa = joint_array(q, arm.n, "q")
     return _energies(arm, qa, np.zeros(qa.shape))[1]
 
@@ -503,6 +504,7 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.allclose(mass_matrix_dot(arm, [0.1, 0.2, 0.3, 0.4], [0, 0, 0, 0]), 0))
     True
     """
+    _arm(arm)
     qa = joint_array(q, arm.n, "q")
     qda = joint_array(qd, arm.n, "qd")
     qa, qda = broadcast(("q", qa), ("qd", qda))

@@ -44,7 +44,13 @@ def _packed(arm: Any) -> tuple[np.ndarray, int]:
         return packed_n(arm)
 
 
+def _check_arm(arm: Any) -> None:
+    if not isinstance(arm, PlanarArm):
+        raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}")
+
+
 def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.ndarray]:
+    _check_arm(arm)
     qa = joint_array(q, arm.n, name)
     return qa, np.cumsum(qa, axis=-1)
 
@@ -164,6 +170,7 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> bool(np.allclose(tip[:2, 3], forward_kinematics(PlanarArm.default(), [0.1, 0.2, 0.3, 0.4])))
     True
     """
+    _check_arm(arm)
     qa = joint_array(q, arm.n, "q")
     n = arm.n
     shift = np.concatenate([[0.0], arm.lengths])  # translation before each rotation
