@@ -5,6 +5,7 @@ The adaptive method is scipy's ``solve_ivp`` (DOP853 by default).
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable
 
 import numpy as np
@@ -23,10 +24,28 @@ Rhs = Callable[[float, np.ndarray], np.ndarray]
 
 
 def check_integrator(name: str) -> str:
-    """Return ``name`` if it is a known integrator, else raise a :class:`ConfigError`."""
-    if name not in INTEGRATORS:
+    """Return ``name`` if it is a known integrator, else raise a :class:`ConfigError` with a "did you mean".
+
+    Examples
+    --------
+    >>> check_integrator("rk4")
+    'rk4'
+    >>> check_integrator("RK4")
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ConfigError: integrator: unknown integrator 'RK4'; did you mean 'rk4'? Expected one of: rk4, \
+euler, semi-implicit-euler, dop853, rk45, radau, lsoda
+    """
+    if not isinstance(name, str) or name not in INTEGRATORS:
+        hint = "."
+        if isinstance(name, str):
+            low = name.strip().lower().replace("_", "-")
+            close = [low] if low in INTEGRATORS else difflib.get_close_matches(low, INTEGRATORS, n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]!r}?" if close else "."
         raise ConfigError(
-            f"expected one of {', '.join(INTEGRATORS)}, got {name!r}", key="integrator", value=name
+            f"unknown integrator {name!r}{hint} Expected one of: {', '.join(INTEGRATORS)}",
+            key="integrator",
+            value=name,
         )
     return name
 
