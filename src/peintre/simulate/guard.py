@@ -72,22 +72,26 @@ def divergence_message(
     >>> print(divergence_message(time=0.5, variable="tau", joint=2, value=float("nan"), max_abs=1e10,
     ...                          dt=1e-3, control_dt=1e-3, integrator="rk4", controller="pd"))
     ... # doctest: +ELLIPSIS
-    simulation diverged at t = 0.5 s: tau[2] = nan (the controller pd returned a non-finite torque)...
+    simulation diverged at t = 0.5 s: tau[2] = nan at joint 2 (0-based) (the controller pd returned a non-finite...
     """
-    where = f"{variable}[{joint}]" if joint is not None and joint >= 0 else variable
+    has_joint = joint is not None and joint >= 0
+    where = f"{variable}[{joint}]" if has_joint else variable
+    at = f" at joint {joint} (0-based)" if has_joint else ""
+    cause = "The step is probably too large for the gains"
     if variable == "energy":
         what = (
             f"the total energy changed by {energy_change:.3g} J, more than the limit {energy_limit:.3g} J "
             "(energy blow-up)"
         )
     elif math.isfinite(value):
-        what = f"{where} = {value:.6g}, above the limit |x| <= {max_abs:g}"
+        what = f"{where} = {value:.6g}{at}, above the limit |x| <= {max_abs:g}"
     elif variable == "tau":
-        what = f"{where} = {value} (the controller {controller} returned a non-finite torque)"
+        what = f"{where} = {value}{at} (the controller {controller} returned a non-finite torque from a finite state)"
+        cause = "Check the controller's law at this state; if it follows a diverging state, the step is too large"
     else:
-        what = f"{where} = {value} (non-finite)"
+        what = f"{where} = {value}{at} (non-finite)"
     return (
-        f"simulation diverged at t = {time:.6g} s: {what}. The step is probably too large for the gains "
+        f"simulation diverged at t = {time:.6g} s: {what}. {cause} "
         f"(integrator {integrator}, dt = {dt:g} s, control period {control_dt:g} s, controller {controller}): "
         "use a smaller dt and control_dt, or smaller gains. The partial result up to the last healthy "
         "sample is in the exception's .result."
