@@ -41,6 +41,12 @@ def grid(duration: float, dt: float, control_dt: float | None) -> tuple[float, i
     else:
         h = positive_scalar(control_dt, "control_dt")
     nsub = int(round(h / dt))
+    if dt > h * (1 + 1e-9):
+        raise ConfigError(
+            f"dt = {dt:g} s is larger than the control period control_dt = {h:g} s: expected dt <= control_dt "
+            "(the controller runs every control_dt, the plant steps dt, a whole number of steps per period)",
+            key="dt", value=dt,
+        )
     if nsub < 1 or abs(nsub * dt - h) > 1e-9 * h:
         raise ConfigError(
             f"control_dt = {h:g} s must be a whole multiple of dt = {dt:g} s", key="control_dt", value=h
@@ -80,7 +86,10 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
         return controller
     try:
         const = ConstantTorque(controller)
-    except (ShapeError, ValueError, TypeError) as exc:
+    except ShapeError as exc:  # numbers, but not a finite torque vector
+        raise ConfigError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
+                          key="controller", value=controller) from exc
+    except (ValueError, TypeError) as exc:
         raise ConfigError(
             f"expected None, a torque array, a peintre.control controller or a callable "
             f"controller(t, q, qd) -> tau, got {controller!r}",
