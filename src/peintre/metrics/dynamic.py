@@ -27,6 +27,7 @@ __all__ = [
     "task_error_rms",
     "wall_time_s",
     "energy_ref",
+    "energy_scale",
     "energy_drift_rel",
     "static_drift",
     "regulation_metrics",
@@ -271,6 +272,38 @@ def energy_ref(arm: PlanarArm) -> float:
     return float(np.sum(arm.masses) * np.linalg.norm(arm.gravity) * np.sum(arm.lengths))
 
 
+def energy_scale(arm: PlanarArm, energy: Any = None) -> float:
+    """The energy (J) that normalises energy errors: :func:`energy_ref`, or the run's own energy without gravity.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    energy : array_like, optional
+        The run's total energy (J), used when ``E_ref = 0`` (no gravity or no mass).
+
+    Returns
+    -------
+    float
+        ``E_ref`` if positive, else ``max |E|`` of the run if positive, else 1 J (never 0: no NaN).
+
+    Examples
+    --------
+    >>> energy_scale(PlanarArm.default()) == energy_ref(PlanarArm.default())
+    True
+    >>> energy_scale(PlanarArm.default().replace(gravity=[0.0, 0.0]), [2.0, 2.5])
+    2.5
+    """
+    e_ref = energy_ref(arm)
+    if e_ref > 0:
+        return e_ref
+    if energy is not None:
+        e = np.abs(np.asarray(energy, dtype=float))
+        e = e[np.isfinite(e)]
+        if e.size and float(e.max()) > 0:
+            return float(e.max())
+    return 1.0
+
+
 def energy_drift_rel(result: Result, arm: PlanarArm | None = None) -> float:
     """Largest violation of the energy balance, relative to :func:`energy_ref`.
 
@@ -286,7 +319,8 @@ def energy_drift_rel(result: Result, arm: PlanarArm | None = None) -> float:
     ``max_k |E(t_k) - E(0) - W_k| / E_ref`` with the work of the held torques
     ``W_k = sum_{j<k} tau_j^T (q_{j+1} - q_j)`` (exact under zero-order hold). Under zero torque this
     is the plain energy drift; for a constant torque it is the drift of ``E - tau^T q``. Friction
-    dissipates energy, so the metric is only meaningful without friction.
+    dissipates energy, so the metric is only meaningful without friction. Without gravity
+    (``E_ref = 0``) the scale is the run's largest energy (see :func:`energy_scale`).
 
     Examples
     --------
@@ -305,7 +339,7 @@ def energy_drift_rel(result: Result, arm: PlanarArm | None = None) -> float:
     else:
         dw = np.sum(result.tau[:-1] * np.diff(result.q, axis=0), axis=1)
         work = np.concatenate([[0.0], np.cumsum(dw)])
-    return float(np.max(np.abs(e - e[0] - work)) / energy_ref(a))
+    return float(np.max(np.abs(e - e[0] - work)) / energy_scale(a, e))
 
 
 def static_drift(result: Result) -> float:
