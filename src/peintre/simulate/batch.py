@@ -18,7 +18,7 @@ from ..model import PlanarArm
 from ..results import Result
 from ._loop import INTEGRATOR_CODES, VARIABLES, run_batch
 from .dynamic import as_spec, grid
-from .guard import ENERGY_RATIO, MAX_ABS
+from .guard import ENERGY_RATIO, MAX_ABS, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 
 __all__ = ["BatchResult", "simulate_batch"]
@@ -53,8 +53,14 @@ class BatchResult:
     def result(self, b: int, arm: PlanarArm | None = None) -> Result:
         """Robot ``b`` as a :class:`Result` (its valid samples)."""
         k = int(self.n_valid[b])
-        return Result(t=self.t[:k], q=self.q[b, :k], qd=self.qd[b, :k], tau=self.tau[b, :k],
-                      meta={"robot": b, **{k2: v for k2, v in self.meta.items() if k2 != "messages"}}, arm=arm)
+        warnings = [m for m in self.meta.get("messages", []) if m.startswith(f"robot {b} ")]
+        if self.diverged[b] and not warnings:
+            warnings = [f"robot {b} diverged (see the batch's messages)"]
+        if arm is not None:
+            warnings += limit_warnings(arm.q_min, arm.q_max, self.t[:k], self.q[b, :k])
+        meta = {"robot": b, **{k2: v for k2, v in self.meta.items() if k2 != "messages"}}
+        meta.update(warnings=warnings, success=not bool(self.diverged[b]))
+        return Result(t=self.t[:k], q=self.q[b, :k], qd=self.qd[b, :k], tau=self.tau[b, :k], meta=meta, arm=arm)
 
 
 def simulate_batch(

@@ -18,15 +18,17 @@ import numpy as np
 from .._kernels import packed
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
-from ..control._law import KIND_CONST, KIND_PID, KIND_ZERO, ControlSpec
+from ..control._law import KIND_CONST, KIND_PID, KIND_TASK1, KIND_ZERO, ControlSpec
 from ..errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
-from ..metrics.dynamic import energy_ref
+from ..kinematics import singular_values
+from ..metrics.dynamic import energy_ref, energy_scale
 from ..model import PlanarArm
 from ..results import Result
 from ._loop import INTEGRATOR_CODES, VARIABLES, run_loop
 from ._pyloop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_python
-from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message
+from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
+from .kinematic import SINGULAR_SIGMA
 
 __all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec"]
 
@@ -172,7 +174,12 @@ def simulate(
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
         compiled, wall_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
-        ``energy_drift_rel`` (constant torque without friction).
+        ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
+        exactly known work of the held torques, so it measures the integration error; see
+        :func:`peintre.metrics.dynamic.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
+        smallest singular value of the tip Jacobian the law inverts, at ``q_d`` for two layers, at ``q``
+        for one). ``warnings`` include torque saturation, a singular Jacobian and joints outside their
+        limits (which the simulation does not enforce).
 
     Raises
     ------
@@ -308,11 +315,21 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         if logs.info[4]:
             warnings.append(f"torque saturated in {100.0 * logs.info[4] / applied:.1f}% of the control periods")
     frictionless = not (np.any(arm.viscous) or np.any(arm.coulomb))
-    if k > 1 and frictionless and _constant(spec):
-        # E(t) - E(0) - sum tau_j^T (q_{j+1} - q_j): exact balance under a held torque (metrics.energy_drift_rel)
+    if k > 1 and frictionless:
+        # E(t) - E(0) - sum tau_j^T (q_{j+1} - q_j): exact balance under a torque held over each control period
+        # (zero-order hold, any controller), so what remains is integration error (metrics.energy_drift_rel)
         e = logs.energy[:k]
         work = np.concatenate([[0.0], np.cumsum(np.sum(logs.tau[: k - 1] * np.diff(q, axis=0), axis=1))])
-        meta["energy_drift_rel"] = float(np.max(np.abs(e - e[0] - work)) / energy_ref(arm))
+        meta["energy_drift_rel"] = float(np.max(np.abs(e - e[0] - work)) / energy_scale(arm, e))
+    two_layer = spec is not None and bool(spec.flags[1])
+    if k and spec is not None and (spec.kind == KIND_TASK1 or two_layer):
+        # the Jacobian the task-space law inverts: at the reference q_d (two layers) or the measured q (one layer)
+        smin = singular_values(arm, logs.ref[:k, 0] if two_layer else q)[:, -1]
+        meta["sigma_min_min"] = float(smin.min())
+        if smin.min() < SINGULAR_SIGMA:
+            warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {times[int(np.argmin(smin))]:g} s "
+                            f"(below {SINGULAR_SIGMA:g} on {100 * np.mean(smin < SINGULAR_SIGMA):.1f} % of the samples)")
+    warnings += limit_warnings(arm.q_min, arm.q_max, times[:k], q)
     meta["wall_time_s"] = time.perf_counter() - t_start
     return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)

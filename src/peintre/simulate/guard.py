@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from numba import njit
 
 from ..errors import PeintreError
 
-__all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message"]
+__all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message", "limit_warnings"]
 
 #: Largest magnitude accepted in q, qd, qdd, tau.
 MAX_ABS = 1e10
@@ -96,3 +97,39 @@ def divergence_message(
         "use a smaller dt and control_dt, or smaller gains. The partial result up to the last healthy "
         "sample is in the exception's .result."
     )
+
+
+def limit_warnings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[str]:
+    """One warning per joint whose angle leaves ``[q_min, q_max]`` during a run (the start included).
+
+    Parameters
+    ----------
+    q_min, q_max : array_like, shape (N,)
+        Joint limits (rad; infinite: none).
+    t : array_like, shape (K,)
+        Sample times (s).
+    q : array_like, shape (K, N)
+        Joint angles (rad).
+
+    Returns
+    -------
+    list of str
+        Empty when every sample is inside the limits. The simulations do not enforce joint limits; this
+        says when a run relied on poses the robot cannot take.
+
+    Examples
+    --------
+    >>> limit_warnings([-1.0], [1.0], [0.0, 1.0], [[0.5], [1.5]])
+    ['q1 outside its limits [-1, 1] rad: 1.5 rad at t = 1 s (on 50.0 % of the samples)']
+    """
+    lo, hi = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
+    qa, ta = np.asarray(q, dtype=float), np.asarray(t, dtype=float)
+    if qa.ndim != 2 or qa.shape[0] == 0:
+        return []
+    out = (qa < lo) | (qa > hi)
+    msgs = []
+    for j in np.nonzero(out.any(axis=0))[0]:
+        k = int(np.argmax(out[:, j]))
+        msgs.append(f"q{j + 1} outside its limits [{lo[j]:g}, {hi[j]:g}] rad: {qa[k, j]:.6g} rad at t = {ta[k]:g} s "
+                    f"(on {100.0 * out[:, j].mean():.1f} % of the samples)")
+    return msgs
