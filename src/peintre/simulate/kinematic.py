@@ -28,6 +28,7 @@ from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance, JointRange, Manipulability
+from .guard import limit_warnings
 from .integrators import _SCIPY_NAMES, ADAPTIVE, check_integrator, euler_step, rk4_step
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
@@ -327,11 +328,14 @@ def simulate_kinematic(
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
         matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
         ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
+        ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
+        position or speed limits (a kinematic run does not enforce them).
 
     Raises
     ------
     ConfigError
-        Bad arguments, or ``K dt >= 2`` with a fixed-step integrator (the discrete loop would be unstable).
+        Bad arguments, ``K dt >= 2`` with a fixed-step integrator (the discrete loop would be unstable), or a
+        :class:`~peintre.tasks.JointLimitDistance` objective with ``q0`` not strictly inside the limits.
     SimulationDiverged
         Non-finite or huge joint angles or speeds; carries the partial result.
     IntegrationFailed
@@ -359,6 +363,14 @@ def simulate_kinematic(
     task_list = _as_tasks(tasks, arm)
     obj_list = _as_objectives(objectives, arm)
     qa = joint_array(q0, arm.n, "q0").reshape(arm.n).astype(float).copy()
+    if any(isinstance(o, JointLimitDistance) for o in obj_list):
+        bad = np.nonzero(np.isfinite(arm.q_min) & np.isfinite(arm.q_max) & ((qa <= arm.q_min) | (qa >= arm.q_max)))[0]
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError(
+                f"q0[{i}] = {qa[i]:.6g} rad is not strictly inside its limits [{arm.q_min[i]:g}, {arm.q_max[i]:g}] "
+                "rad: the joint-limit objective is a barrier defined only inside them; start inside the limits "
+                "(e.g. from solve_ik(..., limits=True))", key="q0", value=float(qa[i]))
     if resolver is None:
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
@@ -483,6 +495,7 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
                     f"(a speed of {step[i, j]:.3g} rad/s, while the sampled speed was {sampled[i, j]:.3g} rad/s) "
                     f"on {int(jump.any(axis=1).sum())} steps: a singularity was crossed; use damped least squares "
                     "or a smaller dt")
+        warnings += limit_warnings(arm.q_min, arm.q_max, t, q)
         fast = np.abs(qd) > arm.qd_max
         if fast.any():
             j = int(np.argmax(fast.any(axis=0)))
