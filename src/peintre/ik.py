@@ -143,8 +143,9 @@ def solve_ik(
     Returns
     -------
     IKResult
-        Never ``success=True`` for a target outside the workspace (``status="unreachable"``); for a
-        target beyond the reach the arm ends stretched toward it.
+        Never ``success=True`` for a target outside the workspace (``status="unreachable"``); ``q`` is then
+        the closest pose visited: for a target beyond the reach the arm starts (and ends) stretched toward
+        it, for one inside the unreachable inner disc folded with its longest link toward it.
 
     Notes
     -----
@@ -192,6 +193,15 @@ def solve_ik(
         stretched[0] = math.atan2(tgt[1], tgt[0])
         if np.all((stretched >= lo) & (stretched <= hi)):
             q = stretched
+    elif not reachable and m == 2:
+        # Inside the unreachable disc: the closest pose points the longest link at the target and folds the
+        # others back along it (the tip then lies at the inner radius, straight toward the target).
+        phi = math.atan2(tgt[1], tgt[0])
+        theta = np.full(n, phi + math.pi)
+        theta[int(np.argmax(arm.lengths))] = phi
+        folded = np.diff(np.concatenate([[0.0], theta]))
+        if np.all((folded >= lo) & (folded <= hi)):
+            q = folded
 
     def err(qv: np.ndarray) -> np.ndarray:
         x, _ = TK.fk_jac(arm.lengths, qv)
@@ -250,6 +260,9 @@ def solve_ik(
     if len(history) < steps + 1:
         history.append(float(np.linalg.norm(e)))
     history = history[: steps + 1]
+    if not reachable and status != "converged":
+        q = iterates[int(np.argmin(history))].copy()  # the closest pose visited, not the last one
+        e = err(q)
     pos_err = float(np.linalg.norm(e[:2]))
     ang_err = float(abs(e[2])) if m == 3 else 0.0
     joint = None
@@ -269,6 +282,10 @@ def solve_ik(
     else:
         status = "max_iter"
         message = f"not converged after {steps} steps: error {pos_err:.3g} m (tolerance {tol:g} m)"
+        if stall >= 10:
+            smin = float(RK.svd_small(np.ascontiguousarray(TK.fk_jac(arm.lengths, q)[1][:m]))[1][-1])
+            message += (f"; the iteration stalled (sigma_min of J = {smin:.3g} m: at a singular pose J^T e can "
+                        "vanish, e.g. the stretched arm aiming at the base); start from another pose")
     q_out = q.copy()
     q_out.setflags(write=False)
     hist = np.array(history)
