@@ -273,7 +273,8 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
     try:
         return PlanarArm(lengths=lengths, masses=masses, width=width, gravity=gravity, name=name, **fields)
     except ConfigError as exc:  # should not happen after the checks above; keep the file name
-        raise ConfigError(str(exc), source=ctx.source, key=exc.key, value=exc.value) from exc
+        msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
+        raise ConfigError(msg, source=ctx.source, key=exc.key, value=exc.value) from exc
 
 
 def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -> PlanarArm:
@@ -304,6 +305,8 @@ def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -
     >>> arm.n, float(arm.com[0]), arm.name
     (1, 0.5, 'pendulum')
     """
+    if not isinstance(text, str):
+        raise TypeError(f"text: expected the TOML text as a str, got {type(text).__name__} (use load_robot for a file)")
     ctx = _Ctx(source, text)
     try:
         data = tomllib.loads(text)
@@ -361,6 +364,8 @@ def load_robot(path: str | os.PathLike[str]) -> PlanarArm:
     >>> load_robot("reference").name
     'peintre-4r'
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path: expected a robot file path or a shipped robot name, got {type(path).__name__}")
     p = Path(path)
     if not p.is_file():
         shipped = shipped_robots()

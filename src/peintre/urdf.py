@@ -232,6 +232,11 @@ def _unlimited(v: float) -> float:
 def _read(text_or_path: str | os.PathLike[str]) -> tuple[str, str]:
     if isinstance(text_or_path, str) and text_or_path.lstrip().startswith("<"):
         return text_or_path, "<urdf string>"
+    if not isinstance(text_or_path, (str, os.PathLike)):
+        raise TypeError(f"path_or_xml: expected URDF text or a file path, got {type(text_or_path).__name__}")
+    if isinstance(text_or_path, str) and not text_or_path.strip():
+        raise ConfigError("path_or_xml: empty; expected URDF text (starting with '<') or a file path",
+                          source="<urdf string>")
     p = Path(text_or_path)
     try:
         return p.read_bytes().decode("utf-8"), str(p)
@@ -416,8 +421,9 @@ def from_urdf(
             name=root.get("name", "arm") if name is None else name,
             **{k: np.array(v) for k, v in fields.items()},
         )
-    except ConfigError as exc:
-        raise ConfigError(str(exc), source=source, key=exc.key, value=exc.value) from exc
+    except ConfigError as exc:  # e.g. a bad gravity argument: keep the message, add the source
+        msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
+        raise ConfigError(msg, source=source, key=exc.key, value=exc.value) from exc
 
 
 def _joint_limits(rd: _Reader, j: ET.Element, where: str, fields: dict[str, list[float]]) -> None:
