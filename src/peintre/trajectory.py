@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ._validate import finite_vector, positive_scalar
-from .errors import ConfigError
+from .errors import ConfigError, ShapeError
 
 __all__ = ["TimingLaw", "Circle", "Line", "Polyline", "JointSpline", "TIMING_LAWS"]
 
@@ -26,6 +26,17 @@ def _check_choice(value: str, choices: tuple[str, ...], key: str) -> str:
     if value not in choices:
         raise ConfigError(f"expected one of {', '.join(choices)}, got {value!r}", key=key, value=value)
     return value
+
+
+def _times(t: Any, name: str = "t") -> np.ndarray:
+    """``t`` as a float array of finite times, or a :class:`ShapeError` naming it (no silent NaN)."""
+    try:
+        a = np.asarray(t, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name}: expected times in s (a number or an array of numbers), got {t!r}") from exc
+    if not np.all(np.isfinite(a)):
+        raise ShapeError(f"{name}: holds a non-finite time: {a.tolist() if a.ndim else float(a)}")
+    return a
 
 
 @dataclass(frozen=True)
@@ -58,7 +69,7 @@ class TimingLaw:
 
     def evaluate(self, tau: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``s, ds/dtau, d2s/dtau2`` at ``tau`` (clipped to [0, 1], at rest outside)."""
-        tau = np.asarray(tau, dtype=float)
+        tau = _times(tau, "tau")
         x = np.clip(tau, 0.0, 1.0)
         inside = (tau >= 0.0) & (tau <= 1.0)
         if self.kind == "linear":
@@ -143,7 +154,7 @@ class Circle:
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (m), velocity (m/s) and acceleration (m/s^2), each of shape ``t.shape + (2,)``."""
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         T = float(self.duration)
         s, sd, sdd = self.timing.evaluate(t / T)
         span = 2 * math.pi * float(self.turns) * self.direction
@@ -192,7 +203,7 @@ class Line:
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (m), velocity (m/s) and acceleration (m/s^2), each of shape ``t.shape + (2,)``."""
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         T = float(self.duration)
         s, sd, sdd = self.timing.evaluate(t / T)
         d = self.end - self.start
@@ -250,7 +261,7 @@ class Polyline:
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (m), velocity (m/s) and acceleration (m/s^2), each of shape ``t.shape + (2,)``."""
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         starts = np.array([s for s, _ in self._segments])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
         out = [np.zeros(t.shape + (2,)) for _ in range(3)]
@@ -306,7 +317,7 @@ class JointSpline:
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint positions (rad), velocities (rad/s), accelerations (rad/s^2): ``t.shape + (N,)``."""
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         T = float(self.duration)
         s, sd, sdd = TimingLaw(self.profile, self.blend).evaluate(t / T)
         d = self.q1 - self.q0
