@@ -61,6 +61,15 @@ __all__ = [
 DEFAULT_OMEGA = 20.0
 
 
+def _per_joint(name: str, v: Any, n: int) -> np.ndarray:
+    """A gain given as one number or one per joint, as an (n,) array (clear error otherwise)."""
+    try:
+        return np.broadcast_to(np.asarray(v, float), (n,))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{name}: expected a number or {n} numbers (one per joint), got {v!r}",
+                          key="gains", value=v) from exc
+
+
 def as_gains(gains: Any, n: int) -> Gains:
     """Gains for ``n`` joints from a :class:`Gains`, a preset name, a ``(kp, kd[, ki])`` tuple or a dict.
 
@@ -79,12 +88,9 @@ def as_gains(gains: Any, n: int) -> Gains:
         unknown = set(gains) - {"kp", "kd", "ki"}
         if unknown:
             raise ConfigError(f"unknown gain keys {sorted(unknown)}: expected kp, kd, ki", key="gains")
-        g = Gains(np.broadcast_to(np.asarray(gains.get("kp", 0.0), float), (n,)),
-                  np.broadcast_to(np.asarray(gains.get("kd", 0.0), float), (n,)),
-                  np.broadcast_to(np.asarray(gains.get("ki", 0.0), float), (n,)))
+        g = Gains(*(_per_joint(k, gains.get(k, 0.0), n) for k in ("kp", "kd", "ki")))
     elif isinstance(gains, (tuple, list)) and len(gains) in (2, 3):
-        parts = [np.broadcast_to(np.asarray(v, float), (n,)) for v in gains]
-        g = Gains(*parts)
+        g = Gains(*(_per_joint(k, v, n) for k, v in zip(("kp", "kd", "ki"), gains)))
     else:
         raise ConfigError(
             f"expected Gains, a preset name, (kp, kd[, ki]) or a dict, got {gains!r}", key="gains"
@@ -315,7 +321,11 @@ class ConstantTorque:
     name: ClassVar[str] = "constant"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "tau", finite_vector(np.atleast_1d(np.asarray(self.tau, float)), None, "tau"))
+        try:
+            tau = np.atleast_1d(np.asarray(self.tau, float))
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(f"tau: expected joint torques in N m (numbers), got {self.tau!r}") from exc
+        object.__setattr__(self, "tau", finite_vector(tau, None, "tau"))
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the compiled loop."""
