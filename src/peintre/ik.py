@@ -162,6 +162,8 @@ def solve_ik(
     >>> solve_ik(arm, [3.0, 0.0], [0.5, 0.5, 0.5, 0.5]).status
     'unreachable'
     """
+    if not isinstance(arm, PlanarArm):
+        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
     n = arm.n
     tgt = finite_vector(target, None, "target")
     if tgt.shape[0] not in (2, 3):

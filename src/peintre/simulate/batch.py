@@ -120,6 +120,8 @@ def simulate_batch(
     (3, 11, 4)
     """
     t_start = time.perf_counter()
+    if not isinstance(arm, PlanarArm):
+        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
     n = arm.n
     q0b = np.ascontiguousarray(joint_array(q0s, n, "q0s"), dtype=float)
     if q0b.ndim != 2:
