@@ -90,7 +90,7 @@ def as_gains(gains: Any, n: int) -> Gains:
             raise ConfigError(f"unknown gain keys {sorted(unknown)}: expected kp, kd, ki", key="gains")
         g = Gains(*(_per_joint(k, gains.get(k, 0.0), n) for k in ("kp", "kd", "ki")))
     elif isinstance(gains, (tuple, list)) and len(gains) in (2, 3):
-        g = Gains(*(_per_joint(k, v, n) for k, v in zip(("kp", "kd", "ki"), gains)))
+        g = Gains(*(_per_joint(k, v, n) for k, v in zip(("kp", "kd", "ki"), gains, strict=False)))
     else:
         raise ConfigError(
             f"expected Gains, a preset name, (kp, kd[, ki]) or a dict, got {gains!r}", key="gains"

@@ -327,8 +327,9 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         smin = singular_values(arm, logs.ref[:k, 0] if two_layer else q)[:, -1]
         meta["sigma_min_min"] = float(smin.min())
         if smin.min() < SINGULAR_SIGMA:
-            warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {times[int(np.argmin(smin))]:g} s "
-                            f"(below {SINGULAR_SIGMA:g} on {100 * np.mean(smin < SINGULAR_SIGMA):.1f} % of the samples)")
+            when, share = times[int(np.argmin(smin))], 100 * np.mean(smin < SINGULAR_SIGMA)
+            warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {when:g} s "
+                            f"(below {SINGULAR_SIGMA:g} on {share:.1f} % of the samples)")
     warnings += limit_warnings(arm.q_min, arm.q_max, times[:k], q)
     meta["wall_time_s"] = time.perf_counter() - t_start
     return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
