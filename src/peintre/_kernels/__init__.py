@@ -51,6 +51,16 @@ Dynamics (:mod:`peintre._kernels.dynamics`), equation ``M qdd + C qd + G + tau_f
     inverse_dynamics_k(P, q, qd, qdd, out)    out (N,)    M qdd + C qd + G + tau_f (Newton-Euler, O(N))
     energy_k(P, q, qd) -> (T, U)              floats (J): T = 1/2 qd^T M qd, U = -sum m_i g . p_ci
 
+Articulated-body forward dynamics (:mod:`peintre._kernels.articulated`), O(N), faster than the
+Cholesky ``forward_dynamics_k`` at every N (N = 4: ~85 against ~140 ns; N = 32: ~0.8 against ~4 us)::
+
+    forward_dynamics_aba_k(P, q, qd, tau, work, out)
+                                              out (N,)    qdd, as forward_dynamics_k to round-off;
+                                              work (N, W >= N+1) scratch (the same as forward_dynamics_k)
+    forward_dynamics_energy_k(P, q, qd, tau, work, out, tip) -> (T, U)
+                                              the same qdd, plus energy_k's (T, U) and fk_k's tip (2,)
+                                              bit for bit, from one cos/sin per link (a loop's tick)
+
 Lower-level pieces, also allocation-free: ``mass_upper_k(P, q, M)`` (upper triangle of M into
 ``M[:N, :N]``, M may be wider), ``rnea_k(P, q, qd, qdd, with_qdd, out)`` (Newton-Euler without friction;
 ``with_qdd=False`` ignores ``qdd``), ``cholesky_solve_k(A, n, out) -> bool`` (solves
@@ -80,6 +90,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
 from .dynamics import (
     bias_k,
     cholesky_solve_k,
@@ -108,6 +119,8 @@ __all__ = [
     "bias_k",
     "friction_k",
     "forward_dynamics_k",
+    "forward_dynamics_aba_k",
+    "forward_dynamics_energy_k",
     "inverse_dynamics_k",
     "energy_k",
     "mass_upper_k",

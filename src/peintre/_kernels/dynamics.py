@@ -9,6 +9,9 @@ them in the not-yet-written part of their own ``out`` (``mass_k``, ``coriolis_k`
 ``out[0, m]``, ``sin theta_m`` in ``out[m, m]``, link 0 in registers) or recompute ``cos``/``sin`` of the
 absolute angles stored in ``out`` (the O(N) recursive Newton-Euler pass), which costs less than a
 heap allocation (~8 ns per link against ~30 ns).
+
+``forward_dynamics_k`` here forms M (composite rigid bodies) and solves by Cholesky, O(N^3); the O(N)
+articulated-body version, faster at every N, is :mod:`peintre._kernels.articulated`.
 """
 
 from __future__ import annotations
