@@ -126,12 +126,23 @@ def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: 
 
 
 def overshoot(result: Result, q_d: Any = None, *, relative_to: str = "final") -> float:
-    """Largest overshoot beyond the final value (or the target), as a fraction of the step.
+    """Largest overshoot beyond the final value (or the target), as a fraction of the commanded step.
+
+    Parameters
+    ----------
+    result : Result
+    q_d : array_like, shape (N,), optional
+        The target (rad). When given, the commanded step ``q_d - q(0)`` decides which joints move and
+        normalises their overshoot (a joint told to hold is not judged against the tiny step that its
+        steady-state error makes). Default: the series ``q_d`` if present, else the final value.
+    relative_to : {"final", "target"}, optional
+        Overshoot beyond the final value ``q(T)`` (default, meaningful for PD's offset) or beyond ``q_d``.
 
     Notes
     -----
-    ``max_i max_t (q_i(t) - y_i) sign(s_i) / |s_i|`` with ``y`` the final value ``q(T)`` (default) or
-    ``q_d``, and the step ``s_i = y_i - q_i(0)``; clipped at 0; joints with ``|s_i| < 1e-6`` rad are skipped.
+    ``max_i max_t (q_i(t) - y_i) sign(s_i) / |s_i|`` with ``y`` the final value ``q(T)`` or ``q_d``, and the
+    step ``s_i = q_d,i - q_i(0)`` (``y_i - q_i(0)`` without a target); clipped at 0; joints with
+    ``|s_i| < 1e-6`` rad are skipped.
 
     Examples
     --------
@@ -140,7 +151,10 @@ def overshoot(result: Result, q_d: Any = None, *, relative_to: str = "final") ->
     0.1
     """
     target = _final_or_target(result, q_d, relative_to)
-    step = target[-1] - result.q[0]
+    if q_d is not None or "q_d" in result:
+        step = _target(result, q_d)[-1] - result.q[0]
+    else:
+        step = target[-1] - result.q[0]
     moving = np.abs(step) >= 1e-6
     if not np.any(moving):
         return 0.0
