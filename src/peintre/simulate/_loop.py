@@ -1,8 +1,9 @@
 """The compiled closed loop (numba): plant integrator, divergence guard and built-in controllers.
 
 One call of :func:`run_loop` simulates one robot over the whole run; :func:`run_batch` runs many in
-parallel (``prange`` over robots). Both share :func:`plant_advance` (the fixed-step integrators over one
-control period), which the Python-controller path also calls, so every path does the same arithmetic.
+parallel (one worker per thread, each taking the next robot). Both share :func:`plant_advance` (the
+fixed-step integrators over one control period), which the Python-controller path also calls, so every
+path does the same arithmetic.
 
 Conventions: K = n_ticks + 1 samples at ``t_k = k h`` (h: control period = nsub dt). At each tick the
 state is checked, the controller computes a torque (``tcmd``), it is saturated and held over
@@ -24,7 +25,8 @@ before):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 from .._kernels import energy_k, fk_k, forward_dynamics_aba_k, forward_dynamics_energy_k
 from ..control._law import KIND_PID, control_law, make_scratch, reference_step, resolve_acc_k
@@ -40,6 +42,7 @@ __all__ = [
     "integral_mask",
     "run_loop",
     "run_batch",
+    "batch_logs",
 ]
 
 INTEGRATOR_CODES = {"rk4": 0, "semi-implicit-euler": 1, "euler": 2}
@@ -318,16 +321,49 @@ def _loop_core(  # noqa: ANN202, PLR0913
     info[4] = nsat
 
 
+@intrinsic
+def _fetch_add(typingctx, counter, value):  # noqa: ANN001, ANN202, ARG001
+    """``old = counter[0]; counter[0] += value`` atomically (int64 array, int64); returns ``old``."""
+    if not (isinstance(counter, types.Array) and counter.dtype == types.int64 and value == types.int64):
+        return None
+
+    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
+        arr = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.atomic_rmw("add", arr.data, args[1], "seq_cst")
+
+    return types.int64(counter, types.int64), codegen
+
+
+@njit(cache=True)
+def batch_logs(nb, kr, n):  # noqa: ANN001, ANN201
+    """Uninitialised logs ``Q, QD, TAU`` (B, Kr, N) for :func:`run_batch`, which writes every row.
+
+    Allocated by numba rather than numpy: numpy asks the kernel for transparent huge pages on arrays
+    above 4 MB, and where none are available (as on the benchmark machines) the first write of the
+    ~100 MB of a 1000-robot batch then stalls for 0.1-0.2 s in page compaction, against ~20 ms for
+    plain pages, spread over the workers that first touch them.
+    """
+    return np.empty((nb, kr, n)), np.empty((nb, kr, n)), np.empty((nb, kr, n))
+
+
 @njit(cache=True, parallel=True)
 def run_batch(  # noqa: ANN201
     P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags,  # noqa: ANN001
     q0s, qd0s, n_ticks, nsub, dt, integ, max_abs, e_lim, rec,  # noqa: ANN001
-    Qb, QDb, TAUb, SATb, infos,  # noqa: ANN001
+    Qb, QDb, TAUb, SATb, infos, n_workers,  # noqa: ANN001
 ):
-    """:func:`run_loop` over robots ``b`` in parallel (logs Q, QD, TAU every ``rec`` ticks)."""
+    """:func:`run_loop` over robots ``b`` in parallel (logs Q, QD, TAU every ``rec`` ticks).
+
+    ``n_workers`` workers (``prange``, one per thread) take the next robot from a shared atomic counter
+    as soon as they finish one: a worker on a core shared with another process simply runs fewer
+    robots (a static split waits for the slowest share). Rows after a robot's divergence are zeroed
+    (``Qb, QDb, TAUb`` may come uninitialised from :func:`batch_logs`); ``SATb``, ``infos`` must be zeros.
+    """
     nb = q0s.shape[0]
     n = q0s.shape[1]
-    for b in prange(nb):
+    kr = Qb.shape[1]
+    counter = np.zeros(1, dtype=np.int64)
+    for _w in prange(n_workers):
         noise = np.zeros((0, 2 * n))
         qdd_d = np.zeros((1, n))
         tcmd_d = np.zeros((1, n))
@@ -336,6 +372,16 @@ def run_batch(  # noqa: ANN201
         z_d = np.zeros((1, n))
         r_d = np.zeros((1, 4))
         f_d = np.zeros((4, n))
-        run_loop(P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,
-                 q0s[b], qd0s[b], n_ticks, nsub, dt, integ, max_abs, e_lim, rec, 0,
-                 Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, r_d, SATb[b], infos[b], f_d)
+        while True:
+            b = _fetch_add(counter, 1)
+            if b >= nb:
+                break
+            run_loop(P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,
+                     q0s[b], qd0s[b], n_ticks, nsub, dt, integ, max_abs, e_lim, rec, 0,
+                     Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, r_d, SATb[b], infos[b], f_d)
+            if infos[b, 0] != 0:
+                for row in range((infos[b, 1] + rec - 1) // rec, kr):
+                    for i in range(n):
+                        Qb[b, row, i] = 0.0
+                        QDb[b, row, i] = 0.0
+                        TAUb[b, row, i] = 0.0

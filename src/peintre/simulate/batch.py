@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 
 from .._kernels import packed
@@ -16,7 +17,7 @@ from ..errors import ConfigError, ShapeError, SimulationDiverged
 from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..results import Result
-from ._loop import INTEGRATOR_CODES, VARIABLES, run_batch
+from ._loop import INTEGRATOR_CODES, VARIABLES, batch_logs, run_batch
 from .dynamic import as_spec, grid
 from .guard import ENERGY_RATIO, MAX_ABS, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
@@ -108,8 +109,10 @@ def simulate_batch(
 
     Notes
     -----
-    Each robot runs exactly the loop of :func:`simulate`; the robots are spread over the cores with
-    numba's ``prange``. Throughput is reported as ``meta["robot_steps_per_s"]`` (control periods).
+    Each robot runs exactly the loop of :func:`simulate` (bit for bit the same result); one worker per
+    numba thread (``numba.get_num_threads()``) takes the next robot as soon as it finishes one, so a
+    core shared with another process does less of the batch instead of holding it up. Throughput is
+    reported as ``meta["robot_steps_per_s"]`` (control periods).
 
     Examples
     --------
@@ -148,7 +151,7 @@ def simulate_batch(
     need = 3 * nb * kr * n * 8
     if need > 4e9:
         raise ConfigError(f"the batch would record {need / 1e9:.1f} GB: raise record_every", key="record_every")
-    Qb, QDb, TAUb = (np.zeros((nb, kr, n)) for _ in range(3))
+    Qb, QDb, TAUb = batch_logs(nb, kr, n)  # every row is written by run_batch
     SATb = np.zeros((nb, n), dtype=np.int64)
     infos = np.zeros((nb, 5), dtype=np.int64)
     e_ref = energy_ref(arm)
@@ -156,7 +159,8 @@ def simulate_batch(
     t_loop = time.perf_counter()
     run_batch(packed(arm), spec.kind, spec.gains, spec.Pm, spec.jref, spec.tref, spec.fpar, spec.tau_c,
               spec.tau_lim, spec.flags, q0b, qd0b, n_ticks, nsub, dt, INTEGRATOR_CODES[integrator],
-              positive_scalar(max_abs, "max_abs"), e_lim, rec, Qb, QDb, TAUb, SATb, infos)
+              positive_scalar(max_abs, "max_abs"), e_lim, rec, Qb, QDb, TAUb, SATb, infos,
+              max(1, min(numba.get_num_threads(), nb)))
     loop_s = time.perf_counter() - t_loop
     diverged = infos[:, 0] != 0
     n_valid = np.where(diverged, (infos[:, 1] + rec - 1) // rec, kr)
