@@ -1,5 +1,6 @@
 """simulate_batch's workers: any number of threads, robots that diverge at different ticks, rows after a
-divergence zeroed (the logs are allocated uninitialised), the same bits as one simulate per robot."""
+divergence zeroed (the logs are allocated uninitialised), the same bits as one simulate per robot; and
+the compiled loop's functions that must not allocate are compiled without the numba runtime."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 
 import peintre
+from peintre.simulate import _loop
 from peintre.simulate import batch as batch_module
 from peintre.simulate._loop import _fetch_add
 
@@ -58,3 +60,9 @@ def test_mixed_divergence_rows_zeroed_and_bitwise_single_runs(threads: int, monk
         np.testing.assert_array_equal(batch.q[b, :k], single.q[::7][:k])
         np.testing.assert_array_equal(batch.qd[b, :k], single.qd[::7][:k])
         np.testing.assert_array_equal(batch.tau[b, :k], single.tau[::7][:k])
+
+
+def test_hot_loop_functions_run_without_the_numba_runtime() -> None:
+    """_nrt=False: numba refuses to compile an allocation in them, and they pay no reference counting."""
+    for fn in (_loop._loop_core, _loop.plant_advance, _loop.saturate, _loop.integral_mask):
+        assert fn.targetoptions.get("_nrt") is False, fn

@@ -9,8 +9,10 @@ Conventions: K = n_ticks + 1 samples at ``t_k = k h`` (h: control period = nsub 
 state is checked, the controller computes a torque (``tcmd``), it is saturated and held over
 ``[t_k, t_k + h)`` while the plant takes ``nsub`` steps of ``dt``.
 
-Performance (~0.65-0.9 us per control tick for N = 4 with RK4 and computed torque, against ~1.3 us
-before):
+Performance (N = 4, RK4, computed torque: ~0.87 us per control tick, against ~1.26 us with the Cholesky
+forward dynamics and the numba runtime in the loop; ~0.2 us of the rest is the runtime's reference
+counting at the entry and exit of ``control_law``, which allocates nothing and could be ``_nrt=False``
+too):
 
 * the plant's forward dynamics is the O(N) articulated-body kernel (``forward_dynamics_aba_k``), faster
   than M + Cholesky at every N; at each tick one kernel gives ``qdd``, the energy of the guard and the
