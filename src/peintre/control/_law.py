@@ -68,7 +68,7 @@ class ControlSpec(NamedTuple):
     label: str = ""
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
 def resolve_acc_k(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN201
     """Acceleration-level resolution into ``out`` (N,), with the task reference ``tref[j]`` (3, 2).
 
@@ -110,7 +110,7 @@ def make_scratch(n):  # noqa: ANN001, ANN201
             np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
 def reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J, r, jdq):  # noqa: ANN001, ANN201
     """Advance the two-layer reference (q_d, qd_d, qdd_d) = (qr, vr, ar) from tick k to k+1 (RK4).
 
@@ -143,7 +143,7 @@ def reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J,
     resolve_acc_k(Pm, qr, vr, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, ar)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
 def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau, v, g, J, r, jdq):  # noqa: ANN001, ANN201, PLR0913
     """Torque of a built-in controller into ``tau`` (N,), before saturation.
 
