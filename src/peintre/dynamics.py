@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ._kernels import packed_n
+from ._kernels import FAST_MISS as _FAST_MISS
+from ._kernels import arm_params as _arm
 from ._kernels.batch import (
     bias_many,
     bias_one,
@@ -60,17 +61,6 @@ __all__ = [
 _F64 = np.float64
 _arr = np.ascontiguousarray
 _KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
-_FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)  # -> the validating slow path
-
-
-def _arm(arm: Any) -> tuple[np.ndarray, int]:
-    """``(P, N)`` of ``arm``, cached on the instance."""
-    try:
-        return arm.__dict__[_KEY]
-    except (KeyError, AttributeError):
-        if not isinstance(arm, PlanarArm):
-            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
-        return packed_n(arm)
 
 
 def _slow(n: int, named: tuple[tuple[str, Any], ...]) -> tuple[list[np.ndarray], tuple[int, ...]]:

@@ -11,7 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ._kernels import packed_n
+from ._kernels import FAST_MISS as _FAST_MISS
+from ._kernels import arm_params as _packed
 from ._kernels.batch import fk_one, jac_one, jdot_qd_one
 from ._validate import broadcast, joint_array
 from .model import PlanarArm
@@ -30,18 +31,6 @@ __all__ = [
 ]
 
 
-_KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
-_FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)  # -> the validating numpy path
-
-
-def _packed(arm: Any) -> tuple[np.ndarray, int]:
-    """``(P, N)`` of the arm for the compiled single-state path, cached on the instance."""
-    try:
-        return arm.__dict__[_KEY]
-    except (KeyError, AttributeError):
-        if not isinstance(arm, PlanarArm):
-            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
-        return packed_n(arm)
 
 
 def _check_arm(arm: Any) -> None:

@@ -192,3 +192,26 @@ def packed_n(arm) -> tuple[np.ndarray, int]:
         pn = (pack_arm(arm), arm.n)
         object.__setattr__(arm, _ATTR, pn)
         return pn
+
+
+#: The exceptions that send a public call from its compiled single-state path to its validating path.
+FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)
+
+
+def arm_params(arm) -> tuple[np.ndarray, int]:
+    """``(P, N)`` of a :class:`~peintre.PlanarArm` (cached on it), or a TypeError naming ``arm``.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> arm_params(PlanarArm.default())[1]
+    4
+    """
+    try:
+        return arm.__dict__[_ATTR]
+    except (KeyError, AttributeError):
+        from ..model import PlanarArm
+
+        if not isinstance(arm, PlanarArm):
+            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
+        return packed_n(arm)
