@@ -1,7 +1,7 @@
 """Static figures of a Result: joints, torques, task error, path in the plane, manipulability, energy.
 
 Every function takes a :class:`peintre.results.Result`, plots what it holds and returns a new
-``matplotlib.figure.Figure`` (no pyplot state, never ``plt.show()``). :func:`figures_for` picks the
+``matplotlib.figure.Figure`` (no pyplot state, never a window). :func:`figures_for` picks the
 figures that make sense for a result and :func:`save_figures` writes them as PNG files.
 
 Series read (each optional): ``r``, ``r_d`` (K, 2) m; ``task_error`` (K,) m; ``q_d``, ``qd_d`` (K, N);
