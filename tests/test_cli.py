@@ -116,3 +116,28 @@ def test_animate_errors(tmp_path, capsys):
 def test_python_dash_m_and_console_script():
     out = subprocess.run([sys.executable, "-m", "peintre", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and "peintre" in out.stdout
+
+
+def test_animate_a_saved_result(tmp_path, capsys):
+    from peintre.io import save_result
+
+    arm = PlanarArm.default()
+    data = save_result(_result(arm), tmp_path / "data.npz")
+    assert main(["animate", str(data), "--fps", "5"]) == 0
+    gif = tmp_path / "animation.gif"
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == 6  # 1 s at 5 fps, both ends included
+    assert main(["animate", str(tmp_path), "--out", str(tmp_path / "a.mp4"), "--fps", "5"]) == 0
+    assert (tmp_path / "a.mp4").stat().st_size > 0
+
+
+def test_derive_latex(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PEINTRE_CACHE_DIR", str(tmp_path / "cache"))
+    out = tmp_path / "dyn.tex"
+    assert main(["derive", "--n", "2", "--latex", str(out)]) == 0
+    tex = out.read_text()
+    assert "m_{2}" in tex and "\\dot{q}_{1}" in tex
+    assert main(["derive", "--n", "2"]) == 0
+    assert "m_{1}" in capsys.readouterr().out
