@@ -125,3 +125,25 @@ def test_default_study_covers_every_experiment():
     assert registered <= listed, f"not in the default study: {sorted(registered - listed)}"
     spec = load_study()  # and it validates against the registry
     assert isinstance(spec, StudySpec) and len(spec.experiments) >= len(registered)
+
+
+@pytest.mark.parametrize("name", ["ik-nullspace", "ik-priority", "reg-pd-gravity", "track-computed-torque",
+                                  "task-space-one-layer"])
+def test_a_users_robot_replaces_the_default_arm(name):
+    """The 7-link shipped robot runs the study's experiments: joint-vector defaults adapt, and say so."""
+    from peintre.robotfile import load_robot
+
+    arm = load_robot("planar-7r")
+    out = registry.get(name).run(arm)
+    assert out.result.n_joints == 7
+    assert any("adapted to this 7-joint arm" in n for n in out.notes)
+    assert np.all(np.isfinite(out.result.q))
+
+
+def test_user_values_are_never_adapted():
+    from peintre.robotfile import load_robot
+
+    arm = load_robot("planar-7r")
+    with pytest.raises(ConfigError, match="7"):
+        registry.get("reg-pd").run(arm, q0=[0.0, 0.1, 0.2, 0.3])
+    assert registry.adapt_defaults({"q0": [1.0] * 4}, 4) == {}

@@ -16,6 +16,12 @@ from ..results import Result
 __all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all"]
 
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
+#: Parameters holding one value per joint, and joint indices, whose defaults are written for the study's
+#: 4-joint arm; :meth:`Experiment.run` adapts those defaults (never a value the user gave) to another N.
+JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess")
+JOINT_INDEX_PARAMS = ("band_joints", "target_joints")
+DEFAULT_N = 4
+
 EXPERIMENT_MODULES: tuple[str, ...] = (
     "peintre.experiments.kinematic",
     "peintre.experiments.dynamics",
@@ -83,7 +89,48 @@ class Experiment:
                 key=k,
                 value=params[k],
             )
-        return self.fn(arm, **{**self.defaults, **params})
+        adapted = adapt_defaults(self.defaults, arm.n, given=params)
+        outcome = self.fn(arm, **{**self.defaults, **adapted, **params})
+        if adapted:
+            what = ", ".join(f"{k} = {_short(v)}" for k, v in adapted.items())
+            note = (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "
+                    f"(extra joints take the last joint's value; joint 4 maps to the last joint): {what}")
+            outcome = Outcome(outcome.result, outcome.metrics, (*outcome.notes, note))
+        return outcome
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in v) + "]"
+    return repr(v)
+
+
+def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, Any] = ()) -> dict[str, Any]:
+    """Joint-vector and joint-index defaults of the 4-joint study, adapted to an ``n``-joint arm.
+
+    A vector keeps its first ``min(n, 4)`` values and repeats its last one for the extra joints; an index
+    ``3`` (q4, the last joint of the reference arm) becomes ``n - 1``. Parameters in ``given`` (set by the
+    user) are never touched; for ``n == 4`` nothing changes.
+
+    Examples
+    --------
+    >>> adapt_defaults({"q0": [0.0, -0.5, -0.5, -0.5], "band_joints": [0, 3], "gain": 1.0}, 6)
+    {'q0': [0.0, -0.5, -0.5, -0.5, -0.5, -0.5], 'band_joints': [0, 5]}
+    >>> adapt_defaults({"q0": [0.0, 1.0, 2.0, 3.0]}, 2)
+    {'q0': [0.0, 1.0]}
+    """
+    if n == DEFAULT_N:
+        return {}
+    out: dict[str, Any] = {}
+    for k, v in defaults.items():
+        if k in given or not isinstance(v, (list, tuple)):
+            continue
+        if k in JOINT_VECTOR_PARAMS and len(v) == DEFAULT_N:
+            vals = list(v)
+            out[k] = vals[:n] + [vals[-1]] * max(0, n - DEFAULT_N)
+        elif k in JOINT_INDEX_PARAMS and all(isinstance(i, int) for i in v):
+            out[k] = [n - 1 if i == DEFAULT_N - 1 else min(i, n - 1) for i in v]
+    return out
 
 
 EXPERIMENTS: dict[str, Experiment] = {}
