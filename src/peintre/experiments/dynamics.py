@@ -78,10 +78,18 @@ def free_fall(
         "tip_drop": float(tip[0, 1] - np.min(tip[:, 1])),
         "wall_time_s": wall_time_s(res),
     }
-    notes = (
-        f"the total energy is conserved to {drift:.2g} E_ref (E_ref = sum m g sum l) over {duration:g} s "
-        f"({integrator}, dt = {dt:g} s), while the joints reach {metrics['qd_max']:.3g} rad/s",
-    )
+    if np.any(arm.viscous) or np.any(arm.coulomb):
+        # with friction the energy is not conserved: the change is dissipation, not integration error
+        metrics["energy_dissipated_rel"] = metrics.pop("energy_drift_rel")
+        notes: tuple[str, ...] = (
+            f"this arm has joint friction: the total energy changes by up to {drift:.2g} E_ref over {duration:g} s "
+            f"(dissipated, not an integration error), while the joints reach {metrics['qd_max']:.3g} rad/s",
+        )
+    else:
+        notes = (
+            f"the total energy is conserved to {drift:.2g} E_ref (E_ref = sum m g sum l) over {duration:g} s "
+            f"({integrator}, dt = {dt:g} s), while the joints reach {metrics['qd_max']:.3g} rad/s",
+        )
     return Outcome(_run_meta(res, experiment="free-fall"), metrics, notes)
 
 
