@@ -76,11 +76,16 @@ class TimingLaw:
             s, sd, sdd = x, np.ones_like(x), np.zeros_like(x)
             # A constant-speed law is not at rest at its ends; outside [0, 1] it holds.
         elif self.kind == "cubic":
-            s, sd, sdd = 3 * x**2 - 2 * x**3, 6 * x - 6 * x**2, 6 - 12 * x
+            # 3 x^2 - 2 x^3, 6 x - 6 x^2, 6 - 12 x (in Horner form: fewer operations over long time grids)
+            x2 = x * x
+            s, sd, sdd = x2 * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x), 6.0 - 12.0 * x
         elif self.kind == "quintic":
-            s = 10 * x**3 - 15 * x**4 + 6 * x**5
-            sd = 30 * x**2 - 60 * x**3 + 30 * x**4
-            sdd = 60 * x - 180 * x**2 + 120 * x**3
+            # 10 x^3 - 15 x^4 + 6 x^5, 30 x^2 (1 - x)^2, 60 x (1 - x)(1 - 2 x)
+            x2 = x * x
+            u = 1.0 - x
+            s = x2 * x * (10.0 + x * (6.0 * x - 15.0))
+            sd = 30.0 * x2 * u * u
+            sdd = 60.0 * x * u * (1.0 - 2.0 * x)
         else:
             b = float(self.blend)
             a = 1.0 / (b * (1.0 - b))  # peak acceleration so that s(1) = 1
@@ -90,6 +95,8 @@ class TimingLaw:
             )
             sd = np.where(x < b, a * x, np.where(x <= 1 - b, v, a * (1 - x)))
             sdd = np.where(x < b, a, np.where(x <= 1 - b, 0.0, -a))
+        if inside.all():
+            return s, sd, sdd
         return s, np.where(inside, sd, 0.0), np.where(inside, sdd, 0.0)
 
 

@@ -120,13 +120,16 @@ def _reference_table(reference: Any, times: np.ndarray, n: int) -> np.ndarray:
     if reference is None:
         raise ConfigError("this controller needs a reference (a target q_d or a trajectory)", key="reference")
     if hasattr(reference, "evaluate"):
-        q, qd, qdd = (np.asarray(a, dtype=float) for a in reference.evaluate(times))
-        for name, a in (("q_d", q), ("qd_d", qd), ("qdd_d", qdd)):
+        table = np.empty((times.shape[0], 3, n))
+        for j, (name, a) in enumerate(zip(("q_d", "qd_d", "qdd_d"), reference.evaluate(times), strict=True)):
+            a = np.asarray(a, dtype=float)
             if a.shape != (times.shape[0], n):
                 raise ShapeError(f"reference {name}: expected shape ({times.shape[0]}, {n}), got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ShapeError(f"reference {name}: holds non-finite values")
-        return np.ascontiguousarray(np.stack([q, qd, qdd], axis=1))
+            table[:, j] = a
+        if not np.isfinite(table).all():
+            bad = ("q_d", "qd_d", "qdd_d")[int(np.argwhere(~np.isfinite(table))[0][1])]
+            raise ShapeError(f"reference {bad}: holds non-finite values")
+        return table
     q_d = finite_vector(reference, n, "reference")
     table = np.zeros((1, 3, n))
     table[0, 0] = q_d

@@ -289,7 +289,7 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     if spec is not None and spec.kind not in (KIND_ZERO, KIND_CONST):
         series["q_d"], series["qd_d"], series["qdd_d"] = (logs.ref[:k, i] for i in range(3))
         series["r_d"] = logs.r[:k, 2:]
-        series["task_error"] = np.linalg.norm(series["r_d"] - r, axis=-1)
+        series["task_error"] = np.hypot(series["r_d"][:, 0] - r[:, 0], series["r_d"][:, 1] - r[:, 1])
     if spec is not None and spec.kind == KIND_PID:
         series["integral"] = logs.z[:k]
     meta: dict[str, Any] = {

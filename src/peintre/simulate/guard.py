@@ -123,6 +123,8 @@ def limit_warnings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[str]:
     ['q1 outside its limits [-1, 1] rad: 1.5 rad at t = 1 s (on 50.0 % of the samples)']
     """
     lo, hi = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
+    if not (np.isfinite(lo).any() or np.isfinite(hi).any()):
+        return []  # no limits: nothing to check
     qa, ta = np.asarray(q, dtype=float), np.asarray(t, dtype=float)
     if qa.ndim != 2 or qa.shape[0] == 0:
         return []
