@@ -32,7 +32,7 @@ RANKS: dict[str, int] = {
     "redundancy": 5,
     "ik": 5,
     "control": 6,
-    "simulate": 7,
+    "simulation": 7,
     "metrics": 7,
     "experiments": 8,
     "viz": 9,
@@ -150,3 +150,31 @@ def test_the_checker_catches_a_violation(tmp_path: Path) -> None:
         if isinstance(node, ast.ImportFrom):
             tree_imports.append(node.module.split(".")[-1] if node.level else node.module.split(".")[1])
     assert [RANKS[t] > RANKS["model"] for t in tree_imports] == [True, True]
+
+
+def _dotted(path: Path) -> str:
+    rel = path.relative_to(SRC.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def test_every_module_imports_by_its_dotted_name() -> None:
+    """``import peintre.<package>.<module>`` works for every module: no function shadows a package."""
+    names = [_dotted(p) for p in sorted(SRC.rglob("*.py")) if p.name != "__main__.py"]
+    code = (
+        "import importlib, sys, types\n"
+        f"names = {names!r}\n"
+        "bad = []\n"
+        "for name in names:\n"
+        "    try:\n"
+        "        exec(f'import {name} as m', {}, ns := {})\n"
+        "        if not isinstance(ns['m'], types.ModuleType) or sys.modules[name] is not ns['m']:\n"
+        "            bad.append(f'{name}: import gives {type(ns[\"m\"]).__name__}')\n"
+        "    except Exception as exc:\n"
+        "        bad.append(f'{name}: {type(exc).__name__}: {exc}')\n"
+        "print('\\n'.join(bad))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", "modules that do not import by their dotted name:\n" + out.stdout

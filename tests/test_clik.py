@@ -17,7 +17,7 @@ from peintre.redundancy import (
     TaskPriority,
     nullspace_projector,
 )
-from peintre.simulate.kinematic import simulate_kinematic
+from peintre.simulation.kinematic import simulate_kinematic
 from peintre.tasks import (
     CustomObjective,
     EndEffectorTask,
@@ -202,7 +202,7 @@ def test_blow_up_stops_with_the_partial_result(integrator):
 def test_adaptive_failure_raises_with_the_solver_message(monkeypatch):
     import importlib
 
-    sk = importlib.import_module("peintre.simulate._clik")  # the Python engine calls solve_ivp
+    sk = importlib.import_module("peintre.simulation._clik")  # the Python engine calls solve_ivp
 
     real = sk.solve_ivp
 

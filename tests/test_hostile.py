@@ -42,7 +42,7 @@ from peintre import (
 from peintre.control import PD, ConstantTorque, TaskSpaceOneLayer
 from peintre.errors import ConfigError, ShapeError, SimulationDiverged
 from peintre.redundancy import Inverse, PseudoInverse, SingularityRobustPriority, TaskPriority
-from peintre.simulate.guard import ControllerFailed
+from peintre.simulation.guard import ControllerFailed
 from peintre.tasks import EndEffectorTask, JointLimitDistance, JointTask
 from peintre.urdf import from_urdf, to_urdf
 

@@ -14,7 +14,7 @@ import pytest
 import peintre
 from peintre import PlanarArm
 from peintre.errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
-from peintre.simulate.guard import ControllerFailed
+from peintre.simulation.guard import ControllerFailed
 
 ARM = PlanarArm.default()
 E_REF = float(ARM.masses.sum() * 9.81 * ARM.lengths.sum())

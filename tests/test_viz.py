@@ -25,7 +25,7 @@ from peintre.errors import ConfigError, ShapeError
 from peintre.kinematics import forward_kinematics, joint_positions, manipulability
 from peintre.model import PlanarArm
 from peintre.results import Result
-from peintre.viz.animate import ArmAnimator
+from peintre.viz.animation import ArmAnimator
 from peintre.viz.encode import gif_palette, quantize, write_gif
 from peintre.viz.style import COLORS
 

@@ -81,10 +81,10 @@ from .robotfile import (
     save_robot,
     shipped_robots,
 )
-from .simulate.batch import BatchResult, simulate_batch
-from .simulate.dynamic import simulate
-from .simulate.guard import ControllerFailed
-from .simulate.kinematic import simulate_kinematic
+from .simulation.batch import BatchResult, simulate_batch
+from .simulation.dynamic import simulate
+from .simulation.guard import ControllerFailed
+from .simulation.kinematic import simulate_kinematic
 from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
 from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
 from .urdf import UrdfWarning, from_urdf, save_urdf, to_urdf

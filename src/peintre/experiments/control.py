@@ -34,7 +34,7 @@ from ..ik import solve_ik
 from ..metrics.dynamic import regulation_metrics, task_space_metrics, tracking_metrics
 from ..model import PlanarArm
 from ..results import Result
-from ..simulate.dynamic import simulate
+from ..simulation.dynamic import simulate
 from ..trajectory import Circle, JointSpline
 from .dynamics import Q_REPORT, joint_vector
 from .registry import Outcome, experiment

@@ -18,7 +18,7 @@ from ..dynamics import gravity_vector
 from ..errors import ConfigError
 from ..metrics.dynamic import energy_drift_rel, static_drift, wall_time_s
 from ..model import PlanarArm
-from ..simulate.dynamic import simulate
+from ..simulation.dynamic import simulate
 from .registry import Outcome, experiment
 
 __all__ = ["joint_vector", "Q_REPORT", "Q_STAR"]

@@ -28,7 +28,7 @@ from ..redundancy import (
     TaskPriority,
 )
 from ..results import Result
-from ..simulate.kinematic import simulate_kinematic
+from ..simulation.kinematic import simulate_kinematic
 from ..tasks import EndEffectorTask, JointRange, JointTask
 from ..trajectory import Circle
 from .registry import Outcome, experiment

@@ -21,7 +21,7 @@ _get = getattr(matplotlib.rcParams, "_get_backend_or_none", None)
 if (_get() if _get is not None else None) is None and "matplotlib.pyplot" not in sys.modules:
     matplotlib.use("Agg")
 
-from .animate import ArmAnimator, animate  # noqa: E402
+from .animation import ArmAnimator, animate  # noqa: E402
 from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
 from .encode import gif_palette, quantize, write_gif, write_mp4  # noqa: E402
 from .plots import (  # noqa: E402

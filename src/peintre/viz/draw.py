@@ -3,7 +3,7 @@
 Pure numpy on top of :mod:`peintre.kinematics` (nothing here draws on screen by itself except
 :func:`draw_arm`, which adds artists to a given matplotlib ``Axes``).
 
-Frame sampling (used by :mod:`peintre.viz.animate`): an animation of playback length ``D`` seconds at
+Frame sampling (used by :mod:`peintre.viz.animation`): an animation of playback length ``D`` seconds at
 ``fps`` frames per second has ``F = round(D * fps) + 1`` frames at the times
 ``linspace(t[0], t[-1], F)`` of the result (``D`` defaults to ``t[-1] - t[0]``, i.e. real time), and the
 joint angles of each frame are linearly interpolated in time, joint by joint, between the two nearest

@@ -188,7 +188,7 @@ def simulate(
         Result up to the last healthy sample, the time, the variable and the joint.
     IntegrationFailed
         An adaptive solver failed (with its message and the partial Result).
-    peintre.simulate.guard.ControllerFailed
+    peintre.simulation.guard.ControllerFailed
         A Python controller raised (wrapped with the time and the partial Result) or returned a wrong
         shape.
 

@@ -1,6 +1,6 @@
 """The Python-level loops of :func:`peintre.simulate`: user controllers and the adaptive solvers.
 
-They repeat :func:`peintre.simulate._loop.run_loop` step for step (same checks, same order, the same
+They repeat :func:`peintre.simulation._loop.run_loop` step for step (same checks, same order, the same
 compiled plant step, control law and saturation), so a Python controller equal to a built-in one gives
 the same Result.
 """
