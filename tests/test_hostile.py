@@ -280,7 +280,7 @@ def test_loaders_refuse_wrong_argument_types_by_name():
         (r'(<joint name="joint2".*?<origin xyz=")0\.8', r"\g<1>nan", "joint 'joint2': <xyz='nan 0.0 0.0'>: "
          "expected 3 finite numbers"),
         (r'(<joint name="joint3".*?<origin xyz=")0\.6', r"\g<1>inf", "joint 'joint3': <xyz='inf 0.0 0.0'>"),
-        (r'izz="[^"]*"', 'izz="inf"', "link 'link1': izz: expected a positive finite number, got inf (kg m^2)"),
+        (r'izz="[^"]*"', 'izz="inf"', "link 'link1': inertia izz = inf: expected a finite number (kg m^2)"),
     ],
     ids=["nan-origin", "inf-origin", "inf-izz"],
 )

@@ -232,7 +232,7 @@ def test_malformed_toml_reports_line_and_column(tmp_path):
         (ONE_LINK + "qmin_deg = 1.0\n", "link[0].qmin_deg", "did you mean 'q_min_deg'?"),
         (ONE_LINK + "q_min_rad = 1.0\n", "link[0].q_min_rad", "did you mean 'q_min'? (radians are the default unit)"),
         (ONE_LINK + "colour = 1.0\n", "link[0].colour", "Expected one of: length, mass"),
-        ("[robot]\nx = 1\n" + ONE_LINK, "robot", "Expected one of: name, gravity, link"),
+        ("[robot]\nx = 1\n" + ONE_LINK, "robot", "Expected one of: name, gravity, base, base_angle, link"),
     ],
 )
 def test_unknown_keys_with_did_you_mean(tmp_path, text, key, hint):

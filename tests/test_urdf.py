@@ -151,8 +151,9 @@ def test_gravity_and_name_keywords():
     arm = from_urdf(to_urdf(ARM), gravity=(0.0, 0.0), name="flat")
     assert arm.gravity.tolist() == [0.0, 0.0] and arm.name == "flat"
     assert from_urdf(to_urdf(ARM)).gravity.tolist() == [0.0, -9.81]
+    assert from_urdf(to_urdf(ARM), gravity=(0.0, -9.81, 0.0)).gravity.tolist() == [0.0, -9.81]  # base frame
     with pytest.raises(ConfigError, match="gravity"):
-        from_urdf(to_urdf(ARM), gravity=(0.0, -9.81, 0.0))
+        from_urdf(to_urdf(ARM), gravity=(0.0, -9.81, 0.0, 1.0))
 
 
 finite = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
@@ -299,35 +300,21 @@ def orphan(root):
 @pytest.mark.parametrize(
     "edit, key, words",
     [
-        (set_attr("axis", "xyz", "1 0 0"), "joint 'joint2'", "axis 1.0 0.0 0.0: expected 0 0 1 (every joint about +z)"),
-        (set_attr("axis", "xyz", "0 0 -1"), "joint 'joint2'", "expected 0 0 1"),
-        (remove("axis", which=joint), "joint 'joint2'", "axis 1.0 0.0 0.0"),  # URDF default axis is x
+        (set_attr("axis", "xyz", "1 0 0"), "joint 'joint2'", "axis (1, 0, 0) is not parallel to joint 'joint1'"),
+        (set_attr("axis", "xyz", "0 0 -1"), "joint 'joint2'", "axis (0, 0, -1) is opposite to joint 'joint1'"),
+        (remove("axis", which=joint), "joint 'joint2'", "axis (1, 0, 0)"),  # URDF default axis is x
         (set_attr("axis", "xyz", "0 0"), "joint 'joint2'", "expected 3 finite numbers"),
-        (set_attr("origin", "xyz", "0.8 0.1 0"), "joint 'joint2'", "expected (x, 0, 0) along the parent link"),
-        (set_attr("origin", "xyz", "0.8 0 0.2"), "joint 'joint2'", "with zero rotation"),
-        (set_attr("origin", "rpy", "0 0 0.5"), "joint 'joint2'", "rpy=0.0 0.0 0.5"),
-        (set_attr("origin", "xyz", "0.1 0 0", which=lambda r: joint(r, "joint1")), "joint 'joint1'", "expected 0"),
-        (set_attr("origin", "xyz", "-0.8 0 0"), "joint 'joint2'", "expected a positive link length"),
-        (
-            set_attr("origin", "xyz", "0.2 0 0.3", which=lambda r: joint(r, "tip_joint")),
-            "joint 'tip_joint'",
-            "(x, 0, 0)",
-        ),
-        (set_type("prismatic"), "joint 'joint2'", "type 'prismatic' is not supported"),
-        (set_type("floating"), "joint 'joint2'", "type 'floating' is not supported"),
+        (set_attr("axis", "xyz", "0 0 0"), "joint 'joint2'", "axis 0 0 0: expected a direction"),
+        (set_attr("origin", "xyz", "0 0 0.3"), "joint 'joint1'", "are at the same point of the plane"),
+        (set_type("prismatic"), "joint 'joint2'", "type 'prismatic' on the chain"),
+        (set_type("floating"), "joint 'joint2'", "type 'floating' on the chain"),
+        (set_type("screw"), "joint 'joint2'", "type 'screw': expected one of revolute, continuous"),
         (set_type("revolute"), "joint 'joint2'", "a revolute joint needs a <limit>"),
-        (fixed_in_the_middle, "joint 'joint3'", "a fixed joint between moving joints is not supported"),
-        (remove("inertial"), "link 'link2'", "has no <inertial>"),
-        (remove("inertial/mass"), "link 'link2'", "<inertial> needs a <mass> and an <inertia>"),
-        (set_attr("inertial/inertia", "izz", "0", which=link), "link 'link2'", "izz: expected a positive finite"),
         (set_attr("inertial/inertia", "izz", "abc", which=link), "link 'link2'", "izz='abc'>: expected a number"),
         (set_attr("inertial/mass", "value", "-1", which=link), "link 'link2'", "mass: expected a non-negative"),
         (set_attr("inertial/mass", "value", "nan", which=link), "link 'link2'", "expected a number, got nan"),
-        (set_attr("inertial/origin", "xyz", "0.3 0.01 0", which=link), "link 'link2'", "inertial origin"),
-        (remove("inertial/inertia"), "link 'link2'", "<inertial> needs"),
-        (add_branch, "link 'link2'", "branches into joints 'joint3', 'extra': expected a serial chain"),
-        (massive_tip, "link 'tip'", "has mass but is fixed beyond the last moving joint"),
-        (no_tip, "link 'link4'", "cannot tell the length of the last link"),
+        (add_branch, "link 'link2'", "branches into joints 'joint3' (continuous), 'extra' (continuous)"),
+        (no_tip, "link 'link4'", "cannot tell where the tip is"),
         (orphan, None, "expected one root link (a tree), found 2: base_link, floating_thing"),
     ],
     ids=lambda v: v if isinstance(v, str) and len(v) < 20 else None,
@@ -339,6 +326,32 @@ def test_import_refusals_name_the_joint_or_link(edit, key, words):
     e = exc.value
     assert e.source == "<urdf string>" and e.key == key
     assert words in str(e), str(e)
+
+
+def test_what_the_old_importer_refused_is_now_a_general_chain():
+    """Offsets across and along the axis, rotated origins, fixed joints in the middle, a massive tip."""
+    # joint 2 beside link 1 and above the plane: link 1 becomes hypot(0.8, 0.1) long, turned by the offset
+    arm = from_urdf(edited(set_attr("origin", "xyz", "0.8 0.1 0.2")))
+    assert arm.lengths[0] == pytest.approx(math.hypot(0.8, 0.1), abs=1e-15)
+    assert arm.offsets[0] == pytest.approx(math.atan2(0.1, 0.8)) and arm.offsets[1] == pytest.approx(-arm.offsets[0])
+    ref = ARM.replace(base_position=[0.0, 0.0])
+    q = np.array([0.3, -0.2, 0.5, 0.1])
+    moved = joint_positions(arm, q)
+    assert np.allclose(moved[1], joint_positions(ref, q)[1] + rot(q[0]) @ [0.0, 0.1])
+    turned = from_urdf(edited(set_attr("origin", "rpy", "0 0 0.5")))
+    assert turned.offsets[1] == pytest.approx(0.5) and turned.lengths.tolist() == ARM.lengths.tolist()
+    merged = from_urdf(edited(fixed_in_the_middle))
+    assert merged.n == 3 and merged.lengths[1] == pytest.approx(ARM.lengths[1] + ARM.lengths[2])
+    assert merged.masses[1] == ARM.masses[1] + ARM.masses[2]
+    with pytest.warns(UrdfWarning, match="link 'link2' has no inertia about the joint axis: 1e-12 kg m"):
+        massless = from_urdf(edited(remove("inertial")))
+    assert massless.masses[1] == 0.0 and massless.inertia[1] == 1e-12
+    heavy = from_urdf(edited(massive_tip))
+    assert heavy.masses[-1] == ARM.masses[-1] + 0.5
+
+
+def rot(a):
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
 def test_refusals_for_revolute_limits():

@@ -485,7 +485,8 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     -----
     ``Mdot = sum_i m_i (Jcdot_i^T Jc_i + Jc_i^T Jcdot_i)`` with
     ``Jcdot_i[:, k] = -sum_{j=k..i} a_ij omega_j (cos theta_j, sin theta_j)`` (``a_ij = l_j`` for
-    ``j < i``, ``c_i`` for ``j = i``). Plain numpy, independent of the compiled kernels (so it can check
+    ``j < i``, ``c_i`` for ``j = i``), plus ``d_i omega_i (sin theta_i, -cos theta_i)`` for a CoM
+    ``d_i`` across the link (the rotor inertia is constant). Plain numpy, independent of the compiled kernels (so it can check
     them: ``Mdot - 2 C`` skew-symmetric).
 
     Examples
@@ -499,11 +500,15 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     qda = joint_array(qd, arm.n, "qd")
     qa, qda = broadcast(("q", qa), ("qd", qda))
     n = arm.n
-    th = np.cumsum(qa, axis=-1)
+    shift = arm.offsets.copy()
+    shift[0] += arm.base_angle
+    th = np.cumsum(qa + shift, axis=-1)
     om = np.cumsum(qda, axis=-1)
     lever = np.tril(np.broadcast_to(arm.lengths, (n, n)), -1) + np.diag(arm.com)
-    sx = -lever * (np.cos(th) * om)[..., None, :]
-    sy = -lever * (np.sin(th) * om)[..., None, :]
+    across = np.diag(arm.com_across)
+    co, so = (np.cos(th) * om)[..., None, :], (np.sin(th) * om)[..., None, :]
+    sx = -lever * co + across * so
+    sy = -lever * so - across * co
     jdx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
     jdy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
     jcdot = np.stack([jdx, jdy], axis=-2)  # (..., N, 2, N)

@@ -1,7 +1,8 @@
 """Forward and differential kinematics of a planar arm, broadcasting over batch axes ``(..., N)``.
 
-With the absolute angles ``theta_i = q_1 + ... + q_i`` the tip is
-``r = sum_i l_i (cos theta_i, sin theta_i)`` and column k of the Jacobian is
+With the absolute angles ``theta_i = beta + (q_1 + o_1) + ... + (q_i + o_i)`` (base angle ``beta``,
+joint offsets ``o_i``; both zero on the reference arm) the tip is
+``r = b + sum_i l_i (cos theta_i, sin theta_i)`` (base position ``b``) and column k of the Jacobian is
 ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``.
 """
 
@@ -41,7 +42,16 @@ def _check_arm(arm: Any) -> None:
 def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.ndarray]:
     _check_arm(arm)
     qa = joint_array(q, arm.n, name)
-    return qa, np.cumsum(qa, axis=-1)
+    return qa, _theta(arm, qa)
+
+
+def _theta(arm: PlanarArm, qa: np.ndarray) -> np.ndarray:
+    """Absolute link angles ``theta_i = beta + sum_{j <= i} (q_j + o_j)`` of joint arrays ``(..., N)``."""
+    if arm.base_angle == 0.0 and not arm.offsets.any():
+        return np.cumsum(qa, axis=-1)
+    shift = arm.offsets.copy()
+    shift[0] += arm.base_angle
+    return np.cumsum(qa + shift, axis=-1)
 
 
 def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
@@ -63,7 +73,8 @@ def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> 
 
     Notes
     -----
-    ``r = sum_i l_i (cos theta_i, sin theta_i)``, ``theta_i = q_1 + ... + q_i``.
+    ``r = b + sum_i l_i (cos theta_i, sin theta_i)``, ``theta_i = beta + sum_{j <= i} (q_j + o_j)``
+    (the tip angle ``phi`` is ``theta_N``).
 
     Examples
     --------
@@ -79,8 +90,8 @@ def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> 
         except _FAST_MISS:
             pass
     _, th = _angles(arm, q)
-    x = np.sum(arm.lengths * np.cos(th), axis=-1)
-    y = np.sum(arm.lengths * np.sin(th), axis=-1)
+    x = np.sum(arm.lengths * np.cos(th), axis=-1) + arm.base_position[0]
+    y = np.sum(arm.lengths * np.sin(th), axis=-1) + arm.base_position[1]
     parts = [x, y] + ([th[..., -1]] if orientation else [])
     return np.stack(parts, axis=-1)
 
@@ -97,7 +108,7 @@ def joint_positions(arm: PlanarArm, q: Any) -> np.ndarray:
     Returns
     -------
     ndarray, shape (..., N + 1, 2)
-        Row 0 is the base (origin), row i the origin of joint i+1, row N the tip (m).
+        Row 0 is the base joint (``base_position``), row i the origin of joint i+1, row N the tip (m).
 
     Examples
     --------
@@ -106,9 +117,8 @@ def joint_positions(arm: PlanarArm, q: Any) -> np.ndarray:
     """
     _, th = _angles(arm, q)
     seg = np.stack([arm.lengths * np.cos(th), arm.lengths * np.sin(th)], axis=-1)
-    pts = np.cumsum(seg, axis=-2)
-    zero = np.zeros(pts.shape[:-2] + (1, 2))
-    return np.concatenate([zero, pts], axis=-2)
+    zero = np.zeros(seg.shape[:-2] + (1, 2))
+    return np.cumsum(np.concatenate([zero, seg], axis=-2), axis=-2) + arm.base_position
 
 
 def com_positions(arm: PlanarArm, q: Any) -> np.ndarray:
@@ -123,7 +133,8 @@ def com_positions(arm: PlanarArm, q: Any) -> np.ndarray:
     Returns
     -------
     ndarray, shape (..., N, 2)
-        CoM of each link (m): ``p_ci = p_i + c_i (cos theta_i, sin theta_i)``.
+        CoM of each link (m): ``p_ci = p_i + c_i (cos theta_i, sin theta_i) + d_i (-sin theta_i,
+        cos theta_i)`` (``c_i`` = ``com``, ``d_i`` = ``com_across``).
 
     Examples
     --------
@@ -132,7 +143,9 @@ def com_positions(arm: PlanarArm, q: Any) -> np.ndarray:
     """
     _, th = _angles(arm, q)
     joints = joint_positions(arm, q)[..., :-1, :]
-    off = np.stack([arm.com * np.cos(th), arm.com * np.sin(th)], axis=-1)
+    c, s = np.cos(th), np.sin(th)
+    d = arm.com_across
+    off = np.stack([arm.com * c - d * s, arm.com * s + d * c], axis=-1)
     return joints + off
 
 
@@ -148,9 +161,11 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     Returns
     -------
     ndarray, shape (..., N + 1, 4, 4)
-        ``T[i]`` for i < N is ``T_{i,i+1} = Trans_x(l_i) Rot_z(q_{i+1})`` (with ``l_0 = 0``): the pose of
-        frame i+1 (attached to link i+1 at its joint) in frame i. ``T[N]`` is ``Trans_x(l_N)``, the tip
-        frame in frame N. Their product is the tip pose in the base frame.
+        ``T[i]`` for i < N is ``T_{i,i+1} = Trans_x(l_i) Rot_z(q_{i+1} + o_{i+1})``: the pose of frame
+        i+1 (attached to link i+1 at its joint) in frame i; ``T[0] = Trans(b) Rot_z(beta + q_1 + o_1)``
+        places frame 1 in the world (base position ``b`` and angle ``beta``, zero on the reference arm).
+        ``T[N]`` is ``Trans_x(l_N)``, the tip frame in frame N. Their product is the tip pose in the
+        world.
 
     Examples
     --------
@@ -162,8 +177,10 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     _check_arm(arm)
     qa = joint_array(q, arm.n, "q")
     n = arm.n
-    shift = np.concatenate([[0.0], arm.lengths])  # translation before each rotation
-    c, s = np.cos(qa), np.sin(qa)
+    shift = np.concatenate([[arm.base_position[0]], arm.lengths])  # translation before each rotation
+    rel = qa + arm.offsets
+    rel[..., 0] += arm.base_angle
+    c, s = np.cos(rel), np.sin(rel)
     T = np.zeros(qa.shape[:-1] + (n + 1, 4, 4))
     T[..., :, 2, 2] = 1.0
     T[..., :, 3, 3] = 1.0
@@ -174,6 +191,7 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     T[..., n, 0, 0] = 1.0
     T[..., n, 1, 1] = 1.0
     T[..., :, 0, 3] = shift
+    T[..., 0, 1, 3] = arm.base_position[1]
     return T
 
 
@@ -318,8 +336,10 @@ def com_jacobians(arm: PlanarArm, q: Any) -> np.ndarray:
     n = arm.n
     # a[i, j]: lever of link j in the CoM of link i (l_j for j < i, c_i for j == i, 0 after)
     a = np.tril(np.broadcast_to(arm.lengths, (n, n)), -1) + np.diag(arm.com)
-    sx = -a * np.sin(th)[..., None, :]
-    sy = a * np.cos(th)[..., None, :]
+    b = np.diag(arm.com_across)  # the CoM across link i moves with theta_i only
+    c, s = np.cos(th)[..., None, :], np.sin(th)[..., None, :]
+    sx = -a * s - b * c
+    sy = a * c - b * s
     jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
     jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
     return np.stack([jx, jy], axis=-2)

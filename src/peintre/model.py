@@ -1,8 +1,14 @@
 """The robot model: :class:`PlanarArm`, a frozen set of parameters (never a state).
 
-A serial planar chain of N revolute joints, all axes along +z, moving in the x-y plane with
-the base joint at the origin. ``q[0]`` is measured from the x-axis and ``q[i]`` relative to
-link ``i-1``, so link ``i`` points at the absolute angle ``q[0] + ... + q[i]``.
+A serial planar chain of N revolute joints, all axes along +z, moving in the x-y plane. The base
+joint sits at ``base_position`` and link ``i`` points at the absolute angle
+
+    ``theta_i = base_angle + (q_0 + offsets_0) + ... + (q_i + offsets_i)``
+
+(the links need not be collinear at ``q = 0``). Link i's frame is at joint i with its x axis along
+the link: joint i+1 is at ``l_i`` along x, the centre of mass at ``(com_i, com_across_i)``. The
+reference arm of the study has a base at the origin, no offsets, CoMs on the links and no rotor
+inertia.
 """
 
 from __future__ import annotations
@@ -24,6 +30,9 @@ LINK_FIELDS: dict[str, tuple[str, float | None]] = {
     "masses": ("nonnegative", None),
     "com": ("finite", None),
     "inertia": ("positive", None),
+    "com_across": ("finite", 0.0),
+    "offsets": ("finite", 0.0),
+    "rotor_inertia": ("nonnegative", 0.0),
     "width": ("positive", 0.05),
     "q_min": ("angle_min", -math.inf),
     "q_max": ("angle_max", math.inf),
@@ -117,7 +126,15 @@ class PlanarArm:
     com : array_like, shape (N,)
         Distance of each link's centre of mass from its joint, along the link (m).
     inertia : array_like, shape (N,)
-        Inertia of each link about its centre of mass, about z (kg m^2).
+        Inertia of each link about the joint-parallel axis through its centre of mass (kg m^2).
+    com_across : array_like, shape (N,), optional
+        Distance of each centre of mass from the link's line, across it (m; positive to the left
+        of the link, along ``z x u_i``). Default 0.
+    offsets : array_like, shape (N,), optional
+        Joint zero offsets (rad): link i is at ``q_i + offsets_i`` from link i-1. Default 0.
+    rotor_inertia : array_like, shape (N,), optional
+        Reflected rotor (motor) inertia of each joint (kg m^2), added to ``M_ii`` only (as MuJoCo's
+        ``armature``: no gyroscopic coupling). Default 0.
     width : array_like, shape (N,), optional
         Bar width (m), for drawing and URDF geometry. Default 0.05.
     q_min, q_max : array_like, shape (N,), optional
@@ -130,8 +147,15 @@ class PlanarArm:
         Gravity acceleration in the plane (m/s^2). Default ``(0, -9.81)``: a vertical plane.
     viscous, coulomb : array_like, shape (N,), optional
         Viscous (N m s/rad) and Coulomb (N m) joint friction. Default 0.
+    base_position : array_like, shape (2,), optional
+        Position of joint 0 in the plane (m). Default ``(0, 0)``.
+    base_angle : float, optional
+        Angle of the base frame's x axis (rad), added to link 0's angle. Default 0.
     name : str, optional
         A label.
+    source : str, optional
+        Where the parameters come from (a robot file's name), ``""`` if built in code. Not part of
+        equality.
 
     Examples
     --------
@@ -153,6 +177,12 @@ class PlanarArm:
     viscous: np.ndarray = field(default=None)  # type: ignore[assignment]
     coulomb: np.ndarray = field(default=None)  # type: ignore[assignment]
     name: str = "arm"
+    com_across: np.ndarray = field(default=None)  # type: ignore[assignment]
+    offsets: np.ndarray = field(default=None)  # type: ignore[assignment]
+    rotor_inertia: np.ndarray = field(default=None)  # type: ignore[assignment]
+    base_position: np.ndarray = field(default=None)  # type: ignore[assignment]
+    base_angle: float = 0.0
+    source: str = ""
 
     def __post_init__(self) -> None:
         try:
@@ -204,8 +234,44 @@ class PlanarArm:
             )
         garr.setflags(write=False)
         object.__setattr__(self, "gravity", garr)
-        if not isinstance(self.name, str):
-            raise ConfigError(f"expected a string, got {self.name!r}", key="name", value=self.name)
+        self._check_base()
+        for key in ("name", "source"):
+            if not isinstance(getattr(self, key), str):
+                raise ConfigError(f"expected a string, got {getattr(self, key)!r}", key=key, value=getattr(self, key))
+
+    def _check_base(self) -> None:
+        b = self.base_position if self.base_position is not None else (0.0, 0.0)
+        try:
+            barr = np.array(b, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"expected 2 numbers, got {b!r}", key="base_position", value=b) from exc
+        if barr.shape != (2,) or not np.all(np.isfinite(barr)):
+            raise ConfigError(
+                f"expected 2 finite numbers (x, y) in m, got {b!r}", key="base_position", value=b
+            )
+        barr.setflags(write=False)
+        object.__setattr__(self, "base_position", barr)
+        msg = check_value(self.base_angle, "finite")
+        if msg:
+            raise ConfigError(msg + " (rad)", key="base_angle", value=self.base_angle)
+        object.__setattr__(self, "base_angle", float(self.base_angle))
+
+    @property
+    def is_reference_form(self) -> bool:
+        """True if the base is at the origin, no offsets, CoMs on the links and no rotor inertia.
+
+        Examples
+        --------
+        >>> PlanarArm.default().is_reference_form
+        True
+        """
+        return bool(
+            not self.base_position.any()
+            and self.base_angle == 0.0
+            and not self.offsets.any()
+            and not self.com_across.any()
+            and not self.rotor_inertia.any()
+        )
 
     # -- constructors ---------------------------------------------------------------------
     @classmethod
@@ -302,18 +368,28 @@ class PlanarArm:
         mt = m + mass
         if mt <= 0:
             return self
+        e = float(self.com_across[-1])
         c_new = (m * c + mass * d) / mt
-        i_new = i_c + m * (c - c_new) ** 2 + mass * (d - c_new) ** 2
+        e_new = m * e / mt
+        i_new = i_c + m * ((c - c_new) ** 2 + (e - e_new) ** 2) + mass * ((d - c_new) ** 2 + e_new**2)
         masses, com, inertia = self.masses.copy(), self.com.copy(), self.inertia.copy()
-        masses[-1], com[-1], inertia[-1] = mt, c_new, i_new
-        return self.replace(masses=masses, com=com, inertia=inertia, name=f"{self.name}+{mass:g}kg")
+        across = self.com_across.copy()
+        masses[-1], com[-1], inertia[-1], across[-1] = mt, c_new, i_new, e_new
+        return self.replace(
+            masses=masses, com=com, inertia=inertia, com_across=across, name=f"{self.name}+{mass:g}kg"
+        )
 
     # -- value semantics ------------------------------------------------------------------
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, PlanarArm):
             return NotImplemented
-        return self.name == other.name and all(
-            np.array_equal(getattr(self, k), getattr(other, k)) for k in (*LINK_FIELDS, "gravity")
+        return (
+            self.name == other.name
+            and self.base_angle == other.base_angle
+            and all(
+                np.array_equal(getattr(self, k), getattr(other, k))
+                for k in (*LINK_FIELDS, "gravity", "base_position")
+            )
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -325,5 +401,7 @@ class PlanarArm:
         lines = [f"PlanarArm(name={self.name!r}, n={self.n},"]
         for key in LINK_FIELDS:
             lines.append(f"    {key}={fmt(getattr(self, key))},")
-        lines.append(f"    gravity={fmt(self.gravity)})")
+        lines.append(f"    gravity={fmt(self.gravity)},")
+        lines.append(f"    base_position={fmt(self.base_position)}, base_angle={self.base_angle:.6g},")
+        lines.append(f"    source={self.source!r})")
         return "\n".join(lines)

@@ -5,6 +5,8 @@ first::
 
     name = "peintre-4r"
     gravity = [0.0, -9.81]   # m/s^2, optional (default: a vertical plane, g along -y)
+    base = [0.0, 0.0]        # m, optional: position of the first joint in the plane
+    base_angle = 0.0         # rad, optional: angle of the base frame's x axis
 
     [[link]]
     length = 0.8             # m, required
@@ -18,8 +20,11 @@ first::
     tau_max = 50.0           # N m, optional
     viscous = 0.1            # N m s/rad, optional (default 0)
     coulomb = 0.05           # N m, optional (default 0)
+    offset = 0.0             # rad, optional: joint zero offset (or offset_deg); default 0
+    com_across = 0.0         # m, optional: CoM across the link (left of it); default 0
+    rotor_inertia = 0.0      # kg m^2, optional: reflected motor inertia added to M_ii; default 0
 
-Omitted limits mean "no limit" (``inf`` is accepted too). Every error is a
+Link i points at ``base_angle + sum_{j <= i} (q_j + offset_j)``. Omitted limits mean "no limit" (``inf`` is accepted too). Every error is a
 :class:`~peintre.errors.ConfigError` naming the file, the key path (``link[2].mass``, links
 counted from 0), the bad value and what was expected; a suspicious value (a CoM outside the link,
 a gravity that is neither 0 nor Earth's) gives a :class:`RobotFileWarning`.
@@ -65,7 +70,7 @@ class RobotFileWarning(UserWarning):
     """A robot file value that is legal but probably a mistake (CoM outside its link, odd gravity)."""
 
 
-TOP_KEYS = ("name", "gravity", "link")
+TOP_KEYS = ("name", "gravity", "base", "base_angle", "link")
 
 #: key in a [[link]] table -> (PlanarArm field, rule of peintre.model.check_value, unit).
 LINK_KEYS: dict[str, tuple[str, str, str]] = {
@@ -80,9 +85,12 @@ LINK_KEYS: dict[str, tuple[str, str, str]] = {
     "tau_max": ("tau_max", "positive_or_inf", "N m"),
     "viscous": ("viscous", "nonnegative", "N m s/rad"),
     "coulomb": ("coulomb", "nonnegative", "N m"),
+    "offset": ("offsets", "finite", "rad"),
+    "com_across": ("com_across", "finite", "m"),
+    "rotor_inertia": ("rotor_inertia", "nonnegative", "kg m^2"),
 }
 #: Keys that may be given in degrees instead, with a ``_deg`` suffix.
-DEGREE_KEYS = ("q_min", "q_max", "qd_max")
+DEGREE_KEYS = ("q_min", "q_max", "qd_max", "offset")
 REQUIRED_LINK_KEYS = ("length", "mass")
 DEFAULT_WIDTH = 0.05
 
@@ -229,6 +237,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL + 1e-12:  # 1e-12: 9.7 is inside
             ctx.warn(f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity")
 
+    base = _parse_base(data, ctx)
     links = data.get("link")
     if links is None:
         raise ctx.error("no links: expected at least one [[link]] table", "link")
@@ -257,6 +266,9 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         "tau_max": math.inf,
         "viscous": 0.0,
         "coulomb": 0.0,
+        "offset": 0.0,
+        "com_across": 0.0,
+        "rotor_inertia": 0.0,
     }
     fields: dict[str, Any] = {}
     for key, default in fill.items():
@@ -271,10 +283,25 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
                 link=i,
             )
     try:
-        return PlanarArm(lengths=lengths, masses=masses, width=width, gravity=gravity, name=name, **fields)
+        return PlanarArm(
+            lengths=lengths, masses=masses, width=width, gravity=gravity, name=name, source="" if ctx.source == "<string>" else ctx.source, **base,
+            **fields,
+        )
     except ConfigError as exc:  # should not happen after the checks above; keep the file name
         msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
         raise ConfigError(msg, source=ctx.source, key=exc.key, value=exc.value) from exc
+
+
+def _parse_base(data: dict[str, Any], ctx: _Ctx) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if "base" in data:
+        b = data["base"]
+        if not isinstance(b, list) or len(b) != 2:
+            raise ctx.error(f"expected 2 numbers [x, y] in m, got {b!r}", "base", b)
+        out["base_position"] = [_number(ctx, v, "finite", f"base[{k}]", "m", None) for k, v in enumerate(b)]
+    if "base_angle" in data:
+        out["base_angle"] = _number(ctx, data["base_angle"], "finite", "base_angle", "rad", None)
+    return out
 
 
 def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -> PlanarArm:
@@ -334,14 +361,18 @@ def shipped_robots() -> dict[str, Path]:
     return {p.stem: p for p in sorted(ROBOTS_DIR.glob("*.toml"))}
 
 
-def load_robot(path: str | os.PathLike[str]) -> PlanarArm:
-    """Load a robot file, or a shipped robot by name.
+def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
+    """Load a robot file (TOML, URDF or MJCF, told apart by content), or a shipped robot by name.
 
     Parameters
     ----------
     path : str or path-like
-        A TOML robot file, or the name of a shipped robot (``"reference"``, see
-        :func:`shipped_robots`) when no such file exists.
+        A TOML robot file, a URDF (``<robot>``) or MJCF (``<mujoco>``) file whatever its suffix, or
+        the name of a shipped robot (``"reference"``, see :func:`shipped_robots`) when no such file
+        exists.
+    **kwargs
+        Options of :func:`peintre.urdf.from_urdf` / :func:`peintre.mjcf.from_mjcf` (``tip=``,
+        ``gravity=``) for an XML file.
 
     Returns
     -------
@@ -383,7 +414,62 @@ def load_robot(path: str | os.PathLike[str]) -> PlanarArm:
         raise ConfigError(f"not UTF-8 text: {exc}", source=str(p)) from exc
     except OSError as exc:
         raise ConfigError(f"cannot read: {exc.strerror or exc}", source=str(p)) from exc
+    kind = robot_file_kind(text)
+    if kind == "urdf":
+        from .urdf import from_urdf
+
+        return from_urdf(p, **kwargs)
+    if kind == "mjcf":
+        from .mjcf import from_mjcf
+
+        return from_mjcf(p, **kwargs)
+    if kind == "xml":
+        root = _XML_ROOT.match(text[text.find("<", text.find("?>") + 1 if "?>" in text else 0):])
+        raise ConfigError(
+            f"XML with root <{root.group(1) if root else '?'}>: expected <robot> (URDF) or <mujoco> (MJCF)",
+            source=str(p),
+        )
+    if kwargs:
+        raise ConfigError(
+            f"options {', '.join(sorted(kwargs))} apply to URDF/MJCF imports only, not to a TOML robot file",
+            source=str(p),
+        )
     return robot_from_toml(text, source=str(p), name=p.stem)
+
+
+_XML_ROOT = re.compile(r"<\s*([A-Za-z_][\w.-]*)")
+
+
+def robot_file_kind(text: str) -> str:
+    """``"urdf"``, ``"mjcf"`` or ``"toml"``: what a robot file's text is, from its content.
+
+    XML (after an optional BOM, ``<?xml ...?>`` declaration and comments) with a ``<robot>`` root is
+    URDF, with a ``<mujoco>`` root MJCF; anything else is read as a TOML robot file.
+
+    Examples
+    --------
+    >>> robot_file_kind('<?xml version="1.0"?>\n<!-- x -->\n<robot name="a"/>')
+    'urdf'
+    >>> robot_file_kind("<mujoco model='m'/>"), robot_file_kind("name = 'a'")
+    ('mjcf', 'toml')
+    """
+    body = text.lstrip("\ufeff \t\r\n")
+    while True:
+        if body.startswith("<?"):
+            end = body.find("?>")
+        elif body.startswith("<!--"):
+            end = body.find("-->")
+        elif body.startswith("<!DOCTYPE"):
+            end = body.find(">")
+        else:
+            break
+        if end < 0:
+            break
+        body = body[end + 2 :].lstrip(">").lstrip()
+    m = _XML_ROOT.match(body)
+    if m is None:
+        return "toml"
+    return {"robot": "urdf", "mujoco": "mjcf"}.get(m.group(1), "xml")
 
 
 # -- writing ---------------------------------------------------------------------------------
@@ -432,10 +518,16 @@ def robot_to_toml(arm: PlanarArm) -> str:
     inertia_default = np.where(inertia_default > 0, inertia_default, 1e-12)
     lines = [
         "# peintre robot file: SI units, radians (see peintre.robotfile).",
+        *([f"# imported from {arm.source}"] if arm.source and "\n" not in arm.source else []),
         "",
         f"name = {_toml_string(arm.name)}",
         f"gravity = [{_toml_float(arm.gravity[0])}, {_toml_float(arm.gravity[1])}]  # m/s^2",
     ]
+    if arm.base_position.any():
+        bx, by = (_toml_float(v) for v in arm.base_position)
+        lines.append(f"base = [{bx}, {by}]  # m, the first joint in the plane")
+    if arm.base_angle != 0.0:
+        lines.append(f"base_angle = {_toml_float(arm.base_angle)}  # rad")
     for i in range(arm.n):
         lines += ["", "[[link]]"]
         lines.append(f"length = {_toml_float(arm.lengths[i])}  # m")
@@ -457,8 +549,11 @@ def robot_to_toml(arm: PlanarArm) -> str:
             ("tau_max", math.inf, "N m"),
             ("viscous", 0.0, "N m s/rad"),
             ("coulomb", 0.0, "N m"),
+            ("offset", 0.0, "rad, joint zero offset"),
+            ("com_across", 0.0, "m, CoM across the link"),
+            ("rotor_inertia", 0.0, "kg m^2, reflected rotor inertia"),
         ):
-            v = float(getattr(arm, key)[i])
+            v = float(getattr(arm, LINK_KEYS[key][0])[i])
             if v != skip:
                 lines.append(f"{key} = {_toml_float(v)}  # {unit}")
     return "\n".join(lines) + "\n"

@@ -18,6 +18,14 @@ IA_i S``, ``u_i = tau_i - tau_f,i - pA_i[0]``) leaves ``Ia = IA_i - U U^T / D_i`
 column vanish: only the 2 x 2 block ``K - h h^T / J`` is carried to ``p_{i-1}``:
 ``IA_{i-1} = I_{i-1} + X^T Ia X``, ``pA_{i-1} = b_{i-1} + X^T (pA_i + Ia kappa + U u_i / D_i)``. The
 forward pass: ``qdd_i = (u_i - U_i . (X A_{i-1} + kappa)) / D_i``, the base accelerating by ``-g``.
+
+The general chain: with a CoM across the link, ``c_i = com_i u_i + across_i z x u_i``. With a rotor
+inertia ``I_r,i`` (``P[10, i]``, added to ``M_ii`` only), ``D_i = J + I_r,i`` and the first row and
+column of ``Ia`` no longer vanish: ``Ia[0, 0] = J rho``, ``Ia[0, 1:] = h rho`` with ``rho = I_r,i /
+D_i``; they enter ``IA_{i-1}`` as ``J += Ia[0, 0] + 2 Ia[0, 1:] . r_perp``, ``h += Ia[0, 1:]`` (``r_perp
+= z x r``), ``pA[0]`` as ``U[0] u / D = u - I_r g`` plus ``Ia[0, 1:] . kappa``, and the forward pass
+as ``qdd_i = u_i / D_i - (1 - rho_i) alpha_{i-1} - (h . a) / D_i``. With ``I_r = 0`` these terms are
+exact zeros (the arithmetic of the reference arm is unchanged).
 """
 
 from __future__ import annotations
@@ -35,15 +43,17 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
 
     On entry ``work[i, 0], work[i, 1] = cos, sin theta_i`` for ``i < N - 1``; ``c, s, om``: cos, sin
     and ``omega`` of the last link. The backward pass leaves, for links ``i >= 1``, ``u_i / D_i`` in
-    ``out[i]`` and ``h_x / D_i, h_y / D_i`` in ``work[i, N - 1], work[i, N]`` (these columns never meet
-    the angle columns 0, 1 of a row that still needs them); link 0's stay in registers.
+    ``out[i]``, ``h_x / D_i, h_y / D_i`` in ``work[i, N - 1], work[i, N]`` and ``rho_i = I_r,i / D_i`` in
+    ``work[0, i + 1]`` (these never meet the angle columns 0, 1 of a row that still needs them); link
+    0's stay in registers.
     """
     n = qd.shape[0]
     m = P[1, n - 1]
     d = P[2, n - 1]
-    cx = d * c
-    cy = d * s
-    jj = P[3, n - 1] + m * d * d
+    e = P[9, n - 1]
+    cx = d * c - e * s
+    cy = d * s + e * c
+    jj = P[3, n - 1] + m * d * d + m * e * e
     hx = -m * cy
     hy = m * cx
     kxx = m
@@ -64,19 +74,27 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         elif v < 0.0:
             f -= P[5, i]
         u = tau[i] - f - p0
-        if not jj > 0.0:  # D_i >= I_i > 0 for a valid arm: only NaN (or a corrupt P) gets here
+        ir = P[10, i]
+        dd = jj + ir
+        if not dd > 0.0:  # D_i >= I_i > 0 for a valid arm: only NaN (or a corrupt P) gets here
             for k in range(n):
                 out[k] = math.nan
             return
-        inv = 1.0 / jj
+        inv = 1.0 / dd
         ex = hx * inv
         ey = hy * inv
         g = u * inv
         if i == 0:
             break
+        rho = ir * inv
         work[i, n - 1] = ex
         work[i, n] = ey
+        work[0, i + 1] = rho
         out[i] = g
+        # the first row of Ia (zero without a rotor)
+        a00 = jj * rho
+        b1 = hx * rho
+        b2 = hy * rho
         # Ia = K - h h^T / J (the 2 x 2 block left after projecting out joint i)
         a11 = kxx - hx * ex
         a12 = kxy - hx * ey
@@ -91,7 +109,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         kx = -o2 * rx  # kappa_{i-1}
         ky = -o2 * ry
         # pa = pA + Ia kappa + U u / D (its moment: pA[0] + u = tau_i - tau_f,i)
-        pa0 = p0 + u
+        pa0 = p0 + u - ir * g + (b1 * kx + b2 * ky)
         pa1 = p1 + a11 * kx + a12 * ky + hx * g
         pa2 = p2 + a12 * kx + a22 * ky + hy * g
         # IA_{i-1} = I_{i-1} + X^T Ia X, pA_{i-1} = b_{i-1} + X^T pa
@@ -99,11 +117,12 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         w2 = a22 * rx - a12 * ry
         m = P[1, i - 1]
         d = P[2, i - 1]
-        cx = d * cp
-        cy = d * sp
-        jj = P[3, i - 1] + m * d * d + rx * w2 - ry * w1
-        hx = w1 - m * cy
-        hy = w2 + m * cx
+        e = P[9, i - 1]
+        cx = d * cp - e * sp
+        cy = d * sp + e * cp
+        jj = P[3, i - 1] + m * d * d + m * e * e + rx * w2 - ry * w1 + (a00 + 2.0 * (b2 * rx - b1 * ry))
+        hx = w1 - m * cy + b1
+        hy = w2 + m * cx + b2
         kxx = a11 + m
         kxy = a12
         kyy = a22 + m
@@ -125,7 +144,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         ax -= al * ry + o2 * rx  # a_{i+1} = a_i + alpha_i z x r_i - omega_i^2 r_i
         ay += al * rx - o2 * ry
         j = i + 1
-        a = out[j] - al - work[j, n - 1] * ax - work[j, n] * ay
+        a = out[j] - al + work[0, j + 1] * al - work[j, n - 1] * ax - work[j, n] * ay
         out[j] = a
         al += a
 
@@ -147,7 +166,7 @@ def forward_dynamics_aba_k(P, q, qd, tau, work, out):
     c = 1.0
     s = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         om += qd[i]
         c = math.cos(th)
         s = math.sin(th)
@@ -172,14 +191,14 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
     om = 0.0
     c = 1.0
     s = 0.0
-    px = 0.0
-    py = 0.0
+    px = P[11, 0]
+    py = P[11, 1]
     vx = 0.0
     vy = 0.0
     kin = 0.0
     pot = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         om += qd[i]
         c = math.cos(th)
         s = math.sin(th)
@@ -187,12 +206,13 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
             work[i, 0] = c
             work[i, 1] = s
         ci = P[2, i]
+        di = P[9, i]
         mi = P[1, i]
-        pcx = px + ci * c
-        pcy = py + ci * s
-        vcx = vx - ci * om * s
-        vcy = vy + ci * om * c
-        kin += 0.5 * (mi * (vcx * vcx + vcy * vcy) + P[3, i] * om * om)
+        pcx = px + ci * c - di * s
+        pcy = py + ci * s + di * c
+        vcx = vx - ci * om * s - di * om * c
+        vcy = vy + ci * om * c - di * om * s
+        kin += 0.5 * (mi * (vcx * vcx + vcy * vcy) + P[3, i] * om * om + P[10, i] * qd[i] * qd[i])
         pot -= mi * (gx * pcx + gy * pcy)
         li = P[0, i]
         px += li * c

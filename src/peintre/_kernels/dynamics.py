@@ -2,7 +2,10 @@
 
 See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions. Notation:
 ``u_i = (cos theta_i, sin theta_i)``, ``z x u_i = (-sin theta_i, cos theta_i)``, ``p_i`` the origin of
-joint i, ``pc_i = p_i + com_i u_i`` the CoM of link i, ``omega_i = qd_1 + ... + qd_i``.
+joint i, ``pc_i = p_i + com_i u_i + across_i z x u_i`` the CoM of link i (``com_i = P[2, i]``,
+``across_i = P[9, i]``), ``omega_i = qd_1 + ... + qd_i``. The rotor inertia ``P[10, i]`` adds
+``I_r,i qdd_i`` to joint i's torque only (``M_ii += I_r,i``): a reflected motor inertia without
+gyroscopic coupling, as MuJoCo's ``armature`` and Pinocchio's ``model.armature``.
 
 Scratch: no kernel allocates. The kernels that need per-link values in a second pass either keep
 them in the not-yet-written part of their own ``out`` (``mass_k``, ``coriolis_k``: ``cos theta_m`` in
@@ -46,11 +49,11 @@ def mass_upper_k(P, q, M):
     moment ``h_k = sum_{i >= k} m_i (pc_i - p_k)``: ``M_jk = Ic_k + (p_k - p_j) . h_k`` for ``j <= k``.
     """
     n = q.shape[0]
-    th = q[0]
+    th = q[0] + P[8, 0]
     c0 = math.cos(th)
     s0 = math.sin(th)
     for m in range(1, n):
-        th += q[m]
+        th += q[m] + P[8, m]
         M[0, m] = math.cos(th)
         M[m, m] = math.sin(th)
     s_mass = 0.0  # mass of links k+1..N
@@ -72,11 +75,12 @@ def mass_upper_k(P, q, M):
         ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk
         hx += s_mass * rx
         hy += s_mass * ry
-        ic += P[3, k] + mk * ck * ck
-        hx += mk * ck * c
-        hy += mk * ck * s
+        dk = P[9, k]
+        ic += P[3, k] + mk * ck * ck + mk * dk * dk
+        hx += mk * ck * c - mk * dk * s
+        hy += mk * ck * s + mk * dk * c
         s_mass += mk
-        M[k, k] = ic
+        M[k, k] = ic + P[10, k]
         dx = 0.0
         dy = 0.0
         for j in range(k - 1, 0, -1):
@@ -111,12 +115,12 @@ def coriolis_k(P, q, qd, out):
     ``C_iL = X_L + (p_L - p_i).V_L`` and ``C_Li = X_L + h_L.(v_L - v_i)`` for ``i < L``.
     """
     n = q.shape[0]
-    th = q[0]
+    th = q[0] + P[8, 0]
     c0 = math.cos(th)
     s0 = math.sin(th)
     om = qd[0]
     for m in range(1, n):
-        th += q[m]
+        th += q[m] + P[8, m]
         om += qd[m]
         out[0, m] = math.cos(th)
         out[m, m] = math.sin(th)
@@ -146,10 +150,11 @@ def coriolis_k(P, q, qd, out):
         hx += s_mass * rx
         hy += s_mass * ry
         w = mL * cL
-        vx -= w * om * s
-        vy += w * om * c
-        hx += w * c
-        hy += w * s
+        wd = mL * P[9, L]
+        vx -= w * om * s + wd * om * c
+        vy += w * om * c - wd * om * s
+        hx += w * c - wd * s
+        hy += w * s + wd * c
         s_mass += mL
         out[L, L] = x
         dpx = 0.0
@@ -183,7 +188,7 @@ def gravity_k(P, q, out):
     gy = P[7, 1]
     th = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         out[i] = th
     s_mass = 0.0
     hx = 0.0
@@ -193,8 +198,9 @@ def gravity_k(P, q, out):
         s = math.sin(out[k])
         lk = P[0, k]
         w = P[1, k] * P[2, k]
-        hx += s_mass * lk * c + w * c
-        hy += s_mass * lk * s + w * s
+        wd = P[1, k] * P[9, k]
+        hx += s_mass * lk * c + w * c - wd * s
+        hy += s_mass * lk * s + w * s + wd * c
         s_mass += P[1, k]
         out[k] = hy * gx - hx * gy
 
@@ -214,7 +220,7 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
     om = 0.0
     al = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         om += qd[i]
         if with_qdd:
             al += qdd[i]
@@ -236,15 +242,20 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
         ey = al * c - o2 * s
         li = P[0, i]
         ci = P[2, i]
+        di = P[9, i]
         mi = P[1, i]
         ax -= li * ex
         ay -= li * ey
-        gx = mi * (ax + ci * ex)
-        gy = mi * (ay + ci * ey)
-        nz += li * (c * fy - s * fx) + ci * (c * gy - s * gx) + P[3, i] * al
+        # the CoM accelerates by a_i + ci e_i + di (alpha z x n_i - omega^2 n_i), n_i = z x u_i
+        gx = mi * (ax + ci * ex + di * (-al * c + o2 * s))
+        gy = mi * (ay + ci * ey + di * (-al * s - o2 * c))
+        nz += li * (c * fy - s * fx) + ci * (c * gy - s * gx) + di * (-s * gy - c * gx) + P[3, i] * al
         fx += gx
         fy += gy
-        out[i] = nz
+        if with_qdd:
+            out[i] = nz + P[10, i] * qdd[i]
+        else:
+            out[i] = nz
         om -= qd[i]
         if with_qdd:
             al -= qdd[i]
@@ -336,7 +347,7 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
     n = q.shape[0]
     ax = -P[7, 0]
     ay = -P[7, 1]
-    th = q[0]
+    th = q[0] + P[8, 0]
     om = qd[0]
     c0 = math.cos(th)
     s0 = math.sin(th)
@@ -344,7 +355,7 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
     ax -= l0 * om * om * c0
     ay -= l0 * om * om * s0
     for m in range(1, n):
-        th += q[m]
+        th += q[m] + P[8, m]
         om += qd[m]
         c = math.cos(th)
         s = math.sin(th)
@@ -374,9 +385,10 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
         o2 = om * om
         ax += lk * o2 * c
         ay += lk * o2 * s
-        gx = mk * (ax - ck * o2 * c)
-        gy = mk * (ay - ck * o2 * s)
-        nz += lk * (c * fy - s * fx) + ck * (c * gy - s * gx)
+        dk = P[9, k]
+        gx = mk * (ax - ck * o2 * c + dk * o2 * s)
+        gy = mk * (ay - ck * o2 * s - dk * o2 * c)
+        nz += lk * (c * fy - s * fx) + ck * (c * gy - s * gx) + dk * (-s * gy - c * gx)
         fx += gx
         fy += gy
         v = qd[k]
@@ -393,11 +405,11 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
         ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk
         hx += s_mass * rx
         hy += s_mass * ry
-        ic += P[3, k] + mk * ck * ck
-        hx += mk * ck * c
-        hy += mk * ck * s
+        ic += P[3, k] + mk * ck * ck + mk * dk * dk
+        hx += mk * ck * c - mk * dk * s
+        hy += mk * ck * s + mk * dk * c
         s_mass += mk
-        work[k, k] = ic
+        work[k, k] = ic + P[10, k]
         dx = 0.0
         dy = 0.0
         for j in range(k - 1, 0, -1):
@@ -414,30 +426,31 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def energy_k(P, q, qd):
-    """``(T, U)``: kinetic ``sum 1/2 m |vc|^2 + 1/2 I omega^2`` and potential ``-sum m g . pc`` (J)."""
+    """``(T, U)``: kinetic ``sum 1/2 m |vc|^2 + 1/2 I omega^2 + 1/2 I_r qd^2``, potential ``-sum m g . pc`` (J)."""
     n = q.shape[0]
     gx = P[7, 0]
     gy = P[7, 1]
     th = 0.0
     om = 0.0
-    px = 0.0
-    py = 0.0
+    px = P[11, 0]
+    py = P[11, 1]
     vx = 0.0
     vy = 0.0
     kin = 0.0
     pot = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         om += qd[i]
         c = math.cos(th)
         s = math.sin(th)
         ci = P[2, i]
+        di = P[9, i]
         mi = P[1, i]
-        pcx = px + ci * c
-        pcy = py + ci * s
-        vcx = vx - ci * om * s
-        vcy = vy + ci * om * c
-        kin += 0.5 * (mi * (vcx * vcx + vcy * vcy) + P[3, i] * om * om)
+        pcx = px + ci * c - di * s
+        pcy = py + ci * s + di * c
+        vcx = vx - ci * om * s - di * om * c
+        vcy = vy + ci * om * c - di * om * s
+        kin += 0.5 * (mi * (vcx * vcx + vcy * vcy) + P[3, i] * om * om + P[10, i] * qd[i] * qd[i])
         pot -= mi * (gx * pcx + gy * pcy)
         li = P[0, i]
         px += li * c

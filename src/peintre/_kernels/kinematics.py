@@ -1,6 +1,8 @@
 """Compiled kinematics kernels of the planar chain (one state, allocation-free).
 
-See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions.
+See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions: ``theta_i =
+sum_{j <= i} (q_j + P[8, j])`` (joint offsets, the base angle folded into ``P[8, 0]``), the base joint
+at ``P[11, :2]``.
 """
 
 from __future__ import annotations
@@ -14,13 +16,13 @@ __all__ = ["fk_k", "jac_k", "jdot_qd_k"]
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def fk_k(P, q, out):
-    """Tip position ``r = sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
+    """Tip position ``r = p_0 + sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
     n = q.shape[0]
     th = 0.0
-    x = 0.0
-    y = 0.0
+    x = P[11, 0]
+    y = P[11, 1]
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         li = P[0, i]
         x += li * math.cos(th)
         y += li * math.sin(th)
@@ -34,7 +36,7 @@ def jac_k(P, q, out):
     n = q.shape[0]
     th = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         li = P[0, i]
         out[0, i] = -li * math.sin(th)
         out[1, i] = li * math.cos(th)
@@ -52,7 +54,7 @@ def jdot_qd_k(P, q, qd, out):
     x = 0.0
     y = 0.0
     for i in range(n):
-        th += q[i]
+        th += q[i] + P[8, i]
         om += qd[i]
         w = P[0, i] * om * om
         x -= w * math.cos(th)
