@@ -26,14 +26,23 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
-def _arm(path: str | None):
+def _arm(path: str | None, tip: str | None = None):
     from .model import PlanarArm
 
     if path is None:
+        if tip is not None:
+            raise ConfigError("applies to a URDF/MJCF robot file only; give FILE", source="--tip", value=tip)
         return PlanarArm.default()
+    import warnings
+
     from .robotfile import load_robot
 
-    return load_robot(path)
+    with warnings.catch_warnings(record=True) as caught:  # an importer's notes, shown once, plainly
+        warnings.simplefilter("always", UserWarning)
+        arm = load_robot(path) if tip is None else load_robot(path, tip=tip)
+    for w in caught:
+        print(f"note: {w.message}", file=sys.stderr)
+    return arm
 
 
 def _console():
@@ -231,21 +240,26 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def cmd_robot(args: argparse.Namespace) -> int:
-    arm = _arm(args.file)
+    arm = _arm(args.file, args.tip)
     if args.action == "show":
         print(arm)
         print(f"reach {arm.reach:.6g} m, total mass {float(arm.masses.sum()):.6g} kg")
         return EXIT_OK
-    from .urdf import to_urdf
+    if args.action == "toml":
+        from .robotfile import robot_to_toml
 
-    xml = to_urdf(arm)
+        text, what = robot_to_toml(arm), "robot file"
+    else:
+        from .urdf import to_urdf
+
+        text, what = to_urdf(arm), "URDF"
     if args.out:
         from .io import atomic_write_text
 
-        atomic_write_text(args.out, xml)
-        print(f"URDF written to {args.out}")
+        atomic_write_text(args.out, text)
+        print(f"{what} written to {args.out}")
     else:
-        print(xml)
+        print(text)
     return EXIT_OK
 
 
@@ -267,7 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("run", help="run one experiment")
     s.add_argument("name", help="experiment name (see `peintre list`)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (TOML value)")
-    s.add_argument("--robot", metavar="FILE", help="robot TOML file (default: the reference arm)")
+    s.add_argument("--robot", metavar="FILE", help="robot file, TOML, URDF or MJCF (default: the reference arm)")
     s.add_argument("--out", default="peintre-out", metavar="DIR", help="output folder (default peintre-out)")
     s.add_argument("--json", action="store_true", help="print the report as JSON")
     s.add_argument("--no-video", action="store_true", help="skip the animation")
@@ -276,7 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("study", help="run the whole study and write DIR/report.html")
     s.add_argument("--out", default="study-output", metavar="DIR", help="output folder (default study-output)")
-    s.add_argument("--robot", metavar="FILE", help="robot TOML file replacing the default arm everywhere")
+    s.add_argument(
+        "--robot", metavar="FILE", help="robot file (TOML, URDF or MJCF) replacing the default arm everywhere"
+    )
     s.add_argument("--study", metavar="FILE", help="a study TOML file (default: the shipped study)")
     s.add_argument("--only", nargs="+", metavar="NAME", help="run only these experiments (ids or names)")
     s.add_argument("--no-video", action="store_true", help="skip the animations")
@@ -297,10 +313,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--robot", metavar="FILE", help="robot file, if the result does not carry its arm")
     s.set_defaults(fn=cmd_animate)
 
-    s = sub.add_parser("robot", help="show a robot file or export it as URDF")
-    s.add_argument("action", choices=("show", "urdf"))
-    s.add_argument("file", nargs="?", default=None, help="robot TOML file (default: the reference arm)")
-    s.add_argument("--out", metavar="FILE", help="URDF file to write (default: print)")
+    s = sub.add_parser("robot", help="show a robot file (TOML, URDF or MJCF) or export it as URDF or TOML")
+    s.add_argument("action", choices=("show", "urdf", "toml"))
+    s.add_argument(
+        "file", nargs="?", default=None,
+        help="robot file: TOML, URDF or MJCF, told apart by content (default: the reference arm)",
+    )
+    s.add_argument("--tip", metavar="NAME", help="URDF link or MJCF site/body taken as the tip")
+    s.add_argument("--out", metavar="FILE", help="file to write (default: print)")
     s.set_defaults(fn=cmd_robot)
     return p
 

@@ -76,7 +76,10 @@ def save_json(path: str | os.PathLike[str], obj: Any) -> Path:
 def _arm_dict(arm: PlanarArm) -> dict[str, Any]:
     d: dict[str, Any] = {k: getattr(arm, k).tolist() for k in LINK_FIELDS}
     d["gravity"] = arm.gravity.tolist()
+    d["base_position"] = arm.base_position.tolist()
+    d["base_angle"] = arm.base_angle
     d["name"] = arm.name
+    d["source"] = arm.source
     return d
 
 
@@ -121,7 +124,11 @@ def load_result(path: str | os.PathLike[str]) -> Result:
         arm = None
         if header.get("arm"):
             a = header["arm"]
-            arm = PlanarArm(**{k: np.array(v, dtype=float) for k, v in a.items() if k != "name"}, name=a["name"])
+            plain = ("name", "source", "base_angle")
+            arm = PlanarArm(
+                **{k: np.array(v, dtype=float) for k, v in a.items() if k not in plain},
+                **{k: a[k] for k in plain if k in a},
+            )
         return Result(
             t=z["t"], q=z["q"], qd=z["qd"],
             qdd=z["qdd"] if "qdd" in z.files else None,

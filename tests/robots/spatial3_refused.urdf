@@ -8,4 +8,6 @@
   <joint name="yaw" type="continuous"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/></joint>
   <joint name="pitch" type="continuous"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.2"/><axis xyz="0 1 0"/></joint>
   <joint name="elbow" type="continuous"><parent link="l2"/><child link="l3"/><origin xyz="0.2 0 0"/><axis xyz="0 1 0"/></joint>
+  <link name="tool"/>
+  <joint name="tool_joint" type="fixed"><parent link="l3"/><child link="tool"/><origin xyz="0.2 0 0"/></joint>
 </robot>
