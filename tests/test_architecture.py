@@ -23,6 +23,8 @@ RANKS: dict[str, int] = {
     "io": 2,
     "robotfile": 2,
     "urdf": 2,
+    "mjcf": 2,
+    "_chain3d": 2,
     "_kernels": 3,
     "kinematics": 3,
     "dynamics": 3,

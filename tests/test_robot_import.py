@@ -305,3 +305,57 @@ def test_the_reference_arm_is_unchanged_by_the_general_form():
     arm = PlanarArm.default()
     assert arm.is_reference_form and from_urdf(to_urdf(arm)) == arm
     assert not quiet(load_robot, ROBOTS / "arm3_onshape.urdf").is_reference_form
+
+
+# -- the general chain: identities and the symbolic derivation ----------------------------------------
+def general_arm(rng, n):
+    return PlanarArm.from_bars(rng.uniform(0.2, 1.0, n), rng.uniform(0.5, 3.0, n)).replace(
+        offsets=rng.uniform(-2, 2, n), com_across=rng.uniform(-0.1, 0.1, n), rotor_inertia=rng.uniform(0, 0.2, n),
+        base_position=rng.uniform(-1, 1, 2), base_angle=float(rng.uniform(-3, 3)), viscous=rng.uniform(0, 0.3, n),
+    )
+
+
+@pytest.mark.parametrize("n", [1, 2, 5])
+def test_general_arm_identities(n):
+    """Lagrange identities that hold for any chain: Mdot - 2C skew, energy balance, FD/ID inverse, FK/J."""
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        arm = general_arm(rng, n)
+        q, v, tau = rng.uniform(-3, 3, n), rng.normal(size=n), rng.normal(size=n)
+        M, C = peintre.mass_matrix(arm, q), peintre.coriolis_matrix(arm, q, v)
+        S = peintre.mass_matrix_dot(arm, q, v) - 2 * C
+        assert np.abs(S + S.T).max() <= 1e-12 and np.all(np.linalg.eigvalsh(M) > 0)
+        assert abs(peintre.kinetic_energy(arm, q, v) - 0.5 * v @ M @ v) <= 1e-12
+        qdd = peintre.forward_dynamics(arm, q, v, tau)
+        assert np.abs(peintre.inverse_dynamics(arm, q, v, qdd) - tau).max() <= 1e-11
+        eps = 1e-6
+        for k in range(n):
+            dq = eps * np.eye(n)[k]
+            dU = (peintre.potential_energy(arm, q + dq) - peintre.potential_energy(arm, q - dq)) / (2 * eps)
+            assert abs(dU - peintre.gravity_vector(arm, q)[k]) <= 1e-6
+            dr = (peintre.forward_kinematics(arm, q + dq) - peintre.forward_kinematics(arm, q - dq)) / (2 * eps)
+            assert np.abs(dr - peintre.jacobian(arm, q)[:, k]).max() <= 1e-8
+        # the numpy batch path and the compiled single-state path agree
+        batch = peintre.forward_kinematics(arm, np.stack([q, q]))
+        assert np.abs(batch[0] - peintre.forward_kinematics(arm, q)).max() <= 1e-14
+        assert np.abs(peintre.joint_positions(arm, q)[-1] - batch[1]).max() <= 1e-14
+
+
+def test_general_symbolic_derivation_matches_the_kernels():
+    sp = pytest.importorskip("sympy")
+    from peintre.symbolic import derive
+
+    arm = general_arm(np.random.default_rng(7), 2)
+    sd = derive(2, numeric_params=arm, general=True, disk_cache=False)
+    assert sd.general and {"o_1", "d_2", "J_r1", "b_x"} <= {s.name for s in derive(2, general=True,
+                                                                                      disk_cache=False).parameters}
+    f = sp.lambdify([sd.q, sd.qd], [sd.M, sd.C, sd.G, sd.T, sd.U])
+    for q, v, _ in states(2, 8):
+        M, C, G, T, U = f(q, v)
+        close(np.array(M, dtype=float), peintre.mass_matrix(arm, q), "symbolic M")
+        close(np.array(C, dtype=float), peintre.coriolis_matrix(arm, q, v), "symbolic C")
+        close(np.array(G, dtype=float).ravel(), peintre.gravity_vector(arm, q), "symbolic G")
+        close(float(T), peintre.kinetic_energy(arm, q, v), "symbolic T")
+        close(float(U), peintre.potential_energy(arm, q), "symbolic U")
+    with pytest.raises(ConfigError, match=r"expected derive\(\.\.\., general=True\)"):
+        derive(2, numeric_params=arm, disk_cache=False)

@@ -41,8 +41,8 @@ def cache_dir() -> Path:
 
 
 def cache_path(kind: str, n: int) -> Path:
-    """Path of the cache file of ``kind`` (``"expr"`` or ``"code"``) for an ``n``-joint arm."""
-    suffix = {"expr": "txt", "code": "py"}[kind]
+    """Path of the cache file of ``kind`` (``"expr"``, ``"expr-general"`` or ``"code"``) for ``n`` joints."""
+    suffix = {"expr": "txt", "expr-general": "txt", "code": "py"}[kind]
     return cache_dir() / f"{kind}_n{n}_v{VERSION}.{suffix}"
 
 

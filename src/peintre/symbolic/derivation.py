@@ -4,6 +4,11 @@ The trigonometric products are folded exactly with the product-to-sum identities
 every quantity is a polynomial of degree at most 2 in the cosines and sines of the absolute link
 angles, so ``cos a cos b = (cos(a - b) + cos(a + b)) / 2`` and its siblings give the closed forms
 (``M_jk`` in ``cos(q_{b+1} + ... + q_a)``) in milliseconds. sympy is imported here only.
+
+``general=True`` derives the general planar chain of :class:`~peintre.model.PlanarArm`: joint zero
+offsets ``o_i`` (the base angle folded into ``o_1``), CoMs ``d_i`` across the links, rotor inertias
+``J_i`` (``1/2 J_i qdot_i^2`` in T) and the base position ``(b_x, b_y)`` (in U only). The default is the
+reference form of the study (all of these zero), whose printed equations stay short.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from typing import Any
 import sympy as sp
 
 from . import _cache
-from ._params import PARAM_KEYS, check_n, param_arrays
+from ._params import GENERAL_KEYS, PARAM_KEYS, check_n, param_arrays
 
 __all__ = ["SymbolicDynamics", "derive", "symbolic_dynamics", "fold"]
 
@@ -66,20 +71,38 @@ class SymbolicDynamics:
     T: Any
     U: Any
     values: dict[str, tuple[float, ...]] | None = None
+    o: tuple[Any, ...] = ()
+    d: tuple[Any, ...] = ()
+    Jr: tuple[Any, ...] = ()
+    b: tuple[Any, ...] = ()
+
+    @property
+    def general(self) -> bool:
+        """True for the general chain (offsets ``o``, CoMs across ``d``, rotor inertias ``Jr``, base ``b``)."""
+        return bool(self.o)
 
     @property
     def parameters(self) -> tuple[Any, ...]:
-        """All parameter symbols: ``l, m, c, I`` (each N) then ``g_x, g_y``."""
-        return (*self.l, *self.m, *self.c, *self.I, *self.g)
+        """All parameter symbols: ``l, m, c, I`` (each N), ``g_x, g_y``, then ``o, d, Jr, b`` if general."""
+        return (*self.l, *self.m, *self.c, *self.I, *self.g, *self.o, *self.d, *self.Jr, *self.b)
 
 
-def symbols(n: int) -> dict[str, tuple[Any, ...]]:
-    """The symbols of an ``n``-joint arm, all real: ``q, qd, l, m, c, I, g``."""
+def symbols(n: int, general: bool = False) -> dict[str, tuple[Any, ...]]:
+    """The symbols of an ``n``-joint arm, all real: ``q, qd, l, m, c, I, g`` (and ``o, d, Jr, b``)."""
 
     def seq(name: str) -> tuple[Any, ...]:
         return tuple(sp.Symbol(f"{name}_{i}", real=True) for i in range(1, n + 1))
 
+    extra = {}
+    if general:
+        extra = {
+            "o": seq("o"),
+            "d": seq("d"),
+            "Jr": tuple(sp.Symbol(f"J_r{i}", real=True) for i in range(1, n + 1)),
+            "b": (sp.Symbol("b_x", real=True), sp.Symbol("b_y", real=True)),
+        }
     return {
+        **extra,
         "q": seq("q"),
         "qd": seq("qdot"),
         "l": seq("l"),
@@ -142,20 +165,25 @@ def _link_transform(qi: Any, shift: Any) -> Any:
 
 
 # -- the derivation ------------------------------------------------------------------------
-def _derive_fresh(n: int) -> SymbolicDynamics:
+def _derive_fresh(n: int, general: bool = False) -> SymbolicDynamics:
     _cache.STATS["derive"] += 1
-    s = symbols(n)
+    s = symbols(n, general)
     q, qd, l, m, c, inertia, (gx, gy) = (s[k] for k in ("q", "qd", "l", "m", "c", "I", "g"))
-    theta = [sp.Add(*q[: i + 1]) for i in range(n)]  # absolute link angles
+    zeros = (sp.S.Zero,) * n
+    o, d, jr = (s[k] if general else zeros for k in ("o", "d", "Jr"))
+    rel = [q[i] + o[i] for i in range(n)]  # the joint angle with its zero offset
+    theta = [sp.Add(*rel[: i + 1]) for i in range(n)]  # absolute link angles
 
     # CoM positions from the product of homogeneous transforms T_0i = T_01 T_12 ... T_{i-1,i}.
     T0 = sp.eye(4)
+    if general:
+        T0[0, 3], T0[1, 3] = s["b"]
     p_com = []
     for i in range(n):
-        T0 = T0 * _link_transform(q[i], l[i - 1] if i else 0)
-        folded = [theta[i - 1], q[i]] if i else [q[i]]  # R_{0,i-1} Rot_z(q_i) = Rot_z(theta_i)
+        T0 = T0 * _link_transform(rel[i], l[i - 1] if i else 0)
+        folded = [theta[i - 1], rel[i]] if i else [rel[i]]  # R_{0,i-1} Rot_z(q_i + o_i) = Rot_z(theta_i)
         T0 = T0.applyfunc(lambda e, a=folded: fold(e, a))
-        p = T0 * sp.Matrix([c[i], 0, 0, 1])
+        p = T0 * sp.Matrix([c[i], d[i], 0, 1])
         p_com.append(sp.Matrix([p[0], p[1]]))
 
     # T = sum 1/2 m_i v_ci^T v_ci + 1/2 I_i omega_i^2 with v_ci = J_vci qd, omega_i = qd_1 + ... + qd_i.
@@ -165,6 +193,7 @@ def _derive_fresh(n: int) -> SymbolicDynamics:
         v = p_com[i].jacobian(q) * qd_vec
         omega = sp.Add(*qd[: i + 1])
         kinetic += sp.S.Half * m[i] * (v[0] ** 2 + v[1] ** 2) + sp.S.Half * inertia[i] * omega**2
+        kinetic += sp.S.Half * jr[i] * qd[i] ** 2
     potential = -sp.Add(*(m[i] * (gx * p_com[i][0] + gy * p_com[i][1]) for i in range(n)))
 
     # M = d^2 T / d qd^2 (symmetric: the upper triangle is mirrored).
@@ -193,7 +222,7 @@ def _derive_fresh(n: int) -> SymbolicDynamics:
     )
 
 
-_MEMORY: dict[int, SymbolicDynamics] = {}
+_MEMORY: dict[tuple[int, bool], SymbolicDynamics] = {}
 
 
 def _namespace() -> dict[str, Any]:
@@ -202,13 +231,17 @@ def _namespace() -> dict[str, Any]:
     return ns
 
 
-def _load(n: int) -> SymbolicDynamics | None:
-    body = _cache.read("expr", n)
+def _kind(general: bool) -> str:
+    return "expr-general" if general else "expr"
+
+
+def _load(n: int, general: bool = False) -> SymbolicDynamics | None:
+    body = _cache.read(_kind(general), n)
     if body is None:
         return None
     try:
         M, C, G, T, U = eval(body, _namespace())  # written by _store: srepr of sympy objects
-        s = symbols(n)
+        s = symbols(n, general)
         known = {x for v in s.values() for x in v}
         if M.shape != (n, n) or C.shape != (n, n) or G.shape != (n, 1):
             raise ValueError("wrong shapes")
@@ -216,29 +249,31 @@ def _load(n: int) -> SymbolicDynamics | None:
             raise ValueError("foreign symbols")
         sd = SymbolicDynamics(n=n, **s, M=M, C=C, G=G, T=T, U=U)
     except Exception:  # noqa: BLE001 (any unusable file means: derive again)
-        _cache.reject("expr", n)
+        _cache.reject(_kind(general), n)
         return None
     return sd
 
 
 def _store(sd: SymbolicDynamics) -> None:
-    _cache.write("expr", sd.n, sp.srepr((sd.M, sd.C, sd.G, sd.T, sd.U)) + "\n")
+    _cache.write(_kind(sd.general), sd.n, sp.srepr((sd.M, sd.C, sd.G, sd.T, sd.U)) + "\n")
 
 
-def symbolic_dynamics(n: int, *, disk_cache: bool = True) -> SymbolicDynamics:
+def symbolic_dynamics(n: int, *, disk_cache: bool = True, general: bool = False) -> SymbolicDynamics:
     """The symbolic derivation for ``n`` joints: from memory, else the disk cache, else derived."""
-    sd = _MEMORY.get(n)
+    sd = _MEMORY.get((n, general))
     if sd is None and disk_cache:
-        sd = _load(n)
+        sd = _load(n, general)
     if sd is None:
-        sd = _derive_fresh(n)
+        sd = _derive_fresh(n, general)
         if disk_cache:
             _store(sd)
-    _MEMORY[n] = sd
+    _MEMORY[(n, general)] = sd
     return sd
 
 
-def derive(n: int, *, numeric_params: Any = None, disk_cache: bool = True) -> SymbolicDynamics:
+def derive(
+    n: int, *, numeric_params: Any = None, disk_cache: bool = True, general: bool = False
+) -> SymbolicDynamics:
     """Derive ``M(q)``, ``C(q, qd)``, ``G(q)`` of an N-link planar arm by the Lagrange method.
 
     Parameters
@@ -251,6 +286,10 @@ def derive(n: int, *, numeric_params: Any = None, disk_cache: bool = True) -> Sy
     disk_cache : bool, optional
         Read and write the on-disk cache (see :func:`peintre.symbolic.cache_dir`). The in-process
         cache is always used.
+    general : bool, optional
+        Derive the general chain (offsets ``o_i``, CoMs across ``d_i``, rotor inertias ``J_ri``, base
+        ``b_x, b_y``). Default: the reference form. An arm with any of these non-zero as
+        ``numeric_params`` needs ``general=True`` (otherwise a ConfigError says so).
 
     Returns
     -------
@@ -274,12 +313,13 @@ def derive(n: int, *, numeric_params: Any = None, disk_cache: bool = True) -> Sy
     c_2*g_x*m_2*sin(q_1 + q_2) - c_2*g_y*m_2*cos(q_1 + q_2)
     """
     n = check_n(n)
-    sd = symbolic_dynamics(n, disk_cache=disk_cache)
+    sd = symbolic_dynamics(n, disk_cache=disk_cache, general=general)
     if numeric_params is None:
         return sd
-    vals = param_arrays(numeric_params, n)
+    vals = param_arrays(numeric_params, n, general=general)
     sub: dict[Any, Any] = {}
-    for syms, v in zip((sd.l, sd.m, sd.c, sd.I, sd.g), vals, strict=True):
+    groups = (sd.l, sd.m, sd.c, sd.I, sd.g, *((sd.o, sd.d, sd.Jr, sd.b) if general else ()))
+    for syms, v in zip(groups, vals, strict=True):
         sub.update({s: sp.Float(x) for s, x in zip(syms, v, strict=True)})
 
     def put(e: Any) -> Any:
@@ -299,5 +339,9 @@ def derive(n: int, *, numeric_params: Any = None, disk_cache: bool = True) -> Sy
         G=sd.G.applyfunc(put),
         T=put(sd.T),
         U=put(sd.U),
-        values=dict(zip((*PARAM_KEYS, "gravity"), vals, strict=True)),
+        values=dict(zip((*PARAM_KEYS, "gravity", *(GENERAL_KEYS if general else ())), vals, strict=True)),
+        o=sd.o,
+        d=sd.d,
+        Jr=sd.Jr,
+        b=sd.b,
     )
