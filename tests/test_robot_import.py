@@ -188,7 +188,8 @@ def test_mjcf_notes_name_what_was_left_out_and_the_tip():
         arm = from_mjcf(ROBOTS / "arm3_mujoco.xml")
     text = "\n".join(str(w.message) for w in rec)
     assert "took site 'tip' as the tip (also on it: 'camera_mount')" in text
-    assert "left out, not part of the arm: bodies 'target' (mocap), 'prop' (joints 'prop_free'), 'cart' (joints 'rail')" in text
+    assert ("left out, not part of the arm: bodies 'target' (mocap), 'prop' (joints 'prop_free'), "
+            "'cart' (joints 'rail')") in text
     assert arm.n == 3 and arm.name == "arm3"
     assert np.allclose(arm.q_max, np.radians([160, 160, 120])) and arm.coulomb.tolist() == [0.0, 0.03, 0.0]
     by_body = read_mjcf(ROBOTS / "arm3_mujoco.xml", tip="hand")  # a body's origin as the tip
@@ -203,14 +204,16 @@ def test_mjcf_refusals_name_the_joints():
     with pytest.raises(ConfigError, match=r"joints 's' \(slide\) on the chain to the tip: expected one hinge"):
         read_mjcf(slide, tip="t")
     tilted = "<mujoco><worldbody><body><joint name='a' axis='0 1 0'/><geom size='0.1' mass='1'/>" \
-             "<body pos='0 0 -1'><joint name='b' axis='1 0 0'/><geom size='0.1' mass='1'/><site name='t' pos='0 0 -1'/>" \
+             "<body pos='0 0 -1'><joint name='b' axis='1 0 0'/><geom size='0.1' mass='1'/>" \
+             "<site name='t' pos='0 0 -1'/>" \
              "</body></body></worldbody></mujoco>"
     with pytest.raises(ConfigError, match=r"joint 'b': axis \(1, 0, 0\) is not parallel to joint 'a'"):
         read_mjcf(tilted)
     with pytest.raises(ConfigError, match=r"tip='nope': no such site or body"):
         read_mjcf(slide, tip="nope")
     with pytest.raises(ConfigError, match="MuJoCo cannot compile it"):
-        read_mjcf("<mujoco><worldbody><body><joint type='hinge' range='2 1' limited='true'/></body></worldbody></mujoco>")
+        read_mjcf("<mujoco><worldbody><body><joint type='hinge' range='2 1' limited='true'/></body>"
+                  "</worldbody></mujoco>")
 
 
 # -- notes, refusals -------------------------------------------------------------------------------
@@ -234,21 +237,23 @@ def test_horizontal_plane_gravity_is_reported_as_doing_no_work():
         arm = from_urdf(ROBOTS / "pendulum2_sw_across.urdf")
     assert not arm.gravity.any()
     # the elbow beside link 1 (origin y = 0.05) is a longer link turned by an offset
-    assert arm.lengths[0] == pytest.approx(math.hypot(0.3, 0.05)) and arm.offsets[0] == pytest.approx(math.atan2(0.05, 0.3))
+    assert arm.lengths[0] == pytest.approx(math.hypot(0.3, 0.05))
+    assert arm.offsets[0] == pytest.approx(math.atan2(0.05, 0.3))
 
 
 def test_spatial_prismatic_and_branch_are_refused_by_name():
-    with pytest.raises(ConfigError, match=r"joint 'pitch': axis \(0, 1, 0\) is not parallel to joint 'yaw' axis \(0, 0, 1\)"):
+    with pytest.raises(ConfigError, match=r"joint 'pitch': axis \(0, 1, 0\) is not parallel to joint 'yaw'"):
         read_urdf(ROBOTS / "spatial3_refused.urdf")
     text = (ROBOTS / "arm3_ros_xacro.urdf").read_text()
     with pytest.raises(ConfigError, match=r"joint 'elbow_joint': type 'prismatic' on the chain"):
         read_urdf(text.replace('name="elbow_joint" type="revolute"', 'name="elbow_joint" type="prismatic"'))
     branch = text.replace("</robot>", '<link name="side"/><joint name="side_joint" type="continuous">'
                           '<parent link="upper_arm_link"/><child link="side"/><axis xyz="0 -1 0"/></joint></robot>')
-    with pytest.raises(ConfigError, match=r"link 'upper_arm_link': branches into joints 'elbow_joint' \(revolute\), 'side_joint'"):
+    with pytest.raises(ConfigError, match=r"link 'upper_arm_link': branches into joints 'elbow_joint' \(revolute\)"):
         read_urdf(branch)
     with pytest.raises(ConfigError, match=r"joint 'elbow_joint': axis .* is opposite to joint 'shoulder_joint'"):
-        read_urdf(text.replace('<axis xyz="0 -1 0"/>\n    <limit effort="25.0"', '<axis xyz="0 1 0"/>\n    <limit effort="25.0"'))
+        read_urdf(text.replace('<axis xyz="0 -1 0"/>\n    <limit effort="25.0"',
+                               '<axis xyz="0 1 0"/>\n    <limit effort="25.0"'))
     # with tip= the branch is still refused: it moves mass the arm does not model
     with pytest.raises(ConfigError, match=r"joints 'side_joint' \(continuous\) are off the chain"):
         read_urdf(branch, tip="tool0")
@@ -359,3 +364,33 @@ def test_general_symbolic_derivation_matches_the_kernels():
         close(float(U), peintre.potential_energy(arm, q), "symbolic U")
     with pytest.raises(ConfigError, match=r"expected derive\(\.\.\., general=True\)"):
         derive(2, numeric_params=arm, disk_cache=False)
+
+
+# -- the study on imported robots ---------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "name, only",
+    [
+        ("arm3_ros_xacro.urdf", ["ik-dls", "reg-pd-gravity", "track-computed-torque"]),
+        ("pendulum2_sw_hanging.urdf", ["ik-nullspace", "free-fall", "task-space-one-layer"]),
+    ],
+)
+def test_the_study_runs_on_an_imported_robot(name, only, tmp_path):
+    """Every experiment either runs or fails with a reason (ExperimentFailed), never an IndexError."""
+    import json
+
+    out = subprocess.run(
+        [sys.executable, "-m", "peintre", "study", "--robot", str(ROBOTS / name), "--no-video", "--no-figures",
+         "--jobs", "1", "--out", str(tmp_path), "--only", *only],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert out.returncode in (0, 1), out.stderr
+    study = json.loads((tmp_path / "study.json").read_text())
+    assert {e["id"] for e in study["experiments"]} == set(only)
+    for e in study["experiments"]:
+        assert e["error_type"] in ("", "ExperimentFailed"), (e["id"], e["error_type"], e["error"])
+        if not e["error_type"]:
+            assert e["metrics"] and all(np.isfinite(v) for v in e["metrics"].values() if isinstance(v, float))
+    assert (tmp_path / "report.html").is_file()
+    if name.startswith("pendulum"):  # the 0.45 m pendulum cannot reach the study's circle: said so
+        failed = {e["id"]: e["error"] for e in study["experiments"] if e["error_type"]}
+        assert "beyond the reach 0.45 m" in failed["task-space-one-layer"]

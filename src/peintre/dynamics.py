@@ -486,7 +486,8 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     ``Mdot = sum_i m_i (Jcdot_i^T Jc_i + Jc_i^T Jcdot_i)`` with
     ``Jcdot_i[:, k] = -sum_{j=k..i} a_ij omega_j (cos theta_j, sin theta_j)`` (``a_ij = l_j`` for
     ``j < i``, ``c_i`` for ``j = i``), plus ``d_i omega_i (sin theta_i, -cos theta_i)`` for a CoM
-    ``d_i`` across the link (the rotor inertia is constant). Plain numpy, independent of the compiled kernels (so it can check
+    ``d_i`` across the link (the rotor inertia is constant). Plain numpy, independent of the compiled kernels
+    (so it can check
     them: ``Mdot - 2 C`` skew-symmetric).
 
     Examples

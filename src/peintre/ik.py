@@ -85,8 +85,9 @@ def workspace_radii(lengths: Any) -> tuple[float, float]:
 
 
 def _reachable(arm: PlanarArm, target: np.ndarray, tol: float) -> tuple[bool, str]:
+    base = arm.base_position
     if target.shape[0] == 2:
-        d = float(np.hypot(*target))
+        d = float(np.hypot(*(target - base)))
         lo, hi = workspace_radii(arm.lengths)
         if d > hi + tol:
             return False, f"the target is {d:.6g} m from the base, beyond the reach {hi:.6g} m"
@@ -94,7 +95,7 @@ def _reachable(arm: PlanarArm, target: np.ndarray, tol: float) -> tuple[bool, st
             return False, f"the target is {d:.6g} m from the base, inside the unreachable disc of radius {lo:.6g} m"
         return True, ""
     phi = target[2]
-    wrist = target[:2] - arm.lengths[-1] * np.array([math.cos(phi), math.sin(phi)])
+    wrist = target[:2] - base - arm.lengths[-1] * np.array([math.cos(phi), math.sin(phi)])
     d = float(np.hypot(*wrist))
     lo, hi = workspace_radii(arm.lengths[:-1]) if arm.n > 1 else (0.0, 0.0)
     if d > hi + tol or d < lo - tol:

@@ -204,7 +204,9 @@ def read_mjcf(
         js = t.joints_of[b]
         kinds = [int(model.jnt_type[j]) for j in js]
         if len(js) > 1 or kinds[0] != mj.mjtJoint.mjJNT_HINGE:
-            names = ", ".join(f"{t.name('joint', j)!r} ({mj.mjtJoint(k).name[6:].lower()})" for j, k in zip(js, kinds))
+            names = ", ".join(
+                f"{t.name('joint', j)!r} ({mj.mjtJoint(k).name[6:].lower()})" for j, k in zip(js, kinds, strict=True)
+            )
             raise ConfigError(
                 f"joints {names} on the chain to the tip: expected one hinge per body (a planar revolute chain)",
                 source=source,

@@ -24,7 +24,8 @@ first::
     com_across = 0.0         # m, optional: CoM across the link (left of it); default 0
     rotor_inertia = 0.0      # kg m^2, optional: reflected motor inertia added to M_ii; default 0
 
-Link i points at ``base_angle + sum_{j <= i} (q_j + offset_j)``. Omitted limits mean "no limit" (``inf`` is accepted too). Every error is a
+Link i points at ``base_angle + sum_{j <= i} (q_j + offset_j)``. Omitted limits mean "no limit" (``inf``
+is accepted too). Every error is a
 :class:`~peintre.errors.ConfigError` naming the file, the key path (``link[2].mass``, links
 counted from 0), the bad value and what was expected; a suspicious value (a CoM outside the link,
 a gravity that is neither 0 nor Earth's) gives a :class:`RobotFileWarning`.
@@ -284,8 +285,8 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
             )
     try:
         return PlanarArm(
-            lengths=lengths, masses=masses, width=width, gravity=gravity, name=name, source="" if ctx.source == "<string>" else ctx.source, **base,
-            **fields,
+            lengths=lengths, masses=masses, width=width, gravity=gravity, name=name,
+            source="" if ctx.source == "<string>" else ctx.source, **base, **fields,
         )
     except ConfigError as exc:  # should not happen after the checks above; keep the file name
         msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)

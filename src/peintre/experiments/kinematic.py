@@ -42,6 +42,11 @@ BAND_JOINTS = [0, 3]
 STARTS = ("initial-error", "on-path")
 
 
+def _band(arm: PlanarArm) -> list[int]:
+    """The study's q1 and q4 band (``BAND_JOINTS``), q4 read as the last joint on an arm of other N."""
+    return [arm.n - 1 if j == 3 else min(j, arm.n - 1) for j in BAND_JOINTS]
+
+
 def _circle(center: Any, radius: float, duration: float, timing: str) -> Circle:
     return Circle(center=center, radius=radius, duration=duration, timing=timing)
 
@@ -75,11 +80,12 @@ def _run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, resolver: Resol
     res = simulate_kinematic(arm, tasks, q0, resolver=resolver, objectives=objectives, dt=dt,
                              integrator=integrator)
     return res.with_meta(experiment=name, start=start, q0=[float(x) for x in q0], band_deg=float(band_deg),
-                         band_joints=list(BAND_JOINTS), **meta)
+                         band_joints=_band(arm), **meta)
 
 
 def _outcome(result: Result, notes: list[str], band_deg: float = 10.0) -> Outcome:
-    metrics = kinematic_metrics(result, band_joints=BAND_JOINTS, band_deg=band_deg)
+    band = list(result.meta.get("band_joints", BAND_JOINTS))
+    metrics = kinematic_metrics(result, band_joints=band, band_deg=band_deg)
     notes = list(notes) + [f"warning: {w}" for w in result.meta.get("warnings", [])]
     return Outcome(result=result, metrics=metrics, notes=tuple(notes))
 

@@ -377,11 +377,12 @@ def plot_path(result: Result, *, arm: PlanarArm | None = None, n_poses: int = 5)
         xlim, ylim = view_limits(tip, None if rd is None else rd[:, :2],
                                  None if poses is None else poses.reshape(-1, 2))
         if a is not None:
-            ax.add_patch(CirclePatch((0.0, 0.0), a.reach, fill=False, ls=":", lw=1.0,
+            base = tuple(float(v) for v in a.base_position)
+            ax.add_patch(CirclePatch(base, a.reach, fill=False, ls=":", lw=1.0,
                                      ec=COLORS["workspace"], label=f"workspace (r = {a.reach:g} m)"))
             inner = float(a.lengths[0] - a.lengths[1:].sum())
             if inner > 0:
-                ax.add_patch(CirclePatch((0.0, 0.0), inner, fill=False, ls=":", lw=1.0, ec=COLORS["workspace"]))
+                ax.add_patch(CirclePatch(base, inner, fill=False, ls=":", lw=1.0, ec=COLORS["workspace"]))
         if rd is not None:
             idx = decimate(len(rd), 4000)
             ax.plot(rd[idx, 0], rd[idx, 1], color=COLORS["desired"], ls="--", lw=1.3, label="desired path", zorder=5)
