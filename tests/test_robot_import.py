@@ -394,3 +394,44 @@ def test_the_study_runs_on_an_imported_robot(name, only, tmp_path):
     if name.startswith("pendulum"):  # the 0.45 m pendulum cannot reach the study's circle: said so
         failed = {e["id"]: e["error"] for e in study["experiments"] if e["error_type"]}
         assert "beyond the reach 0.45 m" in failed["task-space-one-layer"]
+
+
+# -- the general fields in the robot file, the saved results and the CLI ------------------------------------
+def test_robot_file_holds_the_general_chain(tmp_path):
+    text = """name = "g"
+base = [0.1, -0.2]
+base_angle = 0.3
+[[link]]
+length = 1.0
+mass = 2.0
+offset_deg = 90.0
+com_across = 0.05
+rotor_inertia = 0.01
+[[link]]
+length = 0.5
+mass = 1.0
+offset = -0.2
+"""
+    arm = robot_from_toml(text)
+    assert arm.base_position.tolist() == [0.1, -0.2] and arm.base_angle == 0.3
+    assert arm.offsets.tolist() == [math.pi / 2, -0.2] and arm.com_across.tolist() == [0.05, 0.0]
+    assert arm.rotor_inertia.tolist() == [0.01, 0.0] and not arm.is_reference_form
+    assert robot_from_toml(robot_to_toml(arm)) == arm
+    with pytest.raises(ConfigError, match=r"base: expected 2 numbers \[x, y\] in m"):
+        robot_from_toml('base = [1.0]\n[[link]]\nlength = 1.0\nmass = 1.0\n')
+    with pytest.raises(ConfigError, match=r"link\[0\]\.rotor_inertia: expected a non-negative"):
+        robot_from_toml('[[link]]\nlength = 1.0\nmass = 1.0\nrotor_inertia = -1.0\n')
+    from peintre.io import load_result, save_result
+
+    res = peintre.Result(t=[0.0, 1.0], q=np.zeros((2, 2)), qd=np.zeros((2, 2)), arm=arm.replace(source="x.urdf"))
+    back = load_result(save_result(res, tmp_path / "r.npz")).arm
+    assert back == arm and back.source == "x.urdf"
+
+
+def test_cli_writes_an_imported_robot_as_a_robot_file(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "peintre", "robot", "toml", str(ROBOTS / "arm3_mujoco.xml"),
+                          "--tip", "tip", "--out", str(tmp_path / "arm.toml")], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert load_robot(tmp_path / "arm.toml") == quiet(load_robot, ROBOTS / "arm3_mujoco.xml")
+    assert "# imported from" in (tmp_path / "arm.toml").read_text()

@@ -158,6 +158,10 @@ def _tip(t: _Mj, tip: str | None, notes: list[str]) -> tuple[int, np.ndarray, st
     if leaves:
         notes.append(f"no tip= given: took body {t.name('body', leaves[-1])!r} as the tip")
         return leaves[-1], np.zeros(3), t.name("body", leaves[-1])
+    com = np.array(m.body_ipos[last], dtype=float)
+    if np.linalg.norm(com - m.jnt_pos[t.joints_of[last][0]]) > 1e-9:
+        notes.append(f"no tip= given and no site: took the centre of mass of body {t.name('body', last)!r} as the tip")
+        return last, com, t.name("body", last)
     raise ConfigError(
         f"cannot tell where the tip is: body {t.name('body', last)!r} has no site and no welded child; "
         "expected tip=NAME (a site or a body)",

@@ -449,7 +449,7 @@ def robot_file_kind(text: str) -> str:
 
     Examples
     --------
-    >>> robot_file_kind('<?xml version="1.0"?>\n<!-- x -->\n<robot name="a"/>')
+    >>> robot_file_kind('<?xml version="1.0"?>\\n<!-- x -->\\n<robot name="a"/>')
     'urdf'
     >>> robot_file_kind("<mujoco model='m'/>"), robot_file_kind("name = 'a'")
     ('mjcf', 'toml')
