@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import peintre
-from peintre._kernels import forward_dynamics_aba_k, forward_dynamics_k, packed
+from peintre._kernels import forward_dynamics_aba_k, forward_dynamics_energy_k, forward_dynamics_k, packed
 from peintre.errors import ConfigError
 from peintre.mjcf import MjcfWarning, from_mjcf, read_mjcf
 from peintre.model import PlanarArm
@@ -124,6 +124,8 @@ def test_urdf_fixture_agrees_with_pinocchio(stem, pin):
     assert robot.arm.source == str(path) and len(robot.joints) == robot.arm.n
     worst = compare_with_pinocchio(pin, path, robot)
     assert set(worst) >= {"M", "G", "bias", "frames", "tip", "J"}
+    if stem == "pendulum2_sw_rotated":  # its two axes point opposite ways
+        assert robot.arm.axis_sign.tolist() == [1.0, -1.0]
 
 
 def test_rotor_inertia_agrees_with_pinocchio_armature(pin, tmp_path):
@@ -141,16 +143,20 @@ def test_rotor_inertia_agrees_with_pinocchio_armature(pin, tmp_path):
 
 
 def test_both_forward_dynamics_kernels_agree_on_a_general_arm():
-    arm = quiet(load_robot, ROBOTS / "arm3_mujoco.xml")
-    assert arm.rotor_inertia.any() and arm.com_across.any() and arm.offsets.any()
-    P, work, a, b = packed(arm), np.empty((3, 4)), np.empty(3), np.empty(3)
-    for q, v, tau in states(3, 2):
-        forward_dynamics_k(P, q, v, tau, work, a)
-        forward_dynamics_aba_k(P, q, v, tau, work, b)
-        assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(a).max())
-        M = peintre.mass_matrix(arm, q)
-        rhs = tau - peintre.bias_forces(arm, q, v) - peintre.friction_torque(arm, v)
-        assert np.abs(M @ b - rhs).max() <= 1e-12 * max(1.0, np.abs(rhs).max())
+    plain = quiet(load_robot, ROBOTS / "arm3_mujoco.xml")
+    assert plain.rotor_inertia.any() and plain.com_across.any() and plain.offsets.any()
+    for arm in (plain, plain.replace(axis_sign=[1.0, -1.0, -1.0])):
+        P, work, a, b, tip = packed(arm), np.empty((3, 4)), np.empty(3), np.empty(3), np.empty(2)
+        for q, v, tau in states(3, 2):
+            forward_dynamics_k(P, q, v, tau, work, a)
+            forward_dynamics_aba_k(P, q, v, tau, work, b)
+            assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(a).max())
+            M = peintre.mass_matrix(arm, q)
+            rhs = tau - peintre.bias_forces(arm, q, v) - peintre.friction_torque(arm, v)
+            assert np.abs(M @ b - rhs).max() <= 1e-12 * max(1.0, np.abs(rhs).max())
+            T, U = forward_dynamics_energy_k(P, q, v, tau, work, a, tip)
+            assert np.array_equal(a, b) and np.array_equal(tip, peintre.forward_kinematics(arm, q))
+            assert abs(T - 0.5 * v @ M @ v) <= 1e-12 and abs(U - peintre.potential_energy(arm, q)) <= 1e-12
 
 
 # -- MuJoCo ------------------------------------------------------------------------------------
@@ -251,9 +257,6 @@ def test_spatial_prismatic_and_branch_are_refused_by_name():
                           '<parent link="upper_arm_link"/><child link="side"/><axis xyz="0 -1 0"/></joint></robot>')
     with pytest.raises(ConfigError, match=r"link 'upper_arm_link': branches into joints 'elbow_joint' \(revolute\)"):
         read_urdf(branch)
-    with pytest.raises(ConfigError, match=r"joint 'elbow_joint': axis .* is opposite to joint 'shoulder_joint'"):
-        read_urdf(text.replace('<axis xyz="0 -1 0"/>\n    <limit effort="25.0"',
-                               '<axis xyz="0 1 0"/>\n    <limit effort="25.0"'))
     # with tip= the branch is still refused: it moves mass the arm does not model
     with pytest.raises(ConfigError, match=r"joints 'side_joint' \(continuous\) are off the chain"):
         read_urdf(branch, tip="tool0")
@@ -325,7 +328,7 @@ def test_general_arm_identities(n):
     """Lagrange identities that hold for any chain: Mdot - 2C skew, energy balance, FD/ID inverse, FK/J."""
     rng = np.random.default_rng(n)
     for _ in range(5):
-        arm = general_arm(rng, n)
+        arm = general_arm(rng, n).replace(axis_sign=rng.choice([-1.0, 1.0], n))
         q, v, tau = rng.uniform(-3, 3, n), rng.normal(size=n), rng.normal(size=n)
         M, C = peintre.mass_matrix(arm, q), peintre.coriolis_matrix(arm, q, v)
         S = peintre.mass_matrix_dot(arm, q, v) - 2 * C

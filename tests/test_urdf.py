@@ -301,7 +301,6 @@ def orphan(root):
     "edit, key, words",
     [
         (set_attr("axis", "xyz", "1 0 0"), "joint 'joint2'", "axis (1, 0, 0) is not parallel to joint 'joint1'"),
-        (set_attr("axis", "xyz", "0 0 -1"), "joint 'joint2'", "axis (0, 0, -1) is opposite to joint 'joint1'"),
         (remove("axis", which=joint), "joint 'joint2'", "axis (1, 0, 0)"),  # URDF default axis is x
         (set_attr("axis", "xyz", "0 0"), "joint 'joint2'", "expected 3 finite numbers"),
         (set_attr("axis", "xyz", "0 0 0"), "joint 'joint2'", "axis 0 0 0: expected a direction"),
@@ -346,6 +345,9 @@ def test_what_the_old_importer_refused_is_now_a_general_chain():
     with pytest.warns(UrdfWarning, match="link 'link2' has no inertia about the joint axis: 1e-12 kg m"):
         massless = from_urdf(edited(remove("inertial")))
     assert massless.masses[1] == 0.0 and massless.inertia[1] == 1e-12
+    flipped = from_urdf(edited(set_attr("axis", "xyz", "0 0 -1")))  # joint 2 about -z: q2 turns link 2 back
+    assert flipped.axis_sign.tolist() == [1.0, -1.0, 1.0, 1.0]
+    assert np.allclose(joint_positions(flipped, q), joint_positions(ARM, q * [1, -1, 1, 1]), atol=1e-15)
     heavy = from_urdf(edited(massive_tip))
     assert heavy.masses[-1] == ARM.masses[-1] + 0.5
 

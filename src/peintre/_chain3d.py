@@ -6,8 +6,8 @@ that frame and the link's rigid body (fixed descendants already merged), and the
 link frame. :func:`reduce_chain` checks that the axes are parallel and expresses everything in the
 plane perpendicular to them:
 
-* the plane normal ``n`` is the first joint's axis (all axes must point the same way: the joint
-  coordinates stay the file's);
+* the plane normal ``n`` is the first joint's axis; a joint whose axis points the other way gets
+  ``axis_sign = -1`` (the joint coordinates stay the file's);
 * the in-plane basis ``(e1, e2)``: ``e2`` against gravity's in-plane part if it has one (so a pendulum
   hangs down in the drawings), else ``e1`` along the base frame's x (or y) projected;
 * link i's length is the in-plane distance from joint i to joint i+1 (to the tip for the last link)
@@ -200,13 +200,6 @@ def reduce_chain(
                 source=source,
                 key=f"joint {j.name!r}",
             )
-        if a @ n < 0:
-            raise ConfigError(
-                f"axis {_fmt(a)} is opposite to joint {joints[0].name!r} axis {_fmt(n)}: "
-                "peintre's joints all turn the same way; flip the axis (and the sign of its angles)",
-                source=source,
-                key=f"joint {j.name!r}",
-            )
     notes: list[str] = []
     if gravity_plane is not None:
         plane = choose_plane(n, None)
@@ -221,7 +214,9 @@ def reduce_chain(
                 f"(the plane keeps {_fmt(g2)})"
             )
     base_xy = plane.project(pos_parent + origins[0])
-    return Reduced(_planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy, g2), plane, notes)
+    fields = _planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy, g2)
+    fields["axis_sign"] = np.array([1.0 if a @ n > 0 else -1.0 for a in axes])
+    return Reduced(fields, plane, notes)
 
 
 def _planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy, g2) -> dict[str, object]:

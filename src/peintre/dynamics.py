@@ -503,8 +503,8 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     n = arm.n
     shift = arm.offsets.copy()
     shift[0] += arm.base_angle
-    th = np.cumsum(qa + shift, axis=-1)
-    om = np.cumsum(qda, axis=-1)
+    th = np.cumsum(qa * arm.axis_sign + shift, axis=-1)
+    om = np.cumsum(qda * arm.axis_sign, axis=-1)
     lever = np.tril(np.broadcast_to(arm.lengths, (n, n)), -1) + np.diag(arm.com)
     across = np.diag(arm.com_across)
     co, so = (np.cos(th) * om)[..., None, :], (np.sin(th) * om)[..., None, :]
@@ -512,7 +512,7 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     sy = -lever * so - across * co
     jdx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
     jdy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
-    jcdot = np.stack([jdx, jdy], axis=-2)  # (..., N, 2, N)
+    jcdot = np.stack([jdx, jdy], axis=-2) * arm.axis_sign  # (..., N, 2, N), columns in the joints' coordinates
     jc = com_jacobians(arm, qa)
     half = np.einsum("i,...iak,...iaj->...kj", arm.masses, jcdot, jc)
     return half + np.swapaxes(half, -1, -2)

@@ -46,12 +46,12 @@ def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.nda
 
 
 def _theta(arm: PlanarArm, qa: np.ndarray) -> np.ndarray:
-    """Absolute link angles ``theta_i = beta + sum_{j <= i} (q_j + o_j)`` of joint arrays ``(..., N)``."""
-    if arm.base_angle == 0.0 and not arm.offsets.any():
+    """Absolute link angles ``theta_i = beta + sum_{j <= i} (s_j q_j + o_j)`` of joint arrays ``(..., N)``."""
+    if arm.is_reference_form:
         return np.cumsum(qa, axis=-1)
     shift = arm.offsets.copy()
     shift[0] += arm.base_angle
-    return np.cumsum(qa + shift, axis=-1)
+    return np.cumsum(arm.axis_sign * qa + shift, axis=-1)
 
 
 def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
@@ -178,7 +178,7 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     qa = joint_array(q, arm.n, "q")
     n = arm.n
     shift = np.concatenate([[arm.base_position[0]], arm.lengths])  # translation before each rotation
-    rel = qa + arm.offsets
+    rel = qa * arm.axis_sign + arm.offsets
     rel[..., 0] += arm.base_angle
     c, s = np.cos(rel), np.sin(rel)
     T = np.zeros(qa.shape[:-1] + (n + 1, 4, 4))
@@ -204,7 +204,7 @@ def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray
     q : array_like, shape (..., N)
         Joint angles (rad).
     orientation : bool, optional
-        Append the orientation row ``[1, ..., 1]``.
+        Append the orientation row ``[s_1, ..., s_N]`` (the axis signs, 1 on the reference arm).
 
     Returns
     -------
@@ -231,9 +231,9 @@ def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray
     _, th = _angles(arm, q)
     sx = -arm.lengths * np.sin(th)
     sy = arm.lengths * np.cos(th)
-    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
-    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
-    rows = [jx, jy] + ([np.ones_like(jx)] if orientation else [])
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1) * arm.axis_sign
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1) * arm.axis_sign
+    rows = [jx, jy] + ([np.broadcast_to(arm.axis_sign, jx.shape).copy()] if orientation else [])
     return np.stack(rows, axis=-2)
 
 
@@ -267,11 +267,11 @@ def jacobian_dot(arm: PlanarArm, q: Any, qd: Any, *, orientation: bool = False) 
     qa, th = _angles(arm, q)
     qda = joint_array(qd, arm.n, "qd")
     th, qda = broadcast(("q", th), ("qd", qda))
-    thd = np.cumsum(qda, axis=-1)
+    thd = np.cumsum(qda * arm.axis_sign, axis=-1)
     sx = -arm.lengths * np.cos(th) * thd
     sy = -arm.lengths * np.sin(th) * thd
-    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
-    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1) * arm.axis_sign
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1) * arm.axis_sign
     rows = [jx, jy] + ([np.zeros_like(jx)] if orientation else [])
     return np.stack(rows, axis=-2)
 
@@ -307,7 +307,7 @@ def jacobian_dot_qd(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     _, th = _angles(arm, q)
     qda = joint_array(qd, arm.n, "qd")
     th, qda = broadcast(("q", th), ("qd", qda))
-    thd2 = np.cumsum(qda, axis=-1) ** 2
+    thd2 = np.cumsum(qda * arm.axis_sign, axis=-1) ** 2
     return -np.stack(
         [np.sum(arm.lengths * thd2 * np.cos(th), -1), np.sum(arm.lengths * thd2 * np.sin(th), -1)], -1
     )
@@ -340,8 +340,8 @@ def com_jacobians(arm: PlanarArm, q: Any) -> np.ndarray:
     c, s = np.cos(th)[..., None, :], np.sin(th)[..., None, :]
     sx = -a * s - b * c
     sy = a * c - b * s
-    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1)
-    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1)
+    jx = np.flip(np.cumsum(np.flip(sx, -1), -1), -1) * arm.axis_sign
+    jy = np.flip(np.cumsum(np.flip(sy, -1), -1), -1) * arm.axis_sign
     return np.stack([jx, jy], axis=-2)
 
 

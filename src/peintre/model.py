@@ -33,6 +33,7 @@ LINK_FIELDS: dict[str, tuple[str, float | None]] = {
     "com_across": ("finite", 0.0),
     "offsets": ("finite", 0.0),
     "rotor_inertia": ("nonnegative", 0.0),
+    "axis_sign": ("sign", 1.0),
     "width": ("positive", 0.05),
     "q_min": ("angle_min", -math.inf),
     "q_max": ("angle_max", math.inf),
@@ -49,6 +50,7 @@ _RULE_TEXT = {
     "positive_or_inf": "a positive number (or inf for no limit)",
     "angle_min": "a finite angle in radians (or -inf for no limit)",
     "angle_max": "a finite angle in radians (or inf for no limit)",
+    "sign": "+1 or -1",
 }
 
 
@@ -61,7 +63,7 @@ def check_value(value: Any, rule: str) -> str | None:
         The value to check (a number is expected; ``bool`` is refused).
     rule : str
         One of ``"positive"``, ``"nonnegative"``, ``"finite"``, ``"positive_or_inf"``,
-        ``"angle_min"``, ``"angle_max"``.
+        ``"angle_min"``, ``"angle_max"``, ``"sign"``.
 
     Examples
     --------
@@ -83,6 +85,7 @@ def check_value(value: Any, rule: str) -> str | None:
         "positive_or_inf": v > 0,
         "angle_min": math.isfinite(v) or v == -math.inf,
         "angle_max": math.isfinite(v) or v == math.inf,
+        "sign": v in (1.0, -1.0),
     }[rule]
     return None if ok else f"{expected}, got {value!r}"
 
@@ -135,6 +138,9 @@ class PlanarArm:
     rotor_inertia : array_like, shape (N,), optional
         Reflected rotor (motor) inertia of each joint (kg m^2), added to ``M_ii`` only (as MuJoCo's
         ``armature``: no gyroscopic coupling). Default 0.
+    axis_sign : array_like, shape (N,), optional
+        +1 if joint i turns about +z, -1 if about -z (a file's axis opposite to the others): link i
+        then turns by ``axis_sign_i q_i``. Default +1.
     width : array_like, shape (N,), optional
         Bar width (m), for drawing and URDF geometry. Default 0.05.
     q_min, q_max : array_like, shape (N,), optional
@@ -180,6 +186,7 @@ class PlanarArm:
     com_across: np.ndarray = field(default=None)  # type: ignore[assignment]
     offsets: np.ndarray = field(default=None)  # type: ignore[assignment]
     rotor_inertia: np.ndarray = field(default=None)  # type: ignore[assignment]
+    axis_sign: np.ndarray = field(default=None)  # type: ignore[assignment]
     base_position: np.ndarray = field(default=None)  # type: ignore[assignment]
     base_angle: float = 0.0
     source: str = ""
@@ -271,6 +278,7 @@ class PlanarArm:
             and not self.offsets.any()
             and not self.com_across.any()
             and not self.rotor_inertia.any()
+            and bool(np.all(self.axis_sign == 1.0))
         )
 
     # -- constructors ---------------------------------------------------------------------

@@ -23,8 +23,9 @@ first::
     offset = 0.0             # rad, optional: joint zero offset (or offset_deg); default 0
     com_across = 0.0         # m, optional: CoM across the link (left of it); default 0
     rotor_inertia = 0.0      # kg m^2, optional: reflected motor inertia added to M_ii; default 0
+    axis_sign = 1            # optional: -1 if the joint turns about -z (link i by -q_i); default 1
 
-Link i points at ``base_angle + sum_{j <= i} (q_j + offset_j)``. Omitted limits mean "no limit" (``inf``
+Link i points at ``base_angle + sum_{j <= i} (axis_sign_j q_j + offset_j)``. Omitted limits mean "no limit" (``inf``
 is accepted too). Every error is a
 :class:`~peintre.errors.ConfigError` naming the file, the key path (``link[2].mass``, links
 counted from 0), the bad value and what was expected; a suspicious value (a CoM outside the link,
@@ -89,6 +90,7 @@ LINK_KEYS: dict[str, tuple[str, str, str]] = {
     "offset": ("offsets", "finite", "rad"),
     "com_across": ("com_across", "finite", "m"),
     "rotor_inertia": ("rotor_inertia", "nonnegative", "kg m^2"),
+    "axis_sign": ("axis_sign", "sign", "1"),
 }
 #: Keys that may be given in degrees instead, with a ``_deg`` suffix.
 DEGREE_KEYS = ("q_min", "q_max", "qd_max", "offset")
@@ -270,6 +272,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         "offset": 0.0,
         "com_across": 0.0,
         "rotor_inertia": 0.0,
+        "axis_sign": 1.0,
     }
     fields: dict[str, Any] = {}
     for key, default in fill.items():
@@ -553,6 +556,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
             ("offset", 0.0, "rad, joint zero offset"),
             ("com_across", 0.0, "m, CoM across the link"),
             ("rotor_inertia", 0.0, "kg m^2, reflected rotor inertia"),
+            ("axis_sign", 1.0, "the joint turns about -z"),
         ):
             v = float(getattr(arm, LINK_KEYS[key][0])[i])
             if v != skip:

@@ -142,7 +142,7 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
         else:
             xyz, yaw = _xyz(float(arm.lengths[i - 1]), 0.0, 0.0), float(arm.offsets[i])
         ET.SubElement(joint, "origin", xyz=xyz, rpy="0 0 " + _num(yaw) if yaw else "0 0 0")
-        ET.SubElement(joint, "axis", xyz="0 0 1")
+        ET.SubElement(joint, "axis", xyz="0 0 1" if arm.axis_sign[i] > 0 else "0 0 -1")
         effort, velocity = float(arm.tau_max[i]), float(arm.qd_max[i])
         if limited:
             ET.SubElement(

@@ -3,7 +3,8 @@
      Commit Version: 1.6.0-4-g7f85cfe  Build Version: 1.6.7995.38578
      For more information, please see http://wiki.ros.org/sw_urdf_exporter -->
 <!-- Variant: the part frames follow the CAD sketch planes, so every joint frame is rotated and the
-     joint axes are the local -z; the pendulum swings in the world x-z plane. -->
+     first joint axis is the local -z, the second the local +z (opposite directions); the pendulum
+     swings in the world x-z plane. -->
 <robot
   name="pendulum_rotated_frames">
   <link
@@ -125,7 +126,7 @@
     <child
       link="Link2" />
     <axis
-      xyz="0 0 -1" />
+      xyz="0 0 1" />
     <limit
       lower="-2.618"
       upper="2.618"

@@ -10,7 +10,7 @@ loops, controllers) or from Python once validated. The public, validated, broadc
 
 Packed parameters
 -----------------
-``P = pack_arm(arm)`` is a read-only float64 C-contiguous array of shape ``(12, max(N, 2))``:
+``P = pack_arm(arm)`` is a read-only float64 C-contiguous array of shape ``(13, max(N, 2))``:
 
 ======  =========================================================
 row     content (entry i = link/joint i, 0-based)
@@ -27,16 +27,21 @@ row     content (entry i = link/joint i, 0-based)
 9       com_across: the CoM of link i across link i, along ``z x u_i`` (m)
 10      rotor inertia of joint i (kg m^2), added to ``M_ii`` only
 11      base position: ``P[11, 0] = x``, ``P[11, 1] = y`` (m), rest 0
+12      axis sign s_i = +1 or -1 (joint i turns about +z or -z)
 ======  =========================================================
 
-The absolute angle of link i is ``theta_i = sum_{j <= i} (q_j + P[8, j])``, ``u_i = (cos, sin)
+With an axis sign -1 the kernels work in the chain's coordinates ``s_i q_i`` and return the file's:
+angles, speeds and accelerations are multiplied by ``s_i`` on the way in, torques and Jacobian columns
+on the way out (``M_jk`` by ``s_j s_k``); friction acts on the joint's own speed.
+
+The absolute angle of link i is ``theta_i = sum_{j <= i} (s_j q_j + P[8, j])``, ``u_i = (cos, sin)
 theta_i``; joint i+1 is at ``p_i + l_i u_i`` from ``p_0 = P[11, :2]``, the CoM of link i at ``p_i +
 com_i u_i + com_across_i z x u_i``. With rows 8..11 zero (the reference arm) every kernel does the
 arithmetic of the collinear chain, bit for bit (the extra terms add exact zeros).
 
 **N is never read from P**: every kernel takes N from its joint argument (``q.shape[0]``, or
 ``qd.shape[0]`` for ``friction_k``). P has ``max(N, 2)`` columns only so that row 7 can hold gravity
-for a one-link arm; for N = 1 the second column of rows 0..6 and 8..10 is padding (zero). Use ``arm.n`` (or
+for a one-link arm; for N = 1 the second column of rows 0..6 and 8..10 and 12 is padding (zero). Use ``arm.n`` (or
 ``q.shape[0]``), not ``P.shape[1]``.
 
 Kernels (N = number of joints; shapes of the ``out`` arrays)
@@ -149,7 +154,7 @@ def pack_arm(arm) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (12, max(N, 2))
+    ndarray, shape (13, max(N, 2))
         Read-only, float64, C-contiguous. A new array on each call (see :func:`packed` for the cached
         one).
 
@@ -158,10 +163,10 @@ def pack_arm(arm) -> np.ndarray:
     >>> from peintre import PlanarArm
     >>> P = pack_arm(PlanarArm.default())
     >>> P.shape, P[0].tolist(), P[7, :2].tolist()
-    ((12, 4), [0.8, 0.6, 0.4, 0.2], [0.0, -9.81])
+    ((13, 4), [0.8, 0.6, 0.4, 0.2], [0.0, -9.81])
     """
     n = arm.n
-    P = np.zeros((12, max(n, 2)))
+    P = np.zeros((13, max(n, 2)))
     for row, key in enumerate(("lengths", "masses", "com", "inertia", "viscous", "coulomb", "tau_max")):
         P[row, :n] = getattr(arm, key)
     P[7, :2] = arm.gravity
@@ -170,6 +175,7 @@ def pack_arm(arm) -> np.ndarray:
     P[9, :n] = arm.com_across
     P[10, :n] = arm.rotor_inertia
     P[11, :2] = arm.base_position
+    P[12, :n] = arm.axis_sign
     P.setflags(write=False)
     return P
 

@@ -73,7 +73,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
             f += P[5, i]
         elif v < 0.0:
             f -= P[5, i]
-        u = tau[i] - f - p0
+        u = P[12, i] * tau[i] - P[12, i] * f - p0  # in the chain's coordinates s q
         ir = P[10, i]
         dd = jj + ir
         if not dd > 0.0:  # D_i >= I_i > 0 for a valid arm: only NaN (or a corrupt P) gets here
@@ -99,7 +99,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         a11 = kxx - hx * ex
         a12 = kxy - hx * ey
         a22 = kyy - hy * ey
-        om -= v  # omega_{i-1}
+        om -= P[12, i] * v  # omega_{i-1}
         cp = work[i - 1, 0]
         sp = work[i - 1, 1]
         lp = P[0, i - 1]
@@ -136,7 +136,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
     out[0] = al
     om = 0.0
     for i in range(n - 1):
-        om += qd[i]
+        om += P[12, i] * qd[i]
         li = P[0, i]
         rx = li * work[i, 0]
         ry = li * work[i, 1]
@@ -147,6 +147,8 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         a = out[j] - al + work[0, j + 1] * al - work[j, n - 1] * ax - work[j, n] * ay
         out[j] = a
         al += a
+    for i in range(n):  # back to the joints' own coordinates
+        out[i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -166,8 +168,8 @@ def forward_dynamics_aba_k(P, q, qd, tau, work, out):
     c = 1.0
     s = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         c = math.cos(th)
         s = math.sin(th)
         if i < n - 1:
@@ -198,8 +200,8 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
     kin = 0.0
     pot = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         c = math.cos(th)
         s = math.sin(th)
         if i < n - 1:

@@ -49,11 +49,11 @@ def mass_upper_k(P, q, M):
     moment ``h_k = sum_{i >= k} m_i (pc_i - p_k)``: ``M_jk = Ic_k + (p_k - p_j) . h_k`` for ``j <= k``.
     """
     n = q.shape[0]
-    th = q[0] + P[8, 0]
+    th = P[12, 0] * q[0] + P[8, 0]
     c0 = math.cos(th)
     s0 = math.sin(th)
     for m in range(1, n):
-        th += q[m] + P[8, m]
+        th += P[12, m] * q[m] + P[8, m]
         M[0, m] = math.cos(th)
         M[m, m] = math.sin(th)
     s_mass = 0.0  # mass of links k+1..N
@@ -93,6 +93,9 @@ def mass_upper_k(P, q, M):
             dx += l0 * c0
             dy += l0 * s0
             M[0, k] = ic + dx * hx + dy * hy
+    for k in range(n):  # to the joints' own coordinates: M_jk s_j s_k
+        for j in range(k):
+            M[j, k] *= P[12, j] * P[12, k]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -115,13 +118,13 @@ def coriolis_k(P, q, qd, out):
     ``C_iL = X_L + (p_L - p_i).V_L`` and ``C_Li = X_L + h_L.(v_L - v_i)`` for ``i < L``.
     """
     n = q.shape[0]
-    th = q[0] + P[8, 0]
+    th = P[12, 0] * q[0] + P[8, 0]
     c0 = math.cos(th)
     s0 = math.sin(th)
-    om = qd[0]
+    om = P[12, 0] * qd[0]
     for m in range(1, n):
-        th += q[m] + P[8, m]
-        om += qd[m]
+        th += P[12, m] * q[m] + P[8, m]
+        om += P[12, m] * qd[m]
         out[0, m] = math.cos(th)
         out[m, m] = math.sin(th)
     s_mass = 0.0
@@ -163,7 +166,7 @@ def coriolis_k(P, q, qd, out):
         dvy = 0.0
         omj = om
         for j in range(L - 1, -1, -1):
-            omj -= qd[j + 1]
+            omj -= P[12, j + 1] * qd[j + 1]
             if j == 0:
                 cj = c0
                 sj = s0
@@ -177,7 +180,11 @@ def coriolis_k(P, q, qd, out):
             dvy += lj * omj * cj
             out[j, L] = x + dpx * vx + dpy * vy
             out[L, j] = x + hx * dvx + hy * dvy
-        om -= qd[L]
+        om -= P[12, L] * qd[L]
+    for i in range(n):  # to the joints' own coordinates: C_ij s_i s_j
+        for j in range(n):
+            if i != j:
+                out[i, j] *= P[12, i] * P[12, j]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -188,7 +195,7 @@ def gravity_k(P, q, out):
     gy = P[7, 1]
     th = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
+        th += P[12, i] * q[i] + P[8, i]
         out[i] = th
     s_mass = 0.0
     hx = 0.0
@@ -202,7 +209,7 @@ def gravity_k(P, q, out):
         hx += s_mass * lk * c + w * c - wd * s
         hy += s_mass * lk * s + w * s + wd * c
         s_mass += P[1, k]
-        out[k] = hy * gx - hx * gy
+        out[k] = P[12, k] * (hy * gx - hx * gy)
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -220,10 +227,10 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
     om = 0.0
     al = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         if with_qdd:
-            al += qdd[i]
+            al += P[12, i] * qdd[i]
         c = math.cos(th)
         s = math.sin(th)
         o2 = om * om
@@ -253,12 +260,12 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
         fx += gx
         fy += gy
         if with_qdd:
-            out[i] = nz + P[10, i] * qdd[i]
+            out[i] = P[12, i] * nz + P[10, i] * qdd[i]
         else:
-            out[i] = nz
-        om -= qd[i]
+            out[i] = P[12, i] * nz
+        om -= P[12, i] * qd[i]
         if with_qdd:
-            al -= qdd[i]
+            al -= P[12, i] * qdd[i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -347,16 +354,16 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
     n = q.shape[0]
     ax = -P[7, 0]
     ay = -P[7, 1]
-    th = q[0] + P[8, 0]
-    om = qd[0]
+    th = P[12, 0] * q[0] + P[8, 0]
+    om = P[12, 0] * qd[0]
     c0 = math.cos(th)
     s0 = math.sin(th)
     l0 = P[0, 0]
     ax -= l0 * om * om * c0
     ay -= l0 * om * om * s0
     for m in range(1, n):
-        th += q[m] + P[8, m]
-        om += qd[m]
+        th += P[12, m] * q[m] + P[8, m]
+        om += P[12, m] * qd[m]
         c = math.cos(th)
         s = math.sin(th)
         work[0, m] = c
@@ -397,8 +404,9 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
             f += P[5, k]
         elif v < 0.0:
             f -= P[5, k]
-        work[k, n] = tau[k] - nz - f
-        om -= v
+        sk = P[12, k]
+        work[k, n] = sk * tau[k] - nz - sk * f  # in the chain's coordinates s q
+        om -= sk * v
         # composite rigid body: column k of M (upper part)
         rx = lk * c
         ry = lk * s
@@ -422,6 +430,8 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
             dy += l0 * s0
             work[0, k] = ic + dx * hx + dy * hy
     cholesky_solve_k(work, n, out)
+    for i in range(n):
+        out[i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -439,8 +449,8 @@ def energy_k(P, q, qd):
     kin = 0.0
     pot = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         c = math.cos(th)
         s = math.sin(th)
         ci = P[2, i]

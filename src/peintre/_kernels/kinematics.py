@@ -22,7 +22,7 @@ def fk_k(P, q, out):
     x = P[11, 0]
     y = P[11, 1]
     for i in range(n):
-        th += q[i] + P[8, i]
+        th += P[12, i] * q[i] + P[8, i]
         li = P[0, i]
         x += li * math.cos(th)
         y += li * math.sin(th)
@@ -36,13 +36,16 @@ def jac_k(P, q, out):
     n = q.shape[0]
     th = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
+        th += P[12, i] * q[i] + P[8, i]
         li = P[0, i]
         out[0, i] = -li * math.sin(th)
         out[1, i] = li * math.cos(th)
     for i in range(n - 2, -1, -1):
         out[0, i] += out[0, i + 1]
         out[1, i] += out[1, i + 1]
+    for i in range(n):
+        out[0, i] *= P[12, i]
+        out[1, i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -54,8 +57,8 @@ def jdot_qd_k(P, q, qd, out):
     x = 0.0
     y = 0.0
     for i in range(n):
-        th += q[i] + P[8, i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         w = P[0, i] * om * om
         x -= w * math.cos(th)
         y -= w * math.sin(th)

@@ -87,4 +87,11 @@ def param_arrays(params: Any, n: int, general: bool = False) -> tuple[tuple[floa
         out.append(vals)
     if general:
         out += _general_arrays(params, n)
+        signs = getattr(params, "axis_sign", None) if not isinstance(params, Mapping) else params.get("axis_sign")
+        if signs is not None and any(float(s) != 1.0 for s in signs):
+            raise ConfigError(
+                "the derivation takes every joint about +z; the arm has axis_sign -1 at joints "
+                f"{[i for i, s in enumerate(signs) if float(s) != 1.0]} (0-based): expected all +1",
+                key="axis_sign",
+            )
     return tuple(out)
