@@ -71,7 +71,7 @@ def case(request):
 def test_pack_layout():
     arm = general_arm(3, np.random.default_rng(0))
     P = pack_arm(arm)
-    assert P.shape == (13, 3) and P.dtype == np.float64 and P.flags.c_contiguous and not P.flags.writeable
+    assert P.shape == (14, 3) and P.dtype == np.float64 and P.flags.c_contiguous and not P.flags.writeable
     np.testing.assert_array_equal(P[0], arm.lengths)
     np.testing.assert_array_equal(P[1], arm.masses)
     np.testing.assert_array_equal(P[2], arm.com)
@@ -81,7 +81,7 @@ def test_pack_layout():
     np.testing.assert_array_equal(P[6], arm.tau_max)
     np.testing.assert_array_equal(P[7], [*arm.gravity, 0.0])
     one = pack_arm(PlanarArm.from_bars([1.0], [2.0]))
-    assert one.shape == (13, 2) and one[7, :2].tolist() == [0.0, -9.81] and one[0, 1] == 0.0
+    assert one.shape == (14, 2) and one[7, :2].tolist() == [0.0, -9.81] and one[0, 1] == 0.0
 
 
 def test_packed_cache_per_instance():

@@ -10,7 +10,7 @@ loops, controllers) or from Python once validated. The public, validated, broadc
 
 Packed parameters
 -----------------
-``P = pack_arm(arm)`` is a read-only float64 C-contiguous array of shape ``(13, max(N, 2))``:
+``P = pack_arm(arm)`` is a read-only float64 C-contiguous array of shape ``(14, max(N, 2))``:
 
 ======  =========================================================
 row     content (entry i = link/joint i, 0-based)
@@ -28,6 +28,7 @@ row     content (entry i = link/joint i, 0-based)
 10      rotor inertia of joint i (kg m^2), added to ``M_ii`` only
 11      base position: ``P[11, 0] = x``, ``P[11, 1] = y`` (m), rest 0
 12      axis sign s_i = +1 or -1 (joint i turns about +z or -z)
+13      flags: ``P[13, 0] = 1`` if some ``s_i = -1`` (the kernels then run their sign pass), rest 0
 ======  =========================================================
 
 With an axis sign -1 the kernels work in the chain's coordinates ``s_i q_i`` and return the file's:
@@ -154,7 +155,7 @@ def pack_arm(arm) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (13, max(N, 2))
+    ndarray, shape (14, max(N, 2))
         Read-only, float64, C-contiguous. A new array on each call (see :func:`packed` for the cached
         one).
 
@@ -163,10 +164,10 @@ def pack_arm(arm) -> np.ndarray:
     >>> from peintre import PlanarArm
     >>> P = pack_arm(PlanarArm.default())
     >>> P.shape, P[0].tolist(), P[7, :2].tolist()
-    ((13, 4), [0.8, 0.6, 0.4, 0.2], [0.0, -9.81])
+    ((14, 4), [0.8, 0.6, 0.4, 0.2], [0.0, -9.81])
     """
     n = arm.n
-    P = np.zeros((13, max(n, 2)))
+    P = np.zeros((14, max(n, 2)))
     for row, key in enumerate(("lengths", "masses", "com", "inertia", "viscous", "coulomb", "tau_max")):
         P[row, :n] = getattr(arm, key)
     P[7, :2] = arm.gravity
@@ -176,6 +177,7 @@ def pack_arm(arm) -> np.ndarray:
     P[10, :n] = arm.rotor_inertia
     P[11, :2] = arm.base_position
     P[12, :n] = arm.axis_sign
+    P[13, 0] = float(bool(np.any(arm.axis_sign != 1.0)))
     P.setflags(write=False)
     return P
 

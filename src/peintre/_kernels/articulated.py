@@ -147,8 +147,9 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
         a = out[j] - al + work[0, j + 1] * al - work[j, n - 1] * ax - work[j, n] * ay
         out[j] = a
         al += a
-    for i in range(n):  # back to the joints' own coordinates
-        out[i] *= P[12, i]
+    if P[13, 0] != 0.0:  # back to the joints' own coordinates
+        for i in range(n):
+            out[i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)

@@ -93,9 +93,10 @@ def mass_upper_k(P, q, M):
             dx += l0 * c0
             dy += l0 * s0
             M[0, k] = ic + dx * hx + dy * hy
-    for k in range(n):  # to the joints' own coordinates: M_jk s_j s_k
-        for j in range(k):
-            M[j, k] *= P[12, j] * P[12, k]
+    if P[13, 0] != 0.0:  # to the joints' own coordinates: M_jk s_j s_k
+        for k in range(n):
+            for j in range(k):
+                M[j, k] *= P[12, j] * P[12, k]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -181,10 +182,11 @@ def coriolis_k(P, q, qd, out):
             out[j, L] = x + dpx * vx + dpy * vy
             out[L, j] = x + hx * dvx + hy * dvy
         om -= P[12, L] * qd[L]
-    for i in range(n):  # to the joints' own coordinates: C_ij s_i s_j
-        for j in range(n):
-            if i != j:
-                out[i, j] *= P[12, i] * P[12, j]
+    if P[13, 0] != 0.0:  # to the joints' own coordinates: C_ij s_i s_j
+        for i in range(n):
+            for j in range(n):
+                if i != j:
+                    out[i, j] *= P[12, i] * P[12, j]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -430,8 +432,9 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
             dy += l0 * s0
             work[0, k] = ic + dx * hx + dy * hy
     cholesky_solve_k(work, n, out)
-    for i in range(n):
-        out[i] *= P[12, i]
+    if P[13, 0] != 0.0:
+        for i in range(n):
+            out[i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)

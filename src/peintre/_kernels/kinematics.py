@@ -43,9 +43,10 @@ def jac_k(P, q, out):
     for i in range(n - 2, -1, -1):
         out[0, i] += out[0, i + 1]
         out[1, i] += out[1, i + 1]
-    for i in range(n):
-        out[0, i] *= P[12, i]
-        out[1, i] *= P[12, i]
+    if P[13, 0] != 0.0:  # some joint about -z
+        for i in range(n):
+            out[0, i] *= P[12, i]
+            out[1, i] *= P[12, i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
