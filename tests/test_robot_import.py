@@ -438,3 +438,13 @@ def test_cli_writes_an_imported_robot_as_a_robot_file(tmp_path):
     assert out.returncode == 0, out.stderr
     assert load_robot(tmp_path / "arm.toml") == quiet(load_robot, ROBOTS / "arm3_mujoco.xml")
     assert "# imported from" in (tmp_path / "arm.toml").read_text()
+
+
+def test_manipulability_gradient_on_a_general_arm():
+    from peintre.tasks.objectives import Manipulability
+
+    arm = general_arm(np.random.default_rng(11), 4).replace(axis_sign=[1.0, -1.0, 1.0, -1.0])
+    obj, q, eps = Manipulability(), np.array([0.3, -0.8, 1.1, 0.4]), 1e-6
+    assert obj.value(arm, q) == pytest.approx(-peintre.manipulability(arm, q), abs=1e-14)
+    num = [(obj.value(arm, q + eps * e) - obj.value(arm, q - eps * e)) / (2 * eps) for e in np.eye(4)]
+    assert np.abs(obj.gradient(arm, q) - num).max() <= 1e-8

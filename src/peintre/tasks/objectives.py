@@ -16,6 +16,7 @@ import numpy as np
 
 from .._validate import joint_array
 from ..errors import ConfigError
+from ..kinematics import _theta
 from ..model import PlanarArm
 from .base import Objective, check_gain
 
@@ -113,7 +114,7 @@ class Manipulability(Objective):
     Notes
     -----
     ``dw/dq_k = w tr((J J^T)^-1 (dJ/dq_k) J^T)``; for the planar arm ``dJ_j/dq_k =
-    -sum_{i >= max(j, k)} l_i (cos theta_i, sin theta_i)``. At an exact singularity (``w = 0``) the
+    -s_j s_k sum_{i >= max(j, k)} l_i (cos theta_i, sin theta_i)`` (``s`` the axis signs). At an exact singularity (``w = 0``) the
     gradient is set to 0.
 
     Examples
@@ -132,7 +133,7 @@ class Manipulability(Objective):
     @staticmethod
     def _sums(arm: PlanarArm, q: Any) -> tuple[np.ndarray, np.ndarray]:
         qa = joint_array(q, arm.n, "q")
-        th = np.cumsum(qa, axis=-1)
+        th = _theta(arm, qa)  # the general chain's absolute angles (offsets, base angle, axis signs)
         C = np.flip(np.cumsum(np.flip(arm.lengths * np.cos(th), -1), -1), -1)
         S = np.flip(np.cumsum(np.flip(arm.lengths * np.sin(th), -1), -1), -1)
         return C, S
@@ -160,7 +161,7 @@ class Manipulability(Objective):
         dd = 2 * np.sum(hy * jy, -1)
         ddet = da * d + a * dd - 2 * b * db
         dw = np.divide(ddet, 2 * w, out=np.zeros_like(ddet), where=w > 0)
-        return -dw
+        return -dw * arm.axis_sign  # d/dq_k of s_k-scaled columns: J J^T does not see the signs
 
 
 class JointLimitDistance(Objective):
