@@ -114,8 +114,8 @@ class Manipulability(Objective):
     Notes
     -----
     ``dw/dq_k = w tr((J J^T)^-1 (dJ/dq_k) J^T)``; for the planar arm ``dJ_j/dq_k =
-    -s_j s_k sum_{i >= max(j, k)} l_i (cos theta_i, sin theta_i)`` (``s`` the axis signs). At an exact singularity (``w = 0``) the
-    gradient is set to 0.
+    -s_j s_k sum_{i >= max(j, k)} l_i (cos theta_i, sin theta_i)`` (``s`` the axis signs). At an exact
+    singularity (``w = 0``) the gradient is set to 0.
 
     Examples
     --------
