@@ -448,3 +448,11 @@ def test_manipulability_gradient_on_a_general_arm():
     assert obj.value(arm, q) == pytest.approx(-peintre.manipulability(arm, q), abs=1e-14)
     num = [(obj.value(arm, q + eps * e) - obj.value(arm, q - eps * e)) / (2 * eps) for e in np.eye(4)]
     assert np.abs(obj.gradient(arm, q) - num).max() <= 1e-8
+
+
+def test_every_numeric_field_has_its_unit():
+    import dataclasses
+
+    units = {f.name: f.metadata.get("unit") for f in dataclasses.fields(PlanarArm)}
+    assert all(u for k, u in units.items() if k not in ("name", "source")), units
+    assert units["rotor_inertia"] == "kg m^2" and units["offsets"] == "rad" and units["base_position"] == "m"

@@ -163,6 +163,11 @@ class PlanarArm:
         Where the parameters come from (a robot file's name), ``""`` if built in code. Not part of
         equality.
 
+    Notes
+    -----
+    Every numeric field carries its unit in the dataclass metadata (``field.metadata["unit"]``, ``"1"``
+    for a pure number), for tables built generically from :func:`dataclasses.fields`.
+
     Examples
     --------
     >>> arm = PlanarArm.default()
@@ -170,25 +175,25 @@ class PlanarArm:
     (4, 2.0)
     """
 
-    lengths: np.ndarray
-    masses: np.ndarray
-    com: np.ndarray
-    inertia: np.ndarray
-    width: np.ndarray = field(default=None)  # type: ignore[assignment]
-    q_min: np.ndarray = field(default=None)  # type: ignore[assignment]
-    q_max: np.ndarray = field(default=None)  # type: ignore[assignment]
-    qd_max: np.ndarray = field(default=None)  # type: ignore[assignment]
-    tau_max: np.ndarray = field(default=None)  # type: ignore[assignment]
-    gravity: np.ndarray = field(default=None)  # type: ignore[assignment]
-    viscous: np.ndarray = field(default=None)  # type: ignore[assignment]
-    coulomb: np.ndarray = field(default=None)  # type: ignore[assignment]
+    lengths: np.ndarray = field(metadata={"unit": "m"})
+    masses: np.ndarray = field(metadata={"unit": "kg"})
+    com: np.ndarray = field(metadata={"unit": "m"})
+    inertia: np.ndarray = field(metadata={"unit": "kg m^2"})
+    width: np.ndarray = field(default=None, metadata={"unit": "m"})  # type: ignore[assignment]
+    q_min: np.ndarray = field(default=None, metadata={"unit": "rad"})  # type: ignore[assignment]
+    q_max: np.ndarray = field(default=None, metadata={"unit": "rad"})  # type: ignore[assignment]
+    qd_max: np.ndarray = field(default=None, metadata={"unit": "rad/s"})  # type: ignore[assignment]
+    tau_max: np.ndarray = field(default=None, metadata={"unit": "N m"})  # type: ignore[assignment]
+    gravity: np.ndarray = field(default=None, metadata={"unit": "m/s^2"})  # type: ignore[assignment]
+    viscous: np.ndarray = field(default=None, metadata={"unit": "N m s/rad"})  # type: ignore[assignment]
+    coulomb: np.ndarray = field(default=None, metadata={"unit": "N m"})  # type: ignore[assignment]
     name: str = "arm"
-    com_across: np.ndarray = field(default=None)  # type: ignore[assignment]
-    offsets: np.ndarray = field(default=None)  # type: ignore[assignment]
-    rotor_inertia: np.ndarray = field(default=None)  # type: ignore[assignment]
-    axis_sign: np.ndarray = field(default=None)  # type: ignore[assignment]
-    base_position: np.ndarray = field(default=None)  # type: ignore[assignment]
-    base_angle: float = 0.0
+    com_across: np.ndarray = field(default=None, metadata={"unit": "m"})  # type: ignore[assignment]
+    offsets: np.ndarray = field(default=None, metadata={"unit": "rad"})  # type: ignore[assignment]
+    rotor_inertia: np.ndarray = field(default=None, metadata={"unit": "kg m^2"})  # type: ignore[assignment]
+    axis_sign: np.ndarray = field(default=None, metadata={"unit": "1"})  # type: ignore[assignment]
+    base_position: np.ndarray = field(default=None, metadata={"unit": "m"})  # type: ignore[assignment]
+    base_angle: float = field(default=0.0, metadata={"unit": "rad"})
     source: str = ""
 
     def __post_init__(self) -> None:
