@@ -32,7 +32,7 @@ def fk_k(P, q, out):
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def jac_k(P, q, out):
-    """Tip Jacobian into ``out`` (2, N): ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
+    """Tip Jacobian into ``out`` (2, N): ``J_k = s_k sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
     n = q.shape[0]
     th = 0.0
     for i in range(n):
@@ -40,13 +40,16 @@ def jac_k(P, q, out):
         li = P[0, i]
         out[0, i] = -li * math.sin(th)
         out[1, i] = li * math.cos(th)
+    # suffix sums in registers, each column times its axis sign (1.0 on the reference arm: exact)
+    sx = out[0, n - 1]
+    sy = out[1, n - 1]
+    out[0, n - 1] = P[12, n - 1] * sx
+    out[1, n - 1] = P[12, n - 1] * sy
     for i in range(n - 2, -1, -1):
-        out[0, i] += out[0, i + 1]
-        out[1, i] += out[1, i + 1]
-    if P[13, 0] != 0.0:  # some joint about -z
-        for i in range(n):
-            out[0, i] *= P[12, i]
-            out[1, i] *= P[12, i]
+        sx += out[0, i]
+        sy += out[1, i]
+        out[0, i] = P[12, i] * sx
+        out[1, i] = P[12, i] * sy
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
