@@ -456,3 +456,10 @@ def test_every_numeric_field_has_its_unit():
     units = {f.name: f.metadata.get("unit") for f in dataclasses.fields(PlanarArm)}
     assert all(u for k, u in units.items() if k not in ("name", "source")), units
     assert units["rotor_inertia"] == "kg m^2" and units["offsets"] == "rad" and units["base_position"] == "m"
+
+
+def test_a_xacro_file_is_refused_with_the_command_that_expands_it():
+    text = ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:property name="l" value="1"/>'
+            '<link name="a"/></robot>')
+    with pytest.raises(ConfigError, match=r"is a xacro file .* expand it first with `xacro"):
+        read_urdf(text)

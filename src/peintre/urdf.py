@@ -461,6 +461,9 @@ def read_urdf(
         raise rd.error(f"malformed XML at line {line}, column {col}: {exc}") from None
     if root.tag != "robot":
         raise rd.error(f"expected a <robot> root element, got <{root.tag}>")
+    if any(el.tag.startswith("{http://www.ros.org/wiki/xacro}") for el in root.iter()):
+        raise rd.error("is a xacro file (xacro:... macros): expected plain URDF; expand it first with "
+                       "`xacro FILE.urdf.xacro > FILE.urdf`")
     doc = _Urdf(rd, root)
     notes: list[str] = []
     own = root.find("peintre")
