@@ -463,3 +463,29 @@ def test_a_xacro_file_is_refused_with_the_command_that_expands_it():
             '<link name="a"/></robot>')
     with pytest.raises(ConfigError, match=r"is a xacro file .* expand it first with `xacro"):
         read_urdf(text)
+
+
+@pytest.mark.parametrize("stem", MJCFS)
+def test_mjcf_fixture_agrees_with_pinocchios_mjcf_reader(stem, pin):
+    """A second independent reader of the same MJCF (Pinocchio's parser, armature included)."""
+    path = ROBOTS / f"{stem}.xml"
+    robot = quiet(read_mjcf, path)
+    model = pin.buildModelFromMJCF(str(path))
+    data = model.createData()
+    jids = [model.getJointId(n) for n in robot.joints]
+    idx = [model.joints[j].idx_v for j in jids]
+    assert np.array_equal(model.armature[idx], robot.arm.rotor_inertia)
+    E = np.stack([robot.plane.e1, robot.plane.e2])
+    for q, v, _ in states(robot.arm.n, 5):
+        qp, vp = pin_state(pin, model, jids, q, v)
+        M = pin.crba(model, data, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        pin.forwardKinematics(model, data, qp)
+        close(peintre.mass_matrix(robot.arm, q), M[np.ix_(idx, idx)], "M")
+        close(peintre.gravity_vector(robot.arm, q), pin.computeGeneralizedGravity(model, data, qp)[idx], "G")
+        close(peintre.bias_forces(robot.arm, q, v), pin.nonLinearEffects(model, data, qp, vp)[idx], "bias")
+        # the frames' relative positions (Pinocchio 4.1's MJCF reader drops the welded pedestal's 0.4 m offset;
+        # MuJoCo itself places them, see the test above)
+        frames = np.array([E @ data.oMi[j].translation for j in jids])
+        ours = peintre.joint_positions(robot.arm, q)[:-1]
+        close(ours - ours[0], frames - frames[0], "frames")
