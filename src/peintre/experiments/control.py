@@ -37,6 +37,7 @@ from ..results import Result
 from ..simulation.dynamic import simulate
 from ..trajectory import Circle, JointSpline
 from .dynamics import Q_REPORT, joint_vector
+from .kinematic import _from_base
 from .registry import Outcome, experiment
 
 __all__ = ["REG_Q_D", "TRACK_Q_END", "TASK_Q_GUESS", "INNER"]
@@ -264,7 +265,7 @@ def _task_space(name: str, two_layer: bool, arm: PlanarArm, *, center: Any, radi
                 damping: float, inner: str, gains: str, omega: float, zeta: float, dt: float, control_dt: float,
                 integrator: str, payload: float, sensor_noise: float, sensor_noise_qd: float, seed: int,
                 tau_max: float) -> Outcome:
-    circle = Circle(center=list(center), radius=radius, duration=duration, timing=timing)
+    circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     q0 = _start_on_circle(arm, circle, q_guess) + float(q0_offset)
     plant = _plant(arm, payload, tau_max)
     task = dict(kp=kp_task, kd=kd_task, k_null=k_null, damping=damping, model=arm)
@@ -292,7 +293,8 @@ def _task_space(name: str, two_layer: bool, arm: PlanarArm, *, center: Any, radi
     return Outcome(res, metrics, tuple(notes))
 
 
-_TASK_DOC = ("The circle (``center``, ``radius`` m, one turn in ``duration`` s, ``timing`` rest to rest by default "
+_TASK_DOC = ("The circle (``center`` from the base joint, ``radius`` m, one turn in ``duration`` s, ``timing`` "
+             "rest to rest by default "
              "as the robot starts at rest) from a configuration on its first point found by IK from ``q_guess`` "
              "(plus ``q0_offset`` rad on every joint for an initial error); task gains ``kp_task`` (1/s^2), "
              "``kd_task`` (1/s), null-space damping ``k_null`` (1/s).")

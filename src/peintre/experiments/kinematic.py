@@ -4,6 +4,8 @@ Every experiment follows the study's circle (centre (0.5, 0.5) m, radius 0.5 m, 
 closed-loop inverse kinematics, integrated with RK4 at 1 kHz, and returns its Result and metrics.
 ``start="initial-error"`` starts at ``q0`` (the study's ``(pi/6,) * 4``, about 1.5 m from the circle);
 ``start="on-path"`` first solves the position IK for the circle's first point from the guess ``q0``.
+The centre is measured from the arm's base joint (``arm.base_position``, the origin on the reference
+arm), so a robot imported with its base elsewhere draws the same circle relative to itself.
 """
 
 from __future__ import annotations
@@ -45,6 +47,14 @@ STARTS = ("initial-error", "on-path")
 def _band(arm: PlanarArm) -> list[int]:
     """The study's q1 and q4 band (``BAND_JOINTS``), q4 read as the last joint on an arm of other N."""
     return [arm.n - 1 if j == 3 else min(j, arm.n - 1) for j in BAND_JOINTS]
+
+
+def _from_base(arm: PlanarArm, center: Any) -> list[float]:
+    """The study's centre, given from the base joint, in the plane's coordinates (unchanged at the origin)."""
+    c = [float(x) for x in center]
+    if not arm.base_position.any():
+        return c
+    return [c[0] + float(arm.base_position[0]), c[1] + float(arm.base_position[1])] + c[2:]
 
 
 def _circle(center: Any, radius: float, duration: float, timing: str) -> Circle:
@@ -101,7 +111,7 @@ def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: f
             center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
             start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4") -> Outcome:
     """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion."""
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
                integrator=integrator)
@@ -121,7 +131,7 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
                  band_deg: float = 10.0, band_joints: Sequence[int] = [0, 3],
                  objective_gain: float = 1.0) -> Outcome:
     """Gradient projection of the joint-range cost on q1 and q4 (half-width ``band_deg``)."""
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     if not (isinstance(band_deg, (int, float)) and band_deg > 0):
         raise ConfigError(f"expected a positive angle in degrees, got {band_deg!r}", key="band_deg")
@@ -140,7 +150,7 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
 
 def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius, timing, start, q0, integrator,
                target_joints, targets, joint_gain, warn_cond, switch_to_dls) -> Outcome:
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
     resolver = TaskAugmentation(warn_cond=warn_cond, switch_to_dls=switch_to_dls)
@@ -201,7 +211,7 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
 
     ``method="priority-sr"`` runs Chiaverini's singularity-robust form instead.
     """
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
     lower = Inverse() if lower_damping == 0 else Inverse.variable(lower_damping, lower_epsilon)
@@ -237,7 +247,7 @@ def ik_dls(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: fl
 
     With ``compare`` the pseudo-inverse is run from the same start and summarised in the notes.
     """
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     task = EndEffectorTask(circle, gain=gain)
     res = _run("ik-dls", arm, [task], qs, PseudoInverse(Inverse.variable(damping, epsilon)), start=start, dt=dt,
