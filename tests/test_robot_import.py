@@ -489,3 +489,23 @@ def test_mjcf_fixture_agrees_with_pinocchios_mjcf_reader(stem, pin):
         frames = np.array([E @ data.oMi[j].translation for j in jids])
         ours = peintre.joint_positions(robot.arm, q)[:-1]
         close(ours - ours[0], frames - frames[0], "frames")
+
+
+# -- closed-loop inverse kinematics and the task-space laws on a general arm ----------------------------------
+@pytest.mark.parametrize("engine", ["auto", "python"])
+def test_clik_tracks_a_circle_on_a_general_arm(engine):
+    """Both CLIK engines must use the general chain: base pose, offsets and a joint about -z."""
+    from peintre import Circle, simulate_kinematic
+    from peintre.ik import solve_ik
+    from peintre.redundancy import PseudoInverse
+    from peintre.tasks import EndEffectorTask
+    from peintre.tasks.objectives import Manipulability
+
+    arm = quiet(load_robot, ROBOTS / "arm3_ros_xacro.urdf").replace(axis_sign=[1.0, -1.0, 1.0])
+    circle = Circle(center=arm.base_position + [0.3, 0.3], radius=0.1, duration=1.0)
+    q0 = solve_ik(arm, circle.evaluate(0.0)[0], np.array([0.3, 0.6, 0.4])).q
+    res = simulate_kinematic(arm, [EndEffectorTask(circle, gain=20.0)], q0, resolver=PseudoInverse(),
+                             objectives=[Manipulability(gain=0.1)], dt=2e-3, engine=engine)
+    tip = peintre.forward_kinematics(arm, res.q)
+    want = circle.evaluate(res.t)[0]
+    assert np.abs(tip - want).max() <= 1e-3, np.abs(tip - want).max()

@@ -10,6 +10,7 @@ import numpy as np
 
 from ._validate import finite_vector, joint_array
 from .errors import ConfigError
+from .kinematics import forward_kinematics, jacobian
 from .model import PlanarArm
 from .redundancy import _kernels as RK
 from .tasks import _kernels as TK
@@ -82,6 +83,20 @@ def workspace_radii(lengths: Any) -> tuple[float, float]:
     la = np.asarray(lengths, dtype=float)
     total = float(la.sum())
     return max(0.0, 2.0 * float(la.max()) - total) if la.size else 0.0, total
+
+
+def _fk_jac(arm: PlanarArm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tip pose ``(x, y, phi)`` and its 3 x N Jacobian: compiled for the reference form, else the general chain."""
+    if arm.is_reference_form:
+        return TK.fk_jac(arm.lengths, q)
+    return forward_kinematics(arm, q, orientation=True), jacobian(arm, q, orientation=True)
+
+
+def _joint_angles(arm: PlanarArm, theta: np.ndarray) -> np.ndarray:
+    """The joint angles that give the absolute link angles ``theta``: ``q_i = s_i (theta_i - theta_{i-1} - o_i)``."""
+    if arm.is_reference_form:
+        return np.diff(np.concatenate([[0.0], theta]))
+    return arm.axis_sign * (np.diff(np.concatenate([[arm.base_angle], theta])) - arm.offsets)
 
 
 def _reachable(arm: PlanarArm, target: np.ndarray, tol: float) -> tuple[bool, str]:
@@ -190,24 +205,24 @@ def solve_ik(
                         "the start was moved inside")
         q = np.clip(q, lo, hi)
     reachable, why = _reachable(arm, tgt, tol)
-    if not reachable and m == 2 and np.hypot(*tgt) > arm.reach:
+    rel = tgt[:2] - arm.base_position
+    if not reachable and m == 2 and np.hypot(*rel) > arm.reach:
         # The closest pose: stretched toward the target (within the limits when they apply).
-        stretched = np.zeros(n)
-        stretched[0] = math.atan2(tgt[1], tgt[0])
+        stretched = _joint_angles(arm, np.full(n, math.atan2(rel[1], rel[0])))
         if np.all((stretched >= lo) & (stretched <= hi)):
             q = stretched
     elif not reachable and m == 2:
         # Inside the unreachable disc: the closest pose points the longest link at the target and folds the
         # others back along it (the tip then lies at the inner radius, straight toward the target).
-        phi = math.atan2(tgt[1], tgt[0])
+        phi = math.atan2(rel[1], rel[0])
         theta = np.full(n, phi + math.pi)
         theta[int(np.argmax(arm.lengths))] = phi
-        folded = np.diff(np.concatenate([[0.0], theta]))
+        folded = _joint_angles(arm, theta)
         if np.all((folded >= lo) & (folded <= hi)):
             q = folded
 
     def err(qv: np.ndarray) -> np.ndarray:
-        x, _ = TK.fk_jac(arm.lengths, qv)
+        x, _ = _fk_jac(arm, qv)
         e = tgt - x[:m]
         if m == 3:
             e[2] = float(wrap_angle(e[2]))
@@ -215,7 +230,7 @@ def solve_ik(
 
     def blocked(qv: np.ndarray, ev: np.ndarray) -> np.ndarray:
         """How hard the error gradient pushes each joint held at a limit outward (0 if it does not)."""
-        _, Jf = TK.fk_jac(arm.lengths, qv)
+        _, Jf = _fk_jac(arm, qv)
         g = Jf[:m].T @ ev  # descent direction of ||e||^2 / 2
         return np.where(qv >= hi, np.maximum(g, 0.0), 0.0) + np.where(qv <= lo, np.maximum(-g, 0.0), 0.0)
 
@@ -233,7 +248,7 @@ def solve_ik(
             break
         if it == max_iter:
             break
-        _, Jfull = TK.fk_jac(arm.lengths, q)
+        _, Jfull = _fk_jac(arm, q)
         J = Jfull[:m]
         free = np.ones(n, dtype=bool)
         dq = np.zeros(n)

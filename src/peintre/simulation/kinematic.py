@@ -203,7 +203,12 @@ def simulate_kinematic(
     if engine == "compiled" and not (fixed and _compilable(task_list, obj_list)):
         raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
                           key="engine", value=engine)
-    use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
+    if engine == "compiled" and not arm.is_reference_form:
+        raise ConfigError("the compiled CLIK loop takes the reference form of the chain only (no base pose, "
+                          "offsets or axis signs); use engine='python' or 'auto'", key="engine", value=engine)
+    use_compiled = engine == "compiled" or (
+        engine == "auto" and fixed and _compilable(task_list, obj_list) and arm.is_reference_form
+    )
     t_grid = np.arange(nsteps + 1) * dt
     message = ""
     if use_compiled:

@@ -109,7 +109,7 @@ class EndEffectorTask(Task):
 
     def level(self, arm: PlanarArm, t: float, q: Any) -> tuple[np.ndarray, np.ndarray]:
         qa = np.asarray(q, dtype=float)
-        if qa.shape != (arm.n,):
+        if qa.shape != (arm.n,) or not arm.is_reference_form:  # the general chain: the public kinematics
             return super().level(arm, t, q)
         x, J = _kernels.fk_jac(arm.lengths, qa)
         r_d, rd_d, _ = self.trajectory.evaluate(np.asarray(float(t)))
