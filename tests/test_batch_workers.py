@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import peintre
-from peintre.simulation import _loop
+from peintre._kernels import loop as _loop
+from peintre._kernels.loop import _fetch_add
 from peintre.simulation import batch as batch_module
-from peintre.simulation._loop import _fetch_add
 
 ARM = peintre.PlanarArm.default()
 

@@ -16,8 +16,8 @@ from scipy.optimize import fsolve
 
 import peintre
 from peintre import PlanarArm
+from peintre._kernels.control import resolve_acc_k
 from peintre.control import Gains, joint_inertia
-from peintre.control._law import resolve_acc_k
 from peintre.errors import ConfigError
 
 ARM = PlanarArm.default()

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from peintre import PlanarArm, jacobian
+from peintre._kernels import linalg as K
 from peintre.errors import ConfigError, ShapeError
 from peintre.redundancy import (
     Inverse,
@@ -26,7 +27,6 @@ from peintre.redundancy import (
     smallest_singular_value,
     variable_damping,
 )
-from peintre.redundancy import _kernels as K
 
 ARM = PlanarArm.default()
 RNG = np.random.default_rng(20240611)

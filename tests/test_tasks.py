@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from peintre import Circle, PlanarArm, forward_kinematics, jacobian, jacobian_dot_qd, manipulability
+from peintre._kernels import objectives as TK
+from peintre._kernels import pack_arm
 from peintre.errors import ConfigError, ShapeError
 from peintre.redundancy import nullspace_projector
 from peintre.tasks import (
@@ -20,7 +22,6 @@ from peintre.tasks import (
     null_space_velocity,
     wrap_angle,
 )
-from peintre.tasks import _kernels as TK
 
 ARM = PlanarArm.default()
 LIMITED = ARM.replace(q_min=[-2.0, -1.5, -2.5, -1.0], q_max=[2.5, 1.5, 2.0, 3.0])
@@ -106,7 +107,7 @@ def test_end_effector_validation():
 
 def test_compiled_fk_jacobian_matches_kinematics():
     for q in RNG.uniform(-np.pi, np.pi, size=(50, 4)):
-        x, J = TK.fk_jac(ARM.lengths, q)
+        x, J = TK.fk_jac(pack_arm(ARM), q)
         assert np.abs(x - forward_kinematics(ARM, q, orientation=True)).max() <= 1e-14
         assert np.abs(J - jacobian(ARM, q, orientation=True)).max() <= 1e-14
 
@@ -192,20 +193,22 @@ def test_manipulability_value_kernel_and_ascent():
     obj = Manipulability()
     for q in RNG.uniform(-np.pi, np.pi, size=(30, 4)):
         assert -float(obj.value(ARM, q)) == pytest.approx(float(manipulability(ARM, q)), abs=1e-12)
-        w, g = TK.manipulability_grad(ARM.lengths, q)
+        w, g = TK.manipulability_grad(pack_arm(ARM), q)
         assert w == pytest.approx(float(manipulability(ARM, q)), abs=1e-12)
         assert np.abs(-g - obj.gradient(ARM, q)).max() <= 1e-12
     q = np.array([0.2, 0.1, 0.1, 0.1])  # nearly stretched
     step = q + 1e-3 * obj.null_velocity(ARM, q)
     assert float(manipulability(ARM, step)) > float(manipulability(ARM, q))
-    w0, g0 = TK.manipulability_grad(ARM.lengths, np.zeros(4))
+    w0, g0 = TK.manipulability_grad(pack_arm(ARM), np.zeros(4))
     assert w0 == 0.0 and np.all(g0 == 0.0)
 
 
 def test_joint_limit_distance_kernel_and_validation():
     obj = JointLimitDistance()
     for q in RNG.uniform(-0.9, 1.4, size=(20, 4)):
-        assert np.abs(TK.limit_barrier_grad(q, LIMITED.q_min, LIMITED.q_max) - obj.gradient(LIMITED, q)).max() <= 1e-12
+        g = np.empty(LIMITED.n)
+        TK.limit_barrier_grad_k(q, LIMITED.q_min, LIMITED.q_max, g)
+        assert np.abs(g - obj.gradient(LIMITED, q)).max() <= 1e-12
     mid = (LIMITED.q_min + LIMITED.q_max) / 2
     assert float(obj.value(LIMITED, mid)) == pytest.approx(4.0)
     assert np.abs(obj.gradient(LIMITED, mid)).max() <= 1e-12

@@ -8,11 +8,12 @@ from typing import Any
 
 import numpy as np
 
+from ._kernels import linalg as RK
+from ._kernels import packed
+from ._kernels.objectives import fk_jac
 from ._validate import finite_vector, joint_array
 from .errors import ConfigError
 from .model import PlanarArm
-from .redundancy import _kernels as RK
-from .tasks import _kernels as TK
 from .tasks.end_effector import wrap_angle
 
 __all__ = ["IKResult", "solve_ik", "workspace_radii", "IK_STATUSES"]
@@ -206,7 +207,7 @@ def solve_ik(
             q = folded
 
     def err(qv: np.ndarray) -> np.ndarray:
-        x, _ = TK.fk_jac(arm.lengths, qv)
+        x, _ = fk_jac(packed(arm), qv)
         e = tgt - x[:m]
         if m == 3:
             e[2] = float(wrap_angle(e[2]))
@@ -214,7 +215,7 @@ def solve_ik(
 
     def blocked(qv: np.ndarray, ev: np.ndarray) -> np.ndarray:
         """How hard the error gradient pushes each joint held at a limit outward (0 if it does not)."""
-        _, Jf = TK.fk_jac(arm.lengths, qv)
+        _, Jf = fk_jac(packed(arm), qv)
         g = Jf[:m].T @ ev  # descent direction of ||e||^2 / 2
         return np.where(qv >= hi, np.maximum(g, 0.0), 0.0) + np.where(qv <= lo, np.maximum(-g, 0.0), 0.0)
 
@@ -232,7 +233,7 @@ def solve_ik(
             break
         if it == max_iter:
             break
-        _, Jfull = TK.fk_jac(arm.lengths, q)
+        _, Jfull = fk_jac(packed(arm), q)
         J = Jfull[:m]
         free = np.ones(n, dtype=bool)
         dq = np.zeros(n)
@@ -285,7 +286,7 @@ def solve_ik(
         status = "max_iter"
         message = f"not converged after {steps} steps: error {pos_err:.3g} m (tolerance {tol:g} m)"
         if stall >= 10:
-            smin = float(RK.svd_small(np.ascontiguousarray(TK.fk_jac(arm.lengths, q)[1][:m]))[1][-1])
+            smin = float(RK.svd_small(np.ascontiguousarray(fk_jac(packed(arm), q)[1][:m]))[1][-1])
             message += (f"; the iteration stalled (sigma_min of J = {smin:.3g} m: at a singular pose J^T e can "
                         "vanish, e.g. the stretched arm aiming at the base); start from another pose")
     q_out = q.copy()

@@ -28,19 +28,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.codes import ControlKind
+from .._kernels.control import ControlSpec
 from .._validate import finite_vector
 from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
-from ._law import (
-    KIND_CONST,
-    KIND_CT,
-    KIND_FFW,
-    KIND_PD,
-    KIND_PDG,
-    KIND_PID,
-    KIND_ZERO,
-    ControlSpec,
-)
 from .gains import Gains
 
 __all__ = [
@@ -168,7 +160,7 @@ class JointController:
     model: PlanarArm | None = None
     tau_max: Any = None
 
-    kind: ClassVar[int] = KIND_PD
+    kind: ClassVar[ControlKind] = ControlKind.PD
     name: ClassVar[str] = "joint"
     #: How default gains are scaled: by the joint inertia ("diagonal") or not ("unit").
     default_inertia: ClassVar[str] = "diagonal"
@@ -211,7 +203,7 @@ class JointController:
             fpar=np.zeros(8),
             tau_c=np.zeros(arm.n),
             tau_lim=torque_limits(arm, self.tau_max),
-            flags=np.array([0, 0, int(self.kind == KIND_PID), 0], dtype=np.int64),
+            flags=np.array([0, 0, int(self.kind == ControlKind.PID), 0], dtype=np.int64),
             label=self.name,
         )
 
@@ -229,7 +221,7 @@ class PD(JointController):
     [100.0, 100.0, 100.0, 100.0]
     """
 
-    kind: ClassVar[int] = KIND_PD
+    kind: ClassVar[ControlKind] = ControlKind.PD
     name: ClassVar[str] = "pd"
 
 
@@ -251,7 +243,7 @@ class PID(JointController):
 
     anti_windup: bool = True
 
-    kind: ClassVar[int] = KIND_PID
+    kind: ClassVar[ControlKind] = ControlKind.PID
     name: ClassVar[str] = "pid"
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
@@ -269,7 +261,7 @@ class PDGravity(JointController):
     'pd-gravity'
     """
 
-    kind: ClassVar[int] = KIND_PDG
+    kind: ClassVar[ControlKind] = ControlKind.PDG
     name: ClassVar[str] = "pd-gravity"
 
 
@@ -286,7 +278,7 @@ class PDFeedforward(JointController):
     'pd-feedforward'
     """
 
-    kind: ClassVar[int] = KIND_FFW
+    kind: ClassVar[ControlKind] = ControlKind.FFW
     name: ClassVar[str] = "pd-feedforward"
 
 
@@ -304,7 +296,7 @@ class ComputedTorque(JointController):
     [400.0, 400.0, 400.0, 400.0]
     """
 
-    kind: ClassVar[int] = KIND_CT
+    kind: ClassVar[ControlKind] = ControlKind.CT
     name: ClassVar[str] = "computed-torque"
     default_inertia: ClassVar[str] = "unit"
 
@@ -337,7 +329,7 @@ class ConstantTorque:
             raise ShapeError(f"tau: expected shape ({arm.n},) for a {arm.n}-joint arm, got {self.tau.shape}")
         allzero = not np.any(self.tau)
         return ControlSpec(
-            kind=KIND_ZERO if allzero else KIND_CONST,
+            kind=ControlKind.ZERO if allzero else ControlKind.CONST,
             gains=np.zeros((3, arm.n)),
             Pm=packed(arm),
             jref=np.zeros((1, 3, arm.n)),

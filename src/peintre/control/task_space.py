@@ -23,10 +23,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.codes import ControlKind
+from .._kernels.control import ControlSpec, generate_reference
 from .._validate import positive_scalar
 from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
-from ._law import KIND_TASK1, ControlSpec, generate_reference
 from .joint_space import ComputedTorque, JointController, torque_limits
 
 __all__ = ["TaskSpaceTwoLayer", "TaskSpaceOneLayer", "task_table"]
@@ -209,7 +210,7 @@ class TaskSpaceOneLayer(_TaskBase):
         del q0, qd0
         n = arm.n
         return ControlSpec(
-            kind=KIND_TASK1,
+            kind=ControlKind.TASK1,
             gains=np.zeros((3, n)),
             Pm=packed(self.model_for(arm)),
             jref=np.zeros((1, 3, n)),

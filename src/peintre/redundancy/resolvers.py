@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels import linalg as K
+from .._kernels.codes import ResolveMethod
 from ..errors import ConfigError, ShapeError
-from . import _kernels as K
 from .linalg import RCOND
 
 __all__ = [
@@ -170,7 +171,7 @@ class Resolver:
     """
 
     name = "resolver"
-    _method = K.AUGMENTED
+    _method = ResolveMethod.AUGMENTED
     max_levels: int | None = None
 
     def __init__(self, inverse: Inverse | None = None, *, lower: Inverse | None = None, rcond: float = RCOND):
@@ -193,7 +194,7 @@ class Resolver:
         lam = np.array([self.inverse.damping] + [self.lower.damping] * (n_levels - 1), dtype=float)
         eps = np.array([self.inverse.epsilon] + [self.lower.epsilon] * (n_levels - 1), dtype=float)
         switch = self.warn_cond if self.switch_to_dls else math.inf
-        return self._method, lam, eps, self.rcond, switch, float(self.fallback_damping)
+        return int(self._method), lam, eps, self.rcond, switch, float(self.fallback_damping)
 
     def _check_levels(self, n_levels: int) -> None:
         if self.max_levels is not None and n_levels > self.max_levels:
@@ -308,10 +309,10 @@ class Resolver:
     # -- diagnostics ----------------------------------------------------------------------------
     def diagnostics(self, diag: np.ndarray) -> Diagnostics:
         """Build :class:`Diagnostics` from the kernel's array (L, 6)."""
-        rows = diag[:1] if self._method == K.AUGMENTED else diag
+        rows = diag[:1] if self._method is ResolveMethod.AUGMENTED else diag
         warnings: list[str] = []
         cond = tuple(float(c) for c in rows[:, K.D_COND])
-        if self._method == K.AUGMENTED and cond[0] > self.warn_cond:
+        if self._method is ResolveMethod.AUGMENTED and cond[0] > self.warn_cond:
             what = "J_A" if diag.shape[0] > 1 else "J"
             msg = (f"algorithmic singularity: cond({what}) = {cond[0]:.3g} > {self.warn_cond:.3g}, "
                    f"sigma_min = {rows[0, K.D_SIGMA]:.3g}")
@@ -456,7 +457,7 @@ class TaskPriority(Resolver):
     """
 
     name = "priority"
-    _method = K.PRIORITY
+    _method = ResolveMethod.PRIORITY
 
 
 class SingularityRobustPriority(Resolver):
@@ -485,7 +486,7 @@ class SingularityRobustPriority(Resolver):
     """
 
     name = "priority-sr"
-    _method = K.ROBUST
+    _method = ResolveMethod.ROBUST
 
     def __init__(self, inverse: Inverse | None = None, *, lower: Inverse | None = None, rcond: float = RCOND):
         super().__init__(inverse, lower=lower if lower is not None else Inverse.variable(0.05, 0.05), rcond=rcond)

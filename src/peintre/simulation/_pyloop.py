@@ -1,8 +1,11 @@
 """The Python-level loops of :func:`peintre.simulate`: user controllers and the adaptive solvers.
 
-They repeat :func:`peintre.simulation._loop.run_loop` step for step (same checks, same order, the same
-compiled plant step, control law and saturation), so a Python controller equal to a built-in one gives
-the same Result.
+:func:`run_python` is a callback around the compiled loop's tick: it calls the same compiled pieces as
+:func:`peintre._kernels.loop.run_loop` (:func:`~peintre._kernels.loop.tick_sense`, ``tick_control`` or
+the user's controller, ``tick_apply``, ``tick_advance``, ``tick_finish``) on the same work arrays, so the
+plant (one forward-dynamics kernel, the articulated-body algorithm), the guard, the saturation and the
+logs are those of the compiled loop, and a Python controller equal to a built-in one gives the same
+Result. Only the adaptive solvers replace the fixed-step plant by scipy's ``solve_ivp`` over each period.
 """
 
 from __future__ import annotations
@@ -13,11 +16,27 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._kernels import energy_k, fk_k, forward_dynamics_k
-from ..control._law import KIND_CONST, KIND_PID, ControlSpec, control_law, make_scratch, reference_step
-from ..control._law import resolve_acc_k as _resolve_acc_k
-from ._loop import INTEGRATOR_CODES, VARIABLES, integral_mask, make_stages, plant_advance, rhs, saturate
-from .guard import first_bad
+from .._kernels import energy_k, fk_k, forward_dynamics_aba_k
+from .._kernels.codes import ControlKind, Integrator
+from .._kernels.control import ControlSpec, make_scratch
+from .._kernels.loop import (
+    VARIABLES,
+    LoopLogs,
+    LoopParams,
+    first_bad,
+    loop_params,
+    make_logs,
+    make_stages,
+    make_work,
+    rhs,
+    saturate,
+    tick_advance,
+    tick_apply,
+    tick_control,
+    tick_finish,
+    tick_sense,
+    tick_start,
+)
 from .integrators import ADAPTIVE
 
 __all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant"]
@@ -25,23 +44,8 @@ __all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "r
 #: scipy's names of the adaptive methods.
 SCIPY_METHODS = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "lsoda": "LSODA"}
 
-
-class Logs:
-    """Preallocated per-sample logs of one run (the arrays the compiled loop writes)."""
-
-    def __init__(self, k: int, n: int) -> None:
-        self.q = np.zeros((k, n))
-        self.qd = np.zeros((k, n))
-        self.qdd = np.zeros((k, n))
-        self.tau = np.zeros((k, n))
-        self.tcmd = np.zeros((k, n))
-        self.energy = np.zeros(k)
-        self.ref = np.zeros((k, 3, n))
-        self.z = np.zeros((k, n))
-        self.r = np.zeros((k, 4))
-        self.sat = np.zeros(n, dtype=np.int64)
-        self.info = np.zeros(5, dtype=np.int64)
-        self.fout = np.zeros((4, n))
+#: The per-sample logs of one run (the arrays the compiled loop writes).
+Logs = LoopLogs
 
 
 @dataclass
@@ -74,117 +78,93 @@ def _log_tip(P: np.ndarray, logs: Logs, k: int, q: np.ndarray, qr: np.ndarray, s
         logs.r[k, 2:] = tip
 
 
+def _neutral_spec(P: np.ndarray, n: int, tau_lim: np.ndarray) -> ControlSpec:
+    """The spec of a run whose torque comes from a Python controller (its law is never called)."""
+    return ControlSpec(kind=ControlKind.ZERO, gains=np.zeros((3, n)), Pm=P, jref=np.zeros((1, 3, n)),
+                       tref=np.zeros((1, 3, 2)), fpar=np.zeros(8), tau_c=np.zeros(n), tau_lim=tau_lim,
+                       flags=np.zeros(4, dtype=np.int64))
+
+
+def _call(fn: Callable, k: int, t: float, qm: np.ndarray, qdm: np.ndarray, n: int, logs: Logs) -> np.ndarray:
+    """The torque of the user's controller at tick k, checked (ControllerRaised otherwise)."""
+    try:
+        out = fn(t, qm, qdm)
+    except Exception as exc:
+        raise ControllerRaised(k, t, exc, logs) from exc
+    try:
+        tcmd = np.array(out, dtype=float).reshape(-1) if np.ndim(out) else np.full(n, float(out))
+    except (TypeError, ValueError) as exc:
+        raise ControllerRaised(k, t, exc, logs, f"returned {out!r}, not a torque array") from exc
+    if tcmd.shape != (n,):
+        raise ControllerRaised(k, t, None, logs, f"returned a torque of shape {np.shape(out)}, expected ({n},)")
+    return tcmd
+
+
+def _solve_period(p: LoopParams, W: np.ndarray, t: float, t1: float, integrator: str, rtol: float,
+                  atol: float, fw: np.ndarray) -> str:
+    """Integrate ``q, qd`` (and ``z``) of ``W`` over ``[t, t1]`` with ``tau`` held; returns an error or ""."""
+    n = W.shape[1]
+    has_z = p.kind == ControlKind.PID
+    x0 = np.concatenate([W[0], W[1], W[2]] if has_z else [W[0], W[1]])
+    tau, zq, zmask = W[8].copy(), W[4].copy(), W[3].copy()
+
+    def f(_t: float, x: np.ndarray) -> np.ndarray:
+        out = np.empty_like(x)
+        rhs(p.P, x, tau, zq, zmask, has_z, fw, out)
+        return out
+
+    sol = solve_ivp(f, (t, t1), x0, method=SCIPY_METHODS[integrator], rtol=rtol, atol=atol)
+    if not sol.success:
+        return f"{integrator} failed between t = {t:g} s and {t1:g} s: {sol.message}"
+    x1 = sol.y[:, -1]
+    W[0], W[1] = x1[:n], x1[n : 2 * n]
+    if has_z:
+        W[2] = x1[2 * n :]
+    return ""
+
+
 def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noise: np.ndarray,
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
                tau_lim: np.ndarray) -> tuple[Logs, Stop | None]:
-    """The loop of ``run_loop`` in Python: for a callable ``fn`` and/or an adaptive integrator."""
+    """The ticks of ``run_loop`` driven from Python: for a callable ``fn`` and/or an adaptive integrator."""
     n = q0.shape[0]
     k_total = times.shape[0]
-    h = float(times[1] - times[0])
-    logs = Logs(k_total, n)
-    q, qd, z = q0.copy(), qd0.copy(), np.zeros(n)
-    zmask, zq = np.ones(n), np.zeros(n)
-    tau, qdd, tcmd = np.zeros(n), np.zeros(n), np.zeros(n)
-    qr, vr, ar, tip = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(2)
-    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = make_scratch(n)
-    a1, qs, v2, a2, v3, a3, v4, a4, zs, fw = make_stages(n)
     adaptive = integrator in ADAPTIVE
-    integ = INTEGRATOR_CODES.get(integrator, 0)
-    has_z = spec is not None and spec.kind == KIND_PID
-    two_layer = spec is not None and bool(spec.flags[1])
-    aw = int(spec.flags[0]) if spec is not None else 0
-    if two_layer:
-        qr[:], vr[:] = q0, qd0
-        _resolve_acc_k(spec.Pm, qr, vr, spec.tref, 0, spec.fpar[0], spec.fpar[1], spec.fpar[2], spec.fpar[3],
-                       J, r2, jdq, ar)
-    ke, pe = energy_k(P, q0, qd0)
-    e0 = ke + pe
-    stop = None
-    for k in range(k_total):
+    integ = Integrator.RK4 if adaptive else Integrator.from_label(integrator)
+    base = spec if spec is not None else _neutral_spec(P, n, tau_lim)
+    p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim)._replace(tau_lim=tau_lim)
+    logs = make_logs(k_total, n)
+    W, tip = make_work(q0, qd0)
+    scratch, stages = make_scratch(n), make_stages(n)
+    e0 = tick_start(p, W, scratch)
+    en, var, joint, stop, k = e0, -1, -1, None, 0
+    while k < k_total:
         t = float(times[k])
-        if spec is not None and not two_layer:
-            row = spec.jref[min(k, spec.jref.shape[0] - 1)]
-            qr[:], vr[:], ar[:] = row[0], row[1], row[2]
-        bad = [(var, first_bad(x, max_abs)) for var, x in ((0, q), (1, qd))]
-        hit = next(((var, b) for var, b in bad if b >= 0), None)
-        if hit:
-            stop = Stop("diverged", k, "", VARIABLES[hit[0]], hit[1])
+        var, joint = tick_sense(p, k, W)
+        if var >= 0:
             break
-        qm = q + noise[k, :n] if noise.shape[0] else q.copy()
-        qdm = qd + noise[k, n:] if noise.shape[0] else qd.copy()
-        if fn is not None:
-            try:
-                out = fn(t, qm, qdm)
-            except Exception as exc:
-                raise ControllerRaised(k, t, exc, logs) from exc
-            try:
-                tcmd = np.array(out, dtype=float).reshape(-1) if np.ndim(out) else np.full(n, float(out))
-            except (TypeError, ValueError) as exc:
-                raise ControllerRaised(k, t, exc, logs, f"returned {out!r}, not a torque array") from exc
-            if tcmd.shape != (n,):
-                raise ControllerRaised(k, t, None, logs, f"returned a torque of shape {np.shape(out)}, expected ({n},)")
+        if fn is None:
+            tick_control(p, k, W, scratch)
         else:
-            control_law(spec.kind, spec.gains, spec.Pm, qr, vr, ar, spec.tref, spec.fpar, spec.tau_c, k, qm, qdm, z,
-                        tcmd, v, g, J, r2, jdq)
-        b = first_bad(tcmd, max_abs)
-        if b >= 0:
-            logs.fout[2] = tcmd
-            stop = Stop("diverged", k, "", "tau", b)
+            W[7] = _call(fn, k, t, W[5].copy(), W[6].copy(), n, logs)
+        var, joint, en = tick_apply(p, logs, k, W, tip, stages[9], e0)
+        if var >= 0:
             break
-        mask = saturate(tcmd, tau_lim, tau)
-        if mask and k < k_total - 1:
-            logs.info[4] += 1
-            logs.sat += np.array([(mask >> i) & 1 for i in range(n)], dtype=np.int64)
-        forward_dynamics_k(P, q, qd, tau, fw, qdd)
-        b = first_bad(qdd, max_abs)
-        if b >= 0:
-            logs.fout[3] = qdd
-            stop = Stop("diverged", k, "", "qdd", b)
-            break
-        ke, pe = energy_k(P, q, qd)
-        en = ke + pe
-        if not abs(en - e0) <= e_lim:
-            logs.fout[0, 0] = en - e0
-            stop = Stop("diverged", k, "", "energy", None)
-            break
-        logs.q[k], logs.qd[k], logs.qdd[k], logs.tau[k], logs.tcmd[k] = q, qd, qdd, tau, tcmd
-        logs.energy[k], logs.z[k] = en, z
-        logs.ref[k, 0], logs.ref[k, 1], logs.ref[k, 2] = qr, vr, ar
-        _log_tip(P, logs, k, q, qr, spec, tip)
         if k == k_total - 1:
+            k += 1
             break
-        if has_z:
-            integral_mask(qr, qm, tcmd, tau_lim, aw, zmask)
-            zq = qr - (qm - q)
+        tick_advance(p, k, W, scratch, stages, not adaptive)
         if adaptive:
-            x0 = np.concatenate([q, qd, z] if has_z else [q, qd])
-            tau_held, zq_held = tau.copy(), zq.copy()
-
-            def f(_t: float, x: np.ndarray, tau_held: np.ndarray = tau_held, zq: np.ndarray = zq_held) -> np.ndarray:
-                out = np.empty_like(x)
-                rhs(P, x, tau_held, zq, zmask, has_z, fw, out)
-                return out
-
-            t1 = float(times[k + 1])
-            sol = solve_ivp(f, (t, t1), x0, method=SCIPY_METHODS[integrator], rtol=rtol, atol=atol)
-            if not sol.success:
-                stop = Stop("integration", k + 1, f"{integrator} failed between t = {t:g} s and {t1:g} s: "
-                            f"{sol.message}")
+            message = _solve_period(p, W, t, float(times[k + 1]), integrator, rtol, atol, stages[9])
+            if message:
+                stop = Stop("integration", k + 1, message)
+                k += 1
                 break
-            x1 = sol.y[:, -1]
-            q, qd = x1[:n].copy(), x1[n : 2 * n].copy()
-            if has_z:
-                z = x1[2 * n :].copy()
-        else:
-            plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd, a1, qs, v2, a2, v3, a3, v4, a4,
-                          zs, fw)
-        if two_layer:
-            reference_step(spec.Pm, spec.tref, k, spec.fpar, qr, vr, ar, h, rs, vs, k2, k3, k4, acc, J, r2, jdq)
-    if stop is None or stop.variable != "energy":
-        logs.fout[0] = q
-    logs.fout[1] = qd
-    logs.info[1] = k_total if stop is None else stop.tick
+        k += 1
+    tick_finish(logs, W, k, var, joint, en, e0)
+    if var >= 0:
+        stop = Stop("diverged", k, "", VARIABLES[var], joint if joint >= 0 else None)
     return logs, stop
 
 
@@ -193,9 +173,9 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
                           atol: float) -> tuple[Logs, Stop | None]:
     """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks."""
     n = q0.shape[0]
-    logs = Logs(times.shape[0], n)
+    logs = make_logs(times.shape[0], n)
     tau = np.zeros(n)
-    tcmd = spec.tau_c.copy() if spec.kind == KIND_CONST else np.zeros(n)
+    tcmd = spec.tau_c.copy() if spec.kind == ControlKind.CONST else np.zeros(n)
     mask = saturate(tcmd, spec.tau_lim, tau)
     fw = np.zeros((n, n + 1))
     dummy = np.zeros(n)
@@ -221,7 +201,7 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
             b = first_bad(arr, max_abs)
             if b >= 0:
                 return logs, Stop("diverged", k, "", VARIABLES[var], b)
-        forward_dynamics_k(P, q, qd, tau, fw, qdd)
+        forward_dynamics_aba_k(P, q, qd, tau, fw, qdd)
         b = first_bad(qdd, max_abs)
         if b >= 0:
             return logs, Stop("diverged", k, "", "qdd", b)

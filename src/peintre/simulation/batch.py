@@ -12,12 +12,14 @@ import numba
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.clock import run_clock
+from .._kernels.codes import Integrator
+from .._kernels.loop import VARIABLES, batch_logs, loop_params, run_batch
 from .._validate import joint_array, positive_scalar
 from ..errors import ConfigError, ShapeError, SimulationDiverged
 from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..results import Result
-from ._loop import INTEGRATOR_CODES, VARIABLES, batch_logs, run_batch
 from .dynamic import as_spec, grid
 from .guard import ENERGY_RATIO, MAX_ABS, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
@@ -40,7 +42,7 @@ class BatchResult:
         Number of valid recorded samples per robot.
     diverged : ndarray of bool, shape (B,)
     meta : dict
-        ``integrator, dt, control_dt, record_every, wall_time_s, robot_steps_per_s, messages`` ...
+        ``integrator, dt, control_dt, record_every, wall_time_s, compile_time_s, robot_steps_per_s, messages`` ...
     """
 
     t: np.ndarray
@@ -122,7 +124,7 @@ def simulate_batch(
     >>> b.q.shape
     (3, 11, 4)
     """
-    t_start = time.perf_counter()
+    t_start = run_clock()
     if not isinstance(arm, PlanarArm):
         raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
     n = arm.n
@@ -157,10 +159,9 @@ def simulate_batch(
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     t_loop = time.perf_counter()
-    run_batch(packed(arm), spec.kind, spec.gains, spec.Pm, spec.jref, spec.tref, spec.fpar, spec.tau_c,
-              spec.tau_lim, spec.flags, q0b, qd0b, n_ticks, nsub, dt, INTEGRATOR_CODES[integrator],
-              positive_scalar(max_abs, "max_abs"), e_lim, rec, Qb, QDb, TAUb, SATb, infos,
-              max(1, min(numba.get_num_threads(), nb)))
+    params = loop_params(packed(arm), spec, np.zeros((0, 2 * n)), n_ticks, nsub, dt, Integrator.from_label(integrator),
+                         positive_scalar(max_abs, "max_abs"), e_lim, rec, full=False)
+    run_batch(params, q0b, qd0b, Qb, QDb, TAUb, SATb, infos, max(1, min(numba.get_num_threads(), nb)))
     loop_s = time.perf_counter() - t_loop
     diverged = infos[:, 0] != 0
     n_valid = np.where(diverged, (infos[:, 1] + rec - 1) // rec, kr)
@@ -183,7 +184,7 @@ def simulate_batch(
         "robot_steps_per_s": nb * n_ticks / loop_s if loop_s > 0 else math.inf,
         "saturated_fraction": float(infos[:, 4].sum()) / max(nb * n_ticks, 1),
         "messages": messages,
-        "wall_time_s": time.perf_counter() - t_start,
+        **t_start.meta(),
         "success": not bool(diverged.any()),
     }
     out = BatchResult(t=times[::rec], q=Qb, qd=QDb, tau=TAUb, n_valid=n_valid, diverged=diverged, meta=meta)

@@ -10,21 +10,22 @@ step, with the same semantics and the same Result.
 from __future__ import annotations
 
 import math
-import time
 from typing import Any
 
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.clock import RunClock, run_clock
+from .._kernels.codes import ControlKind, Integrator
+from .._kernels.control import ControlSpec
+from .._kernels.loop import VARIABLES, loop_params, make_logs, run_loop
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
-from ..control._law import KIND_CONST, KIND_PID, KIND_TASK1, KIND_ZERO, ControlSpec
 from ..errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
 from ..model import PlanarArm
 from ..results import Result
-from ._loop import INTEGRATOR_CODES, VARIABLES, run_loop
 from ._pyloop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_python
 from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
@@ -103,11 +104,9 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
                   n_ticks: int, nsub: int, dt: float, integrator: str, max_abs: float, e_lim: float) -> Logs:
     n = q0.shape[0]
-    logs = Logs(n_ticks + 1, n)
-    run_loop(P, spec.kind, spec.gains, spec.Pm, spec.jref, spec.tref, spec.fpar, spec.tau_c, spec.tau_lim,
-             spec.flags, noise, q0, qd0, n_ticks, nsub, dt, INTEGRATOR_CODES[integrator], max_abs, e_lim, 1, 1,
-             logs.q, logs.qd, logs.qdd, logs.tau, logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat,
-             logs.info, logs.fout)
+    logs = make_logs(n_ticks + 1, n)
+    run_loop(loop_params(P, spec, noise, n_ticks, nsub, dt, Integrator.from_label(integrator), max_abs, e_lim), q0,
+             qd0, logs)
     return logs
 
 
@@ -173,7 +172,7 @@ def simulate(
         ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m); with a reference ``q_d, qd_d, qdd_d``
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
-        compiled, wall_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
+        compiled, wall_time_s, compile_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
         ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
         exactly known work of the held torques, so it measures the integration error; see
         :func:`peintre.metrics.dynamic.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
@@ -206,7 +205,7 @@ def simulate(
     >>> res.n_samples, bool(res.q[-1, 0] < 0)
     (11, True)
     """
-    t_start = time.perf_counter()
+    t_start = run_clock()
     if not isinstance(arm, PlanarArm):
         raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
     n = arm.n
@@ -278,7 +277,7 @@ def simulate(
 
 
 def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: ControlSpec | None, label: str,
-            integrator: str, dt: float, h: float, nsub: int, compiled: bool, t_start: float, success: bool,
+            integrator: str, dt: float, h: float, nsub: int, compiled: bool, t_start: RunClock, success: bool,
             message: str, noise: np.ndarray, *, rtol: float | None = None,
             atol: float | None = None) -> Result:
     """Assemble the Result of the first ``k`` samples (one Result, no copies of copies)."""
@@ -286,11 +285,11 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     r = logs.r[:k, :2]
     series: dict[str, np.ndarray] = {"energy": logs.energy[:k], "r": r}
     warnings: list[str] = []
-    if spec is not None and spec.kind not in (KIND_ZERO, KIND_CONST):
+    if spec is not None and spec.kind not in (ControlKind.ZERO, ControlKind.CONST):
         series["q_d"], series["qd_d"], series["qdd_d"] = (logs.ref[:k, i] for i in range(3))
         series["r_d"] = logs.r[:k, 2:]
         series["task_error"] = np.hypot(series["r_d"][:, 0] - r[:, 0], series["r_d"][:, 1] - r[:, 1])
-    if spec is not None and spec.kind == KIND_PID:
+    if spec is not None and spec.kind == ControlKind.PID:
         series["integral"] = logs.z[:k]
     meta: dict[str, Any] = {
         "integrator": integrator,
@@ -322,7 +321,7 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         work = np.concatenate([[0.0], np.cumsum(np.sum(logs.tau[: k - 1] * np.diff(q, axis=0), axis=1))])
         meta["energy_drift_rel"] = float(np.max(np.abs(e - e[0] - work)) / energy_scale(arm, e))
     two_layer = spec is not None and bool(spec.flags[1])
-    if k and spec is not None and (spec.kind == KIND_TASK1 or two_layer):
+    if k and spec is not None and (spec.kind == ControlKind.TASK1 or two_layer):
         # the Jacobian the task-space law inverts: at the reference q_d (two layers) or the measured q (one layer)
         smin = singular_values(arm, logs.ref[:k, 0] if two_layer else q)[:, -1]
         meta["sigma_min_min"] = float(smin.min())
@@ -331,13 +330,13 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
             warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {when:g} s "
                             f"(below {SINGULAR_SIGMA:g} on {share:.1f} % of the samples)")
     warnings += limit_warnings(arm.q_min, arm.q_max, times[:k], q)
-    meta["wall_time_s"] = time.perf_counter() - t_start
+    meta.update(t_start.meta())  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
     return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)
 
 
 def _constant(spec: ControlSpec | None) -> bool:
     """True when the torque is known to be constant (built-in zero or constant torque)."""
-    return spec is not None and spec.kind in (KIND_ZERO, KIND_CONST)
+    return spec is not None and spec.kind in (ControlKind.ZERO, ControlKind.CONST)
 
 

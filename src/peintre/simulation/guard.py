@@ -14,8 +14,8 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from .._kernels.loop import first_bad
 from ..errors import PeintreError
 
 __all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message", "limit_warnings"]
@@ -41,15 +41,6 @@ class ControllerFailed(PeintreError, RuntimeError):
         self.result = result
         self.time = time
         super().__init__(message)
-
-
-@njit(cache=True)
-def first_bad(x, max_abs):  # noqa: ANN001, ANN201
-    """Index of the first entry of ``x`` that is NaN, infinite or above ``max_abs`` in magnitude, else -1."""
-    for i in range(x.shape[0]):
-        if not (abs(x[i]) <= max_abs):
-            return i
-    return -1
 
 
 def divergence_message(

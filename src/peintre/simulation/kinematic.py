@@ -8,24 +8,25 @@ objectives; the whole 10 s circle at 1 kHz in a few milliseconds) and a Python l
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from .._kernels import linalg as RK
+from .._kernels.clock import run_clock
+from .._kernels.codes import Integrator, Status
 from .._validate import joint_array
 from ..errors import ConfigError, IntegrationFailed, SimulationDiverged
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
-from ..redundancy import _kernels as RK
 from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
 from ..results import Result
 from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance
-from ._clik import HUGE, _compilable, _run_compiled, _run_python
+from ._clik import HUGE, compilable, run_compiled, run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 
@@ -117,7 +118,8 @@ def simulate_kinematic(
         ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
         matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
-        ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
+        ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``,
+        ``wall_time_s`` (the run), ``compile_time_s`` (kernels compiled/loaded).
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
 
@@ -147,7 +149,7 @@ def simulate_kinematic(
     >>> res.n_samples, bool(res["task_error"].max() < 1e-6)
     (1001, True)
     """
-    wall0 = time.perf_counter()
+    wall0 = run_clock()
     if not isinstance(arm, PlanarArm):
         raise ConfigError(f"expected a PlanarArm, got {arm!r}", key="arm")
     task_list = _as_tasks(tasks, arm)
@@ -200,26 +202,26 @@ def simulate_kinematic(
             f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
-    if engine == "compiled" and not (fixed and _compilable(task_list, obj_list)):
+    if engine == "compiled" and not (fixed and compilable(task_list, obj_list)):
         raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
                           key="engine", value=engine)
-    use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
+    use_compiled = engine == "compiled" or (engine == "auto" and fixed and compilable(task_list, obj_list))
     t_grid = np.arange(nsteps + 1) * dt
     message = ""
     if use_compiled:
-        out = _run_compiled(arm, task_list, obj_list, resolver, qa, t_grid, dt, 1 if integrator == "rk4" else 0)
-        out_q, out_qd, out_diag, out_err, done, bad = out
+        out = run_compiled(arm, task_list, obj_list, resolver, qa, t_grid, dt, Integrator.from_label(integrator))
+        out_q, out_qd, out_diag, out_err, done, status = out
     else:
-        out_q, out_qd, out_diag, out_err, done, bad, message = _run_python(
+        out_q, out_qd, out_diag, out_err, done, status, message = run_python(
             arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
                        integrator=integrator, dt=dt, engine="compiled" if use_compiled else "python",
                        rtol=rtol, atol=atol, wall0=wall0)
-    if bad == 2:
+    if status is Status.INTEGRATION_FAILED:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
-    if bad in (0, 1):
-        var = "q" if bad == 0 else "qd"
-        arr = out_q[done] if bad == 0 else out_qd[done]
+    if status in (Status.DIVERGED, Status.VELOCITY_DIVERGED):
+        var = "q" if status is Status.DIVERGED else "qd"
+        arr = out_q[done] if status is Status.DIVERGED else out_qd[done]
         j = int(np.argmax(~(np.abs(arr) < HUGE)))
         when = float(t_grid[done])
         msg = (f"kinematic run diverged at t = {when:g} s: {var}[{j}] = {arr[j]:.3g} (non-finite or beyond "
@@ -307,7 +309,7 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "cond_max": float(cond.max()) if k else math.nan,
         "success": done == t_grid.shape[0],
         "message": "completed" if done == t_grid.shape[0] else f"stopped after {done} of {t_grid.shape[0]} samples",
-        "wall_time_s": time.perf_counter() - wall0,
+        **wall0.meta(),  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
     }
     if L > 1:
         meta["level_labels"] = [_level_label(x) for x in tasks[1:]]

@@ -7,10 +7,11 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels import packed
+from .._kernels.objectives import fk_jac
 from ..errors import ConfigError
 from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
-from . import _kernels
 from .base import Task, check_gain
 
 __all__ = ["EndEffectorTask", "wrap_angle"]
@@ -111,7 +112,7 @@ class EndEffectorTask(Task):
         qa = np.asarray(q, dtype=float)
         if qa.shape != (arm.n,):
             return super().level(arm, t, q)
-        x, J = _kernels.fk_jac(arm.lengths, qa)
+        x, J = fk_jac(packed(arm), qa)
         r_d, rd_d, _ = self.trajectory.evaluate(np.asarray(float(t)))
         m = self.dim
         e = np.empty(m)

@@ -1,7 +1,9 @@
 """Compiled control laws (numba), evaluated once per control period inside the simulation loop.
 
 A built-in controller becomes a :class:`ControlSpec` of plain arrays; :func:`control_law` computes
-its torque for one state. The task-space laws use :func:`resolve_acc_k`, the acceleration-level
+its torque for one state, dispatching over :class:`~peintre._kernels.codes.ControlKind` (every
+member has its branch; another value raises :class:`~peintre._kernels.codes.UnknownKind`). The
+task-space laws use :func:`resolve_acc_k`, the acceleration-level
 redundancy resolution with the closed-form inverse of the 2 x 2 matrix ``J J^T + lambda^2 I``.
 
 Layout of a spec (N joints, K control ticks):
@@ -12,7 +14,7 @@ Layout of a spec (N joints, K control ticks):
 - ``tref`` (Kt, 3, 2): task reference ``r_d, rd_d, rdd_d`` on the half-tick grid ``t = j h / 2``
   (``Kt = 2 K - 1``), or a dummy (1, 3, 2).
 - ``fpar`` (8,): task gains ``kp_t, kd_t, k_null, lambda^2`` (one-layer law or two-layer reference).
-- ``tau_c`` (N,): the constant torque of :data:`KIND_CONST`.
+- ``tau_c`` (N,): the constant torque of :attr:`ControlKind.CONST`.
 - ``flags`` (4,) int: ``anti_windup``, ``two_layer``, ``has_integral``, unused.
 """
 
@@ -23,18 +25,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._kernels import fk_k, gravity_k, inverse_dynamics_k, jac_k, jdot_qd_k
+from .codes import ControlKind, UnknownKind
+from .dynamics import gravity_k, inverse_dynamics_k
+from .kinematics import fk_k, jac_k, jdot_qd_k
 
 __all__ = [
-    "KIND_ZERO",
-    "KIND_CONST",
-    "KIND_PD",
-    "KIND_PID",
-    "KIND_PDG",
-    "KIND_FFW",
-    "KIND_CT",
-    "KIND_TASK1",
-    "KIND_NAMES",
+    "ControlKind",
     "ControlSpec",
     "make_scratch",
     "control_law",
@@ -43,20 +39,21 @@ __all__ = [
     "generate_reference",
 ]
 
-KIND_ZERO = 0
-KIND_CONST = 1
-KIND_PD = 2
-KIND_PID = 3
-KIND_PDG = 4
-KIND_FFW = 5
-KIND_CT = 6
-KIND_TASK1 = 7
-KIND_NAMES = ("zero", "constant", "pd", "pid", "pd-gravity", "pd-feedforward", "computed-torque", "task-one-layer")
+# the kinds as plain integers inside the compiled code (numba freezes module globals as constants)
+_ZERO = int(ControlKind.ZERO)
+_CONST = int(ControlKind.CONST)
+_PD = int(ControlKind.PD)
+_PID = int(ControlKind.PID)
+_PDG = int(ControlKind.PDG)
+_FFW = int(ControlKind.FFW)
+_CT = int(ControlKind.CT)
+_TASK1 = int(ControlKind.TASK1)
+
 
 class ControlSpec(NamedTuple):
     """Arrays describing a built-in controller for the compiled loop (see the module docstring)."""
 
-    kind: int
+    kind: ControlKind
     gains: np.ndarray
     Pm: np.ndarray
     jref: np.ndarray
@@ -151,36 +148,38 @@ def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau
     scratch ``v, g`` (N,), ``J`` (2, N), ``r, jdq`` (2,). Shared inputs are indexed, never sliced.
     """
     n = q.shape[0]
-    if kind == KIND_ZERO:
+    if kind == _ZERO:
         for i in range(n):
             tau[i] = 0.0
         return
-    if kind == KIND_CONST:
+    if kind == _CONST:
         for i in range(n):
             tau[i] = tau_c[i]
         return
-    if kind == KIND_PD or kind == KIND_PID or kind == KIND_PDG:
+    if kind == _PD or kind == _PID or kind == _PDG:
         for i in range(n):
             tau[i] = gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
-        if kind == KIND_PID:
+        if kind == _PID:
             for i in range(n):
                 tau[i] += gains[2, i] * z[i]
-        elif kind == KIND_PDG:
+        elif kind == _PDG:
             gravity_k(Pm, q, g)
             for i in range(n):
                 tau[i] += g[i]
         return
-    if kind == KIND_FFW:
+    if kind == _FFW:
         # tau = M(q_d) qdd_d + C(q_d, qd_d) qd_d + G(q_d) + Kp e + Kd edot
         inverse_dynamics_k(Pm, qr, vr, ar, tau)
         for i in range(n):
             tau[i] += gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
         return
-    if kind == KIND_CT:
+    if kind == _CT:
         for i in range(n):
             v[i] = ar[i] + gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
-    else:  # KIND_TASK1: computed torque on the resolved acceleration
+    elif kind == _TASK1:  # computed torque on the resolved acceleration
         resolve_acc_k(Pm, q, qd, tref, 2 * k, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, v)
+    else:
+        raise UnknownKind("control_law: the kind is not a ControlKind (ZERO, CONST, PD, PID, PDG, FFW, CT, TASK1)")
     # tau = M(q) v + C(q, qd) qd + G(q) (+ the model's friction)
     inverse_dynamics_k(Pm, q, qd, v, tau)
 

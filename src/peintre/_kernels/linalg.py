@@ -6,13 +6,14 @@ compiled CLIK loop (:mod:`peintre.simulation.kinematic`).
 Level stacks are passed as one stacked matrix ``J`` (m, n), one stacked vector ``v`` (m,) and the row
 offsets ``starts`` (L + 1,) of the L levels.
 
-Methods (``method``):
+Methods (``method``, a :class:`~peintre._kernels.codes.ResolveMethod`; another value raises
+:class:`~peintre._kernels.codes.UnknownKind`):
 
-- ``AUGMENTED`` (0): invert the whole stack at once, ``qd = J_A* v + P_A qd0``; with one level this is
+- ``AUGMENTED``: invert the whole stack at once, ``qd = J_A* v + P_A qd0``; with one level this is
   the pseudo-inverse (or null-space projection) resolver.
-- ``PRIORITY`` (1): Siciliano-Slotine recursion,
+- ``PRIORITY``: Siciliano-Slotine recursion,
   ``qd_k = qd_{k-1} + (J_k P_{k-1})* (v_k - J_k qd_{k-1})``, ``P_k = P_{k-1} - (J_k P_{k-1})# (J_k P_{k-1})``.
-- ``ROBUST`` (2): Chiaverini's singularity-robust form, ``qd_k = qd_{k-1} + P_{k-1} J_k* v_k``.
+- ``ROBUST``: Chiaverini's singularity-robust form, ``qd_k = qd_{k-1} + P_{k-1} J_k* v_k``.
 
 ``*`` is the (possibly damped) inverse, ``#`` the exact Moore-Penrose inverse (used for projectors).
 
@@ -28,10 +29,11 @@ import math
 import numpy as np
 from numba import njit
 
-AUGMENTED = 0
-PRIORITY = 1
-ROBUST = 2
-METHOD_CODES = {"augmented": AUGMENTED, "priority": PRIORITY, "robust": ROBUST}
+from .codes import ResolveMethod, UnknownKind
+
+AUGMENTED = int(ResolveMethod.AUGMENTED)
+PRIORITY = int(ResolveMethod.PRIORITY)
+ROBUST = int(ResolveMethod.ROBUST)
 
 #: Columns of the diagnostics array.
 D_RESIDUAL, D_SIGMA, D_RANK, D_DAMPING, D_COND, D_SWITCHED = 0, 1, 2, 3, 4, 5
@@ -100,7 +102,7 @@ def svd_small(A):  # pragma: no cover - compiled
         for i in range(length):
             acc += B[i, j] * B[i, j]
         sv[j] = math.sqrt(acc)
-    order = np.argsort(-sv)
+    order = _order_decreasing(sv)
     s_out = np.empty(k)
     Bn = np.zeros((length, k))
     Wo = np.empty((k, k))
@@ -115,6 +117,24 @@ def svd_small(A):  # pragma: no cover - compiled
     if trans:
         return Wo, s_out, Bn
     return Bn, s_out, Wo
+
+
+@njit(cache=True)
+def _order_decreasing(sv):  # pragma: no cover - compiled
+    """Indices of ``sv`` by decreasing value (insertion sort: k is small, and numba's argsort costs ~1 s
+    of compilation on first use)."""
+    k = sv.shape[0]
+    order = np.empty(k, dtype=np.int64)
+    for j in range(k):
+        order[j] = j
+    for j in range(1, k):
+        x = order[j]
+        i = j - 1
+        while i >= 0 and sv[order[i]] < sv[x]:
+            order[i + 1] = order[i]
+            i -= 1
+        order[i + 1] = x
+    return order
 
 
 @njit(cache=True)
@@ -242,7 +262,7 @@ def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam,
         P = remove_rowspace(np.eye(n), V, r)
         for k in range(L):
             _fill_diag(diag, k, s, r, lk, switched)
-    else:
+    elif method == PRIORITY or method == ROBUST:
         P = np.eye(n)
         for k in range(L):
             a = starts[k]
@@ -267,6 +287,8 @@ def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam,
                 _fill_diag(diag, k, s, rank_of(s, cutoff), lk, 0.0)
                 _, sp, Vp = svd_small(matmul(Jk, P))
                 P = remove_rowspace(P, Vp, rank_of(sp, cutoff))
+    else:
+        raise UnknownKind("resolve: the method is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
     qd = qd + matvec(P, qd0)
     for k in range(L):
         a = starts[k]
