@@ -18,10 +18,11 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import literally, njit, types
+from numba.extending import overload
 
-from .codes import Integrator, Status, TaskKind, UnknownKind
-from .linalg import N_DIAG, resolve
+from .codes import Integrator, ResolveMethod, Status, TaskKind, UnknownKind
+from .linalg import AUGMENTED, N_DIAG, PRIORITY, ROBUST, resolve_augmented, resolve_priority, resolve_robust
 from .objectives import limit_barrier_grad_k, manipulability_grad_k, pose_jac_k
 
 __all__ = ["ClikParams", "ClikLogs", "clik_loop", "HUGE"]
@@ -73,6 +74,28 @@ class ClikLogs(NamedTuple):
     err: np.ndarray   #: (K, L) task error norms
 
 
+def _resolve_by(method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag):  # noqa: ANN001, ANN202
+    """Compiled only: the resolver kernel of the literal ``method`` (see the overload below)."""
+    raise NotImplementedError("compiled only")
+
+
+@overload(_resolve_by)
+def _resolve_by_typed(method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag):  # noqa: ANN001, ANN202
+    """Pick the kernel at compile time; an unknown method raises :class:`UnknownKind` while compiling."""
+    if not isinstance(method, types.IntegerLiteral):
+        return None
+    if method.literal_value == AUGMENTED:
+        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_augmented(
+            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
+    if method.literal_value == PRIORITY:
+        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_priority(
+            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
+    if method.literal_value == ROBUST:
+        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_robust(
+            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
+    raise UnknownKind(f"clik: {method.literal_value} is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
+
+
 @njit(cache=True)
 def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
     """The stacked task Jacobian ``J`` (m, N) and velocity ``v`` (m,) at half-tick ``idx``; errors into ``err``."""
@@ -111,7 +134,7 @@ def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _rhs(p, q, idx, x, Jee, J, v, qd0, g, diag, err):  # pragma: no cover - compiled
+def _rhs(p, q, idx, x, Jee, J, v, qd0, g, diag, err, method):  # pragma: no cover - compiled
     """``qd = f(t_idx, q)``: the task rows, the objectives' ``qd0`` and the resolver; ``diag``, ``err`` written."""
     n = q.shape[0]
     _task_rows(p, q, idx, x, Jee, J, v, err)
@@ -125,7 +148,7 @@ def _rhs(p, q, idx, x, Jee, J, v, qd0, g, diag, err):  # pragma: no cover - comp
         limit_barrier_grad_k(q, p.qmin, p.qmax, g)
         for i in range(n):
             qd0[i] -= p.lim_gain * g[i]
-    return resolve(J, v, p.starts, qd0, p.method, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag)
+    return _resolve_by(literally(method), J, v, p.starts, qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag)
 
 
 @njit(cache=True)
@@ -143,11 +166,12 @@ def _put(out, k, x):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def clik_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
+def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - compiled
     """Integrate ``qd = f(t, q)`` from ``q0`` over ``nsteps`` steps of ``dt``; returns ``(samples, status)``.
 
     ``integ``: :class:`Integrator` RK4 or EULER. ``status``: :class:`Status` COMPLETED, DIVERGED (``q``
     beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample ``samples``).
+    ``method``: the :class:`ResolveMethod`, a compile-time constant (see :func:`_resolve_by`).
     """
     if integ != _RK4 and integ != _EULER:
         raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
@@ -168,7 +192,7 @@ def clik_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     h = dt
     for k in range(nsteps + 1):
         _put(logs.q, k, q)
-        k1 = _rhs(p, q, 2 * k, x, Jee, J, v, qd0, g, logs.diag[k], logs.err[k])
+        k1 = _rhs(p, q, 2 * k, x, Jee, J, v, qd0, g, logs.diag[k], logs.err[k], literally(method))
         _put(logs.qd, k, k1)
         if not _all_below(k1, HUGE):
             return k, _VEL_DIVERGED
@@ -180,18 +204,51 @@ def clik_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
         else:
             for i in range(n):
                 qs[i] = q[i] + 0.5 * h * k1[i]
-            k2 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er)
+            k2 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er, method)
             for i in range(n):
                 qs[i] = q[i] + 0.5 * h * k2[i]
                 acc[i] = k1[i] + 2.0 * k2[i]
-            k3 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er)
+            k3 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er, method)
             for i in range(n):
                 qs[i] = q[i] + h * k3[i]
                 acc[i] += 2.0 * k3[i]
-            k4 = _rhs(p, qs, 2 * k + 2, x, Jee, J, v, qd0, g, dg, er)
+            k4 = _rhs(p, qs, 2 * k + 2, x, Jee, J, v, qd0, g, dg, er, method)
             for i in range(n):
                 q[i] += (h / 6.0) * (acc[i] + k4[i])
         if not _all_below(q, HUGE):
             _put(logs.q, k + 1, q)
             return k + 1, _DIVERGED
     return nsteps + 1, _COMPLETED
+
+
+# One entry per resolver method: the method is a compile-time constant of the generic loop (numba's
+# ``literally``), so a run compiles only the method it uses (a first run of ``peintre run ik-pinv`` never
+# compiles the priority recursions: ~30 % of its compile time), and each entry is cached on disk.
+@njit(cache=True)
+def _clik_augmented(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
+    return _clik_loop(p, q0, dt, nsteps, integ, logs, AUGMENTED)
+
+
+@njit(cache=True)
+def _clik_priority(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
+    return _clik_loop(p, q0, dt, nsteps, integ, logs, PRIORITY)
+
+
+@njit(cache=True)
+def _clik_robust(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
+    return _clik_loop(p, q0, dt, nsteps, integ, logs, ROBUST)
+
+
+_ENTRIES = {ResolveMethod.AUGMENTED: _clik_augmented, ResolveMethod.PRIORITY: _clik_priority,
+            ResolveMethod.ROBUST: _clik_robust}
+
+
+def clik_loop(p: ClikParams, q0: np.ndarray, dt: float, nsteps: int, integ: int, logs: ClikLogs) -> tuple[int, int]:
+    """The compiled CLIK loop of ``p.method`` (see :func:`_clik_loop`); an unknown method raises
+    :class:`UnknownKind` by name."""
+    try:
+        entry = _ENTRIES[ResolveMethod(p.method)]
+    except ValueError:
+        raise UnknownKind(f"clik_loop: {p.method!r} is not a ResolveMethod "
+                          f"({', '.join(m.name for m in ResolveMethod)})") from None
+    return entry(p, q0, dt, nsteps, integ, logs)

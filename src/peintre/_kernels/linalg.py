@@ -241,63 +241,96 @@ def _fill_diag(diag, k, s, r, lam, switched):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
-    """Joint velocity from a stack of levels; see the module docstring. Writes ``diag`` (L, 6)."""
-    m, n = J.shape
-    L = starts.shape[0] - 1
-    qd = np.zeros(n)
-    if method == AUGMENTED:
-        U, s, V = svd_small(J)
-        cutoff = rcond * s[0]
-        smin = s[s.shape[0] - 1]
-        lk = damping_for(lam[0], eps[0], smin)
-        switched = 0.0
-        cond = s[0] / smin if smin > 0.0 else np.inf
-        if lk == 0.0 and cond > switch_cond:
-            lk = switch_lam
-            switched = 1.0
-        X = inverse_from_svd(U, s, V, lk, cutoff)
-        qd = matvec(X, v)
-        r = rank_of(s, cutoff)
-        P = remove_rowspace(np.eye(n), V, r)
-        for k in range(L):
-            _fill_diag(diag, k, s, r, lk, switched)
-    elif method == PRIORITY or method == ROBUST:
-        P = np.eye(n)
-        for k in range(L):
-            a = starts[k]
-            b = starts[k + 1]
-            Jk = J[a:b, :].copy()
-            vk = v[a:b].copy()
-            cutoff = rcond * frobenius(Jk)
-            if method == PRIORITY:
-                A = matmul(Jk, P)
-                U, s, V = svd_small(A)
-                lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
-                X = inverse_from_svd(U, s, V, lk, cutoff)
-                qd = qd + matvec(X, vk - matvec(Jk, qd))
-                r = rank_of(s, cutoff)
-                _fill_diag(diag, k, s, r, lk, 0.0)
-                P = remove_rowspace(P, V, r)
-            else:
-                U, s, V = svd_small(Jk)
-                lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
-                X = inverse_from_svd(U, s, V, lk, cutoff)
-                qd = qd + matvec(P, matvec(X, vk))
-                _fill_diag(diag, k, s, rank_of(s, cutoff), lk, 0.0)
-                _, sp, Vp = svd_small(matmul(Jk, P))
-                P = remove_rowspace(P, Vp, rank_of(sp, cutoff))
-    else:
-        raise UnknownKind("resolve: the method is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
-    qd = qd + matvec(P, qd0)
-    for k in range(L):
-        a = starts[k]
-        b = starts[k + 1]
+def _residuals(J, v, starts, qd, diag):  # pragma: no cover - compiled
+    """``diag[k, D_RESIDUAL] = ||J_k qd - v_k||`` for every level."""
+    n = J.shape[1]
+    for k in range(starts.shape[0] - 1):
         acc = 0.0
-        for i in range(a, b):
+        for i in range(starts[k], starts[k + 1]):
             d = -v[i]
             for j in range(n):
                 d += J[i, j] * qd[j]
             acc += d * d
         diag[k, D_RESIDUAL] = math.sqrt(acc)
+
+
+@njit(cache=True)
+def resolve_augmented(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
+    """:attr:`ResolveMethod.AUGMENTED`: ``qd = J_A* v + P_A qd0`` (see the module docstring)."""
+    n = J.shape[1]
+    U, s, V = svd_small(J)
+    cutoff = rcond * s[0]
+    smin = s[s.shape[0] - 1]
+    lk = damping_for(lam[0], eps[0], smin)
+    switched = 0.0
+    cond = s[0] / smin if smin > 0.0 else np.inf
+    if lk == 0.0 and cond > switch_cond:
+        lk = switch_lam
+        switched = 1.0
+    X = inverse_from_svd(U, s, V, lk, cutoff)
+    r = rank_of(s, cutoff)
+    P = remove_rowspace(np.eye(n), V, r)
+    for k in range(starts.shape[0] - 1):
+        _fill_diag(diag, k, s, r, lk, switched)
+    qd = matvec(X, v) + matvec(P, qd0)
+    _residuals(J, v, starts, qd, diag)
     return qd
+
+
+@njit(cache=True)
+def _resolve_stack(J, v, starts, qd0, robust, lam, eps, rcond, diag):  # pragma: no cover - compiled
+    """The level-by-level recursions: :attr:`ResolveMethod.PRIORITY` (``robust = False``) or ``ROBUST``."""
+    n = J.shape[1]
+    qd = np.zeros(n)
+    P = np.eye(n)
+    for k in range(starts.shape[0] - 1):
+        Jk = J[starts[k] : starts[k + 1], :].copy()
+        vk = v[starts[k] : starts[k + 1]].copy()
+        cutoff = rcond * frobenius(Jk)
+        if robust:
+            U, s, V = svd_small(Jk)
+            lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
+            X = inverse_from_svd(U, s, V, lk, cutoff)
+            qd = qd + matvec(P, matvec(X, vk))
+            _fill_diag(diag, k, s, rank_of(s, cutoff), lk, 0.0)
+            _, sp, Vp = svd_small(matmul(Jk, P))
+            P = remove_rowspace(P, Vp, rank_of(sp, cutoff))
+        else:
+            U, s, V = svd_small(matmul(Jk, P))
+            lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
+            X = inverse_from_svd(U, s, V, lk, cutoff)
+            qd = qd + matvec(X, vk - matvec(Jk, qd))
+            r = rank_of(s, cutoff)
+            _fill_diag(diag, k, s, r, lk, 0.0)
+            P = remove_rowspace(P, V, r)
+    qd = qd + matvec(P, qd0)
+    _residuals(J, v, starts, qd, diag)
+    return qd
+
+
+@njit(cache=True)
+def resolve_priority(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
+    """:attr:`ResolveMethod.PRIORITY` (Siciliano-Slotine); ``switch_*`` unused (same signature as the others)."""
+    return _resolve_stack(J, v, starts, qd0, False, lam, eps, rcond, diag)
+
+
+@njit(cache=True)
+def resolve_robust(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
+    """:attr:`ResolveMethod.ROBUST` (Chiaverini); ``switch_*`` unused (same signature as the others)."""
+    return _resolve_stack(J, v, starts, qd0, True, lam, eps, rcond, diag)
+
+
+@njit(cache=True)
+def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
+    """Joint velocity from a stack of levels by ``method``; see the module docstring. Writes ``diag`` (L, 6).
+
+    The compiled CLIK loop calls the method's own kernel (so a run compiles only the method it uses);
+    this dispatch serves the Python resolvers.
+    """
+    if method == AUGMENTED:
+        return resolve_augmented(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
+    if method == PRIORITY:
+        return resolve_priority(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
+    if method == ROBUST:
+        return resolve_robust(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
+    raise UnknownKind("resolve: the method is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
