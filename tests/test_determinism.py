@@ -23,7 +23,7 @@ ARM = PlanarArm.default()
 Q0 = np.array([0.3, 0.5, -0.4, 0.8])
 CIRCLE = Circle((0.5, 0.5), 0.5, 1.0)
 Q_CIRCLE = peintre.solve_ik(ARM, CIRCLE.evaluate(0.0)[0], [0.3, 0.5, 0.5, 0.5]).q
-TIMING = ("wall_time_s", "loop_time_s", "robot_steps_per_s")
+TIMING = ("wall_time_s", "compile_time_s", "loop_time_s", "robot_steps_per_s")
 
 
 def same(a: Any, b: Any) -> bool:

@@ -16,7 +16,7 @@ from peintre import PlanarArm
 from peintre.io import load_result
 from peintre.study import ExperimentSpec, run_experiment
 
-TIMING_KEYS = {"wall_time_s"}
+TIMING_KEYS = {"wall_time_s", "compile_time_s"}
 
 
 def _check_folder_whole(folder: Path) -> None:

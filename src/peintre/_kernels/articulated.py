@@ -164,6 +164,9 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
     What a simulation loop needs at each control tick: returns ``(T, U)`` with the arithmetic of
     :func:`energy_k` and writes the tip position of :func:`fk_k <peintre._kernels.fk_k>` into ``tip``
     (2,), both bit for bit; ``out`` as :func:`forward_dynamics_aba_k` (bit for bit).
+
+    The angle pass repeats those of :func:`forward_dynamics_aba_k` and :func:`energy_k` on purpose
+    (reported by ``duplicates``): fused, the loop's tick computes one cos/sin per link instead of three.
     """
     n = q.shape[0]
     gx = P[7, 0]

@@ -387,7 +387,8 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
             f -= P[5, k]
         work[k, n] = tau[k] - nz - f
         om -= v
-        # composite rigid body: column k of M (upper part)
+        # composite rigid body: column k of M (upper part). The recursion of mass_upper_k, repeated on purpose
+        # (reported by `duplicates`): fused with the Newton-Euler pass it reuses each link's cos/sin.
         rx = lk * c
         ry = lk * s
         ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk

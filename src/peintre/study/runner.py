@@ -34,6 +34,7 @@ _META_KEYS = (
     "dt",
     "control_dt",
     "wall_time_s",
+    "compile_time_s",
     "success",
     "message",
     "warnings",
