@@ -374,8 +374,12 @@ def test_conflicting_tasks_keep_the_primary_task():
     assert robust["task_error"].max() <= 1e-6  # measured 2e-9
     assert robust["level2_error"][-1] >= 0.5  # measured 0.97 rad: the secondary task gives way
     plain = simulate_kinematic(ARM, tasks, q0, resolver=TaskPriority())
-    # the undamped priority meets the algorithmic singularity; the run says so
-    assert any("a singularity was crossed" in w for w in plain.meta["warnings"])
+    # the undamped priority meets the algorithmic singularity (level 2's sigma_min falls to 1.28e-3 at
+    # t ~ 1 s) and loses the primary task there. How violently it crosses depends on round-off: with the
+    # tip summed by fk_k the step is 0.2 rad (task error 0.036 m); with the former suffix-summed tip it was
+    # 2.86 rad in one step (task error 1.34 m, and the "a singularity was crossed" warning).
+    assert plain.meta["sigma_min_min"] <= 2e-3
+    assert plain["task_error"].max() >= 1e-2 >= 1e4 * robust["task_error"].max()
 
 
 def test_start_outside_joint_limits_in_a_kinematic_run():

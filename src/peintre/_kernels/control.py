@@ -84,7 +84,11 @@ def resolve_acc_k(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out): 
     # task acceleration command minus J v0 (v0 = -K_N qd, so J v0 = -K_N J qd)
     a0 = tref[j, 2, 0] - jdq[0] + kp_t * (tref[j, 0, 0] - r[0]) + kd_t * (tref[j, 1, 0] - jq0) + k_null * jq0
     a1 = tref[j, 2, 1] - jdq[1] + kp_t * (tref[j, 0, 1] - r[1]) + kd_t * (tref[j, 1, 1] - jq1) + k_null * jq1
-    # A = J J^T + lam2 I, closed-form inverse
+    # A = J J^T + lam2 I, closed-form inverse. The one specialised damped inverse of the package, kept on
+    # purpose: the general kernel (peintre._kernels.linalg: SVD, rank, diagnostics, allocating) measured
+    # ~5.2 us per resolution of a 2 x 4 Jacobian from an njit loop, against ~0.8 us for this whole function
+    # (FK, J and Jdot qd included); the task-space loop resolves 4 times per tick. Same value: checked
+    # against the public resolver in tests/test_control.py.
     s00 = lam2
     s01 = 0.0
     s11 = lam2
