@@ -64,5 +64,6 @@ def test_mixed_divergence_rows_zeroed_and_bitwise_single_runs(threads: int, monk
 
 def test_hot_loop_functions_run_without_the_numba_runtime() -> None:
     """_nrt=False: numba refuses to compile an allocation in them, and they pay no reference counting."""
-    for fn in (_loop._loop_core, _loop.plant_advance, _loop.saturate, _loop.integral_mask):
+    for fn in (_loop._loop_flat, _loop.plant_advance, _loop.saturate, _loop.integral_mask, _loop.tick_apply,
+               _loop.tick_sense, _loop.tick_advance):
         assert fn.targetoptions.get("_nrt") is False, fn

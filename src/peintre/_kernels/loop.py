@@ -274,7 +274,10 @@ def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
     ``fout[0, 0]`` the energy change for an energy stop).
     """
     W, tip = make_work(q0, qd0)
-    _loop_core(p, logs, W, tip, make_scratch(q0.shape[0]), make_stages(q0.shape[0]))
+    _loop_flat(p.P, p.kind, p.gains, p.Pm, p.jref, p.tref, p.fpar, p.tau_c, p.tau_lim, p.flags, p.noise, p.n_ticks,
+               p.nsub, p.dt, p.integ, p.max_abs, p.e_lim, p.rec, p.full, logs.q, logs.qd, logs.qdd, logs.tau,
+               logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat, logs.info, logs.fout, W, tip,
+               make_scratch(q0.shape[0]), make_stages(q0.shape[0]))
 
 
 @njit(**_NO_RT)
@@ -420,28 +423,141 @@ def tick_finish(logs, W, k, var, joint, en, e0):  # noqa: ANN001, ANN201
 
 
 @njit(**_NO_RT)
-def _loop_core(p, logs, W, tip, scratch, stages):  # noqa: ANN001, ANN202
-    """The loop of :func:`run_loop`, allocation-free: the ticks of this module, in order."""
-    fw = stages[9]
-    e0 = tick_start(p, W, scratch)
+def _loop_flat(  # noqa: ANN202, PLR0913
+    P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,  # noqa: ANN001
+    n_ticks, nsub, dt, integ, max_abs, e_lim, rec, full,  # noqa: ANN001
+    Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, info, fout, W, tip, scratch, stages,  # noqa: ANN001
+):
+    """The loop of :func:`run_loop`: the ticks of this module written out in one function, on the unpacked
+    bundles (measured: calling the tick functions, each taking the bundles by value, made the closed loop
+    ~25 % slower). The Python loop calls the tick functions themselves; tests/test_kernel_roof.py checks
+    that both give the same Result bit for bit. Allocation-free."""
+    n = W.shape[1]
+    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
+    a1, qs, v2, a2, v3, a3, v4, a4, zs, fw = stages
+    q = W[0]
+    qd = W[1]
+    z = W[2]
+    zmask = W[3]
+    zq = W[4]
+    qm = W[5]
+    qdm = W[6]
+    tcmd = W[7]
+    tau = W[8]
+    qdd = W[9]
+    qr = W[10]
+    vr = W[11]
+    ar = W[12]
+    aw = flags[0]
+    two_layer = flags[1]
+    task = tref.shape[0] > 1
+    has_z = kind == _PID
+    has_noise = noise.shape[0] > 0
+    kj = jref.shape[0]
+    h = nsub * dt
+    if two_layer:
+        for i in range(n):
+            qr[i] = q[i]
+            vr[i] = qd[i]
+        resolve_acc_k(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r2, jdq, ar)
+    ke0, pe0 = energy_k(P, q, qd)
+    e0 = ke0 + pe0
     en = e0
+    status = _COMPLETED
     var = -1
     joint = -1
+    nsat = 0
     k = 0
-    while k <= p.n_ticks:
-        var, joint = tick_sense(p, k, W)
-        if var >= 0:
+    while k <= n_ticks:
+        if not two_layer:
+            kk = min(k, kj - 1)
+            for i in range(n):
+                qr[i] = jref[kk, 0, i]
+                vr[i] = jref[kk, 1, i]
+                ar[i] = jref[kk, 2, i]
+        b = first_bad(q, max_abs)
+        if b >= 0:
+            status, var, joint = _DIVERGED, VAR_Q, b
             break
-        tick_control(p, k, W, scratch)
-        var, joint, en = tick_apply(p, logs, k, W, tip, fw, e0)
-        if var >= 0:
+        b = first_bad(qd, max_abs)
+        if b >= 0:
+            status, var, joint = _DIVERGED, VAR_QD, b
             break
-        if k == p.n_ticks:
+        for i in range(n):
+            if has_noise:
+                qm[i] = q[i] + noise[k, i]
+                qdm[i] = qd[i] + noise[k, n + i]
+            else:
+                qm[i] = q[i]
+                qdm[i] = qd[i]
+        control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, qm, qdm, z, tcmd, v, g, J, r2, jdq)
+        b = first_bad(tcmd, max_abs)
+        if b >= 0:
+            status, var, joint = _DIVERGED, VAR_TAU, b
+            break
+        mask = saturate(tcmd, tau_lim, tau)
+        if mask != 0 and k < n_ticks:
+            nsat += 1
+            for i in range(n):
+                if mask & (1 << i):
+                    SAT[i] += 1
+        ke, pe = forward_dynamics_energy_k(P, q, qd, tau, fw, qdd, tip)  # qdd, energy, tip: one cos/sin per link
+        b = first_bad(qdd, max_abs)
+        if b >= 0:
+            status, var, joint = _DIVERGED, VAR_QDD, b
+            break
+        en = ke + pe
+        if not (abs(en - e0) <= e_lim):
+            status, var, joint = _DIVERGED, VAR_E, -1
+            break
+        if k % rec == 0:
+            row = k // rec
+            for i in range(n):
+                Q[row, i] = q[i]
+                QD[row, i] = qd[i]
+                TAU[row, i] = tau[i]
+            if full:
+                E[row] = en
+                for i in range(n):
+                    QDD[row, i] = qdd[i]
+                    TCMD[row, i] = tcmd[i]
+                    Z[row, i] = z[i]
+                    REF[row, 0, i] = qr[i]
+                    REF[row, 1, i] = vr[i]
+                    REF[row, 2, i] = ar[i]
+                R[row, 0] = tip[0]
+                R[row, 1] = tip[1]
+                if task:
+                    R[row, 2] = tref[2 * k, 0, 0]
+                    R[row, 3] = tref[2 * k, 0, 1]
+                else:
+                    fk_k(P, qr, tip)
+                    R[row, 2] = tip[0]
+                    R[row, 3] = tip[1]
+        if k == n_ticks:
             k += 1
             break
-        tick_advance(p, k, W, scratch, stages, True)
+        if has_z:
+            integral_mask(qr, qm, tcmd, tau_lim, aw, zmask)
+            for i in range(n):
+                zq[i] = qr[i] - (qm[i] - q[i])
+        plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd, a1, qs, v2, a2, v3, a3, v4, a4,
+                      zs, fw)
+        if two_layer:
+            reference_step(Pm, tref, k, fpar, qr, vr, ar, h, rs, vs, k2, k3, k4, acc, J, r2, jdq)
         k += 1
-    tick_finish(logs, W, k, var, joint, en, e0)
+    for i in range(n):
+        fout[0, i] = q[i]
+        fout[1, i] = qd[i]
+        fout[2, i] = tcmd[i]
+        fout[3, i] = qdd[i]
+    if var == VAR_E:
+        fout[0, 0] = en - e0
+    info[0] = status
+    info[1] = k
+    info[2] = var
+    info[3] = joint
+    info[4] = nsat
 
 
 @intrinsic
