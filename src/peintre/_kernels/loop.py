@@ -18,7 +18,7 @@ too):
   than M + Cholesky at every N; at each tick one kernel gives ``qdd``, the energy of the guard and the
   logged tip from one cos/sin per link (``forward_dynamics_energy_k``);
 * everything called in the hot loop that this module owns is compiled with ``_nrt=False`` (no numba
-  runtime): :func:`run_loop` only allocates the work arrays and hands them to ``_loop_core``, which
+  runtime): :func:`run_loop` only allocates the work arrays and hands them to ``_loop_flat``, which
   cannot allocate (numba refuses to compile an allocation there) and pays no reference counting on its
   array arguments and views (each costs a pair of atomic updates per call otherwise: ~180 ns per tick
   for :func:`plant_advance` alone, more on arrays shared by the threads of a batch).
