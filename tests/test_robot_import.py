@@ -492,7 +492,7 @@ def test_mjcf_fixture_agrees_with_pinocchios_mjcf_reader(stem, pin):
 
 
 # -- closed-loop inverse kinematics and the task-space laws on a general arm ----------------------------------
-@pytest.mark.parametrize("engine", ["auto", "python"])
+@pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_clik_tracks_a_circle_on_a_general_arm(engine):
     """Both CLIK engines must use the general chain: base pose, offsets and a joint about -z."""
     from peintre import Circle, simulate_kinematic

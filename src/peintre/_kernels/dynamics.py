@@ -409,7 +409,8 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
         sk = P[12, k]
         work[k, n] = sk * tau[k] - nz - sk * f  # in the chain's coordinates s q
         om -= sk * v
-        # composite rigid body: column k of M (upper part)
+        # composite rigid body: column k of M (upper part). The recursion of mass_upper_k, repeated on purpose
+        # (reported by `duplicates`): fused with the Newton-Euler pass it reuses each link's cos/sin.
         rx = lk * c
         ry = lk * s
         ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk
