@@ -2,12 +2,15 @@
 
 Controllers are small frozen objects of parameters; :func:`peintre.simulate` runs the built-in ones
 inside its compiled loop at the control rate (zero-order hold). A user's own Python function
-``controller(t, q, qd) -> tau`` works too, through a slower path with the same semantics.
+``controller(t, q, qd) -> tau`` works too, through a slower path with the same semantics;
+:class:`HQPTaskSpace` is one (a strict hierarchy with torque, acceleration, velocity and position
+limits as its first level).
 """
 
 from __future__ import annotations
 
 from .gains import PRESETS, Gains, joint_inertia
+from .hqp import HQPTaskSpace
 from .joint_space import (
     DEFAULT_OMEGA,
     PD,
@@ -41,4 +44,5 @@ __all__ = [
     "as_gains",
     "torque_limits",
     "task_table",
+    "HQPTaskSpace",
 ]

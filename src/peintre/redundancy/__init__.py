@@ -4,11 +4,17 @@
   :func:`nullspace_projector`, :func:`variable_damping`;
 - :mod:`~peintre.redundancy.resolvers`: :class:`PseudoInverse`, :class:`NullSpaceProjection`,
   :class:`TaskAugmentation`, :class:`TaskPriority`, :class:`SingularityRobustPriority`, each returning
-  the joint velocity (or acceleration) and :class:`Diagnostics`.
+  the joint velocity (or acceleration) and :class:`Diagnostics`;
+- :mod:`~peintre.redundancy.hierarchy`: :class:`Level` (equalities and/or inequalities) and
+  :func:`solve_hierarchy`, a strict hierarchy of any depth (HQP);
+- :mod:`~peintre.redundancy.hqp`: :class:`HierarchicalQP`, the velocity-level HQP resolver, with the
+  inequality tasks :class:`JointLimits` (velocity damper, speed limits) and :class:`JointBand`.
 """
 
 from __future__ import annotations
 
+from .hierarchy import HierarchyResult, HierarchySession, Level, QPFailed, QPSolver, solve_hierarchy
+from .hqp import HierarchicalQP, InequalityTask, JointBand, JointLimits
 from .linalg import condition_number, dls, nullspace_projector, pinv, smallest_singular_value, variable_damping
 from .resolvers import (
     RESOLVERS,
@@ -40,4 +46,14 @@ __all__ = [
     "SingularityRobustPriority",
     "make_resolver",
     "RESOLVERS",
+    "Level",
+    "HierarchyResult",
+    "HierarchySession",
+    "QPSolver",
+    "QPFailed",
+    "solve_hierarchy",
+    "HierarchicalQP",
+    "InequalityTask",
+    "JointLimits",
+    "JointBand",
 ]

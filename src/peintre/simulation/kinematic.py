@@ -165,7 +165,9 @@ def simulate_kinematic(
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
         raise ConfigError(f"expected a Resolver, got {resolver!r}", key="resolver")
-    resolver.kernel_params(len(task_list))  # checks the number of levels
+    compiled_form = getattr(resolver, "compiled", True)  # False: the resolver runs in the Python loop only
+    if compiled_form:
+        resolver.kernel_params(len(task_list))  # checks the number of levels
     if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
         pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
     if resolver.name == "nullspace" and not obj_list:
@@ -200,10 +202,14 @@ def simulate_kinematic(
             f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
+    if engine == "compiled" and not compiled_form:
+        raise ConfigError(f"the {resolver.name} resolver has no compiled form: use engine='python' or 'auto'",
+                          key="engine", value=engine)
     if engine == "compiled" and not (fixed and _compilable(task_list, obj_list)):
         raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
                           key="engine", value=engine)
-    use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
+    use_compiled = compiled_form and (
+        engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list)))
     t_grid = np.arange(nsteps + 1) * dt
     message = ""
     if use_compiled:

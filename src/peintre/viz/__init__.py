@@ -22,6 +22,7 @@ if (_get() if _get is not None else None) is None and "matplotlib.pyplot" not in
     matplotlib.use("Agg")
 
 from .animation import ArmAnimator, animate  # noqa: E402
+from .compare import plot_band_comparison  # noqa: E402
 from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
 from .encode import gif_palette, quantize, write_gif, write_mp4  # noqa: E402
 from .plots import (  # noqa: E402
@@ -46,6 +47,7 @@ __all__ = [
     "frame_poses",
     "frame_times",
     "gif_palette",
+    "plot_band_comparison",
     "plot_energy",
     "plot_joints",
     "plot_manipulability",

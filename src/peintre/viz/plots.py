@@ -57,7 +57,7 @@ __all__ = [
 ]
 
 #: The figures :func:`figures_for` may return, in this order.
-FIGURE_NAMES = ("joints", "torques", "task_error", "path", "manipulability", "energy")
+FIGURE_NAMES = ("joints", "torques", "task_error", "path", "manipulability", "energy", "band")
 
 
 def _figure(nrows: int, *, width: float = 7.0, row_height: float = 2.3, sharex: bool = True) -> tuple:
@@ -541,6 +541,10 @@ def _relevant(result: Result) -> dict[str, Any]:
         out["manipulability"] = plot_manipulability
     if any(k in ser for k in ("energy", "kinetic", "potential")):
         out["energy"] = plot_energy
+    if "q_nullspace" in ser:
+        from .compare import plot_band_comparison
+
+        out["band"] = plot_band_comparison
     return out
 
 

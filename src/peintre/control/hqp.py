@@ -1,0 +1,137 @@
+"""Task-space control of the dynamic robot as a strict hierarchy with inequalities (acceleration level).
+
+:class:`HQPTaskSpace` solves, at every control tick, a hierarchy on the joint acceleration ``qdd``:
+
+0. hard limits: ``tau_min <= M(q) qdd + h(q, qd) <= tau_max`` and, per joint, the acceleration
+   bounds, the velocity limits reached over one period ``|qd + dt qdd| <= qd_max`` and the position
+   limits ``q_min <= q + dt qd + dt^2/2 qdd <= q_max``;
+1. the task-space law ``J qdd = rdd_d + Kd (rd_d - J qd) + Kp (r_d - f(q)) - Jdot qd``;
+2. the null-space damping ``qdd = -K_N qd``;
+
+and applies ``tau = M(q) qdd + h(q, qd)`` (``h = C qd + G + tau_f``), the one-layer scheme of
+:class:`~peintre.control.TaskSpaceOneLayer` made to respect the limits by construction instead of
+clipping its torque afterwards (which breaks the task ordering).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..dynamics import bias_forces, friction_torque, mass_matrix
+from ..errors import ConfigError
+from ..model import PlanarArm
+from ..redundancy.hierarchy import HierarchySession, Level, QPSolver
+from ..redundancy.hqp import TIGHTEN
+from ..tasks.end_effector import EndEffectorTask
+
+__all__ = ["HQPTaskSpace"]
+
+
+def _limit(value: Any, n: int, key: str) -> np.ndarray:
+    a = np.broadcast_to(np.asarray(value, dtype=float), (n,)) if np.ndim(value) == 0 else np.asarray(value, float)
+    if a.shape != (n,) or np.any(np.isnan(a)) or np.any(a <= 0):
+        raise ConfigError(f"expected a positive number or {n} of them (inf for none), got {value!r}", key=key,
+                          value=value)
+    return a.astype(float)
+
+
+@dataclass
+class HQPTaskSpace:
+    """A Python controller ``controller(t, q, qd) -> tau`` for :func:`peintre.simulate` (HQP, see module).
+
+    Parameters
+    ----------
+    path : Circle, Line, Polyline or any object with ``evaluate(t)``
+        The tip trajectory (m).
+    model : PlanarArm
+        The controller's model (M, h, kinematics).
+    dt : float
+        The control period (s): the velocity and position limits are enforced one period ahead.
+    kp, kd, k_null : float, optional
+        Task gains (1/s^2, 1/s) and null-space damping (1/s). Default 100, 20, 10.
+    tau_max : float or array_like (N,), optional
+        Torque limits ``|tau| <= tau_max`` (N m). Default: the model's.
+    qdd_max : float or array_like (N,), optional
+        Acceleration bounds (rad/s^2). Default inf.
+    solver : QPSolver or str, optional
+        Default quadprog.
+
+    Notes
+    -----
+    The solve times of the run are kept in :attr:`session` (``session.timing()``); the slack norm of
+    each level at every tick in :attr:`slacks`. One controller object per run (it warm-starts from
+    its previous tick).
+
+    Examples
+    --------
+    >>> import peintre
+    >>> arm = peintre.PlanarArm.default()
+    >>> ctrl = HQPTaskSpace(peintre.Circle(), model=arm, dt=1e-3, tau_max=50.0)
+    >>> tau = ctrl(0.0, np.array([0.3, 0.4, 0.5, 0.6]), np.zeros(4))
+    >>> bool(np.all(np.abs(tau) <= 50.0 + 1e-9)), len(ctrl.slacks[0])
+    (True, 3)
+    """
+
+    path: Any
+    model: PlanarArm
+    dt: float
+    kp: float = 100.0
+    kd: float = 20.0
+    k_null: float = 10.0
+    tau_max: Any = None
+    qdd_max: Any = math.inf
+    solver: QPSolver | str = QPSolver.QUADPROG
+    session: HierarchySession = field(init=False, repr=False)
+    slacks: list = field(init=False, repr=False)
+
+    name = "task-hqp"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, PlanarArm):
+            raise ConfigError(f"expected a PlanarArm model, got {self.model!r}", key="model")
+        if not (isinstance(self.dt, (int, float)) and self.dt > 0 and math.isfinite(self.dt)):
+            raise ConfigError(f"expected a positive control period in s, got {self.dt!r}", key="dt", value=self.dt)
+        n = self.model.n
+        self._tau = _limit(self.model.tau_max if self.tau_max is None else self.tau_max, n, "tau_max")
+        self._qdd = _limit(self.qdd_max, n, "qdd_max")
+        self._task = EndEffectorTask(self.path, gain=0.0)
+        self.session = HierarchySession(self.solver)
+        self.slacks = []
+
+    def joint_bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``qdd`` (rad/s^2) from the acceleration, velocity and position limits."""
+        m, h = self.model, self.dt
+        with np.errstate(invalid="ignore"):
+            lo = np.maximum.reduce([-self._qdd, (-m.qd_max - qd) / h, 2.0 * (m.q_min - q - h * qd) / h**2])
+            up = np.minimum.reduce([self._qdd, (m.qd_max - qd) / h, 2.0 * (m.q_max - q - h * qd) / h**2])
+        return np.where(np.isnan(lo), -math.inf, lo), np.where(np.isnan(up), math.inf, up)
+
+    def levels(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[list[Level], np.ndarray, np.ndarray]:
+        """The three levels at one tick, with ``M`` and ``h``."""
+        M = mass_matrix(self.model, q)
+        hb = bias_forces(self.model, q, qd) + friction_torque(self.model, qd)
+        lo, up = self.joint_bounds(q, qd)
+        n = q.shape[0]
+        tau = self._tau * (1.0 - TIGHTEN)  # the solver's rounding never reaches the limit itself
+        limits = Level(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-tau - hb, lo]),
+                       upper=np.concatenate([tau - hb, up]))
+        J, jdqd, ref = self._task.acceleration_level(self.model, t, q, qd, kp=self.kp, kd=self.kd)
+        task = Level(A=J, b=np.asarray(ref, float) - np.asarray(jdqd, float))
+        null = Level(A=np.eye(n), b=-self.k_null * qd)
+        return [limits, task, null], M, hb
+
+    def __call__(self, t: float, q: Any, qd: Any) -> np.ndarray:
+        qa, qda = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        levels, M, hb = self.levels(float(t), qa, qda)
+        res = self.session.solve(levels)
+        self.slacks.append(res.slack_norms)
+        return M @ res.x + hb
+
+    def describe(self) -> dict[str, Any]:
+        """Plain parameters (for result metadata)."""
+        return {"controller": self.name, "kp": self.kp, "kd": self.kd, "k_null": self.k_null,
+                "tau_max": self._tau.tolist(), "qdd_max": self._qdd.tolist(), "solver": self.session.solver.value}

@@ -1,0 +1,352 @@
+"""Velocity-level strict hierarchies with inequalities: a resolver for :func:`peintre.simulate_kinematic`.
+
+- :class:`JointLimits`: joint position limits as velocity bounds that slow the approach (a velocity
+  damper, ``K (q_min - q) <= qd <= K (q_max - q)``) and joint speed limits ``|qd| <= qd_max``;
+- :class:`JointBand`: a joint-range band (the study's q1, q4 in +-10 deg) as a hard inequality, with
+  the same damper;
+- :class:`HierarchicalQP`: the resolver. Each level of the stack is one of these inequality tasks or
+  any task of the existing stack (an equality ``J qd = xd_d + K e``); it solves the strict hierarchy
+  with :func:`~peintre.redundancy.hierarchy.solve_hierarchy` at every evaluation, warm-started from
+  the previous one, and keeps the per-solve wall times.
+
+With the explicit Euler step ``q+ = q + dt qd`` and ``K dt <= 1`` the damper keeps ``q`` inside its
+limits at every sample whenever the limit level is feasible: ``q+ - q_max <= (1 - K dt)(q - q_max) <= 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..model import PlanarArm
+from ..tasks.base import Task, check_gain
+from ..tasks.objectives import TEN_DEGREES, JointRange
+from . import _kernels as K
+from .hierarchy import HierarchySession, Level, QPSolver
+from .resolvers import Diagnostics, Resolver
+
+__all__ = ["JointLimits", "JointBand", "HierarchicalQP", "InequalityTask", "TIGHTEN"]
+
+#: Hard bounds that must hold at every sample (speed, torque) are tightened by this relative amount, far
+#: above the solver's rounding (~1e-12 relative) and far below any physical meaning.
+TIGHTEN = 1e-10
+
+
+def _per_joint(value: Any, n: int, key: str) -> np.ndarray:
+    a = np.broadcast_to(np.asarray(value, dtype=float), (n,)) if np.ndim(value) == 0 else np.asarray(value, float)
+    if a.shape != (n,) or np.any(np.isnan(a)):
+        raise ConfigError(f"expected a number or {n} numbers (one per joint), got {value!r}", key=key, value=value)
+    return a.astype(float)
+
+
+class InequalityTask(Task):
+    """A task whose level is a set of inequalities on the joint velocity (a :class:`Level`).
+
+    Its ``error`` is the violation of the position bounds (rad): 0 inside them.
+    """
+
+    joints: tuple[int, ...] = ()
+
+    @property
+    def dim(self) -> int:
+        return len(self.joints)
+
+    def value(self, arm: PlanarArm, q: Any) -> np.ndarray:
+        return np.asarray(q, dtype=float)[..., list(self.joints)]
+
+    def jacobian(self, arm: PlanarArm, q: Any) -> np.ndarray:
+        rows = np.zeros((len(self.joints), arm.n))
+        rows[np.arange(len(self.joints)), list(self.joints)] = 1.0
+        return np.broadcast_to(rows, np.shape(q)[:-1] + rows.shape).copy()
+
+    def jacobian_dot_qd(self, arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+        return np.zeros(np.shape(q)[:-1] + (len(self.joints),))
+
+    def reference(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        z = np.zeros(np.shape(t) + (len(self.joints),))
+        return z, z, z
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position bounds ``(low, high)`` (rad) of the chosen joints."""
+        raise NotImplementedError
+
+    def speed(self) -> np.ndarray:
+        """Speed limits (rad/s) of the chosen joints (inf: none)."""
+        return np.full(len(self.joints), math.inf)
+
+    def error(self, arm: PlanarArm, t: Any, q: Any) -> np.ndarray:
+        x = self.value(arm, q)
+        lo, hi = self.bounds()
+        return np.maximum(0.0, np.maximum(lo - x, x - hi))
+
+    def level(self, arm: PlanarArm, t: float, q: Any) -> Level:  # type: ignore[override]
+        """``Level(C = S, lower, upper)`` with ``S`` selecting the joints and the damped bounds (rad/s)."""
+        x = self.value(arm, q)
+        lo, hi = self.bounds()
+        vmax = self.speed() * (1.0 - TIGHTEN)  # rounding in the solver never reaches the limit itself
+        with np.errstate(invalid="ignore"):
+            upper = np.minimum(vmax, np.where(np.isfinite(hi), self.gain * (hi - x), math.inf))
+            lower = np.maximum(-vmax, np.where(np.isfinite(lo), self.gain * (lo - x), -math.inf))
+        # beyond a limit the return speed never exceeds the speed limit
+        upper = np.maximum(upper, -vmax)
+        lower = np.minimum(lower, vmax)
+        return Level.trusted(C=self.jacobian(arm, q), lower=lower, upper=upper)
+
+
+class JointLimits(InequalityTask):
+    """Joint position limits (with a velocity damper) and joint speed limits, as one inequality level.
+
+    Parameters
+    ----------
+    q_min, q_max : float or array_like, shape (N,)
+        Position limits (rad); +-inf for none.
+    qd_max : float or array_like, shape (N,), optional
+        Speed limits (rad/s). Default inf.
+    gain : float, optional
+        Damper gain ``K`` (1/s): ``K (q_min - q) <= qd <= K (q_max - q)``. With Euler steps of ``dt``,
+        ``K dt <= 1`` keeps every sample inside the limits. Default 50.
+    n : int, optional
+        Number of joints (when every limit is a scalar). Default: from the arrays, else 4.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> lim = JointLimits(-1.0, 1.0, qd_max=3.0, gain=10.0, n=2)
+    >>> lev = lim.level(PlanarArm.from_bars([1.0, 1.0]), 0.0, [0.9, 0.0])
+    >>> lev.lower.tolist(), lev.upper.round(12).tolist()
+    ([-3.0, -3.0], [1.0, 3.0])
+    """
+
+    label = "joint limits"
+
+    def __init__(self, q_min: Any = -math.inf, q_max: Any = math.inf, *, qd_max: Any = math.inf,
+                 gain: float = 50.0, n: int | None = None):
+        sizes = [np.size(v) for v in (q_min, q_max, qd_max) if np.ndim(v)]
+        n = n if n is not None else (sizes[0] if sizes else 4)
+        self.q_min = _per_joint(q_min, n, "q_min")
+        self.q_max = _per_joint(q_max, n, "q_max")
+        self.qd_max = _per_joint(qd_max, n, "qd_max")
+        if np.any(self.q_min > self.q_max):
+            raise ConfigError("expected q_min <= q_max on every joint", key="q_min", value=self.q_min.tolist())
+        if np.any(self.qd_max < 0):
+            raise ConfigError("expected non-negative speed limits", key="qd_max", value=self.qd_max.tolist())
+        self.gain = check_gain(gain)
+        self.joints = tuple(range(n))
+
+    @classmethod
+    def from_arm(cls, arm: PlanarArm, *, gain: float = 50.0) -> JointLimits:
+        """The arm's own ``q_min, q_max, qd_max``."""
+        return cls(arm.q_min, arm.q_max, qd_max=arm.qd_max, gain=gain, n=arm.n)
+
+    def check(self, arm: PlanarArm) -> None:
+        if arm.n != len(self.joints):
+            raise ConfigError(f"joint limits for {len(self.joints)} joints on a {arm.n}-joint arm", key="q_min")
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.q_min, self.q_max
+
+    def speed(self) -> np.ndarray:
+        return self.qd_max
+
+    def __repr__(self) -> str:
+        return (f"JointLimits(q_min={self.q_min.tolist()}, q_max={self.q_max.tolist()}, "
+                f"qd_max={self.qd_max.tolist()}, gain={self.gain:g})")
+
+
+class JointBand(InequalityTask):
+    """Chosen joints inside a band ``|q_i - c_i| <= h_i`` as a hard inequality (velocity damper).
+
+    Parameters
+    ----------
+    joints : sequence of int
+        Joint indices (0-based), e.g. ``[0, 3]`` for q1 and q4.
+    center, half_width : float or sequence of float, optional
+        Band centre and half-width (rad). Default 0 and 10 degrees.
+    gain : float, optional
+        Damper gain ``K`` (1/s): ``K (c - h + m - q) <= qd <= K (c + h - m - q)``; outside the band the
+        joint returns at least at ``K`` times its distance. Default 10.
+    margin : float, optional
+        ``m`` (rad): the damper aims this far inside the edges, so that a joint starting outside enters
+        the band in finite time instead of approaching its edge asymptotically. Default 0.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> band = JointBand([0], half_width=0.1, gain=10.0)
+    >>> lev = band.level(PlanarArm.default(), 0.0, [0.3, 0.0, 0.0, 0.0])
+    >>> lev.lower.round(12).tolist(), lev.upper.round(12).tolist()
+    ([-4.0], [-2.0])
+    """
+
+    label = "joint band"
+
+    def __init__(self, joints: Sequence[int], *, center: Any = 0.0, half_width: Any = TEN_DEGREES,
+                 gain: float = 10.0, margin: float = 0.0):
+        rng = JointRange(joints, center=center, half_width=half_width)
+        self.joints, self.center, self.half_width = rng.joints, rng.center, rng.half_width
+        self.gain = check_gain(gain)
+        self.margin = check_gain(margin, "margin")
+        if np.any(self.margin >= self.half_width):
+            raise ConfigError(f"expected a margin below the half-width, got {margin!r}", key="margin", value=margin)
+        names = ", ".join(f"q{j + 1}" for j in self.joints)
+        self.label = f"{names} in +-{math.degrees(float(np.max(self.half_width))):.3g} deg (hard)"
+
+    @classmethod
+    def from_objective(cls, objective: JointRange, *, gain: float = 10.0) -> JointBand:
+        """The band of a :class:`~peintre.tasks.JointRange` objective, made a hard inequality."""
+        return cls(objective.joints, center=objective.center, half_width=objective.half_width, gain=gain)
+
+    def check(self, arm: PlanarArm) -> None:
+        JointRange(self.joints).check(arm)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.center - self.half_width, self.center + self.half_width
+
+    def error(self, arm: PlanarArm, t: Any, q: Any) -> np.ndarray:
+        x = self.value(arm, q)
+        return np.maximum(0.0, np.abs(x - self.center) - self.half_width)
+
+    def level(self, arm: PlanarArm, t: float, q: Any) -> Level:  # type: ignore[override]
+        x = np.asarray(q, dtype=float)[list(self.joints)]
+        h = self.half_width - self.margin
+        return Level.trusted(C=self.jacobian(arm, q), lower=self.gain * (self.center - h - x),
+                             upper=self.gain * (self.center + h - x))
+
+    def __repr__(self) -> str:
+        return (f"JointBand(joints={list(self.joints)}, center={self.center.tolist()}, "
+                f"half_width={self.half_width.tolist()}, gain={self.gain:g}, margin={self.margin:g})")
+
+
+def _as_level(lev: Any, k: int) -> Level:
+    if isinstance(lev, Level):
+        return lev
+    try:
+        J, v = lev
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"levels[{k}]: expected a Level or a pair (J, v), got {lev!r}", key="levels") from exc
+    if isinstance(J, np.ndarray) and isinstance(v, np.ndarray) and J.ndim == 2 and J.dtype == float \
+            and v.shape == (J.shape[0],) and np.all(np.isfinite(J)) and np.all(np.isfinite(v)):
+        return Level.trusted(A=J, b=v)
+    return Level(A=J, b=v)
+
+
+class HierarchicalQP(Resolver):
+    """Strict hierarchy with inequalities at any level (HQP), solved by a cascade of QPs.
+
+    Parameters
+    ----------
+    solver : QPSolver or str, optional
+        The cascade's QP solver (default quadprog).
+    warm_start : bool, optional
+        Start each solve from the previous one (the previous control tick). Default True.
+
+    Notes
+    -----
+    Level k minimises ``||J_k qd - v_k||^2`` (equalities) or the violation of ``l_k <= C_k qd <= u_k``
+    (inequalities) over the optimal set of the levels above; ``qd`` is the least-norm optimum. A
+    null-space velocity ``qd0`` (objectives) becomes the lowest level ``qd = qd0``.
+
+    There is no compiled form: :func:`peintre.simulate_kinematic` runs it in its Python loop.
+
+    Examples
+    --------
+    >>> hqp = HierarchicalQP()
+    >>> qd, d = hqp.resolve([Level(C=[[1.0, 0.0]], upper=[1.0]), ([[1.0, 1.0]], [4.0])])
+    >>> qd.round(9).tolist(), d.residuals
+    ([1.0, 3.0], (0.0, 0.0))
+    """
+
+    name = "hqp"
+    compiled = False
+
+    def __init__(self, *, solver: QPSolver | str = QPSolver.QUADPROG, warm_start: bool = True):
+        super().__init__()
+        self.session = HierarchySession(solver, warm_start=warm_start)
+        self._last: tuple[list[bytes], np.ndarray, np.ndarray] | None = None
+
+    @property
+    def solver(self) -> QPSolver:
+        """The cascade's QP solver."""
+        return self.session.solver
+
+    def reset(self) -> None:
+        """Forget the warm start and the recorded solve times (a new run)."""
+        self.session.reset()
+        self._last = None
+
+    def timing(self) -> dict[str, float]:
+        """Per-solve wall times of the run so far (see :meth:`HierarchySession.timing`)."""
+        return self.session.timing()
+
+    def kernel_params(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float]:
+        raise ConfigError("the hqp resolver has no compiled form: run simulate_kinematic with engine='python'",
+                          key="engine", value="compiled")
+
+    def _key(self, levels: list[Level], qd0: np.ndarray | None) -> list[bytes]:
+        parts = []
+        for lev in levels:
+            for a in (lev.A, lev.b, lev.C, lev.lower, lev.upper):
+                parts.append(b"" if a is None else a.tobytes())
+        parts.append(b"" if qd0 is None else qd0.tobytes())
+        return parts
+
+    def velocity(self, levels: Sequence[Any], *, qd0: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Joint velocity and the raw diagnostics (L, 6) for a stack of levels (see :meth:`resolve`).
+
+        Parameters
+        ----------
+        levels : sequence of Level or (J, v)
+            Highest priority first.
+        qd0 : array_like, shape (N,), optional
+            Lowest level ``qd = qd0`` when given and non-zero.
+
+        Returns
+        -------
+        qd : ndarray, shape (N,)
+        diag : ndarray, shape (L, 6)
+            Per level: slack norm, smallest singular value of ``J_k`` (inf for inequality levels), rank,
+            0, condition number, 0.
+        """
+        levs = [_as_level(lev, k) for k, lev in enumerate([levels] if isinstance(levels, Level) else levels)]
+        n = levs[0].n
+        z = None if qd0 is None else np.asarray(qd0, dtype=float).reshape(-1)
+        if z is not None and not np.any(z):
+            z = None
+        key = self._key(levs, z)
+        if self._last is not None and self._last[0] == key:
+            return self._last[1].copy(), self._last[2].copy()
+        stack = levs + ([Level(A=np.eye(n), b=z)] if z is not None else [])
+        res = self.session.solve(stack)
+        diag = np.zeros((len(levs), K.N_DIAG))
+        for k, lev in enumerate(levs):
+            diag[k, K.D_RESIDUAL] = res.slack_norms[k]
+            if lev.A is not None:
+                s = np.linalg.svd(lev.A, compute_uv=False)
+                diag[k, K.D_SIGMA] = s[-1] if lev.A.shape[0] <= n else 0.0
+                diag[k, K.D_RANK] = int(np.sum(s > self.rcond * max(1.0, s[0])))
+                diag[k, K.D_COND] = s[0] / diag[k, K.D_SIGMA] if diag[k, K.D_SIGMA] > 0 else math.inf
+            else:
+                diag[k, K.D_SIGMA], diag[k, K.D_RANK], diag[k, K.D_COND] = math.inf, lev.m_ineq, 1.0
+        self._last = (key, res.x.copy(), diag.copy())
+        return res.x.copy(), diag
+
+    def resolve(self, levels: Sequence[Any], *, qd0: Any = None) -> tuple[np.ndarray, Diagnostics]:
+        qd, diag = self.velocity(levels, qd0=qd0)
+        return qd, Diagnostics(
+            method=self.name,
+            residuals=tuple(float(x) for x in diag[:, K.D_RESIDUAL]),
+            sigma_min=tuple(float(x) for x in diag[:, K.D_SIGMA]),
+            rank=tuple(int(x) for x in diag[:, K.D_RANK]),
+            damping=tuple(0.0 for _ in range(diag.shape[0])),
+            cond=tuple(float(x) for x in diag[:, K.D_COND]),
+        )
+
+    def describe(self) -> dict[str, Any]:
+        return {"method": self.name, "solver": self.solver.value, "warm_start": self.session.warm_start}
+
+    def __repr__(self) -> str:
+        return f"HierarchicalQP(solver={self.solver.value!r}, warm_start={self.session.warm_start})"

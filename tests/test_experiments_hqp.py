@@ -1,0 +1,52 @@
+"""The HQP experiments meet the issue's goals on short runs (the study runs them at full length)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import peintre
+from peintre.experiments import registry
+
+
+@pytest.fixture(scope="module")
+def reg():
+    return registry.load_all()
+
+
+def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
+    out = reg["ik-hqp-band"].run(peintre.PlanarArm.default(), duration=1.0)
+    m = out.metrics
+    assert m["band_fraction_after_entry"] == 1.0
+    assert m["band_excess_after_entry_max"] <= 1e-9
+    assert m["slack_level1_max"] <= 1e-9  # the circle never gives way to the band
+    assert m["band_fraction"] > m["nullspace_band_fraction"]
+    assert m["solve_time_median_us"] > 0 and "hqp_timing" in out.result.meta
+    import peintre.viz as viz
+
+    assert "band" in viz.figures_for(out.result)
+
+
+def test_ik_hqp_limits_never_exceeds_a_limit(reg):
+    out = reg["ik-hqp-limits"].run(peintre.PlanarArm.default(), duration=3.0)
+    m = out.metrics
+    assert m["limit_violation_max"] <= 1e-9
+    assert m["slack_level1_max"] <= 1e-9
+    # from the study's start 1.5 m off the circle the 3 rad/s limit makes the circle give way, then recover
+    assert 0.0 < m["slack_level2_fraction"] < 0.5
+    assert m["task_error_max_after_give_way"] < 0.1
+    assert any("gave way" in n for n in out.notes)
+    q = out.result.q
+    assert np.all(np.abs(q[:, 1:]) <= math.radians(150.0) + 1e-9)
+
+
+def test_task_space_hqp_torque_stays_within_its_limits(reg):
+    out = reg["task-space-hqp-torque"].run(peintre.PlanarArm.default(), duration=0.5)
+    m = out.metrics
+    assert m["torque_violation_max"] <= 1e-9
+    lim = np.asarray(out.result.meta["tau_limit"])
+    assert np.all(np.abs(out.result.tau) <= lim + 1e-9)
+    assert m["clipped_saturated_fraction"] > 0  # the clipped law did hit the same limits
+    assert {"slack_level1_max", "slack_level2_max", "slack_level3_max", "gravity_over_limit_fraction"} <= set(m)
