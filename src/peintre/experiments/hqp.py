@@ -207,14 +207,17 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
             title="Strict hierarchy (HQP): joint and speed limits, then the circle, q4 = pi/2, q1 = 0",
             equation="level 0: max(-qd_max, K (q_min - q)) <= qd <= min(qd_max, K (q_max - q)); then the "
                      "ik-priority stack as equalities")
-def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 100.0,
+def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 1000.0,
                   center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
                   start: str = "initial-error", q0: Sequence[float] = STUDY_Q0,
                   limit_deg: Sequence[float] = [math.inf, 150.0, 150.0, 150.0], speed_limit: float = 3.0,
                   limit_gain: float = 50.0, target_joints: Sequence[int] = [3, 0],
                   targets: Sequence[float] = [math.pi / 2, 0.0], joint_gain: float = 10.0,
                   solver: str = "quadprog") -> Outcome:
-    """Limits ``+-limit_deg`` per joint (inf: none) and ``|qd| <= speed_limit`` (rad/s) as the top level."""
+    """Limits ``+-limit_deg`` per joint (inf: none) and ``|qd| <= speed_limit`` (rad/s) as the top level.
+
+    The circle's gain ``K = 1 / dt`` makes its Euler step dead-beat (the speed limit bounds the motion).
+    """
     lim = np.radians(np.asarray(limit_deg, dtype=float))
     if lim.shape != (arm.n,) or np.any(~(lim > 0)):
         raise ConfigError(f"expected {arm.n} positive limits in degrees (inf for none), got {list(limit_deg)!r}",

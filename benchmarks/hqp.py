@@ -1,0 +1,306 @@
+"""Strict hierarchies with inequalities (HQP): the QP solver chosen by measurement, and pink / mink side by side.
+
+``python benchmarks/hqp.py [--quick]`` prints two tables (and ``--json PATH`` writes the raw numbers):
+
+* **Solvers on the real problems.** The hierarchies that ``ik-hqp-limits`` (4 levels, N = 4: joint
+  and speed limits, the circle, q4 = pi/2, q1 = 0), ``ik-hqp-band`` (2 levels) and
+  ``task-space-hqp-torque`` (3 levels on qdd) solve at every tick are recorded, then solved again by
+  each candidate: peintre's cascade over quadprog (cold and warm-started), over DAQP and over ProxQP,
+  and DAQP's own hierarchical mode (one call with break points). Per solve: median and mean time,
+  failures, and the largest difference of ``x`` from the quadprog cascade; for DAQP's hierarchical
+  mode also how often its slacks are lexicographically worse (> 1e-6 at the first differing level).
+* **Peers** (``pin-pink``, ``mink``: one weighted QP per tick with hard limits, both built from
+  peintre's URDF, ``peintre.to_urdf``): the ``ik-hqp-limits`` problem (limits +-150 deg on q2..q4 and
+  3 rad/s as hard limits, the circle as a frame task, the joint targets as a low-weight posture task)
+  and the band problem (q1, q4 in +-10 deg as hard configuration limits above the circle, the only
+  way to make them hard there) from a start on the circle inside the band, 10 s at 1 kHz, Euler steps.
+  The peers' frame task aims at ``r_d(t + dt)`` with gain 1 (dead-beat); peintre's circle level is the
+  CLIK ``rd_d + K e`` with ``K dt = 1``: the same discrete law.
+  Per solve time, circle error over the second half, band fraction, limit violations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT / "src") not in sys.path:
+    sys.path.insert(0, str(ROOT / "src"))
+
+import peintre  # noqa: E402
+from peintre.control import HQPTaskSpace  # noqa: E402
+from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle  # noqa: E402
+from peintre.redundancy import HierarchicalQP, JointBand, JointLimits, Level, solve_hierarchy  # noqa: E402
+from peintre.redundancy.hierarchy import HierarchySession, level_violation  # noqa: E402
+from peintre.tasks import EndEffectorTask, JointTask  # noqa: E402
+
+LIMIT = math.radians(150.0)
+SPEED = 3.0
+BAND = math.radians(10.0)
+
+
+def limited_arm() -> peintre.PlanarArm:
+    return peintre.PlanarArm.default().replace(q_min=[-math.inf] + [-LIMIT] * 3, q_max=[math.inf] + [LIMIT] * 3,
+                                               qd_max=[SPEED] * 4)
+
+
+# -- recording the real hierarchies ------------------------------------------------------------------------
+class _Recorder(HierarchySession):
+    def __init__(self) -> None:
+        super().__init__()
+        self.problems: list[list[Level]] = []
+
+    def solve(self, levels):  # type: ignore[override]
+        self.problems.append(list(levels))
+        return super().solve(levels)
+
+
+def record(duration: float) -> dict[str, list[list[Level]]]:
+    """The hierarchies of the three experiments' first ``duration`` seconds (of the 10 s circle)."""
+    out = {}
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0)
+    arm = limited_arm()
+    q0 = np.array([math.pi / 6] * 4)
+    stacks = {
+        "ik-hqp-limits (4 levels)": (arm, [JointLimits.from_arm(arm), EndEffectorTask(circle, gain=100.0),
+                                           JointTask(3, math.pi / 2, gain=10.0), JointTask(0, 0.0, gain=10.0)]),
+        "ik-hqp-band (2 levels)": (peintre.PlanarArm.default(), [EndEffectorTask(circle, gain=300.0),
+                                                                JointBand([0, 3], gain=50.0, margin=1e-8)]),
+    }
+    for name, (a, tasks) in stacks.items():
+        res = HierarchicalQP()
+        rec = _Recorder()
+        res.session = rec
+        peintre.simulate_kinematic(a, tasks, q0, resolver=res, duration=duration, integrator="euler")
+        out[name] = rec.problems
+    arm = peintre.PlanarArm.default()
+    path = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
+    qs = _start_on_circle(arm, path, TASK_Q_GUESS)
+    free = peintre.simulate(arm, qs, None, 10.0, controller=peintre.TaskSpaceOneLayer(path, model=arm))
+    ctrl = HQPTaskSpace(path, model=arm, dt=1e-3, tau_max=0.6 * np.max(np.abs(free.tau), axis=0))
+    rec = _Recorder()
+    ctrl.session = rec
+    peintre.simulate(arm, qs, None, duration, controller=ctrl)
+    out["task-space-hqp-torque (3 levels, qdd)"] = rec.problems
+    return out
+
+
+def daqp_hierarchical(levels: list[Level]) -> np.ndarray:
+    """DAQP's own hierarchical mode: every level's rows with a break point, one call."""
+    import daqp
+
+    rows, lo, up, sense, bps = [], [], [], [], []
+    for lev in levels:
+        if lev.A is not None:
+            rows.append(lev.A), lo.append(lev.b), up.append(lev.b), sense.append(np.full(lev.m_eq, 5))
+        if lev.C is not None:
+            rows.append(lev.C), lo.append(np.maximum(lev.lower, -1e30)), up.append(np.minimum(lev.upper, 1e30))
+            sense.append(np.zeros(lev.m_ineq))
+        bps.append(sum(r.shape[0] for r in rows))
+    n = levels[0].n
+    x, _, flag, _ = daqp.solve(np.eye(n), np.zeros(n), np.ascontiguousarray(np.vstack(rows)), np.concatenate(up),
+                               np.concatenate(lo), np.concatenate(sense).astype(np.int32),
+                               break_points=np.array(bps, dtype=np.int32))
+    if flag < 1:
+        raise RuntimeError(f"DAQP hierarchical exit flag {flag}")
+    return np.asarray(x)
+
+
+def _slacks(levels: list[Level], x: np.ndarray) -> np.ndarray:
+    return np.array([np.linalg.norm(np.concatenate(level_violation(lev, x))) for lev in levels])
+
+
+def solver_table(problems: dict[str, list[list[Level]]]) -> list[dict]:
+    rows = []
+    for name, probs in problems.items():
+        ref = [solve_hierarchy(p) for p in probs]
+        cands = {
+            "cascade + quadprog (cold)": lambda p: solve_hierarchy(p).x,
+            "cascade + DAQP": lambda p: solve_hierarchy(p, solver="daqp").x,
+            "cascade + ProxQP": lambda p: solve_hierarchy(p, solver="proxqp").x,
+            "DAQP hierarchical mode": daqp_hierarchical,
+        }
+        warm = HierarchySession()
+        cands["cascade + quadprog (warm, as in the runs)"] = lambda p, s=warm: s.solve(p).x
+        for cname, fn in cands.items():
+            times, fails, dev, worse = [], 0, 0.0, 0
+            for p, r in zip(probs, ref, strict=True):
+                t0 = time.perf_counter()
+                try:
+                    x = fn(p)
+                except Exception:  # noqa: BLE001 - a candidate's failure is counted, not fatal
+                    fails += 1
+                    continue
+                times.append(time.perf_counter() - t0)
+                dev = max(dev, float(np.max(np.abs(x - r.x))))
+                d = _slacks(p, x) - np.asarray(r.slack_norms)
+                k = np.nonzero(np.abs(d) > 1e-6)[0]
+                worse += int(k.size > 0 and d[k[0]] > 0)
+            us = 1e6 * np.asarray(times) if times else np.array([math.nan])
+            rows.append({"problem": name, "solver": cname, "solves": len(probs), "median_us": float(np.median(us)),
+                         "mean_us": float(np.mean(us)), "failures": fails, "max_dx": dev,
+                         "lex_worse": worse})
+    return rows
+
+
+# -- the peers ------------------------------------------------------------------------------------------------
+def _circle_point(circle: peintre.Circle, t: float) -> np.ndarray:
+    return np.asarray(circle.evaluate(np.array([t]))[0][0], dtype=float)
+
+
+def _summary(t: np.ndarray, q: np.ndarray, qd: np.ndarray, err: np.ndarray, times: list[float],
+             arm: peintre.PlanarArm, band: bool) -> dict:
+    half = t >= t[-1] / 2
+    pos = np.maximum(0.0, np.maximum(arm.q_min - q, q - arm.q_max)).max()
+    spd = np.maximum(0.0, np.abs(qd) - arm.qd_max).max()
+    out = {"per_solve_us": float(1e6 * np.median(times)), "circle_error_max_2nd_half": float(err[half].max()),
+           "circle_error_rms": float(np.sqrt(np.mean(err**2))), "limit_violation_max": float(max(pos, spd))}
+    if band:
+        out["band_fraction"] = float(np.mean(np.all(np.abs(q[:, [0, 3]]) <= BAND + 1e-9, axis=1)))
+    return out
+
+
+def _q_from_pin(pin_q: np.ndarray, model) -> np.ndarray:
+    out = []
+    for j in range(1, model.njoints):
+        i = model.joints[j].idx_q
+        out.append(math.atan2(pin_q[i + 1], pin_q[i]) if model.joints[j].nq == 2 else pin_q[i])
+    return np.array(out)
+
+
+def run_pink(arm: peintre.PlanarArm, q0: np.ndarray, circle, dt: float, steps: int, posture: np.ndarray,
+             band: bool) -> dict:
+    import pink
+    import pinocchio as pin
+    from pink.limits import ConfigurationLimit, VelocityLimit
+
+    model = pin.buildModelFromXML(peintre.to_urdf(arm))
+    qp = np.zeros(model.nq)
+    for j, qj in zip(range(1, model.njoints), q0, strict=True):
+        i = model.joints[j].idx_q
+        qp[i:i + model.joints[j].nq] = [math.cos(qj), math.sin(qj)] if model.joints[j].nq == 2 else [qj]
+    config = pink.Configuration(model, model.createData(), qp)
+    tip = pink.FrameTask("tip", position_cost=1.0, orientation_cost=0.0, gain=1.0)
+    post = pink.PostureTask(cost=1e-3)
+    post_q = qp.copy()
+    for j, qj in zip(range(1, model.njoints), posture, strict=True):
+        i = model.joints[j].idx_q
+        post_q[i:i + model.joints[j].nq] = [math.cos(qj), math.sin(qj)] if model.joints[j].nq == 2 else [qj]
+    post.set_target(post_q)
+    limits = [ConfigurationLimit(model), VelocityLimit(model)]
+    qs, qds, errs, times, ts = [], [], [], [], []
+    for k in range(steps + 1):
+        t = k * dt
+        target = pin.SE3(np.eye(3), np.r_[_circle_point(circle, t + dt), 0.0])
+        tip.set_target(target)
+        q = _q_from_pin(config.q, model)
+        t0 = time.perf_counter()
+        v = pink.solve_ik(config, [tip, post], dt, solver="quadprog", limits=limits)
+        times.append(time.perf_counter() - t0)
+        qs.append(q), qds.append(v.copy()), ts.append(t)
+        errs.append(float(np.linalg.norm(peintre.forward_kinematics(arm, q)[:2] - _circle_point(circle, t))))
+        config.integrate_inplace(v, dt)
+    return _summary(np.array(ts), np.array(qs), np.array(qds), np.array(errs), times, arm, band)
+
+
+def run_mink(arm: peintre.PlanarArm, q0: np.ndarray, circle, dt: float, steps: int, posture: np.ndarray,
+             band: bool) -> dict:
+    import mink
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(peintre.to_urdf(arm, mujoco=True))
+    config = mink.Configuration(model, q=np.array(q0, dtype=float))
+    tip = mink.FrameTask("tip", "body", position_cost=1.0, orientation_cost=0.0, gain=1.0)
+    post = mink.PostureTask(model, cost=1e-3)
+    post.set_target(np.array(posture, dtype=float))
+    vel = {model.joint(j).name: SPEED for j in range(model.njnt)} if np.all(np.isfinite(arm.qd_max)) else {}
+    limits = [mink.ConfigurationLimit(model)] + ([mink.VelocityLimit(model, vel)] if vel else [])
+    qs, qds, errs, times, ts = [], [], [], [], []
+    for k in range(steps + 1):
+        t = k * dt
+        tip.set_target(mink.SE3.from_translation(np.r_[_circle_point(circle, t + dt), 0.0]))
+        q = config.q.copy()
+        t0 = time.perf_counter()
+        v = mink.solve_ik(config, [tip, post], dt, solver="quadprog", limits=limits)
+        times.append(time.perf_counter() - t0)
+        qs.append(q), qds.append(v.copy()), ts.append(t)
+        errs.append(float(np.linalg.norm(peintre.forward_kinematics(arm, q)[:2] - _circle_point(circle, t))))
+        config.integrate_inplace(v, dt)
+    return _summary(np.array(ts), np.array(qs), np.array(qds), np.array(errs), times, arm, band)
+
+
+def run_peintre(arm: peintre.PlanarArm, tasks: list, q0: np.ndarray, dt: float, steps: int, band: bool) -> dict:
+    res = HierarchicalQP()
+    t0 = time.perf_counter()
+    out = peintre.simulate_kinematic(arm, tasks, q0, resolver=res, dt=dt, duration=steps * dt, integrator="euler")
+    wall = time.perf_counter() - t0
+    s = _summary(out.t, out.q, out.qd, out["task_error"], res.session.solve_times, arm, band)
+    return {**s, "whole_run_s": wall}
+
+
+def peer_table(duration: float) -> list[dict]:
+    dt, steps = 1e-3, int(round(duration / 1e-3))
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0)
+    rows = []
+    # the limits problem: limits hard, then the circle, then q4 = pi/2, q1 = 0 (weighted QPs: a posture task)
+    arm = limited_arm()
+    q0 = peintre.solve_ik(arm, _circle_point(circle, 0.0), [0.0, 1.0, 1.0, math.pi / 2]).q
+    posture = np.array([0.0, q0[1], q0[2], math.pi / 2])
+    tasks = [JointLimits.from_arm(arm), EndEffectorTask(circle, gain=1.0 / dt), JointTask(3, math.pi / 2, gain=10.0),
+             JointTask(0, 0.0, gain=10.0)]
+    for lib, fn in (("peintre HQP", None), ("pink", run_pink), ("mink", run_mink)):
+        r = run_peintre(arm, tasks, q0, dt, steps, False) if fn is None else fn(arm, q0, circle, dt, steps,
+                                                                              posture, False)
+        rows.append({"problem": "ik-hqp-limits", "library": lib, **r})
+    # the band problem: a start on the circle inside the band; peers hold the band as configuration limits
+    band_arm = peintre.PlanarArm.default().replace(q_min=[-BAND, -math.inf, -math.inf, -BAND],
+                                                   q_max=[BAND, math.inf, math.inf, BAND])
+    q0 = np.asarray(peintre.solve_ik(band_arm, _circle_point(circle, 0.0), [0.0, 1.2, 0.8, 0.0], limits=True).q)
+    if not np.all(np.abs(q0[[0, 3]]) < BAND):
+        raise RuntimeError(f"no start on the circle inside the band: {q0}")
+    tasks = [EndEffectorTask(circle, gain=1.0 / dt), JointBand([0, 3], gain=50.0, margin=1e-8)]
+    for lib, fn in (("peintre HQP", None), ("pink", run_pink), ("mink", run_mink)):
+        a = peintre.PlanarArm.default() if fn is None else band_arm
+        r = run_peintre(a, tasks, q0, dt, steps, True) if fn is None else fn(a, q0, circle, dt, steps, q0, True)
+        rows.append({"problem": "ik-hqp-band", "library": lib, **r})
+    return rows
+
+
+def _table(rows: list[dict], cols: list[str]) -> str:
+    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    body = ""
+    for r in rows:
+        cells = []
+        for c in cols:
+            v = r.get(c, "")
+            cells.append(f"{v:.3g}" if isinstance(v, float) else str(v))
+        body += "| " + " | ".join(cells) + " |\n"
+    return head + body
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="0.5 s of recorded problems, 2 s peer runs")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    problems = record(0.5 if args.quick else 2.0)
+    solvers = solver_table(problems)
+    print(_table(solvers, ["problem", "solver", "solves", "median_us", "mean_us", "failures", "max_dx",
+                           "lex_worse"]))
+    peers = peer_table(2.0 if args.quick else 10.0)
+    print(_table(peers, ["problem", "library", "per_solve_us", "circle_error_max_2nd_half", "circle_error_rms",
+                         "band_fraction", "limit_violation_max", "whole_run_s"]))
+    if args.json:
+        args.json.write_text(json.dumps({"solvers": solvers, "peers": peers}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
