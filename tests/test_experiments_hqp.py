@@ -23,7 +23,7 @@ def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
     assert m["band_excess_after_entry_max"] <= 1e-9
     assert m["slack_level1_max"] <= 1e-9  # the circle never gives way to the band
     assert m["band_fraction"] > m["nullspace_band_fraction"]
-    assert m["solve_time_median_us"] > 0 and "hqp_timing" in out.result.meta
+    assert m["solve_wall_time_median_us"] > 0 and "hqp_solve_wall_time" in out.result.meta
     import peintre.viz as viz
 
     assert "band" in viz.figures_for(out.result)

@@ -59,6 +59,7 @@ from .metrics import kinematic_metrics
 from .model import PlanarArm, bar_inertia
 from .redundancy import (
     Diagnostics,
+    HierarchicalQP,
     Inverse,
     NullSpaceProjection,
     PseudoInverse,
@@ -129,6 +130,7 @@ __all__ = [
     "SingularityRobustPriority",
     "TaskAugmentation",
     "TaskPriority",
+    "HierarchicalQP",
     "TaskSpaceOneLayer",
     "TaskSpaceTwoLayer",
     "TimingLaw",

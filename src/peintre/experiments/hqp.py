@@ -21,7 +21,7 @@ import numpy as np
 
 from ..control import HQPTaskSpace, TaskSpaceOneLayer
 from ..dynamics import gravity_vector
-from ..errors import ConfigError
+from ..errors import ConfigError, ExperimentFailed
 from ..metrics.dynamic import task_space_metrics
 from ..metrics.kinematic import kinematic_metrics
 from ..model import PlanarArm
@@ -118,38 +118,22 @@ def _hqp_run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, *, dt: floa
     resolver = HierarchicalQP(solver=solver)
     res = simulate_kinematic(arm, tasks, q0, resolver=resolver, dt=dt, duration=duration, integrator="euler",
                              engine="python")
-    slacks = np.array([[float(np.linalg.norm(x)) for x in row] for row in _level_slacks(res, tasks)])
-    res = res.with_series(**{f"slack_level{k + 1}": slacks[:, k] for k in range(slacks.shape[1])})
-    return res.with_meta(experiment=name, hqp_timing=resolver.timing()), resolver
-
-
-def _level_slacks(res: Result, tasks: list) -> list[list[float]]:
-    """The slack of each level at each sample, from the levels re-evaluated at the sample (cheap)."""
-    from ..redundancy.hierarchy import level_violation
-
-    rows = []
-    for t, q, qd in zip(res.t, res.q, res.qd, strict=True):
-        row = []
-        for task in tasks:
-            lev = task.level(res.arm, float(t), q)
-            if isinstance(lev, tuple):
-                J, v = lev
-                row.append(float(np.linalg.norm(J @ qd - v)))
-            else:
-                _, viol = level_violation(lev, qd)
-                row.append(float(np.linalg.norm(viol)))
-        rows.append(row)
-    return rows
+    # Euler: one solve per sample (the step re-evaluates the sample's state, answered from the resolver's cache)
+    slacks = np.asarray(resolver.session.slacks, dtype=float)
+    if slacks.shape[0] != res.n_samples:
+        raise ExperimentFailed(f"{name}: {slacks.shape[0]} solves for {res.n_samples} samples")
+    res = res.with_series(**{f"slack_level{k + 1}": slacks[:, k] for k in range(len(tasks))})
+    return res.with_meta(experiment=name, hqp_solve_wall_time=resolver.timing()), resolver
 
 
 def _timing_metrics(timing: dict[str, float]) -> dict[str, float]:
-    return {k: v for k, v in timing.items() if k in ("solve_time_mean_us", "solve_time_median_us",
-                                                      "solve_time_p99_us", "qp_per_solve_mean")}
+    return {k: v for k, v in timing.items() if k in ("solve_wall_time_mean_us", "solve_wall_time_median_us",
+                                                      "solve_wall_time_p99_us", "qp_per_solve_mean")}
 
 
 def _timing_note(timing: dict[str, float]) -> str:
-    return (f"solver: {timing['solves']:.0f} hierarchies solved, {timing['solve_time_median_us']:.0f} us median "
-            f"per solve ({timing['solve_time_mean_us']:.0f} us mean, {timing['qp_per_solve_mean']:.2f} QPs each; "
+    return (f"solver: {timing['solves']:.0f} hierarchies solved, {timing['solve_wall_time_median_us']:.0f} us median "
+            f"per solve ({timing['solve_wall_time_mean_us']:.0f} us mean, {timing['qp_per_solve_mean']:.2f} QPs each; "
             "Python cascade over quadprog, wall time on a shared machine)")
 
 
@@ -290,7 +274,7 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
     res = res.with_series(r_d=r_d, task_error=np.linalg.norm(r_d - res["r"], axis=-1),
                           **{f"slack_level{k + 1}": slacks[:, k] for k in range(slacks.shape[1])})
     res = res.with_meta(experiment="task-space-hqp-torque", controller=ctrl.name, tau_limit=tau_lim.tolist(),
-                        hqp_timing=ctrl.session.timing())
+                        hqp_solve_wall_time=ctrl.session.timing())
     clipped = _torque_run(arm.replace(tau_max=np.minimum(arm.tau_max, tau_lim)), q0, duration,
                           TaskSpaceOneLayer(circle, **law), dt, control_dt)
     metrics: dict[str, Any] = dict(task_space_metrics(res))

@@ -509,6 +509,7 @@ class HierarchySession:
         self._warm: dict | None = None
         self.solve_times: list[float] = []
         self.qp_solves: list[int] = []
+        self.slacks: list[tuple[float, ...]] = []
         self.last: HierarchyResult | None = None
 
     def solve(self, levels: Sequence[Level]) -> HierarchyResult:
@@ -516,14 +517,18 @@ class HierarchySession:
         res = solve_hierarchy(levels, solver=self.solver, warm_start=self._warm if self.warm_start else None)
         self.solve_times.append(res.solve_time_s)
         self.qp_solves.append(res.qp_solves)
+        self.slacks.append(res.slack_norms)
         self._warm, self.last = res.warm, res
         return res
 
     def timing(self) -> dict[str, float]:
-        """Per-solve wall times so far (us): mean, median, p99, max; solves; QPs per solve."""
+        """Per-solve wall times so far (us): mean, median, p99, max; solves; QPs per solve.
+
+        Keys ``solve_wall_time_{mean,median,p99,max}_us``, ``solves``, ``qp_per_solve_mean``.
+        """
         if not self.solve_times:
             return {}
         us = 1e6 * np.asarray(self.solve_times)
-        return {"solve_time_mean_us": float(us.mean()), "solve_time_median_us": float(np.median(us)),
-                "solve_time_p99_us": float(np.percentile(us, 99)), "solve_time_max_us": float(us.max()),
+        return {"solve_wall_time_mean_us": float(us.mean()), "solve_wall_time_median_us": float(np.median(us)),
+                "solve_wall_time_p99_us": float(np.percentile(us, 99)), "solve_wall_time_max_us": float(us.max()),
                 "solves": float(us.size), "qp_per_solve_mean": float(np.mean(self.qp_solves))}

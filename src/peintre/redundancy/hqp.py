@@ -115,10 +115,10 @@ class JointLimits(InequalityTask):
     Examples
     --------
     >>> from peintre import PlanarArm
-    >>> lim = JointLimits(-1.0, 1.0, qd_max=3.0, gain=10.0, n=2)
-    >>> lev = lim.level(PlanarArm.from_bars([1.0, 1.0]), 0.0, [0.9, 0.0])
-    >>> lev.lower.tolist(), lev.upper.round(12).tolist()
-    ([-3.0, -3.0], [1.0, 3.0])
+    >>> lim = JointLimits(-1.0, 1.0, qd_max=3.0, gain=10.0, n=4)
+    >>> lev = lim.level(PlanarArm.default(), 0.0, [0.9, 0.0, 0.0, 0.0])
+    >>> lev.lower.round(6).tolist(), lev.upper.round(6).tolist()
+    ([-3.0, -3.0, -3.0, -3.0], [1.0, 3.0, 3.0, 3.0])
     """
 
     label = "joint limits"
