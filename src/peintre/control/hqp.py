@@ -25,10 +25,13 @@ from ..dynamics import bias_forces, friction_torque, mass_matrix
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..redundancy.hierarchy import HierarchySession, Level, QPSolver
-from ..redundancy.hqp import TIGHTEN
 from ..tasks.end_effector import EndEffectorTask
 
-__all__ = ["HQPTaskSpace"]
+__all__ = ["HQPTaskSpace", "TORQUE_MARGIN"]
+
+#: The torque rows are tightened by this times ``1 + tau_max + |h|`` (N m): above the rounding of
+#: ``M qdd + h`` in the cascade (~1e-11 of those magnitudes), far below any physical meaning.
+TORQUE_MARGIN = 1e-9
 
 
 def _limit(value: Any, n: int, key: str) -> np.ndarray:
@@ -116,9 +119,10 @@ class HQPTaskSpace:
         hb = bias_forces(self.model, q, qd) + friction_torque(self.model, qd)
         lo, up = self.joint_bounds(q, qd)
         n = q.shape[0]
-        tau = self._tau * (1.0 - TIGHTEN)  # the solver's rounding never reaches the limit itself
-        limits = Level(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-tau - hb, lo]),
-                       upper=np.concatenate([tau - hb, up]))
+        # the solver's rounding in M qdd (relative to |tau| + |h|) never reaches the limit itself
+        margin = TORQUE_MARGIN * (1.0 + self._tau + np.abs(hb))
+        limits = Level(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-self._tau + margin - hb, lo]),
+                       upper=np.concatenate([self._tau - margin - hb, up]))
         J, jdqd, ref = self._task.acceleration_level(self.model, t, q, qd, kp=self.kp, kd=self.kd)
         task = Level(A=J, b=np.asarray(ref, float) - np.asarray(jdqd, float))
         null = Level(A=np.eye(n), b=-self.k_null * qd)
