@@ -21,11 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels import linalg as K
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..tasks.base import Task, check_gain
 from ..tasks.objectives import TEN_DEGREES, JointRange
-from .._kernels import linalg as K
 from .hierarchy import HierarchySession, Level, QPSolver
 from .resolvers import Diagnostics, Resolver
 
