@@ -32,7 +32,7 @@ from ..simulation.kinematic import simulate_kinematic
 from ..tasks import EndEffectorTask, JointRange
 from ..trajectory import Circle
 from .control import TASK_Q_GUESS, _start_on_circle
-from .kinematic import STUDY_Q0, _joint_tasks, _start
+from .kinematic import STUDY_Q0, _from_base, _joint_tasks, _start
 from .registry import Outcome, experiment
 
 __all__ = ["BAND_TOL", "band_metrics", "limit_metrics", "slack_metrics"]
@@ -154,7 +154,7 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     from the same start and its joints are kept as the series ``q_nullspace`` (shown on one figure).
     """
     half = math.radians(_check_positive(band_deg, "band_deg"))
-    circle = Circle(center=list(center), radius=radius, duration=duration, timing=timing)
+    circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(arm, circle, start, q0)
     tasks = [EndEffectorTask(circle, gain=gain), JointBand(list(band_joints), half_width=half, gain=band_gain,
                                                              margin=band_margin)]
@@ -211,7 +211,7 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
         raise ConfigError(f"limit_gain * dt = {limit_gain * dt:g} > 1: the damper would let Euler steps cross the "
                           "limits", key="limit_gain", value=limit_gain)
     limited = arm.replace(q_min=-lim, q_max=lim, qd_max=np.full(arm.n, vmax))
-    circle = Circle(center=list(center), radius=radius, duration=duration, timing=timing)
+    circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(limited, circle, start, q0)
     limits = JointLimits.from_arm(limited, gain=limit_gain)
     tasks = [limits, EndEffectorTask(circle, gain=gain)] + _joint_tasks(limited, target_joints, targets, joint_gain)
@@ -260,7 +260,7 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
                           control_dt: float = 1e-3, solver: str = "quadprog") -> Outcome:
     """The one-layer law's run sets the peak torque per joint; limits are ``torque_fraction`` of it."""
     frac = _check_positive(torque_fraction, "torque_fraction")
-    circle = Circle(center=list(center), radius=radius, duration=duration, timing=timing)
+    circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     q0 = _start_on_circle(arm, circle, q_guess)
     law = dict(kp=kp_task, kd=kd_task, k_null=k_null, model=arm)
     free = _torque_run(arm, q0, duration, TaskSpaceOneLayer(circle, **law), dt, control_dt)
