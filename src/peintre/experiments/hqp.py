@@ -84,8 +84,11 @@ def band_metrics(t: np.ndarray, q: np.ndarray, joints: Sequence[int], half_width
     """
     inside = np.all(np.abs(q[:, list(joints)]) <= half_width + BAND_TOL, axis=1)
     out = {"band_fraction": float(inside.mean())}
-    if not inside.any():
-        return {**out, "band_entry_time": math.nan, "band_fraction_after_entry": 0.0}
+    if not inside.any():  # never in the band (a robot too short for the study's circle, say)
+        out.update(band_entry_time=math.nan, band_fraction_after_entry=0.0)
+        if task_error is not None:
+            out["task_error_max_after_entry"] = math.nan
+        return out
     i = int(np.argmax(inside))
     out["band_entry_time"] = float(t[i])
     out["band_fraction_after_entry"] = float(inside[i:].mean())
@@ -217,7 +220,7 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     tasks = [limits, EndEffectorTask(circle, gain=gain)] + _joint_tasks(limited, target_joints, targets, joint_gain)
     res, resolver = _hqp_run("ik-hqp-limits", limited, tasks, qs, dt=dt, duration=duration, solver=solver)
     res = res.with_meta(limit_deg=[float(x) for x in limit_deg], speed_limit=vmax, start=start)
-    metrics: dict[str, Any] = dict(kinematic_metrics(res))
+    metrics: dict[str, Any] = dict(kinematic_metrics(res, band_joints=[0, arm.n - 1]))  # q1, q4 on the study arm
     metrics.update(limit_metrics(res.q, res.qd, limited.q_min, limited.q_max, limited.qd_max))
     slacks = np.column_stack([res[f"slack_level{k + 1}"] for k in range(len(tasks))])
     metrics.update(slack_metrics(slacks, [t.label for t in tasks]))

@@ -18,7 +18,7 @@ __all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names",
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
 #: Parameters holding one value per joint, and joint indices, whose defaults are written for the study's
 #: 4-joint arm; :meth:`Experiment.run` adapts those defaults (never a value the user gave) to another N.
-JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess")
+JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess", "limit_deg")
 JOINT_INDEX_PARAMS = ("band_joints", "target_joints")
 DEFAULT_N = 4
 
