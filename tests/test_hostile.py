@@ -40,7 +40,7 @@ from peintre import (
     solve_ik,
 )
 from peintre.control import PD, ConstantTorque, TaskSpaceOneLayer
-from peintre.errors import ConfigError, ShapeError, SimulationDiverged
+from peintre.errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
 from peintre.redundancy import Inverse, PseudoInverse, SingularityRobustPriority, TaskPriority
 from peintre.simulation.guard import ControllerFailed
 from peintre.tasks import EndEffectorTask, JointLimitDistance, JointTask
@@ -180,7 +180,7 @@ def test_solve_ik_and_simulations_refuse_a_non_arm():
         lambda: simulate_batch("arm", np.zeros((2, 4)), None, 0.01),
         lambda: simulate_kinematic({"n": 4}, EndEffectorTask(circle), [0.1] * 4),
     ):
-        with pytest.raises(ConfigError, match=r"^arm: expected a PlanarArm, got "):
+        with pytest.raises(ArgumentTypeError, match=r"^arm: expected a PlanarArm, got "):
             call_it()
 
 

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from peintre.errors import ConfigError
+from peintre.errors import ArgumentTypeError, ConfigError
 from peintre.model import PlanarArm
 from peintre.robotfile import (
     REFERENCE_ROBOT,
@@ -173,7 +173,7 @@ def test_saved_default_arm_omits_derived_values():
 
 
 def test_robot_to_toml_refuses_a_non_arm():
-    with pytest.raises(ConfigError, match="expected a PlanarArm, got dict"):
+    with pytest.raises(ArgumentTypeError, match="expected a PlanarArm, got dict"):
         robot_to_toml({})  # type: ignore[arg-type]
 
 

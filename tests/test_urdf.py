@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fd import max_abs_diff
-from peintre.errors import ConfigError
+from peintre.errors import ArgumentTypeError, ConfigError
 from peintre.kinematics import com_jacobians, forward_kinematics, jacobian, joint_positions
 from peintre.model import PlanarArm
 from peintre.robotfile import load_robot
@@ -118,7 +118,7 @@ def test_mujoco_option_adds_the_compiler_element():
 
 
 def test_to_urdf_refuses_a_non_arm():
-    with pytest.raises(ConfigError, match="expected a PlanarArm"):
+    with pytest.raises(ArgumentTypeError, match="expected a PlanarArm"):
         to_urdf("arm")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match=r"name: holds the character '\\x01', which XML 1.0 cannot represent"):
         to_urdf(ARM.replace(name="a\x01b"))

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from .errors import ShapeError
+from .errors import ShapeError, UnknownNameError
 
 
 def joint_array(x: Any, n: int, name: str) -> np.ndarray:
@@ -50,7 +52,7 @@ def finite_vector(x: Any, n: int | None, name: str) -> np.ndarray:
 
 
 def positive_scalar(x: Any, name: str, *, allow_zero: bool = False) -> float:
-    """Return ``x`` as a positive finite float, or raise a ValueError naming it."""
+    """Return ``x`` as a positive finite float, or raise a :class:`ShapeError` naming it."""
     try:
         v = float(x)
     except (TypeError, ValueError) as exc:
@@ -60,3 +62,20 @@ def positive_scalar(x: Any, name: str, *, allow_zero: bool = False) -> float:
         rel = "non-negative" if allow_zero else "positive"
         raise ShapeError(f"{name}: expected a {rel} finite number, got {x!r}")
     return v
+
+
+def unknown_name(value: Any, known: Iterable[str], name: str, *, what: str = "", source: str | None = None
+                 ) -> UnknownNameError:
+    """The :class:`UnknownNameError` for ``value`` not among ``known``, with a "did you mean" hint.
+
+    Examples
+    --------
+    >>> str(unknown_name("rk5", ["rk4", "euler"], "integrator"))
+    "integrator: unknown name 'rk5'; did you mean 'rk4'? (expected one of: rk4, euler)"
+    """
+    names = [str(k) for k in known]
+    close = difflib.get_close_matches(str(value), names, n=1) if isinstance(value, str) else []
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    label = f"unknown {what}" if what else "unknown name"
+    return UnknownNameError(f"{label} {value!r}{hint} (expected one of: {', '.join(names)})", source=source,
+                            key=name, value=value)

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, PeintreError, ShapeError
+from .errors import ConfigError, PeintreError, ShapeError, UnknownNameError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -87,7 +87,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             close = difflib.get_close_matches(k, list(exp.defaults), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(
+            raise UnknownNameError(
                 f"unknown parameter {k!r} for {args.name}{hint} (known: {', '.join(sorted(exp.defaults))})",
                 source="--set",
                 value=k,

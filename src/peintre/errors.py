@@ -3,6 +3,27 @@
 Every error peintre raises derives from :class:`PeintreError`; each subclass also inherits
 the matching built-in exception, so ``except ValueError`` keeps working for callers that do
 not know peintre. Errors carry the data needed to debug them as attributes.
+
+The family, by the mistake (the same mistake gets the same class in every room)::
+
+    PeintreError
+    ├── ConfigError (ValueError)            a value that is not acceptable: a file, a key, a parameter
+    │   ├── ShapeError                      an array of the wrong shape, or a NaN / inf anywhere
+    │   ├── UnknownNameError (KeyError)     a name that is not known: experiment, preset, series, ...
+    │   └── OutOfRangeError (IndexError)    an index past the end: a joint of the arm, a frame
+    ├── ArgumentTypeError (TypeError)       an argument of the wrong type (e.g. not a PlanarArm)
+    ├── SimulationDiverged (RuntimeError)   a run blew up; carries the partial result
+    ├── IntegrationFailed (RuntimeError)    an adaptive integrator gave up
+    ├── ExperimentFailed (RuntimeError)     an experiment of a study could not produce its result
+    └── RenderFailed (RuntimeError)         an external renderer (ffmpeg) failed to write a file
+
+Examples
+--------
+>>> try:
+...     raise UnknownNameError("no preset 'stif'", key="gains", value="stif")
+... except KeyError as exc:
+...     print(exc, isinstance(exc, ValueError))
+gains: no preset 'stif' True
 """
 
 from __future__ import annotations
@@ -13,52 +34,83 @@ __all__ = [
     "PeintreError",
     "ConfigError",
     "ShapeError",
+    "UnknownNameError",
+    "OutOfRangeError",
+    "ArgumentTypeError",
     "SimulationDiverged",
     "IntegrationFailed",
     "ExperimentFailed",
+    "RenderFailed",
 ]
 
 
+def _located(message: str, source: str | None, key: str | None) -> str:
+    """``"source: key: message"`` (either prefix only when given)."""
+    prefix = f"{source}: " if source else ""
+    prefix += f"{key}: " if key else ""
+    return prefix + message
+
+
 class PeintreError(Exception):
-    """Root of every exception raised by peintre."""
-
-
-class ConfigError(PeintreError, ValueError):
-    """Invalid configuration: a robot file, a study file, a parameter or a CLI option.
+    """Root of every exception raised by peintre.
 
     Parameters
     ----------
     message : str
         What is wrong and what was expected.
     source : str, optional
-        The file (or ``"<argument>"``) the value came from.
+        The file (or ``"--set"``, ``"<argument>"``) the value came from.
     key : str, optional
-        The key path, e.g. ``link[2].mass``.
+        The argument or key path, e.g. ``arm``, ``link[2].mass``.
     value : object, optional
         The offending value.
     """
 
-    def __init__(
-        self,
-        message: str,
-        *,
-        source: str | None = None,
-        key: str | None = None,
-        value: Any = None,
-    ) -> None:
+    def __init__(self, message: str = "", *, source: str | None = None, key: str | None = None,
+                 value: Any = None) -> None:
         self.source = source
         self.key = key
         self.value = value
-        prefix = ""
-        if source:
-            prefix += f"{source}: "
-        if key:
-            prefix += f"{key}: "
-        super().__init__(prefix + message)
+        super().__init__(_located(message, source, key))
 
 
-class ShapeError(PeintreError, ValueError):
-    """An array argument has the wrong shape, or holds NaN / inf."""
+class ConfigError(PeintreError, ValueError):
+    """Invalid configuration: a robot file, a study file, a parameter or a CLI option.
+
+    Takes ``message`` and the keyword-only ``source``, ``key`` and ``value`` of :class:`PeintreError`;
+    the message reads ``"source: key: message"``.
+    """
+
+
+class ShapeError(ConfigError):
+    """An array argument has the wrong shape, or holds NaN / inf (a number that is NaN included).
+
+    Takes the same ``source``, ``key`` and ``value`` as :class:`ConfigError`, of which it is a kind:
+    ``except ConfigError`` catches every bad value, ``except ShapeError`` the shapes and non-finite ones.
+    """
+
+
+class UnknownNameError(ConfigError, KeyError):
+    """A name that is not known: an experiment, a preset, an integrator, a series of a Result, ...
+
+    A :class:`ConfigError` (so a ``ValueError``) and a ``KeyError``; the message lists the known names.
+    """
+
+    __str__ = Exception.__str__  # not KeyError's repr-quoted message
+
+
+class OutOfRangeError(ConfigError, IndexError):
+    """An index past the end: a joint index on an arm with fewer joints, a frame of an animation.
+
+    A :class:`ConfigError` (so a ``ValueError``) and an ``IndexError``.
+    """
+
+
+class ArgumentTypeError(PeintreError, TypeError):
+    """An argument of the wrong type (e.g. an arm that is not a :class:`~peintre.PlanarArm`).
+
+    Takes the ``source``, ``key`` and ``value`` of :class:`PeintreError`.
+    """
 
 
 class SimulationDiverged(PeintreError, RuntimeError):
@@ -102,3 +154,7 @@ class IntegrationFailed(PeintreError, RuntimeError):
 
 class ExperimentFailed(PeintreError, RuntimeError):
     """An experiment of a study failed; the others still run."""
+
+
+class RenderFailed(PeintreError, RuntimeError):
+    """An external renderer (the ffmpeg of ``imageio-ffmpeg``) failed; the message carries its output."""

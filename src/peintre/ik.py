@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ._validate import finite_vector, joint_array
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError
 from .model import PlanarArm
 from .redundancy import _kernels as RK
 from .tasks import _kernels as TK
@@ -163,7 +163,7 @@ def solve_ik(
     'unreachable'
     """
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     tgt = finite_vector(target, None, "target")
     if tgt.shape[0] not in (2, 3):

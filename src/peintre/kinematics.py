@@ -15,7 +15,7 @@ from ._kernels import FAST_MISS as _FAST_MISS
 from ._kernels import arm_params as _packed
 from ._kernels.batch import fk_one, jac_one, jdot_qd_one
 from ._validate import broadcast, joint_array
-from .model import PlanarArm
+from .model import PlanarArm, check_arm
 
 __all__ = [
     "forward_kinematics",
@@ -34,8 +34,7 @@ __all__ = [
 
 
 def _check_arm(arm: Any) -> None:
-    if not isinstance(arm, PlanarArm):
-        raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}")
+    check_arm(arm)
 
 
 def _angles(arm: PlanarArm, q: Any, name: str = "q") -> tuple[np.ndarray, np.ndarray]:

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError
 
-__all__ = ["PlanarArm", "bar_inertia", "check_value"]
+__all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm"]
 
 #: Per-link array fields, with the rule each value obeys and its default.
 LINK_FIELDS: dict[str, tuple[str, float | None]] = {
@@ -327,3 +327,19 @@ class PlanarArm:
             lines.append(f"    {key}={fmt(getattr(self, key))},")
         lines.append(f"    gravity={fmt(self.gravity)})")
         return "\n".join(lines)
+
+
+def check_arm(arm: Any, name: str = "arm") -> None:
+    """Refuse anything but a :class:`PlanarArm` with an :class:`~peintre.errors.ArgumentTypeError` naming it.
+
+    Every room refuses a non-arm through this one check, so the mistake gets the same class and words.
+
+    Examples
+    --------
+    >>> check_arm({"n": 4})
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ArgumentTypeError: arm: expected a PlanarArm, got dict
+    """
+    if not isinstance(arm, PlanarArm):
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key=name, value=arm)

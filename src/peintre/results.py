@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ShapeError, UnknownNameError
 from .model import PlanarArm
 
 __all__ = ["Result"]
@@ -68,12 +69,12 @@ class Result:
         for key in ("q", "qd", "qdd", "tau"):
             a = getattr(self, key)
             if a is not None and (a.ndim != 2 or a.shape[0] != k):
-                raise ValueError(f"Result.{key}: expected shape ({k}, N), got {a.shape}")
+                raise ShapeError(f"Result.{key}: expected shape ({k}, N), got {a.shape}")
         ser = {}
         for key, a in dict(self.series).items():
             arr = _frozen(a)
             if arr.shape[:1] != (k,):
-                raise ValueError(f"Result.series[{key!r}]: expected first axis {k}, got {arr.shape}")
+                raise ShapeError(f"Result.series[{key!r}]: expected first axis {k}, got {arr.shape}")
             ser[key] = arr
         object.__setattr__(self, "series", MappingProxyType(ser))
         object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
@@ -93,13 +94,13 @@ class Result:
         if key in ("t", "q", "qd", "qdd", "tau"):
             v = getattr(self, key)
             if v is None:
-                raise KeyError(f"this Result has no {key!r}")
+                raise UnknownNameError(f"this Result has no {key!r}", key=key)
             return v
         try:
             return self.series[key]
         except KeyError:
             known = ", ".join(["t", "q", "qd"] + sorted(self.series))
-            raise KeyError(f"no series {key!r} in this Result; it has: {known}") from None
+            raise UnknownNameError(f"no series {key!r} in this Result; it has: {known}", value=key) from None
 
     def __contains__(self, key: object) -> bool:
         if key in ("t", "q", "qd"):

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError, UnknownNameError
 from .io import atomic_write_text
 from .model import PlanarArm, bar_inertia, check_value
 
@@ -146,8 +146,9 @@ class _Ctx:
         header = _link_header_line(self.text, link) if link is not None else None
         return f" (in the [[link]] table at line {header})" if header else ""
 
-    def error(self, message: str, key: str, value: Any = None, *, link: int | None = None) -> ConfigError:
-        return ConfigError(message + self.where(key, link), source=self.source, key=key, value=value)
+    def error(self, message: str, key: str, value: Any = None, *, link: int | None = None,
+              cls: type[ConfigError] = ConfigError) -> ConfigError:
+        return cls(message + self.where(key, link), source=self.source, key=key, value=value)
 
     def warn(self, message: str, key: str, *, link: int | None = None) -> None:
         msg = f"{self.source}: {key}: {message}{self.where(key, link)}"
@@ -176,7 +177,7 @@ def _parse_link(ctx: _Ctx, i: int, table: Any) -> dict[str, float]:
     known = [*LINK_KEYS, *(k + "_deg" for k in DEGREE_KEYS)]
     for key in table:
         if key not in known:
-            raise ctx.error(_did_you_mean(key, known), f"{path}.{key}", table[key], link=i)
+            raise ctx.error(_did_you_mean(key, known), f"{path}.{key}", table[key], link=i, cls=UnknownNameError)
     for key in REQUIRED_LINK_KEYS:
         if key not in table:
             raise ctx.error(
@@ -214,7 +215,7 @@ def _parse_link(ctx: _Ctx, i: int, table: Any) -> dict[str, float]:
 def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
     for key in data:
         if key not in TOP_KEYS:
-            raise ctx.error(_did_you_mean(key, TOP_KEYS), key, data[key])
+            raise ctx.error(_did_you_mean(key, TOP_KEYS), key, data[key], cls=UnknownNameError)
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error(f"expected a string, got {name!r} ({type(name).__name__})", "name", name)
@@ -306,7 +307,11 @@ def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -
     (1, 0.5, 'pendulum')
     """
     if not isinstance(text, str):
-        raise TypeError(f"text: expected the TOML text as a str, got {type(text).__name__} (use load_robot for a file)")
+        raise ArgumentTypeError(
+            f"expected the TOML text as a str, got {type(text).__name__} (use load_robot for a file)",
+            key="text",
+            value=text,
+        )
     ctx = _Ctx(source, text)
     try:
         data = tomllib.loads(text)
@@ -365,7 +370,8 @@ def load_robot(path: str | os.PathLike[str]) -> PlanarArm:
     'peintre-4r'
     """
     if not isinstance(path, (str, os.PathLike)):
-        raise TypeError(f"path: expected a robot file path or a shipped robot name, got {type(path).__name__}")
+        raise ArgumentTypeError(f"expected a robot file path or a shipped robot name, got {type(path).__name__}",
+                                key="path", value=path)
     p = Path(path)
     if not p.is_file():
         shipped = shipped_robots()
@@ -426,7 +432,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
     True
     """
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     com_default = arm.lengths / 2
     inertia_default = bar_inertia(arm.masses, arm.lengths, arm.width)
     inertia_default = np.where(inertia_default > 0, inertia_default, 1e-12)

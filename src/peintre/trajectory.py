@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ._validate import finite_vector, positive_scalar
-from .errors import ConfigError, ShapeError
+from .errors import ConfigError, ShapeError, UnknownNameError
 
 __all__ = ["TimingLaw", "Circle", "Line", "Polyline", "JointSpline", "TIMING_LAWS"]
 
@@ -24,7 +24,7 @@ TIMING_LAWS = ("linear", "cubic", "quintic", "trapezoidal")
 
 def _check_choice(value: str, choices: tuple[str, ...], key: str) -> str:
     if value not in choices:
-        raise ConfigError(f"expected one of {', '.join(choices)}, got {value!r}", key=key, value=value)
+        raise UnknownNameError(f"expected one of {', '.join(choices)}, got {value!r}", key=key, value=value)
     return value
 
 

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError
 from .io import atomic_write_text
 from .model import PlanarArm, check_value
 
@@ -88,7 +88,7 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     (5, True)
     """
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     bad = _NOT_XML.search(arm.name)
     if bad:
         raise ConfigError(
@@ -233,7 +233,8 @@ def _read(text_or_path: str | os.PathLike[str]) -> tuple[str, str]:
     if isinstance(text_or_path, str) and text_or_path.lstrip().startswith("<"):
         return text_or_path, "<urdf string>"
     if not isinstance(text_or_path, (str, os.PathLike)):
-        raise TypeError(f"path_or_xml: expected URDF text or a file path, got {type(text_or_path).__name__}")
+        raise ArgumentTypeError(f"expected URDF text or a file path, got {type(text_or_path).__name__}",
+                                key="path_or_xml", value=text_or_path)
     if isinstance(text_or_path, str) and not text_or_path.strip():
         raise ConfigError("path_or_xml: empty; expected URDF text (starting with '<') or a file path",
                           source="<urdf string>")

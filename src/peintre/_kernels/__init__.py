@@ -199,7 +199,7 @@ FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)
 
 
 def arm_params(arm) -> tuple[np.ndarray, int]:
-    """``(P, N)`` of a :class:`~peintre.PlanarArm` (cached on it), or a TypeError naming ``arm``.
+    """``(P, N)`` of a :class:`~peintre.PlanarArm` (cached on it), or an ArgumentTypeError naming ``arm``.
 
     Examples
     --------
@@ -210,8 +210,9 @@ def arm_params(arm) -> tuple[np.ndarray, int]:
     try:
         return arm.__dict__[_ATTR]
     except (KeyError, AttributeError):
+        from ..errors import ArgumentTypeError
         from ..model import PlanarArm
 
         if not isinstance(arm, PlanarArm):
-            raise TypeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
+            raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm) from None
         return packed_n(arm)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .._kernels import mass_k, packed
 from .._validate import finite_vector, joint_array, positive_scalar
-from ..errors import ConfigError
+from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm
 
 __all__ = ["Gains", "PRESETS", "INERTIA_MODES", "joint_inertia"]
@@ -85,7 +85,7 @@ def joint_inertia(arm: PlanarArm, q: Any = None, *, mode: str = "diagonal", samp
     True
     """
     if mode not in INERTIA_MODES:
-        raise ConfigError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
+        raise UnknownNameError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
     n = arm.n
     if mode == "unit":
         return np.ones(n)
@@ -165,7 +165,7 @@ class Gains:
         True
         """
         if name not in PRESETS:
-            raise ConfigError(f"expected one of {', '.join(PRESETS)}, got {name!r}", key="gains", value=name)
+            raise UnknownNameError(f"expected one of {', '.join(PRESETS)}, got {name!r}", key="gains", value=name)
         p = PRESETS[name]
         if len(p["kp"]) != n:
             raise ConfigError(

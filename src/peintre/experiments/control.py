@@ -29,7 +29,7 @@ from ..control import (
     TaskSpaceTwoLayer,
 )
 from ..dynamics import gravity_vector
-from ..errors import ConfigError, ExperimentFailed
+from ..errors import ConfigError, ExperimentFailed, UnknownNameError
 from ..ik import solve_ik
 from ..metrics.dynamic import regulation_metrics, task_space_metrics, tracking_metrics
 from ..model import PlanarArm
@@ -65,7 +65,7 @@ def _plant(arm: PlanarArm, payload: float, tau_max: float) -> PlanarArm:
 
 def _gains(model: PlanarArm, gains: str, omega: float, zeta: float, q_ref: np.ndarray, unit: bool) -> Gains:
     if gains not in GAIN_CHOICES:
-        raise ConfigError(f"expected one of {', '.join(GAIN_CHOICES)}, got {gains!r}", key="gains", value=gains)
+        raise UnknownNameError(f"expected one of {', '.join(GAIN_CHOICES)}, got {gains!r}", key="gains", value=gains)
     if gains == "report":
         return Gains.preset("report", n=model.n)
     if unit:
@@ -270,7 +270,7 @@ def _task_space(name: str, two_layer: bool, arm: PlanarArm, *, center: Any, radi
     task = dict(kp=kp_task, kd=kd_task, k_null=k_null, damping=damping, model=arm)
     if two_layer:
         if inner not in INNER:
-            raise ConfigError(f"expected one of {', '.join(INNER)}, got {inner!r}", key="inner", value=inner)
+            raise UnknownNameError(f"expected one of {', '.join(INNER)}, got {inner!r}", key="inner", value=inner)
         cls = INNER[inner]
         g = _gains(arm, gains, omega, zeta, q0, unit=cls is ComputedTorque)
         ctrl: Any = TaskSpaceTwoLayer(circle, inner=cls(gains=g, model=arm), **task)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..dynamics import gravity_vector
-from ..errors import ConfigError
+from ..errors import ShapeError
 from ..metrics.dynamic import energy_drift_rel, static_drift, wall_time_s
 from ..model import PlanarArm
 from ..simulation.dynamic import simulate
@@ -30,7 +30,7 @@ Q_STAR = [-math.pi / 4] * 4
 
 
 def joint_vector(arm: PlanarArm, value: Any, name: str) -> np.ndarray:
-    """A joint vector (N,) from a number (broadcast) or a list of N numbers; a ConfigError otherwise.
+    """A joint vector (N,) from a number (broadcast) or a list of N numbers; a :class:`ShapeError` otherwise.
 
     Examples
     --------
@@ -40,11 +40,11 @@ def joint_vector(arm: PlanarArm, value: Any, name: str) -> np.ndarray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"expected numbers, got {value!r}", key=name, value=value) from exc
+        raise ShapeError(f"expected numbers, got {value!r}", key=name, value=value) from exc
     if a.ndim == 0:
         a = np.full(arm.n, float(a))
     if a.shape != (arm.n,) or not np.all(np.isfinite(a)):
-        raise ConfigError(f"expected a number or {arm.n} finite numbers (one per joint), got {value!r}",
+        raise ShapeError(f"expected a number or {arm.n} finite numbers (one per joint), got {value!r}",
                           key=name, value=value)
     return a
 

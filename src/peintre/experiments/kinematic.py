@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ExperimentFailed
+from ..errors import ConfigError, ExperimentFailed, UnknownNameError
 from ..ik import solve_ik
 from ..metrics.kinematic import kinematic_metrics
 from ..model import PlanarArm
@@ -31,6 +31,7 @@ from ..results import Result
 from ..simulation.kinematic import simulate_kinematic
 from ..tasks import EndEffectorTask, JointRange, JointTask
 from ..trajectory import Circle
+from .dynamics import joint_vector
 from .registry import Outcome, experiment
 
 __all__ = ["STUDY_Q0", "BAND_JOINTS"]
@@ -48,10 +49,8 @@ def _circle(center: Any, radius: float, duration: float, timing: str) -> Circle:
 
 def _start(arm: PlanarArm, circle: Circle, start: str, q0: Any) -> np.ndarray:
     if start not in STARTS:
-        raise ConfigError(f"expected one of {', '.join(STARTS)}, got {start!r}", key="start", value=start)
-    q = np.asarray(q0, dtype=float)
-    if q.shape != (arm.n,):
-        raise ConfigError(f"expected {arm.n} joint angles (rad), got {q0!r}", key="q0", value=q0)
+        raise UnknownNameError(f"expected one of {', '.join(STARTS)}, got {start!r}", key="start", value=start)
+    q = joint_vector(arm, q0, "q0")
     if start == "initial-error":
         return q
     ik = solve_ik(arm, circle.evaluate(0.0)[0], q, max_iter=500)
@@ -204,7 +203,7 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     elif method == "priority-sr":
         resolver = SingularityRobustPriority(lower=lower)
     else:
-        raise ConfigError(f"expected priority or priority-sr, got {method!r}", key="method", value=method)
+        raise UnknownNameError(f"expected priority or priority-sr, got {method!r}", key="method", value=method)
     res = _run("ik-priority", arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator,
                target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
     out = _outcome(res, [])

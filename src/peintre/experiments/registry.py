@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm
 from ..results import Result
 
@@ -83,7 +83,7 @@ class Experiment:
             k = unknown[0]
             close = difflib.get_close_matches(k, list(self.defaults), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(
+            raise UnknownNameError(
                 f"unknown parameter {k!r} for experiment {self.name!r}{hint} "
                 f"(known: {', '.join(sorted(self.defaults))})",
                 key=k,
@@ -147,7 +147,8 @@ def experiment(name: str, *, part: str, title: str, equation: str = "") -> Calla
             if p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is not inspect.Parameter.empty
         }
         if name in EXPERIMENTS:
-            raise RuntimeError(f"experiment {name!r} registered twice")
+            raise ConfigError(f"experiment {name!r} registered twice: give each experiment its own name", key="name",
+                              value=name)
         EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults)
         return fn
 
@@ -176,5 +177,5 @@ def get(name: str) -> Experiment:
     if name not in reg:
         close = difflib.get_close_matches(name, list(reg), n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        raise ConfigError(f"no experiment named {name!r}{hint} (see `peintre list`)", key="experiment", value=name)
+        raise UnknownNameError(f"no experiment named {name!r}{hint} (see `peintre list`)", key="experiment", value=name)
     return reg[name]

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ShapeError
+from ..errors import ConfigError, ShapeError, UnknownNameError
 from . import _kernels as K
 from .linalg import RCOND
 
@@ -520,5 +520,5 @@ def make_resolver(name: str, **options: Any) -> Resolver:
     'priority'
     """
     if name not in RESOLVERS:
-        raise ConfigError(f"expected one of {', '.join(RESOLVERS)}, got {name!r}", key="method", value=name)
+        raise UnknownNameError(f"expected one of {', '.join(RESOLVERS)}, got {name!r}", key="method", value=name)
     return RESOLVERS[name](**options)

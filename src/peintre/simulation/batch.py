@@ -13,7 +13,7 @@ import numpy as np
 
 from .._kernels import packed
 from .._validate import joint_array, positive_scalar
-from ..errors import ConfigError, ShapeError, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
 from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..results import Result
@@ -124,7 +124,7 @@ def simulate_batch(
     """
     t_start = time.perf_counter()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     q0b = np.ascontiguousarray(joint_array(q0s, n, "q0s"), dtype=float)
     if q0b.ndim != 2:

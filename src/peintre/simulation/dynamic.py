@@ -19,7 +19,7 @@ from .._kernels import packed
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
 from ..control._law import KIND_CONST, KIND_PID, KIND_TASK1, KIND_ZERO, ControlSpec
-from ..errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
 from ..model import PlanarArm
@@ -208,7 +208,7 @@ def simulate(
     """
     t_start = time.perf_counter()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     q0a = np.ascontiguousarray(finite_vector(q0, n, "q0"))
     qd0a = np.zeros(n) if qd0 is None else np.ascontiguousarray(finite_vector(qd0, n, "qd0"))

@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import ConfigError, IntegrationFailed
+from ..errors import IntegrationFailed, UnknownNameError
 
 __all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "check_integrator", "rk4_step", "euler_step", "adaptive_step"]
 
@@ -42,7 +42,7 @@ euler, semi-implicit-euler, dop853, rk45, radau, lsoda
             low = name.strip().lower().replace("_", "-")
             close = [low] if low in INTEGRATORS else difflib.get_close_matches(low, INTEGRATORS, n=1, cutoff=0.6)
             hint = f"; did you mean {close[0]!r}?" if close else "."
-        raise ConfigError(
+        raise UnknownNameError(
             f"unknown integrator {name!r}{hint} Expected one of: {', '.join(INTEGRATORS)}",
             key="integrator",
             value=name,
@@ -137,7 +137,7 @@ def adaptive_step(
     2.71828183
     """
     if method not in ADAPTIVE:
-        raise ConfigError(f"expected one of {', '.join(ADAPTIVE)}, got {method!r}", key="integrator")
+        raise UnknownNameError(f"expected one of {', '.join(ADAPTIVE)}, got {method!r}", key="integrator")
     sol = solve_ivp(f, (t0, t1), x0, method=_SCIPY_NAMES[method], rtol=rtol, atol=atol)
     if not sol.success:
         raise IntegrationFailed(f"{method} failed between t = {t0:g} s and {t1:g} s: {sol.message}")

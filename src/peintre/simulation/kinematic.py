@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import joint_array
-from ..errors import ConfigError, IntegrationFailed, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged, UnknownNameError
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
 from ..redundancy import _kernels as RK
@@ -149,7 +149,7 @@ def simulate_kinematic(
     """
     wall0 = time.perf_counter()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {arm!r}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     task_list = _as_tasks(tasks, arm)
     obj_list = _as_objectives(objectives, arm)
     qa = joint_array(q0, arm.n, "q0").reshape(arm.n).astype(float).copy()
@@ -172,10 +172,10 @@ def simulate_kinematic(
         raise ConfigError("null-space projection needs at least one objective", key="objectives")
     check_integrator(integrator)
     if integrator not in KINEMATIC_INTEGRATORS:
-        raise ConfigError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
+        raise UnknownNameError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
                           f"{integrator!r}", key="integrator", value=integrator)
     if engine not in ENGINES:
-        raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
+        raise UnknownNameError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (dt > 0 and math.isfinite(dt)):
         raise ConfigError(f"expected a positive step in s, got {dt!r}", key="dt", value=dt)
     if duration is None:

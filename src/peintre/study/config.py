@@ -23,7 +23,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ShapeError, UnknownNameError
 from ..experiments import registry
 
 __all__ = ["StudySpec", "ExperimentSpec", "load_study", "default_study_path", "parse_study", "parse_override"]
@@ -62,14 +62,14 @@ def default_study_path() -> Path:
 def _unknown(key: str, known: tuple[str, ...] | list[str], where: str, source: str) -> ConfigError:
     close = difflib.get_close_matches(key, list(known), n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    return ConfigError(
+    return UnknownNameError(
         f"unknown key {key!r}{hint} (expected one of: {', '.join(known)})", source=source, key=where, value=key
     )
 
 
 def _check_param_value(value: Any, source: str, key: str) -> None:
     if isinstance(value, float) and value != value:
-        raise ConfigError("expected a number, got nan", source=source, key=key, value=value)
+        raise ShapeError("expected a number, got nan", source=source, key=key, value=value)
     if isinstance(value, dict):
         raise ConfigError(
             f"expected a number, string, boolean or list, got a table {value!r}", source=source, key=key, value=value
@@ -121,7 +121,8 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
         if name not in reg:
             close = difflib.get_close_matches(name, list(reg), n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
-            raise ConfigError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name", value=name)
+            raise UnknownNameError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name",
+                                   value=name)
         eid = e.get("id", name)
         if not isinstance(eid, str) or not _ID.match(eid):
             raise ConfigError(

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import io as pio
-from ..errors import ConfigError, PeintreError
+from ..errors import PeintreError, UnknownNameError
 from ..experiments import registry
 from ..model import PlanarArm
 from ..results import Result
@@ -283,7 +283,7 @@ def run_study(
 
                 close = difflib.get_close_matches(o, sorted(known), n=3)
                 hint = f"; did you mean {', '.join(close)}?" if close else ""
-                raise ConfigError(f"no experiment {o!r} in this study{hint}", source="--only", value=o)
+                raise UnknownNameError(f"no experiment {o!r} in this study{hint}", source="--only", value=o)
         specs = [s for s in specs if s.id in only or s.name in only]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

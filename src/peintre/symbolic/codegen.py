@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import broadcast, joint_array
-from ..errors import ShapeError
+from ..errors import ArgumentTypeError
 from . import _cache
 from ._params import check_n, param_arrays
 
@@ -215,7 +215,7 @@ def _arm_n(arm: Any) -> int:
     try:
         return int(arm.n)
     except AttributeError:
-        raise ShapeError(f"arm: expected a PlanarArm, got {type(arm).__name__}") from None
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm) from None
 
 
 def symbolic_mass_matrix(arm: Any, q: Any, *, disk_cache: bool = True) -> np.ndarray:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, OutOfRangeError
 from ..model import PlanarArm
 from .base import Task, check_gain
 
@@ -59,7 +59,7 @@ class JointTask(Task):
 
     def check(self, arm: PlanarArm) -> None:
         if self.joint >= arm.n:
-            raise ConfigError(
+            raise OutOfRangeError(
                 f"joint index {self.joint} is out of range for a {arm.n}-joint arm (expected 0..{arm.n - 1})",
                 key="joint",
                 value=self.joint,

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import joint_array
-from ..errors import ConfigError
+from ..errors import ConfigError, OutOfRangeError
 from ..model import PlanarArm
 from .base import Objective, check_gain
 
@@ -78,7 +78,8 @@ class JointRange(Objective):
     def check(self, arm: PlanarArm) -> None:
         bad = [j for j in self.joints if j >= arm.n]
         if bad:
-            raise ConfigError(f"joint index {bad[0]} is out of range for a {arm.n}-joint arm", key="joints")
+            raise OutOfRangeError(f"joint index {bad[0]} is out of range for a {arm.n}-joint arm", key="joints",
+                                  value=bad[0])
 
     def weights(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``(a, b)`` of shape (N,) with ``grad H = a q - b`` (``a_i = 1 / h_i^2``, ``b_i = c_i / h_i^2``)."""

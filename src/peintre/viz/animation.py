@@ -22,7 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle as CirclePatch
 
-from ..errors import ConfigError
+from ..errors import ConfigError, OutOfRangeError
 from ..io import atomic_write_bytes
 from ..kinematics import forward_kinematics, joint_positions
 from ..model import PlanarArm
@@ -268,7 +268,8 @@ class ArmAnimator:
     def _draw(self, i: int) -> np.ndarray:
         """Draw frame ``i`` on the canvas and return the canvas's own RGBA buffer (H, W, 4) (no copy)."""
         if not 0 <= int(i) < self.n_frames:
-            raise IndexError(f"frame {i} out of range: this animation has {self.n_frames} frames")
+            raise OutOfRangeError(f"frame {i} out of range: this animation has {self.n_frames} frames", key="i",
+                                  value=i)
         self._update(int(i))
         self._canvas.restore_region(self._background)
         for a in self._animated:

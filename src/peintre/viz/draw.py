@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ShapeError
+from ..errors import ArgumentTypeError, ConfigError, ShapeError
 from ..kinematics import forward_kinematics, joint_positions
 from ..model import PlanarArm
 from ..results import Result
@@ -67,7 +67,7 @@ def resolve_arm(result: Result, arm: PlanarArm | None = None) -> PlanarArm:
             "this Result carries no arm (result.arm is None): pass arm=PlanarArm(...) to draw it", key="arm"
         )
     if not isinstance(a, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(a).__name__}", key="arm", value=a)
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(a).__name__}", key="arm", value=a)
     if a.n != result.n_joints:
         raise ConfigError(
             f"the arm has {a.n} joints but result.q has {result.n_joints} columns", key="arm", value=a.name

@@ -23,7 +23,7 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from PIL import Image
 
-from ..errors import ConfigError
+from ..errors import ConfigError, RenderFailed
 from .style import COLORS, JOINT_COLORS
 
 __all__ = ["gif_palette", "quantize", "quantize_rgba", "write_gif", "encode_indexed_gif", "write_mp4"]
@@ -256,7 +256,7 @@ def write_mp4(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: f
             err = proc.stderr.read().decode(errors="replace")  # type: ignore[union-attr]
             code = proc.wait()
         if code != 0:
-            raise RuntimeError(f"ffmpeg failed (exit {code}) writing {path}: {err.strip()[-500:]}")
+            raise RenderFailed(f"ffmpeg failed (exit {code}) writing {path}: {err.strip()[-500:]}")
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp made it private
