@@ -1,4 +1,4 @@
-"""The control experiments: regulation, tracking, task space, robustness (STUDY.md sections 7-10)."""
+"""The control experiments: regulation, tracking, task space, robustness (docs/study.md sections 7-10)."""
 
 from __future__ import annotations
 
@@ -41,7 +41,10 @@ def test_registered(outcomes: dict) -> None:
     for name, part in PARTS.items():
         exp = registry.get(name)
         assert exp.part == part and exp.title and exp.equation
-        assert all(isinstance(v, (bool, int, float, str, list)) for v in exp.defaults.values())
+        # a TOML value, or None for a form of the gains that another form (the default one) replaces
+        alternative = {k for setting in exp.forms for form in setting for k in form}
+        assert all(isinstance(v, (bool, int, float, str, list)) or (v is None and k in alternative)
+                   for k, v in exp.defaults.items())
 
 
 @pytest.mark.parametrize("name", list(PARTS))

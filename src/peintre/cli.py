@@ -14,9 +14,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, PeintreError, ShapeError, UnknownNameError
+from .errors import ArgumentTypeError, ConfigError, PeintreError, UnknownNameError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: Errors that mean a bad input (exit 2), by the name a failed experiment's report records.
+_USAGE_ERRORS = ("ConfigError", "ShapeError", "UnknownNameError", "OutOfRangeError", "ArgumentTypeError")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -92,6 +94,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 source="--set",
                 value=k,
             )
+    registry.check_forms(exp.forms, params, source="--set")
     arm = _arm(args.robot)
     out = Path(args.out)
     video = () if args.no_video else ("gif",)
@@ -108,13 +111,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         table.add_column("value", justify="right")
         for k, v in rep.metrics.items():
             table.add_row(k, f"{v:.6g}" if isinstance(v, (int, float)) else str(v))
+        ran = Table(title="parameters it ran with")
+        ran.add_column("parameter")
+        ran.add_column("value", justify="right")
+        for k, v in rep.parameters.items():
+            ran.add_row(k, json.dumps(v))
         con = _console()
         con.print(table)
+        con.print(ran)
         if rep.error:
             con.print(f"[red]{rep.error}[/red]")
         con.print(f"written to {out / args.name}/")
     if not rep.ok:
-        return EXIT_USAGE if rep.error_type in ("ConfigError", "ShapeError") else EXIT_FAILED
+        return EXIT_USAGE if rep.error_type in _USAGE_ERRORS else EXIT_FAILED
     return EXIT_OK
 
 
@@ -324,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         return int(args.fn(args))
-    except (ConfigError, ShapeError) as exc:
+    except (ConfigError, ArgumentTypeError) as exc:
         print(f"peintre: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except PeintreError as exc:

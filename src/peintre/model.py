@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ArgumentTypeError, ConfigError
+from .errors import ArgumentTypeError, ConfigError, ShapeError
 
-__all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm"]
+__all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm", "value_error"]
 
 #: Per-link array fields, with the rule each value obeys and its default.
 LINK_FIELDS: dict[str, tuple[str, float | None]] = {
@@ -41,6 +41,23 @@ _RULE_TEXT = {
     "angle_min": "a finite angle in radians (or -inf for no limit)",
     "angle_max": "a finite angle in radians (or inf for no limit)",
 }
+
+
+def value_error(value: Any) -> type[ConfigError]:
+    """The class of the error for a refused value: :class:`ShapeError` for a NaN or an inf, else ConfigError.
+
+    A NaN gets the same class wherever it is given (an array, a scalar parameter, a robot file).
+
+    Examples
+    --------
+    >>> value_error(float("nan")).__name__, value_error(-1.0).__name__, value_error("a").__name__
+    ('ShapeError', 'ConfigError', 'ConfigError')
+    """
+    try:
+        finite = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+    except (TypeError, ValueError):
+        return ConfigError
+    return ConfigError if finite else ShapeError
 
 
 def check_value(value: Any, rule: str) -> str | None:
@@ -182,7 +199,7 @@ class PlanarArm:
             for i, v in enumerate(arr):
                 msg = check_value(float(v), rule)
                 if msg:
-                    raise ConfigError(msg, key=f"{key}[{i}]", value=float(v))
+                    raise value_error(v)(msg, key=f"{key}[{i}]", value=float(v))
             arr.setflags(write=False)
             object.__setattr__(self, key, arr)
         bad = np.nonzero(self.q_min > self.q_max)[0]
@@ -296,7 +313,7 @@ class PlanarArm:
         """
         msg = check_value(mass, "nonnegative")
         if msg:
-            raise ConfigError(msg, key="payload", value=mass)
+            raise value_error(mass)(msg, key="payload", value=mass)
         d = float(self.lengths[-1] if offset is None else offset)
         m, c, i_c = float(self.masses[-1]), float(self.com[-1]), float(self.inertia[-1])
         mt = m + mass

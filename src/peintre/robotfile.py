@@ -41,7 +41,7 @@ import numpy as np
 
 from .errors import ArgumentTypeError, ConfigError, UnknownNameError
 from .io import atomic_write_text
-from .model import PlanarArm, bar_inertia, check_value
+from .model import PlanarArm, bar_inertia, check_value, value_error
 
 __all__ = [
     "RobotFileWarning",
@@ -166,7 +166,7 @@ def _did_you_mean(key: str, known: tuple[str, ...] | list[str]) -> str:
 def _number(ctx: _Ctx, value: Any, rule: str, key: str, unit: str, link: int | None) -> float:
     msg = check_value(value, rule)
     if msg:
-        raise ctx.error(f"{msg}; unit {unit}", key, value, link=link)
+        raise ctx.error(f"{msg}; unit {unit}", key, value, link=link, cls=value_error(value))
     return float(value)
 
 

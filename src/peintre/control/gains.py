@@ -16,8 +16,8 @@ import numpy as np
 
 from .._kernels import mass_k, packed
 from .._validate import finite_vector, joint_array, positive_scalar
-from ..errors import ConfigError, UnknownNameError
-from ..model import PlanarArm
+from ..errors import ConfigError, ShapeError, UnknownNameError
+from ..model import PlanarArm, check_arm
 
 __all__ = ["Gains", "PRESETS", "INERTIA_MODES", "joint_inertia"]
 
@@ -84,6 +84,7 @@ def joint_inertia(arm: PlanarArm, q: Any = None, *, mode: str = "diagonal", samp
     >>> bool(np.all(joint_inertia(arm, mode="effective") <= m))
     True
     """
+    check_arm(arm)
     if mode not in INERTIA_MODES:
         raise UnknownNameError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
     n = arm.n
@@ -142,7 +143,8 @@ class Gains:
             return self
         if self.n == 1:
             return Gains(np.full(n, self.kp[0]), np.full(n, self.kd[0]), np.full(n, self.ki[0]))
-        raise ConfigError(f"gains are for {self.n} joints, the arm has {n}", key="gains")
+        raise ShapeError(f"gains are for {self.n} joints, the arm has {n}: expected 1 or {n} values per gain",
+                         key="gains", value=self.kp.tolist())
 
     @classmethod
     def uniform(cls, kp: float, kd: float, ki: float = 0.0, *, n: int = 1) -> Gains:

@@ -29,7 +29,7 @@ import numpy as np
 
 from .._kernels import packed
 from .._validate import finite_vector
-from ..errors import ConfigError, ShapeError
+from ..errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameError
 from ..model import PlanarArm
 from ._law import (
     KIND_CONST,
@@ -66,7 +66,7 @@ def _per_joint(name: str, v: Any, n: int) -> np.ndarray:
     try:
         return np.broadcast_to(np.asarray(v, float), (n,))
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{name}: expected a number or {n} numbers (one per joint), got {v!r}",
+        raise ShapeError(f"{name}: expected a number or {n} numbers (one per joint), got {v!r}",
                           key="gains", value=v) from exc
 
 
@@ -87,12 +87,12 @@ def as_gains(gains: Any, n: int) -> Gains:
     elif isinstance(gains, dict):
         unknown = set(gains) - {"kp", "kd", "ki"}
         if unknown:
-            raise ConfigError(f"unknown gain keys {sorted(unknown)}: expected kp, kd, ki", key="gains")
+            raise UnknownNameError(f"unknown gain keys {sorted(unknown)}: expected kp, kd, ki", key="gains")
         g = Gains(*(_per_joint(k, gains.get(k, 0.0), n) for k in ("kp", "kd", "ki")))
     elif isinstance(gains, (tuple, list)) and len(gains) in (2, 3):
         g = Gains(*(_per_joint(k, v, n) for k, v in zip(("kp", "kd", "ki"), gains, strict=False)))
     else:
-        raise ConfigError(
+        raise ArgumentTypeError(
             f"expected Gains, a preset name, (kp, kd[, ki]) or a dict, got {gains!r}", key="gains"
         )
     return g.resized(n)

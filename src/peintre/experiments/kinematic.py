@@ -4,6 +4,8 @@ Every experiment follows the study's circle (centre (0.5, 0.5) m, radius 0.5 m, 
 closed-loop inverse kinematics, integrated with RK4 at 1 kHz, and returns its Result and metrics.
 ``start="initial-error"`` starts at ``q0`` (the study's ``(pi/6,) * 4``, about 1.5 m from the circle);
 ``start="on-path"`` first solves the position IK for the circle's first point from the guess ``q0``.
+Every experiment measures the time the joints ``band_joints`` (0-based; q1 and the last joint by default)
+spend inside ``+-band_deg``, as the metric named after them (``band_fraction_q1_q4`` on the 4-joint arm).
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ExperimentFailed, UnknownNameError
+from ..errors import ConfigError, ExperimentFailed, OutOfRangeError, UnknownNameError
 from ..ik import solve_ik
-from ..metrics.kinematic import kinematic_metrics
+from ..metrics.kinematic import band_metric_name, kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import (
     Inverse,
@@ -38,7 +40,7 @@ __all__ = ["STUDY_Q0", "BAND_JOINTS"]
 
 #: The study's initial configuration for the initial-error case (rad).
 STUDY_Q0 = [math.pi / 6] * 4
-#: q1 and q4 (0-based), the joints of the +-10 degree band.
+#: q1 and q4 (0-based), the joints of the +-10 degree band (q1 and the last joint on another arm).
 BAND_JOINTS = [0, 3]
 STARTS = ("initial-error", "on-path")
 
@@ -69,16 +71,35 @@ def _joint_tasks(arm: PlanarArm, joints: Sequence[int], targets: Sequence[float]
     return tasks
 
 
+def _band(arm: PlanarArm, band_joints: Sequence[int], band_deg: float) -> tuple[list[int], float]:
+    """The watched joints (0-based, on the arm) and the band's half-width (degrees, positive)."""
+    if not (isinstance(band_deg, (int, float)) and not isinstance(band_deg, bool) and band_deg > 0
+            and math.isfinite(band_deg)):
+        raise ConfigError(f"expected a positive angle in degrees, got {band_deg!r}", key="band_deg", value=band_deg)
+    joints = [int(j) for j in band_joints]
+    bad = [j for j in joints if not 0 <= j < arm.n]
+    if bad or not joints:
+        raise OutOfRangeError(f"expected joint indices 0..{arm.n - 1} of this {arm.n}-joint arm, got {joints}",
+                              key="band_joints", value=list(band_joints))
+    return joints, float(band_deg)
+
+
+def _band_words(joints: Sequence[int]) -> str:
+    """``"q1 and q4"`` for ``[0, 3]``."""
+    names = [f"q{j + 1}" for j in joints]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + f" and {names[-1]}"
+
+
 def _run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, resolver: Resolver, *, start: str, dt: float,
-         integrator: str, objectives: Sequence = (), band_deg: float = 10.0, **meta: Any) -> Result:
+         integrator: str, band: tuple[list[int], float], objectives: Sequence = (), **meta: Any) -> Result:
     res = simulate_kinematic(arm, tasks, q0, resolver=resolver, objectives=objectives, dt=dt,
                              integrator=integrator)
-    return res.with_meta(experiment=name, start=start, q0=[float(x) for x in q0], band_deg=float(band_deg),
-                         band_joints=list(BAND_JOINTS), **meta)
+    return res.with_meta(experiment=name, start=start, q0=[float(x) for x in q0], band_deg=band[1],
+                         band_joints=list(band[0]), **meta)
 
 
-def _outcome(result: Result, notes: list[str], band_deg: float = 10.0) -> Outcome:
-    metrics = kinematic_metrics(result, band_joints=BAND_JOINTS, band_deg=band_deg)
+def _outcome(result: Result, notes: list[str], band: tuple[list[int], float]) -> Outcome:
+    metrics = kinematic_metrics(result, band_joints=band[0], band_deg=band[1])
     notes = list(notes) + [f"warning: {w}" for w in result.meta.get("warnings", [])]
     return Outcome(result=result, metrics=metrics, notes=tuple(notes))
 
@@ -92,17 +113,19 @@ def _tracking_note(m: dict[str, float]) -> str:
             equation="qd = J# (rd_d + K e)")
 def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
             center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
-            start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4") -> Outcome:
+            start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
+            band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
     """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion."""
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
+    band = _band(arm, band_joints, band_deg)
     res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
-               integrator=integrator)
-    out = _outcome(res, [])
+               integrator=integrator, band=band)
+    out = _outcome(res, [], band)
     m = out.metrics
     notes = [_tracking_note(m),
-             f"the joints wander: q1 and q4 spend {100 * m['band_fraction_q1_q4']:.1f} % of the time in the "
-             f"+-10 deg band; after one closed turn ||q(T) - q(0)|| = {m['cyclicity']:.3g} rad"]
+             f"the joints wander: {_band_words(band[0])} spend {100 * m[band_metric_name(band[0])]:.1f} % of the "
+             f"time in the +-{band[1]:g} deg band; after one closed turn ||q(T) - q(0)|| = {m['cyclicity']:.3g} rad"]
     return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
 
 
@@ -111,35 +134,34 @@ def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: f
 def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
                  center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
                  start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
-                 band_deg: float = 10.0, band_joints: Sequence[int] = [0, 3],
+                 band_deg: float = 10.0, band_joints: Sequence[int] = BAND_JOINTS,
                  objective_gain: float = 1.0) -> Outcome:
-    """Gradient projection of the joint-range cost on q1 and q4 (half-width ``band_deg``)."""
+    """Gradient projection of the joint-range cost on ``band_joints`` (q1 and q4; half-width ``band_deg``)."""
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
-    if not (isinstance(band_deg, (int, float)) and band_deg > 0):
-        raise ConfigError(f"expected a positive angle in degrees, got {band_deg!r}", key="band_deg")
-    objective = JointRange(list(band_joints), half_width=math.radians(band_deg), gain=objective_gain)
+    band = _band(arm, band_joints, band_deg)
+    objective = JointRange(band[0], half_width=math.radians(band[1]), gain=objective_gain)
     res = _run("ik-nullspace", arm, [EndEffectorTask(circle, gain=gain)], qs, NullSpaceProjection(),
-               objectives=[objective], start=start, dt=dt, integrator=integrator, band_deg=band_deg,
+               objectives=[objective], start=start, dt=dt, integrator=integrator, band=band,
                objective_gain=float(objective_gain))
-    res = res.with_meta(band_joints=[int(j) for j in band_joints])
-    metrics = kinematic_metrics(res, band_joints=list(band_joints), band_deg=band_deg)
-    notes = [_tracking_note(metrics),
-             f"q1 and q4 are inside the +-{band_deg:g} deg band on {100 * metrics['band_fraction_q1_q4']:.1f} % "
-             "of the samples (outside mostly during the initial transient)"]
-    notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
-    return Outcome(res, metrics, tuple(notes))
+    out = _outcome(res, [], band)
+    notes = [_tracking_note(out.metrics),
+             f"{_band_words(band[0])} are inside the +-{band[1]:g} deg band on "
+             f"{100 * out.metrics[band_metric_name(band[0])]:.1f} % of the samples (outside mostly during the "
+             "initial transient)"]
+    return Outcome(res, out.metrics, tuple(notes) + out.notes)
 
 
 def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius, timing, start, q0, integrator,
-               target_joints, targets, joint_gain, warn_cond, switch_to_dls) -> Outcome:
+               target_joints, targets, joint_gain, warn_cond, switch_to_dls, band_joints, band_deg) -> Outcome:
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
+    band = _band(arm, band_joints, band_deg)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
     resolver = TaskAugmentation(warn_cond=warn_cond, switch_to_dls=switch_to_dls)
-    res = _run(name, arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator,
+    res = _run(name, arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator, band=band,
                target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
-    out = _outcome(res, [])
+    out = _outcome(res, [], band)
     m = out.metrics
     t = res.t
     i = int(np.argmax(res["cond"]))
@@ -157,11 +179,10 @@ def ik_augmented(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
                  center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
                  start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
                  target_joints: Sequence[int] = [3, 0], targets: Sequence[float] = [math.pi / 2, math.pi / 3],
-                 joint_gain: float = 10.0, warn_cond: float = 1e6, switch_to_dls: bool = True) -> Outcome:
+                 joint_gain: float = 10.0, warn_cond: float = 1e6, switch_to_dls: bool = True,
+                 band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
     """The report's extended Jacobian: the extra targets are compatible with the circle, so all are met."""
-    return _augmented("ik-augmented", arm, duration=duration, dt=dt, gain=gain, center=center, radius=radius,
-                      timing=timing, start=start, q0=q0, integrator=integrator, target_joints=target_joints,
-                      targets=targets, joint_gain=joint_gain, warn_cond=warn_cond, switch_to_dls=switch_to_dls)
+    return _augmented("ik-augmented", arm, **{k: v for k, v in locals().items() if k != "arm"})
 
 
 @experiment("ik-augmented-conflict", part="redundancy",
@@ -172,12 +193,10 @@ def ik_augmented_conflict(arm: PlanarArm, *, duration: float = 10.0, dt: float =
                           start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4,
                           integrator: str = "rk4", target_joints: Sequence[int] = [3, 0],
                           targets: Sequence[float] = [math.pi / 2, 0.0], joint_gain: float = 10.0,
-                          warn_cond: float = 1e6, switch_to_dls: bool = False) -> Outcome:
+                          warn_cond: float = 1e6, switch_to_dls: bool = False,
+                          band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
     """The priority experiment's targets stacked with the circle and inverted as is (no fallback)."""
-    return _augmented("ik-augmented-conflict", arm, duration=duration, dt=dt, gain=gain, center=center,
-                      radius=radius, timing=timing, start=start, q0=q0, integrator=integrator,
-                      target_joints=target_joints, targets=targets, joint_gain=joint_gain, warn_cond=warn_cond,
-                      switch_to_dls=switch_to_dls)
+    return _augmented("ik-augmented-conflict", arm, **{k: v for k, v in locals().items() if k != "arm"})
 
 
 @experiment("ik-priority", part="redundancy",
@@ -189,13 +208,15 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
                 start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
                 target_joints: Sequence[int] = [3, 0], targets: Sequence[float] = [math.pi / 2, 0.0],
                 joint_gain: float = 10.0, method: str = "priority", lower_damping: float = 0.05,
-                lower_epsilon: float = 0.05) -> Outcome:
+                lower_epsilon: float = 0.05, band_joints: Sequence[int] = BAND_JOINTS,
+                band_deg: float = 10.0) -> Outcome:
     """Lower levels inverted with variable damping (0 for the plain pseudo-inverse), which never disturbs the circle.
 
     ``method="priority-sr"`` runs Chiaverini's singularity-robust form instead.
     """
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
+    band = _band(arm, band_joints, band_deg)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
     lower = Inverse() if lower_damping == 0 else Inverse.variable(lower_damping, lower_epsilon)
     if method == "priority":
@@ -204,9 +225,9 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
         resolver = SingularityRobustPriority(lower=lower)
     else:
         raise UnknownNameError(f"expected priority or priority-sr, got {method!r}", key="method", value=method)
-    res = _run("ik-priority", arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator,
+    res = _run("ik-priority", arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator, band=band,
                target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
-    out = _outcome(res, [])
+    out = _outcome(res, [], band)
     m = out.metrics
     half = res.t >= res.t[-1] / 2
     lv = {k: res[f"level{k}_error"] for k in range(2, 2 + len(targets))}
@@ -225,17 +246,19 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
 def ik_dls(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
            center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
            start: str = "initial-error", q0: Sequence[float] = [0.0, 0.0, 0.0, 0.0], integrator: str = "rk4",
-           damping: float = 0.1, epsilon: float = 0.2, compare: bool = True) -> Outcome:
+           damping: float = 0.1, epsilon: float = 0.2, compare: bool = True,
+           band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
     """Variable damping rises as sigma_min falls below ``epsilon``; the default start is the stretched pose.
 
     With ``compare`` the pseudo-inverse is run from the same start and summarised in the notes.
     """
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
+    band = _band(arm, band_joints, band_deg)
     task = EndEffectorTask(circle, gain=gain)
     res = _run("ik-dls", arm, [task], qs, PseudoInverse(Inverse.variable(damping, epsilon)), start=start, dt=dt,
-               integrator=integrator, lambda_max=float(damping), epsilon=float(epsilon))
-    out = _outcome(res, [])
+               integrator=integrator, band=band, lambda_max=float(damping), epsilon=float(epsilon))
+    out = _outcome(res, [], band)
     m = out.metrics
     damped = res["damping"] > 0
     notes = [_tracking_note(m),

@@ -5,15 +5,15 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ConfigError, UnknownNameError
-from ..model import PlanarArm
+from ..model import PlanarArm, check_arm
 from ..results import Result
 
-__all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all"]
+__all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all", "check_forms"]
 
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
 #: Parameters holding one value per joint, and joint indices, whose defaults are written for the study's
@@ -41,11 +41,16 @@ class Outcome:
         Named scalar metrics (SI units), written to ``metrics.json``.
     notes : tuple of str
         Observations worth showing on the report (warnings, what the numbers mean).
+    params : mapping of str to object
+        The parameters the experiment ran with, every one of them: :meth:`Experiment.run` fills it with
+        the defaults, the user's values, the joint vectors adapted to the robot's N and the gains resolved
+        to the ``kp``/``kd``/``ki`` arrays used (written to ``metrics.json`` as ``parameters``).
     """
 
     result: Result
     metrics: Mapping[str, float]
     notes: tuple[str, ...] = ()
+    params: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,12 @@ class Experiment:
         ``fn(arm, **params) -> Outcome``.
     defaults : mapping
         The parameters and their defaults (taken from ``fn``'s keyword-only arguments).
+    forms : tuple of tuple of str
+        Groups of parameters that are alternative forms of one setting (e.g. ``("omega", "zeta")`` and
+        ``("kp", "kd", "ki")`` for the joint gains); a user may set keys of one group of a setting only.
+    resolve : callable, optional
+        ``resolve(arm, params) -> params``: turns the forms the user wrote into the values the experiment
+        runs with (e.g. ``omega``, ``zeta`` into the ``kp``, ``kd``, ``ki`` arrays), for the record.
     """
 
     name: str
@@ -75,9 +86,23 @@ class Experiment:
     equation: str
     fn: Callable[..., Outcome]
     defaults: Mapping[str, Any] = field(default_factory=dict)
+    forms: tuple[tuple[tuple[str, ...], ...], ...] = ()
+    resolve: Callable[[PlanarArm, dict[str, Any]], dict[str, Any]] | None = None
 
-    def run(self, arm: PlanarArm, **params: Any) -> Outcome:
-        """Run with ``params`` overriding the defaults; unknown parameters are refused."""
+    def parameters(self, arm: PlanarArm, **params: Any) -> dict[str, Any]:
+        """Every parameter the experiment runs with, for ``arm``, given the user's ``params``.
+
+        Unknown parameters and two forms of one setting are refused; joint vectors of the defaults are
+        adapted to ``arm.n`` (:func:`adapt_defaults`); :attr:`resolve` turns the forms into what runs.
+
+        Examples
+        --------
+        >>> from peintre import PlanarArm
+        >>> p = get("reg-pd").parameters(PlanarArm.default(), omega=10.0)
+        >>> [round(k, 6) for k in p["kp"]] == [round(k, 6) for k in get("reg-pd").parameters(
+        ...     PlanarArm.default(), kp=p["kp"], kd=p["kd"])["kp"]]
+        True
+        """
         unknown = [k for k in params if k not in self.defaults]
         if unknown:
             k = unknown[0]
@@ -89,14 +114,49 @@ class Experiment:
                 key=k,
                 value=params[k],
             )
+        check_arm(arm)
+        check_forms(self.forms, params)
+        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params), **params}
+        return self.resolve(arm, full) if self.resolve is not None else full
+
+    def run(self, arm: PlanarArm, **params: Any) -> Outcome:
+        """Run with ``params`` overriding the defaults; the Outcome's ``params`` holds what ran."""
+        full = self.parameters(arm, **params)
+        outcome = self.fn(arm, **full)
+        notes = tuple(outcome.notes)
         adapted = adapt_defaults(self.defaults, arm.n, given=params)
-        outcome = self.fn(arm, **{**self.defaults, **adapted, **params})
         if adapted:
             what = ", ".join(f"{k} = {_short(v)}" for k, v in adapted.items())
-            note = (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "
-                    f"(extra joints take the last joint's value; joint 4 maps to the last joint): {what}")
-            outcome = Outcome(outcome.result, outcome.metrics, (*outcome.notes, note))
-        return outcome
+            notes += (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "
+                      f"(extra joints take the last joint's value; joint 4 maps to the last joint): {what}",)
+        return Outcome(outcome.result, outcome.metrics, notes, {**full, **outcome.params})
+
+
+def check_forms(forms: Sequence[Sequence[Sequence[str]]], given: Mapping[str, Any], *, source: str | None = None,
+                where: str = "") -> None:
+    """Refuse ``given`` parameters that set two forms of one setting, naming a key of each.
+
+    Parameters
+    ----------
+    forms : sequence of settings, each a sequence of forms, each a sequence of parameter names
+    given : mapping
+        The parameters the user set.
+    source, where : str, optional
+        The file and the key path of the parameters table, for the message.
+
+    Examples
+    --------
+    >>> check_forms([[("omega", "zeta"), ("kp", "kd", "ki")]], {"omega": 10.0, "kp": [1.0]})
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ConfigError: omega, kp: two forms of the same gains: set omega/zeta or kp/kd/ki, not both
+    """
+    for setting in forms:
+        used = [next(k for k in form if k in given) for form in setting if any(k in given for k in form)]
+        if len(used) > 1:
+            choices = " or ".join("/".join(form) for form in setting)
+            raise ConfigError(f"two forms of the same gains: set {choices}, not both",
+                              source=source, key=", ".join(f"{where}{k}" for k in used[:2]), value=used[:2])
 
 
 def _short(v: Any) -> str:
@@ -136,8 +196,14 @@ def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, A
 EXPERIMENTS: dict[str, Experiment] = {}
 
 
-def experiment(name: str, *, part: str, title: str, equation: str = "") -> Callable:
-    """Register ``fn(arm, *, param=default, ...) -> Outcome`` as the experiment ``name``."""
+def experiment(name: str, *, part: str, title: str, equation: str = "",
+               forms: tuple[tuple[tuple[str, ...], ...], ...] = (),
+               resolve: Callable[[PlanarArm, dict[str, Any]], dict[str, Any]] | None = None) -> Callable:
+    """Register ``fn(arm, *, param=default, ...) -> Outcome`` as the experiment ``name``.
+
+    ``forms`` and ``resolve`` are those of :class:`Experiment` (alternative forms of a setting, and how
+    they turn into what runs).
+    """
 
     def wrap(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
         sig = inspect.signature(fn)
@@ -149,7 +215,7 @@ def experiment(name: str, *, part: str, title: str, equation: str = "") -> Calla
         if name in EXPERIMENTS:
             raise ConfigError(f"experiment {name!r} registered twice: give each experiment its own name", key="name",
                               value=name)
-        EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults)
+        EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults, forms, resolve)
         return fn
 
     return wrap

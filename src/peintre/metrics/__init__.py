@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from .kinematic import (
     band_fraction,
+    band_metric_name,
     cyclicity,
     jacobian_cond_max,
     joint_path_length,
@@ -30,6 +31,7 @@ __all__ = [
     "joint_speed_max",
     "joint_path_length",
     "band_fraction",
+    "band_metric_name",
     "manipulability_min",
     "jacobian_cond_max",
     "cyclicity",

@@ -22,6 +22,7 @@ __all__ = [
     "joint_speed_max",
     "joint_path_length",
     "band_fraction",
+    "band_metric_name",
     "manipulability_min",
     "jacobian_cond_max",
     "cyclicity",
@@ -138,6 +139,17 @@ def band_fraction(result: Result, *, joints: Sequence[int] = (0, 3), band_deg: f
     return float(np.mean(inside))
 
 
+def band_metric_name(joints: Sequence[int]) -> str:
+    """The name of the band metric over ``joints`` (0-based), naming them 1-based as the study does.
+
+    Examples
+    --------
+    >>> band_metric_name([0, 3]), band_metric_name([0, 6])
+    ('band_fraction_q1_q4', 'band_fraction_q1_q7')
+    """
+    return "band_fraction_" + "_".join(f"q{int(j) + 1}" for j in joints)
+
+
 def manipulability_min(result: Result) -> float:
     """Smallest manipulability ``sqrt(det(J J^T))`` met (m^2).
 
@@ -227,7 +239,8 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     result : Result
         A kinematic run (series ``task_error``, optionally ``level2_error``..., ``cond``, ``manipulability``).
     band_joints : sequence of int, optional
-        Joints (0-based) whose time inside the band is measured. Default q1 and q4.
+        Joints (0-based) whose time inside the band is measured; the metric is named after them
+        (:func:`band_metric_name`: ``band_fraction_q1_q4`` for the default q1 and q4).
     band_deg : float, optional
         Half-width of the band (degrees). Default 10.
 
@@ -235,7 +248,7 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     -------
     dict
         ``task_error_max``, ``task_error_rms``, ``task_error_final``, ``task_error_max_tracking`` (m),
-        ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q1_q4``,
+        ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q<i>_q<j>...`` (the watched joints),
         ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
         ``level2_error_rms``, ``level3_error_rms``, ... and ``level2_fraction_met``, ... (the fraction of the
         second half where the level is met to 1e-3) when the run has lower levels.
@@ -245,7 +258,7 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     >>> r = Result(t=[0.0, 1.0], q=[[0.0, 0.0], [0.1, 0.0]], qd=[[0.0, 0.0]] * 2,
     ...            series={"task_error": [0.3, 0.1], "cond": [2.0, 5.0], "manipulability": [0.4, 0.2]})
     >>> sorted(kinematic_metrics(r, band_joints=[0, 1]))[:4]
-    ['band_fraction_q1_q4', 'cyclicity', 'jacobian_cond_max', 'joint_path_length']
+    ['band_fraction_q1_q2', 'cyclicity', 'jacobian_cond_max', 'joint_path_length']
     """
     out: dict[str, Any] = {}
     if "task_error" in result:
@@ -255,11 +268,8 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
             task_error_final=task_error_final(result),
             task_error_max_tracking=task_error_max_tracking(result),
         )
-    out.update(
-        joint_speed_max=joint_speed_max(result),
-        joint_path_length=joint_path_length(result),
-        band_fraction_q1_q4=band_fraction(result, joints=band_joints, band_deg=band_deg),
-    )
+    out.update(joint_speed_max=joint_speed_max(result), joint_path_length=joint_path_length(result))
+    out[band_metric_name(band_joints)] = band_fraction(result, joints=band_joints, band_deg=band_deg)
     if "manipulability" in result:
         out["manipulability_min"] = manipulability_min(result)
     if "cond" in result:

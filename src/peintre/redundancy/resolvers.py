@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, ShapeError, UnknownNameError
+from ..model import value_error
 from . import _kernels as K
 from .linalg import RCOND
 
@@ -61,7 +62,7 @@ class Inverse:
         for key in ("damping", "epsilon"):
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"expected a non-negative finite number, got {v!r}", key=key, value=v)
+                raise value_error(v)(f"expected a non-negative finite number, got {v!r}", key=key, value=v)
         if self.epsilon > 0 and self.damping == 0:
             raise ConfigError("variable damping (epsilon > 0) needs damping (lambda_max) > 0", key="damping")
 

@@ -89,10 +89,10 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
     try:
         const = ConstantTorque(controller)
     except ShapeError as exc:  # numbers, but not a finite torque vector
-        raise ConfigError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
+        raise ShapeError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
                           key="controller", value=controller) from exc
     except (ValueError, TypeError) as exc:
-        raise ConfigError(
+        raise ArgumentTypeError(
             f"expected None, a torque array, a peintre.control controller or a callable "
             f"controller(t, q, qd) -> tau, got {controller!r}",
             key="controller",

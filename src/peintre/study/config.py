@@ -11,6 +11,20 @@ Format::
     title = "..."                  # optional: overrides the experiment's title on the report
     [experiment.params]            # optional: overrides of the experiment's defaults
     gain = 10.0
+
+The joint gains of a control experiment take one of three forms, never two at once::
+
+    omega = 15.0                   # natural frequency (rad/s) and damping ratio, scaled by the joint inertia
+    zeta = 0.9
+    # or
+    kp = [400.0, 300.0, 200.0, 100.0]   # per joint (or one number for every joint), N m/rad
+    kd = [40.0, 30.0, 20.0, 10.0]       # N m s/rad
+    ki = 0.0                            # N m/(rad s), optional
+    # or
+    gains = "report"               # a named preset (peintre.control.gains.PRESETS)
+
+and the task gains of a task-space experiment ``kp_task``/``kd_task`` or ``omega_task``/``zeta_task``.
+``metrics.json`` records the parameters each experiment ran with (``parameters``), gains as arrays.
 """
 
 from __future__ import annotations
@@ -55,7 +69,7 @@ class StudySpec:
 
 
 def default_study_path() -> Path:
-    """The study that ships with peintre (every experiment of STUDY.md)."""
+    """The study that ships with peintre (every experiment of docs/study.md)."""
     return Path(str(resources.files("peintre.study") / "default_study.toml"))
 
 
@@ -147,6 +161,7 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
             if k not in known:
                 raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
             _check_param_value(v, source, f"{where}.params.{k}")
+        registry.check_forms(reg[name].forms, params, source=source, where=f"{where}.params.")
         t = e.get("title")
         if t is not None and not isinstance(t, str):
             raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)

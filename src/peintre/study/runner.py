@@ -52,7 +52,7 @@ class ExperimentReport:
     part: str
     title: str
     equation: str
-    params: dict[str, Any]
+    params: dict[str, Any]  # what the study or --set gave
     status: str  # "ok", "failed" or "interrupted"
     metrics: dict[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
@@ -64,6 +64,8 @@ class ExperimentReport:
     data: str = ""
     compute_s: float = 0.0
     render_s: float = 0.0
+    #: every parameter the experiment ran with (defaults adapted to the robot, gains resolved to arrays)
+    parameters: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -104,6 +106,10 @@ def run_experiment(
 ) -> ExperimentReport:
     """Run one experiment and write its folder ``out/<id>``; never raises for a failing experiment.
 
+    ``metrics.json`` holds ``params`` (the values the study or ``--set`` gave) and ``parameters`` (every
+    parameter the experiment ran with: the defaults, joint vectors adapted to the robot's N, the gains
+    resolved to the ``kp``/``kd``/``ki`` arrays used).
+
     Parameters
     ----------
     spec : ExperimentSpec
@@ -125,7 +131,7 @@ def run_experiment(
     """
     out = Path(out)
     exp = registry.get(spec.name)
-    params = {**exp.defaults, **spec.params}
+    params = dict(spec.params)
     title = spec.title or exp.title
     base = dict(
         id=spec.id, name=spec.name, part=exp.part, title=title, equation=exp.equation, params=pio.to_jsonable(params)
@@ -140,10 +146,12 @@ def run_experiment(
         try:
             outcome = exp.run(arm, **spec.params)
             result, metrics, notes = outcome.result, dict(outcome.metrics), tuple(outcome.notes)
+            parameters = dict(outcome.params)
         except Exception as exc:  # a failing experiment is reported, the others still run
             status, error, error_type = "failed", _describe(exc), type(exc).__name__
             partial = getattr(exc, "result", None)
             result = partial if isinstance(partial, Result) else None
+            parameters = _parameters_of_failed(exp, arm, spec.params)
         compute_s = time.perf_counter() - t0
         meta = {k: result.meta[k] for k in _META_KEYS if result is not None and k in result.meta}
         fig_files: list[str] = []
@@ -192,6 +200,7 @@ def run_experiment(
             data=data,
             compute_s=compute_s,
             render_s=render_s,
+            parameters=pio.to_jsonable(parameters),
         )
         pio.save_json(
             staging / "metrics.json",
@@ -201,6 +210,7 @@ def run_experiment(
                 "status": status,
                 "error": error,
                 "params": params,
+                "parameters": parameters,
                 "metrics": metrics,
                 "notes": list(notes),
                 "meta": meta,
@@ -212,6 +222,14 @@ def run_experiment(
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
+
+
+def _parameters_of_failed(exp: registry.Experiment, arm: PlanarArm, given: dict[str, Any]) -> dict[str, Any]:
+    """What a failed experiment was run with: resolved when the parameters themselves were fine."""
+    try:
+        return exp.parameters(arm, **given)
+    except PeintreError:  # the parameters were the mistake: record them as given over the defaults
+        return {**exp.defaults, **given}
 
 
 def _ignore_sigint() -> None:

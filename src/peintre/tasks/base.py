@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..model import PlanarArm
+from ..model import PlanarArm, value_error
 
 __all__ = ["Task", "Objective", "check_gain"]
 
@@ -28,7 +28,7 @@ def check_gain(value: Any, key: str = "gain") -> float:
         raise ConfigError(f"expected a non-negative number, got {value!r}", key=key, value=value)
     v = float(value)
     if not math.isfinite(v) or v < 0:
-        raise ConfigError(f"expected a non-negative finite number, got {value!r}", key=key, value=value)
+        raise value_error(v)(f"expected a non-negative finite number, got {value!r}", key=key, value=value)
     return v
 
 
