@@ -1,4 +1,4 @@
-"""The layer rule of DESIGN.md, enforced: a lower room never imports a higher one.
+"""The layer rule of docs/architecture.md, enforced: a lower room never imports a higher one.
 
 Each room of ``src/peintre`` has a rank; a module may import peintre modules of its own rank or lower.
 Only ``peintre.viz`` imports matplotlib; ``import peintre`` pulls in neither matplotlib nor sympy.

@@ -1,4 +1,4 @@
-"""Dynamics identities (TESTING.md D) and cross-checks (TESTING.md E 19, 20) of peintre.dynamics.
+"""Dynamics identities (docs/testing.md D) and cross-checks (docs/testing.md E 19, 20) of peintre.dynamics.
 
 Every reference here is independent of the compiled kernels: numpy CoM Jacobians (kinematics.py),
 finite differences of the energies, closed forms for the pendulum and the 2R arm, and an in-test
@@ -147,7 +147,7 @@ def test_mdot_minus_2c_is_skew(arm):
     q, qd, _ = states(arm, 5000, seed=3)
     S = mass_matrix_dot(arm, q, qd) - 2 * coriolis_matrix(arm, q, qd)
     assert np.max(np.abs(S + np.swapaxes(S, -1, -2))) <= 1e-12 * max(1.0, np.abs(S).max())
-    # with a finite-difference Mdot (TESTING.md: <= 1e-7)
+    # with a finite-difference Mdot (docs/testing.md: <= 1e-7)
     h = 1e-6
     for qi, qdi in zip(q[:20], qd[:20], strict=True):
         mdot = (mass_matrix(arm, qi + h * qdi) - mass_matrix(arm, qi - h * qdi)) / (2 * h)

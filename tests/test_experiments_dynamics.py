@@ -1,4 +1,4 @@
-"""The forward-dynamics experiments: free-fall and constant-torque (STUDY.md section 6)."""
+"""The forward-dynamics experiments: free-fall and constant-torque (docs/study.md section 6)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Kinematics against independent truths: known poses, transform products, finite differences.
 
-Thresholds from TESTING.md part A.
+Thresholds from docs/testing.md part A.
 """
 
 from __future__ import annotations

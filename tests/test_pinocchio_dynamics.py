@@ -1,4 +1,4 @@
-"""peintre's dynamics against independent libraries (TESTING.md E 21): Pinocchio, and MuJoCo if present.
+"""peintre's dynamics against independent libraries (docs/testing.md E 21): Pinocchio, and MuJoCo if present.
 
 Pinocchio is the PyPI package ``pin`` (imported as ``pinocchio``); each library's tests skip cleanly
 when it is missing. The models are built by hand from the arm's parameters: revolute-z joints, joint

@@ -1,6 +1,6 @@
 """Plots and animations (peintre.viz): what each figure holds, PNG files, GIF/MP4 frame counts and poses.
 
-TESTING.md I 39: an animation has duration x fps (+-1) frames in a valid multi-frame file, and its first
+docs/testing.md I 39: an animation has duration x fps (+-1) frames in a valid multi-frame file, and its first
 and last frames show the arm at f(q(0)) and f(q(T)) — checked on the decoded pixels against
 peintre.kinematics.joint_positions, independently of the renderer's own pose arrays. Headless (Agg).
 """

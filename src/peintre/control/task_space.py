@@ -1,6 +1,6 @@
 """Task-space control of the dynamic robot: the two-layer and the one-layer schemes.
 
-Both use the acceleration-level redundancy resolution (STUDY.md section 9)::
+Both use the acceleration-level redundancy resolution (docs/study.md section 9)::
 
     qdd* = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J) (-K_N qd)
 
