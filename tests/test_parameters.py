@@ -136,3 +136,11 @@ def test_the_band_metric_names_the_joints_it_watched():
     assert "band_fraction_q1_q7" in registry.get("ik-pinv").run(ARM7, duration=0.05).metrics
     custom = registry.get("ik-dls").run(ARM, duration=0.05, band_joints=[1, 2], compare=False).metrics
     assert "band_fraction_q2_q3" in custom
+
+
+def test_peintre_list_json_shows_the_forms_of_each_experiment(capsys):
+    assert main(["list", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["reg-pd"]["forms"] == [[["omega", "zeta"], ["kp", "kd", "ki"], ["gains"]]]
+    assert data["task-space-one-layer"]["forms"] == [[["omega_task", "zeta_task"], ["kp_task", "kd_task"]]]
+    assert data["ik-pinv"]["forms"] == [] and data["reg-pd"]["params"]["kp"] is None

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 import peintre.symbolic as S
 from fd import directional_fd, jacobian_fd
 from peintre import PlanarArm, com_jacobians, com_positions
-from peintre.errors import ConfigError, ShapeError
+from peintre.errors import ArgumentTypeError, ConfigError, ShapeError
 from peintre.symbolic import _cache
 from peintre.symbolic.derivation import _derive_fresh, fold
 from peintre.symbolic.latex import grouped_terms
@@ -325,7 +325,7 @@ def test_validation_messages():
         S.numeric_functions(3).mass(
             {"lengths": [1] * 3, "masses": [1] * 2, "com": [1] * 3, "inertia": [1] * 3}, [0, 0, 0]
         )
-    with pytest.raises(ShapeError, match="expected a PlanarArm"):
+    with pytest.raises(ArgumentTypeError, match="^arm: expected a PlanarArm, got str$"):
         S.symbolic_mass_matrix("arm", [0, 0, 0])
 
 

@@ -53,7 +53,8 @@ def cmd_list(args: argparse.Namespace) -> int:
         print(
             json.dumps(
                 {
-                    n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults)}
+                    n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults),
+                        "forms": [[list(form) for form in setting] for setting in e.forms]}
                     for n, e in reg.items()
                 },
                 indent=2,

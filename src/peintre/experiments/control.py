@@ -269,6 +269,11 @@ def _track(cls: type[JointController]) -> dict[str, Any]:
     return dict(part="tracking", forms=(JOINT_GAIN_FORMS,), resolve=_resolve_tracking(cls))
 
 
+# The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
+# parameter list (the registry reads them; `peintre list --json` and the study files use them), so each one
+# is spelt out where a reader looks for it; the shared logic is in _tracking / _regulation / _task_space.
+
+
 @experiment("track-pd-gravity", title="Tracking with PD + gravity compensation",
             equation="tau = Kp e + Kd edot + G(q)", **_track(PDGravity))
 def track_pd_gravity(arm: PlanarArm, *, q_start: Sequence[float] = Q_REPORT, q_end: Sequence[float] = TRACK_Q_END,

@@ -98,10 +98,9 @@ class Experiment:
         Examples
         --------
         >>> from peintre import PlanarArm
-        >>> p = get("reg-pd").parameters(PlanarArm.default(), omega=10.0)
-        >>> [round(k, 6) for k in p["kp"]] == [round(k, 6) for k in get("reg-pd").parameters(
-        ...     PlanarArm.default(), kp=p["kp"], kd=p["kd"])["kp"]]
-        True
+        >>> p = get("track-computed-torque").parameters(PlanarArm.default(), omega=10.0)
+        >>> p["omega"], p["kp"], p["kd"]
+        (10.0, [100.0, 100.0, 100.0, 100.0], [20.0, 20.0, 20.0, 20.0])
         """
         unknown = [k for k in params if k not in self.defaults]
         if unknown:

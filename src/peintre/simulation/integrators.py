@@ -24,7 +24,7 @@ Rhs = Callable[[float, np.ndarray], np.ndarray]
 
 
 def check_integrator(name: str) -> str:
-    """Return ``name`` if it is a known integrator, else raise a :class:`ConfigError` with a "did you mean".
+    """Return ``name`` if it is a known integrator, else raise an :class:`UnknownNameError` with a "did you mean".
 
     Examples
     --------
@@ -33,7 +33,7 @@ def check_integrator(name: str) -> str:
     >>> check_integrator("RK4")
     Traceback (most recent call last):
     ...
-    peintre.errors.ConfigError: integrator: unknown integrator 'RK4'; did you mean 'rk4'? Expected one of: rk4, \
+    peintre.errors.UnknownNameError: integrator: unknown integrator 'RK4'; did you mean 'rk4'? Expected one of: rk4, \
 euler, semi-implicit-euler, dop853, rk45, radau, lsoda
     """
     if not isinstance(name, str) or name not in INTEGRATORS:
