@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from peintre import Circle, Line, PlanarArm, forward_kinematics, jacobian
-from peintre.errors import ConfigError, IntegrationFailed, SimulationDiverged
+from peintre.errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged
 from peintre.ik import solve_ik
 from peintre.redundancy import (
     Inverse,
@@ -274,7 +274,7 @@ def test_default_resolver_and_validation():
                            objectives=[CustomObjective(lambda arm, q: q)])
     with pytest.raises(ConfigError, match="integrator"):
         simulate_kinematic(ARM, EndEffectorTask(CIRCLE), q0, duration=0.01, integrator="semi-implicit-euler")
-    with pytest.raises(ConfigError, match="Task"):
+    with pytest.raises(ArgumentTypeError, match="expected a Task"):
         simulate_kinematic(ARM, ["circle"], q0)
     with pytest.raises(ConfigError, match="out of range"):
         simulate_kinematic(ARM, [EndEffectorTask(CIRCLE), JointTask(9, 1.0)], q0)

@@ -170,8 +170,13 @@ def test_the_same_mistake_gets_the_same_class_everywhere(mistake, entry):
         lambda: robot_to_toml({"n": 4}),
         lambda: Gains.from_frequency(10.0, arm="arm"),
         lambda: peintre.control.PD(Z, gains=object()).resolved_gains(ARM),
+        lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(CIRCLE), Z + 0.1, resolver="pinv"),
+        lambda: peintre.simulate_kinematic(ARM, [EndEffectorTask(CIRCLE), "q4"], Z + 0.1),
+        lambda: peintre.PseudoInverse(inverse=0.1),
+        lambda: robot_from_toml(b"[[link]]\nlength = 1.0\nmass = 1.0\n"),
     ],
-    ids=["to_urdf", "robot_to_toml", "Gains.from_frequency", "PD gains"],
+    ids=["to_urdf", "robot_to_toml", "Gains.from_frequency", "PD gains", "resolver", "task",
+         "inverse", "robot text"],
 )
 def test_a_wrong_type_is_an_argument_type_error(call):
     with pytest.raises(ArgumentTypeError):

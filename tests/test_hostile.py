@@ -557,12 +557,13 @@ def test_kinematic_run_arguments_are_validated():
         (dict(duration=0.0105), "duration: duration 0.0105 s is not a whole number of steps dt = 0.001 s"),
         (dict(integrator="semi-implicit-euler"), "expected one of rk4, euler, dop853, rk45, radau, lsoda for a "
          "kinematic run, got 'semi-implicit-euler'"),
-        (dict(resolver="pinv"), "resolver: expected a Resolver, got 'pinv'"),
     ]
     for kwargs, words in cases:
         with pytest.raises(ConfigError) as info:
             simulate_kinematic(ARM, task, [0.1] * 4, **kwargs)
         assert words in str(info.value), kwargs
+    with pytest.raises(ArgumentTypeError, match="^resolver: expected a Resolver, got 'pinv'$"):
+        simulate_kinematic(ARM, task, [0.1] * 4, resolver="pinv")
     with pytest.raises(ShapeError, match=r"^q0: expected shape \(\.\.\., 4\) for a 4-joint arm, got \(3,\)"):
         simulate_kinematic(ARM, task, [0.1] * 3)
     with pytest.raises(ShapeError, match=r"^q0: holds a non-finite value nan at index \(2,\)"):

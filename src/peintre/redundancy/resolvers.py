@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, ShapeError, UnknownNameError
+from ..errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameError
 from ..model import value_error
 from . import _kernels as K
 from .linalg import RCOND
@@ -179,7 +179,7 @@ class Resolver:
         self.lower = lower if lower is not None else self.inverse
         for key, inv in (("inverse", self.inverse), ("lower", self.lower)):
             if not isinstance(inv, Inverse):
-                raise ConfigError(f"expected an Inverse, got {inv!r}", key=key, value=inv)
+                raise ArgumentTypeError(f"expected an Inverse, got {inv!r}", key=key, value=inv)
         if not (isinstance(rcond, (int, float)) and 0 < rcond < 1):
             raise ConfigError(f"expected 0 < rcond < 1, got {rcond!r}", key="rcond", value=rcond)
         self.rcond = float(rcond)

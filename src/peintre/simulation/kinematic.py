@@ -46,7 +46,7 @@ def _as_tasks(tasks: Any, arm: PlanarArm) -> list[Task]:
         raise ConfigError("expected at least one task", key="tasks")
     for k, task in enumerate(seq):
         if not isinstance(task, Task):
-            raise ConfigError(f"expected a Task, got {task!r}", key=f"tasks[{k}]")
+            raise ArgumentTypeError(f"expected a Task, got {task!r}", key=f"tasks[{k}]", value=task)
         task.check(arm)
     return seq
 
@@ -55,7 +55,7 @@ def _as_objectives(objectives: Any, arm: PlanarArm) -> list[Objective]:
     seq = [objectives] if isinstance(objectives, Objective) else list(objectives or ())
     for k, obj in enumerate(seq):
         if not isinstance(obj, Objective):
-            raise ConfigError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]")
+            raise ArgumentTypeError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]", value=obj)
         obj.check(arm)
     return seq
 
@@ -164,7 +164,7 @@ def simulate_kinematic(
     if resolver is None:
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
-        raise ConfigError(f"expected a Resolver, got {resolver!r}", key="resolver")
+        raise ArgumentTypeError(f"expected a Resolver, got {resolver!r}", key="resolver", value=resolver)
     resolver.kernel_params(len(task_list))  # checks the number of levels
     if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
         pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
