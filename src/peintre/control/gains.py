@@ -170,8 +170,9 @@ class Gains:
             raise UnknownNameError(f"expected one of {', '.join(PRESETS)}, got {name!r}", key="gains", value=name)
         p = PRESETS[name]
         if len(p["kp"]) != n:
-            raise ConfigError(
-                f"preset {name!r} is for {len(p['kp'])} joints, the arm has {n}", key="gains", value=name
+            raise ShapeError(
+                f"preset {name!r} is for {len(p['kp'])} joints, the arm has {n}: give omega/zeta or kp/kd/ki",
+                key="gains", value=name,
             )
         return cls(p["kp"], p["kd"], p["ki"])
 
