@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from peintre import PlanarArm, jacobian
-from peintre.errors import ConfigError, ShapeError
+from peintre.errors import ArgumentTypeError, ConfigError, ShapeError
 from peintre.redundancy import (
     Inverse,
     NullSpaceProjection,
@@ -200,7 +200,7 @@ def test_inverse_kinds_and_validation():
         Inverse(-0.1)
     with pytest.raises(ConfigError, match="lambda_max"):
         Inverse(0.0, 0.1)
-    with pytest.raises(ConfigError, match="Inverse"):
+    with pytest.raises(ArgumentTypeError, match="expected an Inverse"):
         TaskPriority(lower="dls")
 
 
