@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -144,3 +147,11 @@ def test_peintre_list_json_shows_the_forms_of_each_experiment(capsys):
     assert data["reg-pd"]["forms"] == [[["omega", "zeta"], ["kp", "kd", "ki"], ["gains"]]]
     assert data["task-space-one-layer"]["forms"] == [[["omega_task", "zeta_task"], ["kp_task", "kd_task"]]]
     assert data["ik-pinv"]["forms"] == [] and data["reg-pd"]["params"]["kp"] is None
+
+
+def test_the_study_file_of_docs_parameters_md_is_valid():
+    text = (Path(__file__).resolve().parents[1] / "docs" / "parameters.md").read_text(encoding="utf-8")
+    block = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
+    study = parse_study(tomllib.loads(block), source="docs/parameters.md")
+    assert study.experiments[0].params == {"omega": 30.0, "zeta": 0.9}
+    assert registry.get("reg-pid").parameters(ARM, **study.experiments[0].params)["kp"][0] > 0
