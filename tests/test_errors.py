@@ -45,6 +45,8 @@ ALLOWED = {
     ("_kernels/clik.py", "_resolve_by", "NotImplementedError"):
         "the Python stub of a numba @overload: only its compiled form is ever called",
     ("symbolic/__init__.py", "__getattr__", "AttributeError"): "the module __getattr__ protocol (lazy names)",
+    ("redundancy/hqp.py", "InequalityTask.bounds", "NotImplementedError"):
+        "an abstract method: each kind of inequality task defines its own bounds",
     ("symbolic/codegen.py", "_compile", "TypeError"):
         "validates generated or cached code; the caller catches it and generates the code again",
     ("symbolic/codegen.py", "_check_kernels", "ValueError"):
