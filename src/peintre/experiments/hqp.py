@@ -164,7 +164,8 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     metrics.update(band_metrics(res.t, res.q, band_joints, half, res["task_error"]))
     metrics.update(slack_metrics(np.column_stack([res["slack_level1"], res["slack_level2"]]), ["circle", "band"]))
     metrics.update(_timing_metrics(resolver.timing()))
-    notes = [f"q1 and q4 inside +-{band_deg:g} deg (to {BAND_TOL:g} rad) on {100 * metrics['band_fraction']:.1f} % of "
+    watched = " and ".join(f"q{int(j) + 1}" for j in band_joints)
+    notes = [f"{watched} inside +-{band_deg:g} deg (to {BAND_TOL:g} rad) on {100 * metrics['band_fraction']:.1f} % of "
              f"the samples; from t = {metrics['band_entry_time']:.3g} s (the entry transient from the start "
              f"outside the band) on {100 * metrics['band_fraction_after_entry']:.2f} %",
              f"circle error over the second half {metrics['task_error_max_tracking']:.3g} m at most (goal <= 1e-6 m; "
