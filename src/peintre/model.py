@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError, ShapeError
 
-__all__ = ["PlanarArm", "bar_inertia", "check_value"]
+__all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm", "value_error"]
 
 #: Per-link array fields, with the rule each value obeys and its default.
 LINK_FIELDS: dict[str, tuple[str, float | None]] = {
@@ -52,6 +52,23 @@ _RULE_TEXT = {
     "angle_max": "a finite angle in radians (or inf for no limit)",
     "sign": "+1 or -1",
 }
+
+
+def value_error(value: Any) -> type[ConfigError]:
+    """The class of the error for a refused value: :class:`ShapeError` for a NaN or an inf, else ConfigError.
+
+    A NaN gets the same class wherever it is given (an array, a scalar parameter, a robot file).
+
+    Examples
+    --------
+    >>> value_error(float("nan")).__name__, value_error(-1.0).__name__, value_error("a").__name__
+    ('ShapeError', 'ConfigError', 'ConfigError')
+    """
+    try:
+        finite = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+    except (TypeError, ValueError):
+        return ConfigError
+    return ConfigError if finite else ShapeError
 
 
 def check_value(value: Any, rule: str) -> str | None:
@@ -224,7 +241,7 @@ class PlanarArm:
             for i, v in enumerate(arr):
                 msg = check_value(float(v), rule)
                 if msg:
-                    raise ConfigError(msg, key=f"{key}[{i}]", value=float(v))
+                    raise value_error(v)(msg, key=f"{key}[{i}]", value=float(v))
             arr.setflags(write=False)
             object.__setattr__(self, key, arr)
         bad = np.nonzero(self.q_min > self.q_max)[0]
@@ -375,7 +392,7 @@ class PlanarArm:
         """
         msg = check_value(mass, "nonnegative")
         if msg:
-            raise ConfigError(msg, key="payload", value=mass)
+            raise value_error(mass)(msg, key="payload", value=mass)
         d = float(self.lengths[-1] if offset is None else offset)
         m, c, i_c = float(self.masses[-1]), float(self.com[-1]), float(self.inertia[-1])
         mt = m + mass
@@ -418,3 +435,19 @@ class PlanarArm:
         lines.append(f"    base_position={fmt(self.base_position)}, base_angle={self.base_angle:.6g},")
         lines.append(f"    source={self.source!r})")
         return "\n".join(lines)
+
+
+def check_arm(arm: Any, name: str = "arm") -> None:
+    """Refuse anything but a :class:`PlanarArm` with an :class:`~peintre.errors.ArgumentTypeError` naming it.
+
+    Every room refuses a non-arm through this one check, so the mistake gets the same class and words.
+
+    Examples
+    --------
+    >>> check_arm({"n": 4})
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ArgumentTypeError: arm: expected a PlanarArm, got dict
+    """
+    if not isinstance(arm, PlanarArm):
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key=name, value=arm)
