@@ -37,6 +37,7 @@ RANKS: dict[str, int] = {
     "experiments": 8,
     "viz": 9,
     "study": 10,
+    "sweeps": 10,
     "cli": 11,
     "__main__": 11,
 }

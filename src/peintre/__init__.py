@@ -85,6 +85,7 @@ from .simulation.batch import BatchResult, simulate_batch
 from .simulation.dynamic import simulate
 from .simulation.guard import ControllerFailed
 from .simulation.kinematic import simulate_kinematic
+from .sweeps import sweep
 from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
 from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
 from .urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
@@ -168,6 +169,7 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "simulate_kinematic",
+    "sweep",
     "singular_values",
     "solve_ik",
     "to_urdf",

@@ -249,6 +249,17 @@ def cmd_robot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweeps import load_spec, sweep
+
+    spec = load_spec(args.spec)  # a bad spec exits 2 here, before any work
+    run = sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+    print(f"{run.n_points} points, {run.chunks_run} chunks run, {run.chunks_skipped} already done, "
+          f"{run.wall_s:.1f} s, {run.robot_steps_per_s:.3g} robot-steps/s; written to {Path(args.out) / 'results'}/ "
+          f"and {Path(args.out) / 'sweep.html'}")
+    return EXIT_OK
+
+
 # -- parser -----------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
@@ -284,6 +295,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--video", default="gif,mp4", help="animation formats: gif, mp4 or gif,mp4 (default)")
     s.add_argument("--jobs", type=int, default=None, metavar="N", help="parallel processes (default: cores)")
     s.set_defaults(fn=cmd_study)
+
+    s = sub.add_parser("sweep", help="run a control experiment over a design of parameters (Dask)")
+    s.add_argument("spec", help="sweep TOML file (experiment, design, metrics, [factors])")
+    s.add_argument("--out", default="sweep-output", metavar="DIR", help="output folder (default sweep-output)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a LocalCluster; "
+                   "'inline': this process)")
+    s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(fn=cmd_sweep)
 
     s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")
     s.add_argument("--n", type=int, default=4, help="number of links (default 4)")

@@ -1,0 +1,180 @@
+"""The compiled sweep batch: many closed-loop runs, each with its own plant, gains, limits, start and noise,
+and their metrics computed inside the batch (numba).
+
+Each worker thread of :func:`sweep_batch` owns the logs of ONE run (``K = n_ticks + 1`` rows): it runs a
+point with exactly the loop of :func:`peintre.simulate` (the same ``_loop_core``, so the same bits),
+reduces the logs to the metrics of the experiment, and reuses them for its next point. Memory is
+``threads x K x ~40`` doubles, whatever the number of points; no trajectory leaves the batch.
+
+Metric columns (:data:`METRICS`, rad, m, N m, s), as :mod:`peintre.metrics.dynamic` computes them from a
+Result (means and sums compensated, so they agree with numpy's pairwise sums to ~1e-16 relative):
+
+==================== ===================================================================
+joint_error_max      ``max_{t,i} |q_d,i - q_i|``
+joint_error_rms      ``sqrt(mean (q_d - q)^2)`` over samples and joints
+task_error_max       ``max_t ||r_d - r||``, ``r_d = f(q_d)``
+torque_peak          ``max_{t,i} |tau_i|``
+torque_rms           ``sqrt(mean tau^2)``
+steady_state_error   ``||q_d(T) - q(T)||``
+settling_time        first sample after the last one outside the 2 % band (1e-3 rad at least) of q(T)
+overshoot            ``max(0, max_{t,i} (q_i - q_i(T)) sign(s_i) / |s_i|)``, ``s = q_d - q(0)``, ``|s_i| >= 1e-6``
+saturated_fraction   control periods with a saturated joint / number of periods
+==================== ===================================================================
+
+A diverged run gets NaN metrics (its status is in ``infos``, as for :func:`peintre.simulate_batch`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..control._law import make_scratch
+from ..simulation._loop import _NROWS, _fetch_add, _loop_core, make_stages
+
+__all__ = ["METRICS", "sweep_batch", "run_metrics"]
+
+METRICS = ("joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "torque_rms",
+           "steady_state_error", "settling_time", "overshoot", "saturated_fraction")
+_NMET = len(METRICS)
+
+
+@njit(cache=True)
+def _add(s, c, x):  # noqa: ANN001, ANN202
+    """Neumaier compensated addition: returns the new ``(sum, compensation)``."""
+    t = s + x
+    if abs(s) >= abs(x):
+        c += (s - t) + x
+    else:
+        c += (x - t) + s
+    return t, c
+
+
+@njit(cache=True)
+def run_metrics(Q, TAU, REF, R, K, h, nsat, out):  # noqa: ANN001, ANN201
+    """Reduce the logs of one complete run (rows ``0..K-1``) to the :data:`METRICS` in ``out``."""
+    n = Q.shape[1]
+    jmax = 0.0
+    tmax = 0.0
+    tpk = 0.0
+    js, jc, ts, tc = 0.0, 0.0, 0.0, 0.0
+    for k in range(K):
+        for i in range(n):
+            e = REF[k, 0, i] - Q[k, i]
+            jmax = max(jmax, abs(e))
+            js, jc = _add(js, jc, e * e)
+            tpk = max(tpk, abs(TAU[k, i]))
+            ts, tc = _add(ts, tc, TAU[k, i] * TAU[k, i])
+        tmax = max(tmax, math.hypot(R[k, 2] - R[k, 0], R[k, 3] - R[k, 1]))
+    m = K * n
+    out[0] = jmax
+    out[1] = math.sqrt((js + jc) / m)
+    out[2] = tmax
+    out[3] = tpk
+    out[4] = math.sqrt((ts + tc) / m)
+    last = K - 1
+    sse = 0.0
+    for i in range(n):
+        d = REF[last, 0, i] - Q[last, i]
+        sse += d * d
+    out[5] = math.sqrt(sse)
+    out[6] = _settling(Q, K, h)
+    out[7] = _overshoot(Q, REF, K)
+    out[8] = nsat / max(K - 1, 1)
+
+
+@njit(cache=True)
+def _settling(Q, K, h):  # noqa: ANN001, ANN202
+    """:func:`peintre.metrics.dynamic.settling_time` around q(T) (band 0.02, atol 1e-3 rad)."""
+    n = Q.shape[1]
+    last_out = -1
+    for k in range(K):
+        for i in range(n):
+            y = Q[K - 1, i]
+            tol = max(0.02 * abs(y - Q[0, i]), 1e-3)
+            if abs(y - Q[k, i]) > tol:
+                last_out = k
+                break
+    if last_out == K - 1:
+        return math.inf
+    if last_out < 0:
+        return 0.0
+    return (last_out + 1) * h
+
+
+@njit(cache=True)
+def _overshoot(Q, REF, K):  # noqa: ANN001, ANN202
+    """:func:`peintre.metrics.dynamic.overshoot` beyond q(T), steps ``q_d(T) - q(0)``."""
+    n = Q.shape[1]
+    best = -math.inf
+    moving = False
+    for i in range(n):
+        s = REF[K - 1, 0, i] - Q[0, i]
+        if abs(s) < 1e-6:
+            continue
+        moving = True
+        sg = 1.0 if s > 0 else -1.0
+        for k in range(K):
+            best = max(best, (Q[k, i] - Q[K - 1, i]) * sg / abs(s))
+    if not moving:
+        return 0.0
+    return max(0.0, best)
+
+
+@njit(cache=True, parallel=True)
+def sweep_batch(  # noqa: ANN201, PLR0913
+    kind, Pm, tref, fpar, tau_c, flags,  # noqa: ANN001
+    Ps, G, TL, Q0, QD0, jrefs, jidx, noises, nidx, elims,  # noqa: ANN001
+    n_ticks, nsub, dt, integ, max_abs, OUT, infos, n_workers,  # noqa: ANN001
+):
+    """Run the B points of a sweep and write their metrics ``OUT`` (B, len(METRICS)) and status ``infos`` (B, 5).
+
+    Per point b: plant ``Ps[b]`` (packed arm), gains ``G[b]`` (3, N), applied-torque limits ``TL[b]``,
+    start ``Q0[b], QD0[b]``, joint reference ``jrefs[jidx[b]]``, noise table ``noises[nidx[b]]`` (none if
+    ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J). Shared: the controller kind, its model ``Pm`` and
+    the fixed arrays of its ControlSpec. ``infos`` as :func:`peintre.simulation._loop.run_loop` writes it
+    (must be zeros on entry). Workers take the next point from an atomic counter (see ``run_batch``).
+    """
+    nb = Q0.shape[0]
+    n = Q0.shape[1]
+    K = n_ticks + 1
+    h = nsub * dt
+    counter = np.zeros(1, dtype=np.int64)
+    for _w in prange(n_workers):
+        Q = np.zeros((K, n))
+        QD = np.zeros((K, n))
+        QDD = np.zeros((K, n))
+        TAU = np.zeros((K, n))
+        TCMD = np.zeros((K, n))
+        E = np.zeros(K)
+        REF = np.zeros((K, 3, n))
+        Z = np.zeros((K, n))
+        R = np.zeros((K, 4))
+        SAT = np.zeros(n, dtype=np.int64)
+        fout = np.zeros((4, n))
+        W = np.zeros((_NROWS, n))
+        tip = np.zeros(2)
+        none = np.zeros((0, 2 * n))
+        scratch = make_scratch(n)
+        stages = make_stages(n)
+        while True:
+            b = _fetch_add(counter, 1)
+            if b >= nb:
+                break
+            W[:] = 0.0
+            SAT[:] = 0
+            for i in range(n):
+                W[0, i] = Q0[b, i]
+                W[1, i] = QD0[b, i]
+                W[3, i] = 1.0  # zmask
+            noise = noises[nidx[b]] if nidx[b] >= 0 else none
+            _loop_core(Ps[b], kind, G[b], Pm, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
+                       dt, integ, max_abs, elims[b], 1, 1, Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, infos[b], fout, W,
+                       tip, scratch, stages)
+            if infos[b, 0] != 0:
+                for j in range(_NMET):
+                    OUT[b, j] = math.nan
+            else:
+                run_metrics(Q, TAU, REF, R, K, h, infos[b, 4], OUT[b])

@@ -1,0 +1,205 @@
+"""How a control experiment's parameters become the per-point arrays of one compiled sweep batch.
+
+The joint-space control experiments (regulation ``reg-*``, tracking ``track-*``) run one simulation of a
+plant (the arm with ``payload`` and ``tau_max``) under one built-in controller whose model is the nominal
+arm. :func:`batch_arrays` builds, for a list of points, exactly what :func:`peintre.simulate` would hand the
+compiled loop for each of them (the same helpers as :mod:`peintre.experiments.control`), sharing what points
+have in common: one reference table per distinct reference, one packed plant per distinct payload.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._kernels import packed
+from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, PDGravity
+from ..errors import ConfigError
+from ..experiments import control as ctl
+from ..experiments.dynamics import joint_vector
+from ..experiments.registry import adapt_defaults
+from ..experiments.registry import get as get_experiment
+from ..metrics.dynamic import energy_ref
+from ..model import PlanarArm
+from ..simulation._loop import INTEGRATOR_CODES
+from ..simulation.dynamic import _noise, grid
+from ..simulation.guard import ENERGY_RATIO, MAX_ABS
+from ..simulation.integrators import ADAPTIVE, check_integrator
+from ..trajectory import JointSpline
+
+__all__ = ["SWEEPABLE", "PART_METRICS", "EXTRA_METRICS", "STRUCTURAL", "Binding", "binding", "batch_arrays",
+           "Batch"]
+
+#: The experiments a sweep runs in one compiled batch: name -> (controller class, part).
+SWEEPABLE: dict[str, tuple[type[JointController], str]] = {
+    "reg-pd": (PD, "regulation"),
+    "reg-pid": (PID, "regulation"),
+    "reg-pd-gravity": (PDGravity, "regulation"),
+    "track-pd-gravity": (PDGravity, "tracking"),
+    "track-pd-ffw": (PDFeedforward, "tracking"),
+    "track-computed-torque": (ComputedTorque, "tracking"),
+    "track-computed-torque-payload": (ComputedTorque, "tracking"),
+}
+#: The metrics of each part, as the experiments report them (:mod:`peintre.metrics.dynamic`).
+PART_METRICS = {
+    "regulation": ("steady_state_error", "settling_time", "overshoot", "torque_peak", "torque_rms"),
+    "tracking": ("joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "torque_rms"),
+}
+#: Metrics every sweep offers besides the experiment's: the divergence flag and time, torque saturation.
+EXTRA_METRICS = ("diverged", "diverged_at", "saturated_fraction")
+#: Parameters that fix the time grid and integrator: points differing in them run in separate batch calls.
+STRUCTURAL = ("duration", "dt", "control_dt", "integrator")
+
+
+@dataclass(frozen=True)
+class Binding:
+    """A sweepable experiment on an arm: its controller class, part and full defaults (adapted to N)."""
+
+    name: str
+    cls: type[JointController]
+    part: str
+    arm: PlanarArm
+    defaults: Mapping[str, Any]
+
+
+def binding(name: str, arm: PlanarArm) -> Binding:
+    """The :class:`Binding` of experiment ``name``, or a ConfigError naming it when it cannot be swept.
+
+    Examples
+    --------
+    >>> b = binding("track-computed-torque", PlanarArm.default())
+    >>> b.part, b.defaults["omega"]
+    ('tracking', 20.0)
+    """
+    exp = get_experiment(name)
+    if name not in SWEEPABLE:
+        raise ConfigError(
+            f"experiment {name!r} cannot be swept in a compiled batch (sweepable: {', '.join(SWEEPABLE)}); "
+            "the task-space experiments generate their start by IK and are left to `peintre run`",
+            key="experiment", value=name)
+    cls, part = SWEEPABLE[name]
+    defaults = {**exp.defaults, **adapt_defaults(exp.defaults, arm.n)}
+    return Binding(name, cls, part, arm, defaults)
+
+
+@dataclass
+class Batch:
+    """The arrays of one :func:`peintre.sweeps._kernel.sweep_batch` call (B points, N joints, K ticks)."""
+
+    kind: int
+    Pm: np.ndarray
+    tref: np.ndarray
+    fpar: np.ndarray
+    tau_c: np.ndarray
+    flags: np.ndarray
+    Ps: np.ndarray        # (B, 8, C) packed plants
+    G: np.ndarray         # (B, 3, N) kp, kd, ki
+    TL: np.ndarray        # (B, N) applied-torque limits (N m)
+    Q0: np.ndarray        # (B, N)
+    QD0: np.ndarray       # (B, N)
+    jrefs: np.ndarray     # (U, Kj, 3, N)
+    jidx: np.ndarray      # (B,) int64
+    noises: np.ndarray    # (V, K, 2N)
+    nidx: np.ndarray      # (B,) int64, -1: no noise
+    elims: np.ndarray     # (B,) J
+    n_ticks: int
+    nsub: int
+    dt: float
+    h: float
+    integ: int
+    max_abs: float
+
+
+def _structure(p: Mapping[str, Any]) -> tuple[float, int, int, float, str]:
+    integrator = check_integrator(p["integrator"])
+    if integrator in ADAPTIVE:
+        raise ConfigError(f"a sweep needs a fixed-step integrator, got {integrator!r}", key="integrator",
+                          value=integrator)
+    dt = float(p["dt"])
+    h, nsub, n_ticks = grid(float(p["duration"]), dt, float(p["control_dt"]))
+    return h, nsub, n_ticks, dt, integrator
+
+
+def _reference(b: Binding, p: Mapping[str, Any]) -> tuple[Any, np.ndarray, np.ndarray, tuple]:
+    """(reference, start q0, gains reference configuration, cache key) of point ``p``."""
+    if b.part == "regulation":
+        q0 = joint_vector(b.arm, p["q0"], "q0")
+        target = joint_vector(b.arm, p["q_d"], "q_d")
+        return target, q0, target, ("reg", tuple(target))
+    qs = joint_vector(b.arm, p["q_start"], "q_start")
+    qe = joint_vector(b.arm, p["q_end"], "q_end")
+    key = ("track", tuple(qs), tuple(qe), float(p["spline_duration"]), str(p["profile"]))
+    return JointSpline(qs, qe, float(p["spline_duration"]), str(p["profile"])), qs, qs, key
+
+
+class _Cache(dict):
+    def get_or(self, key: Any, make: Any) -> Any:
+        if key not in self:
+            self[key] = make()
+        return self[key]
+
+
+def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
+    """The arrays of one compiled batch for ``points`` (full parameter sets sharing the STRUCTURAL values).
+
+    Each point gets what :func:`peintre.experiments.control` would simulate: the plant
+    ``arm.with_payload(payload)`` with torques limited to ``tau_max``, gains from ``gains`` / ``omega`` /
+    ``zeta`` on the nominal model, the reference and start of the experiment, and the noise table of
+    :func:`peintre.simulate` for ``(sensor_noise, sensor_noise_qd)`` and ``seed``.
+    """
+    h, nsub, n_ticks, dt, integrator = _structure(points[0])
+    times = np.arange(n_ticks + 1) * h
+    n = b.arm.n
+    plants, gains = _Cache(), _Cache()
+    ref_rows: dict[tuple, int] = {}
+    jrefs: list[np.ndarray] = []
+    noises: list[np.ndarray] = []
+    B = len(points)
+    Ps = np.empty((B, *packed(b.arm).shape))
+    G = np.empty((B, 3, n))
+    TL = np.empty((B, n))
+    Q0 = np.empty((B, n))
+    jidx = np.empty(B, dtype=np.int64)
+    nidx = np.full(B, -1, dtype=np.int64)
+    elims = np.empty(B)
+    spec = None
+    for j, p in enumerate(points):
+        plant, P, e_lim = plants.get_or((float(p["payload"]), float(p["tau_max"])), lambda p=p: _plant(b, p))
+        reference, q0, q_ref, rkey = _reference(b, p)
+        gkey = (str(p["gains"]), float(p["omega"]), float(p["zeta"]), tuple(q_ref))
+        g = gains.get_or(gkey, lambda p=p, q_ref=q_ref: ctl._gains(
+            b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]), q_ref, unit=b.cls is ComputedTorque))
+        ctrl = b.cls(reference, gains=g, model=b.arm)
+        if rkey not in ref_rows:
+            spec = ctrl.spec(plant, times, q0, np.zeros(n))
+            ref_rows[rkey] = len(jrefs)
+            jrefs.append(spec.jref)
+        rg = ctrl.resolved_gains(plant)
+        Ps[j], G[j], TL[j], Q0[j], elims[j] = P, np.stack([rg.kp, rg.kd, rg.ki]), plant.tau_max, q0, e_lim
+        jidx[j] = ref_rows[rkey]
+        table = _noise((float(p["sensor_noise"]), float(p["sensor_noise_qd"])), int(p["seed"]), n_ticks + 1, n)
+        if table.shape[0]:
+            nidx[j] = len(noises)
+            noises.append(table)
+    assert spec is not None
+    return Batch(
+        kind=spec.kind, Pm=spec.Pm, tref=spec.tref, fpar=spec.fpar, tau_c=spec.tau_c, flags=spec.flags,
+        Ps=Ps, G=G, TL=TL, Q0=Q0, QD0=np.zeros((B, n)), jrefs=_stack(jrefs, (1, 3, n)), jidx=jidx,
+        noises=_stack(noises, (n_ticks + 1, 2 * n)), nidx=nidx, elims=elims, n_ticks=n_ticks, nsub=nsub, dt=dt,
+        h=h, integ=INTEGRATOR_CODES[integrator], max_abs=MAX_ABS)
+
+
+def _stack(tables: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """Tables of one shape stacked (C-contiguous); a single zero table when there is none."""
+    if not tables:
+        return np.zeros((1, *shape))
+    return np.ascontiguousarray(np.stack(tables))
+
+
+def _plant(b: Binding, p: Mapping[str, Any]) -> tuple[PlanarArm, np.ndarray, float]:
+    plant = ctl._plant(b.arm, float(p["payload"]), float(p["tau_max"]))
+    e_ref = energy_ref(plant)
+    return plant, packed(plant), ENERGY_RATIO * (e_ref if e_ref > 0 else 1.0)

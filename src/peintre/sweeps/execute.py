@@ -1,0 +1,291 @@
+"""Running a sweep: points in chunks, one compiled batch per chunk, chunks on ``dask.distributed``.
+
+A chunk (:func:`run_chunk`) builds the arrays of its points (:func:`~peintre.sweeps.binding.batch_arrays`),
+runs ONE :func:`~peintre.sweeps._kernel.sweep_batch` call per time grid (one call unless ``duration``, ``dt``,
+``control_dt`` or ``integrator`` are factors) and writes its Parquet file. The driver (:func:`run_sweep`)
+submits the chunks that have no file yet to a ``LocalCluster`` (one single-threaded worker process per
+core) or to the scheduler at ``scheduler``; ``scheduler="inline"`` runs them in this process (all numba
+threads), without Dask. A worker that dies is replaced by its nanny and the scheduler reruns its chunk.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from . import storage
+from ._kernel import METRICS, sweep_batch
+from .binding import STRUCTURAL, batch_arrays, binding
+from .design import Design, make_design
+from .spec import SweepSpec
+
+__all__ = ["ChunkTask", "ChunkStats", "SweepRun", "run_chunk", "run_sweep", "default_chunk_size", "INLINE"]
+
+#: ``scheduler=INLINE``: run the chunks in this process, without Dask.
+INLINE = "inline"
+#: Robot-steps per chunk the default chunk size aims at (~1-2 s of one core: Dask's ~1 ms per task vanishes).
+CHUNK_STEPS = 2e6
+#: Largest per-chunk memory of the noise and reference tables (bytes).
+CHUNK_BYTES = 64e6
+
+
+@dataclass(frozen=True)
+class ChunkTask:
+    """What a worker needs to run chunk ``index``: the spec, its rows (factor values and seed), the folder."""
+
+    spec: SweepSpec
+    index: int
+    start: int
+    rows: tuple[Mapping[str, Any], ...]
+    out: str
+    threads: int = 1
+
+
+@dataclass(frozen=True)
+class ChunkStats:
+    """What a chunk reports: its points, robot-steps (control periods), compute time (s), divergences."""
+
+    index: int
+    points: int
+    steps: int
+    seconds: float
+    diverged: int
+    pid: int
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """Summary of :func:`run_sweep`.
+
+    Parameters
+    ----------
+    out : Path
+    n_points, n_chunks, chunk_size : int
+    chunks_run, chunks_skipped : int
+        Chunks computed now, and chunks found finished (resume).
+    wall_s : float
+        Wall time of the chunks' phase (s), from the first submission to the last file.
+    robot_steps : int
+        Control periods simulated now.
+    compute_s : float
+        Sum of the chunks' own times (s): ``compute_s / (wall_s x workers)`` is the workers' busy share.
+    workers : int
+    stats : list of ChunkStats
+    """
+
+    out: Path
+    n_points: int
+    n_chunks: int
+    chunk_size: int
+    chunks_run: int
+    chunks_skipped: int
+    wall_s: float
+    robot_steps: int
+    compute_s: float
+    workers: int
+    stats: list[ChunkStats] = field(default_factory=list)
+
+    @property
+    def robot_steps_per_s(self) -> float:
+        """Throughput of this run (control periods per second of wall time)."""
+        return self.robot_steps / self.wall_s if self.wall_s > 0 else math.nan
+
+
+def _params(spec: SweepSpec, defaults: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
+    return {**defaults, **spec.fixed, **row}
+
+
+def run_chunk(task: ChunkTask) -> ChunkStats:
+    """Compute chunk ``task.index`` and write ``DIR/results/chunk-XXXXXX.parquet``; return its stats."""
+    t0 = time.perf_counter()
+    spec = task.spec
+    b = binding(spec.experiment, spec.arm)
+    params = [_params(spec, b.defaults, r) for r in task.rows]
+    groups: dict[tuple, list[int]] = {}
+    for j, p in enumerate(params):
+        groups.setdefault(tuple(p[k] for k in STRUCTURAL), []).append(j)
+    out = np.empty((len(params), len(METRICS)))
+    infos = np.zeros((len(params), 5), dtype=np.int64)
+    at = np.full(len(params), math.nan)
+    steps = 0
+    for members in groups.values():
+        x = batch_arrays(b, [params[j] for j in members])
+        o = np.empty((len(members), len(METRICS)))
+        inf = np.zeros((len(members), 5), dtype=np.int64)
+        sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
+                    x.noises, x.nidx, x.elims, x.n_ticks, x.nsub, x.dt, x.integ, x.max_abs, o, inf,
+                    max(1, min(task.threads, len(members))))
+        out[members], infos[members] = o, inf
+        div = inf[:, 0] != 0
+        at[np.asarray(members)[div]] = np.minimum(inf[div, 1], x.n_ticks) * x.h
+        steps += len(members) * x.n_ticks
+    storage.write_chunk(Path(task.out), task.index, _columns(spec, task, out, infos, at))
+    return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, int((infos[:, 0] != 0).sum()),
+                      os.getpid())
+
+
+def _columns(spec: SweepSpec, task: ChunkTask, out: np.ndarray, infos: np.ndarray, at: np.ndarray) -> dict:
+    cols: dict[str, Any] = {"index": np.arange(task.start, task.start + len(task.rows), dtype=np.int64),
+                            "seed": np.array([r["seed"] for r in task.rows], dtype=np.int64)}
+    for name in spec.names:
+        if name != "seed":
+            vals = [r[name] for r in task.rows]
+            cols[name] = vals if isinstance(vals[0], (list, str)) else np.asarray(vals)
+    diverged = infos[:, 0] != 0
+    for m in spec.metrics:
+        if m == "diverged":
+            cols[m] = diverged
+        elif m == "diverged_at":
+            cols[m] = at
+        else:
+            cols[m] = out[:, METRICS.index(m)]
+    if "diverged" not in cols:
+        cols["diverged"] = diverged
+    return cols
+
+
+def default_chunk_size(spec: SweepSpec, design: Design) -> int:
+    """Points per chunk: ~:data:`CHUNK_STEPS` robot-steps, tables within :data:`CHUNK_BYTES`, >= 16 chunks.
+
+    Depends only on the spec (not on the workers), so that a resumed sweep keeps its chunks.
+    """
+    b = binding(spec.experiment, spec.arm)
+    p = {**b.defaults, **spec.fixed}
+    ticks = max(1, round(float(p["duration"]) / float(p["control_dt"])))
+    per_point = 8 * (ticks + 1) * b.arm.n * 5  # noise (2N) and a reference table (3N) per point, at worst
+    size = min(CHUNK_STEPS / ticks, CHUNK_BYTES / per_point, math.ceil(design.n / 16))
+    return max(1, int(size))
+
+
+def _tasks(spec: SweepSpec, design: Design, size: int, todo: Sequence[int], out: Path, threads: int) -> list:
+    return [ChunkTask(spec, c, c * size, tuple(design.rows(c * size, min((c + 1) * size, design.n))), str(out),
+                      threads) for c in todo]
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
+              client: Any = None, chunk_size: int | None = None, progress: bool = True,
+              on_chunk: Callable[[ChunkStats], None] | None = None) -> SweepRun:
+    """Run the chunks of ``spec`` that ``out`` does not hold yet (see the module docstring).
+
+    ``on_chunk(stats)`` is called in the driver after each chunk file is written (a KeyboardInterrupt
+    raised there, as from Ctrl-C, cancels the rest: finished chunk files stay, temporaries are removed).
+    """
+    out = Path(out)
+    design = make_design(spec)
+    size = chunk_size or spec.chunk_size or default_chunk_size(spec, design)
+    n_chunks = math.ceil(design.n / size)
+    manifest = storage.check_manifest(out, {"digest": spec.digest(), "experiment": spec.experiment,
+                                            "n_points": design.n, "chunk_size": size, "n_chunks": n_chunks},
+                                      source=spec.source)
+    if manifest["chunk_size"] != size and (chunk_size or spec.chunk_size):
+        raise ConfigError(f"{out} was started with chunk_size = {manifest['chunk_size']}, not {size}",
+                          source=spec.source, key="chunk_size", value=size)
+    size, n_chunks = int(manifest["chunk_size"]), int(manifest["n_chunks"])
+    storage.clean_temporaries(out)
+    done = storage.done_chunks(out)
+    todo = [c for c in range(n_chunks) if c not in done]
+    engine = _Engine(scheduler, workers, client)
+    try:
+        t0 = time.perf_counter()
+        stats = engine.run(_tasks(spec, design, size, todo, out, engine.threads), _Progress(progress, design, size,
+                                                                                             len(done)), on_chunk)
+        wall = time.perf_counter() - t0
+    finally:
+        engine.close()
+        storage.clean_temporaries(out)
+    return SweepRun(out, design.n, n_chunks, size, len(stats), len(done), wall, sum(s.steps for s in stats),
+                    sum(s.seconds for s in stats), engine.workers, stats)
+
+
+class _Progress:
+    """A rich progress bar: points done, robot-steps/s, time left (or nothing when ``show`` is False)."""
+
+    def __init__(self, show: bool, design: Design, size: int, n_done: int) -> None:
+        self.show, self.total = show, design.n
+        self.done = min(n_done * size, design.n)
+        self.steps, self.t0, self.bar, self.task = 0, time.perf_counter(), None, None
+
+    def __enter__(self) -> _Progress:
+        if self.show:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self.bar = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
+                                TextColumn("{task.fields[rate]}"), TimeRemainingColumn())
+            self.bar.start()
+            self.task = self.bar.add_task("sweep", total=self.total, completed=self.done, rate="")
+        return self
+
+    def update(self, s: ChunkStats) -> None:
+        self.steps += s.steps
+        self.done += s.points
+        if self.bar is not None:
+            rate = self.steps / max(time.perf_counter() - self.t0, 1e-9)
+            self.bar.update(self.task, completed=self.done, rate=f"{rate:.3g} robot-steps/s")
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+class _Engine:
+    """Where the chunks run: in this process, a new LocalCluster, an existing scheduler or a given Client."""
+
+    def __init__(self, scheduler: str | None, workers: int | None, client: Any) -> None:
+        self.client, self.cluster, self.own = client, None, client is None
+        if workers is not None and workers < 1:
+            raise ConfigError(f"expected at least one worker, got {workers}", key="workers", value=workers)
+        if scheduler == INLINE and client is None:
+            import numba
+
+            self.threads, self.workers = numba.get_num_threads(), 1
+            return
+        self.threads = 1
+        if client is None:
+            from dask.distributed import Client, LocalCluster
+
+            if scheduler:
+                self.client = Client(scheduler)
+            else:
+                self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                            processes=True, dashboard_address=None, silence_logs=40)
+                self.client = Client(self.cluster)
+        self.workers = len(self.client.scheduler_info()["workers"])
+
+    def run(self, tasks: list[ChunkTask], bar: _Progress, on_chunk: Any) -> list[ChunkStats]:
+        stats: list[ChunkStats] = []
+        with bar:
+            if self.client is None:
+                for t in tasks:
+                    stats.append(run_chunk(t))
+                    bar.update(stats[-1])
+                    if on_chunk is not None:
+                        on_chunk(stats[-1])
+                return stats
+            from dask.distributed import as_completed
+
+            futures = [self.client.submit(run_chunk, t, key=f"peintre-sweep-{t.spec.digest()}-{t.index}", pure=False)
+                       for t in tasks]
+            try:
+                for fut in as_completed(futures):
+                    stats.append(fut.result())
+                    bar.update(stats[-1])
+                    if on_chunk is not None:
+                        on_chunk(stats[-1])
+            except BaseException:
+                self.client.cancel(futures)
+                raise
+        return stats
+
+    def close(self) -> None:
+        if self.own and self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()

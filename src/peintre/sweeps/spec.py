@@ -1,0 +1,313 @@
+"""The sweep specification (TOML), checked whole before any work.
+
+::
+
+    experiment = "track-computed-torque"   # a sweepable control experiment (see SWEEPABLE)
+    design = "grid"                        # "grid", "random" (seeded: samples, seed) or "latin"
+    metrics = ["joint_error_max", "joint_error_rms", "torque_peak", "diverged"]
+    # optional: samples = 1000, seed = 0, chunk_size = 500, robot = "arm.toml",
+    #           noise_seeds = "shared" (every point uses the experiment's seed) or "per-point"
+    [fixed]                                # parameters held at a value other than the default
+    duration = 1.0
+    [factors]                              # any parameter the experiment takes
+    omega = [10.0, 20.0, 40.0]             # levels (grid; random/latin draw among them)
+    payload = { linspace = [0.0, 1.0, 5] } # grid helpers: linspace, logspace (start, stop, count)
+    # random / latin: payload = { uniform = [0.0, 2.0] }, sensor_noise = { loguniform = [1e-5, 1e-2] },
+    #                 seed = { integers = [0, 1000] } (low inclusive, high exclusive)
+    [report]                               # optional: the heat map's axes and colour
+    x = "omega"
+    y = "payload"
+    metric = "joint_error_max"
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..model import PlanarArm
+from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding
+
+__all__ = ["SweepSpec", "Factor", "load_spec", "parse_spec", "DESIGNS", "DISTRIBUTIONS"]
+
+DESIGNS = ("grid", "random", "latin")
+#: Ranges of the random and latin designs; grid helpers.
+DISTRIBUTIONS = ("uniform", "loguniform", "integers")
+GRID_HELPERS = ("linspace", "logspace")
+_TOP = ("experiment", "design", "metrics", "samples", "seed", "chunk_size", "robot", "noise_seeds", "fixed",
+        "factors", "report")
+NOISE_SEEDS = ("shared", "per-point")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One swept parameter: its ``levels`` (a list) or a ``distribution`` over ``[low, high]``."""
+
+    name: str
+    levels: tuple[Any, ...] | None = None
+    distribution: str | None = None
+    low: float = math.nan
+    high: float = math.nan
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A checked sweep specification (see the module docstring for the TOML form)."""
+
+    experiment: str
+    design: str
+    metrics: tuple[str, ...]
+    factors: tuple[Factor, ...]
+    fixed: Mapping[str, Any] = field(default_factory=dict)
+    samples: int = 0
+    seed: int = 0
+    chunk_size: int | None = None
+    noise_seeds: str = "shared"
+    report: Mapping[str, str] = field(default_factory=dict)
+    arm: PlanarArm = field(default_factory=PlanarArm.default)
+    source: str = "<spec>"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The factor names, in spec order."""
+        return tuple(f.name for f in self.factors)
+
+    def digest(self) -> str:
+        """A hash of what the results depend on (not the chunking, not the report's axes)."""
+        body = {k: getattr(self, k) for k in ("experiment", "design", "metrics", "samples", "seed", "noise_seeds")}
+        body["fixed"] = dict(self.fixed)
+        body["factors"] = [[f.name, f.levels, f.distribution, f.low, f.high] for f in self.factors]
+        body["arm"] = repr(self.arm)
+        return hashlib.sha256(json.dumps(body, sort_keys=True, default=repr).encode()).hexdigest()[:16]
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and check a sweep TOML file (a ConfigError naming the file and key otherwise)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError as exc:
+        raise ConfigError("no such sweep file", source=str(p)) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"not valid TOML: {exc}", source=str(p)) from exc
+    robot = data.get("robot")
+    if isinstance(robot, str) and not Path(robot).is_absolute():
+        data["robot"] = str(p.parent / robot)
+    return parse_spec(data, source=str(p))
+
+
+def _err(source: str, key: str, msg: str, value: Any = None) -> ConfigError:
+    return ConfigError(msg, source=source, key=key, value=value)
+
+
+def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -> SweepSpec:
+    """Check a sweep given as a mapping (the parsed TOML) and return the :class:`SweepSpec`.
+
+    Examples
+    --------
+    >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
+    ...                 "factors": {"omega": [10.0, 20.0], "payload": [0.0, 0.5, 1.0]}})
+    >>> s.design, s.names
+    ('grid', ('omega', 'payload'))
+    """
+    if isinstance(data, SweepSpec):
+        return data
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"expected a table, got {type(data).__name__}", source=source)
+    for k in data:
+        if k not in _TOP:
+            raise _err(source, k, f"unknown key (expected one of {', '.join(_TOP)})", k)
+    if "experiment" not in data:
+        raise _err(source, "experiment", "missing: name the control experiment to sweep")
+    arm = _arm(data.get("robot"), source)
+    try:
+        b = binding(_typed(source, "experiment", data["experiment"], str), arm)
+    except ConfigError as exc:
+        raise _err(source, "experiment", str(exc).split(": ", 1)[-1], data["experiment"]) from exc
+    design = _typed(source, "design", data.get("design", "grid"), str)
+    if design not in DESIGNS:
+        raise _err(source, "design", f"expected one of {', '.join(DESIGNS)}, got {design!r}", design)
+    metrics = _metrics(source, data.get("metrics"), b.part)
+    fixed = _fixed(source, data.get("fixed", {}), b)
+    factors = _factors(source, data.get("factors"), b, design)
+    clash = sorted(set(fixed) & {f.name for f in factors})
+    if clash:
+        raise _err(source, f"fixed.{clash[0]}", "is both fixed and a factor")
+    samples = _typed(source, "samples", data.get("samples", 0), int)
+    if design != "grid" and samples < 1:
+        raise _err(source, "samples", f"a {design} design needs samples >= 1, got {samples}", samples)
+    if design == "grid" and "samples" in data:
+        raise _err(source, "samples", "a grid design takes no samples (its size is the product of the levels)")
+    chunk = data.get("chunk_size")
+    if chunk is not None and _typed(source, "chunk_size", chunk, int) < 1:
+        raise _err(source, "chunk_size", f"expected a positive integer, got {chunk}", chunk)
+    noise_seeds = _typed(source, "noise_seeds", data.get("noise_seeds", "shared"), str)
+    if noise_seeds not in NOISE_SEEDS:
+        raise _err(source, "noise_seeds", f"expected one of {', '.join(NOISE_SEEDS)}, got {noise_seeds!r}")
+    if noise_seeds == "per-point" and "seed" in {f.name for f in factors}:
+        raise _err(source, "noise_seeds", "'per-point' seeds and a seed factor exclude each other")
+    report = _report(source, data.get("report", {}), factors, metrics)
+    spec = SweepSpec(experiment=b.name, design=design, metrics=metrics, factors=factors, fixed=fixed,
+                     samples=samples, seed=_typed(source, "seed", data.get("seed", 0), int), chunk_size=chunk,
+                     noise_seeds=noise_seeds, report=report, arm=arm, source=source)
+    _probe(spec, b)
+    return spec
+
+
+def _arm(robot: Any, source: str) -> PlanarArm:
+    if robot is None:
+        return PlanarArm.default()
+    from ..robotfile import load_robot
+
+    return load_robot(_typed(source, "robot", robot, str))
+
+
+def _typed(source: str, key: str, value: Any, kind: type) -> Any:
+    ok = isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
+    if kind is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not ok:
+        raise _err(source, key, f"expected {kind.__name__}, got {type(value).__name__} {value!r}", value)
+    return float(value) if kind is float else value
+
+
+def _metrics(source: str, metrics: Any, part: str) -> tuple[str, ...]:
+    known = PART_METRICS[part] + EXTRA_METRICS
+    if metrics is None:
+        return PART_METRICS[part] + ("diverged",)
+    if not isinstance(metrics, list) or not metrics:
+        raise _err(source, "metrics", f"expected a non-empty list of metric names among {', '.join(known)}")
+    for m in metrics:
+        if m not in known:
+            raise _err(source, "metrics", f"unknown metric {m!r} for a {part} experiment (known: "
+                                          f"{', '.join(known)})", m)
+    return tuple(dict.fromkeys(metrics))
+
+
+def check_value(source: str, key: str, name: str, value: Any, default: Any, n: int) -> Any:
+    """``value`` for parameter ``name`` if it has the type of its ``default`` (joint vectors: N numbers)."""
+    if isinstance(default, bool):
+        return _typed(source, key, value, bool)
+    if isinstance(default, float):
+        return _typed(source, key, value, float)
+    if isinstance(default, int):
+        return _typed(source, key, value, int)
+    if isinstance(default, str):
+        return _typed(source, key, value, str)
+    if isinstance(default, (list, tuple)):
+        if not (isinstance(value, list) and len(value) == n
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)):
+            raise _err(source, key, f"expected a list of {n} numbers (one per joint), got {value!r}", value)
+        return [float(x) for x in value]
+    raise _err(source, key, f"parameter {name!r} cannot be set from a sweep", value)
+
+
+def _param(source: str, key: str, name: str, b: Any) -> Any:
+    if name not in b.defaults:
+        import difflib
+
+        close = difflib.get_close_matches(name, list(b.defaults), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise _err(source, key, f"{b.name!r} has no parameter {name!r}{hint} (known: "
+                                f"{', '.join(sorted(b.defaults))})", name)
+    return b.defaults[name]
+
+
+def _fixed(source: str, fixed: Any, b: Any) -> dict[str, Any]:
+    if not isinstance(fixed, Mapping):
+        raise _err(source, "fixed", "expected a table of parameter = value")
+    return {k: check_value(source, f"fixed.{k}", k, v, _param(source, f"fixed.{k}", k, b), b.arm.n)
+            for k, v in fixed.items()}
+
+
+def _factors(source: str, factors: Any, b: Any, design: str) -> tuple[Factor, ...]:
+    if not isinstance(factors, Mapping) or not factors:
+        raise _err(source, "factors", "expected a table with at least one factor (parameter = levels or range)")
+    return tuple(_factor(source, f"factors.{k}", k, v, b, design) for k, v in factors.items())
+
+
+def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Factor:
+    default = _param(source, key, name, b)
+    n = b.arm.n
+    if isinstance(v, list):
+        if not v:
+            raise _err(source, key, "empty list of levels", v)
+        return Factor(name, levels=tuple(check_value(source, f"{key}[{i}]", name, x, default, n)
+                                         for i, x in enumerate(v)))
+    if not (isinstance(v, Mapping) and len(v) == 1):
+        raise _err(source, key, "expected a list of levels or one of { uniform | loguniform | integers | linspace "
+                                "| logspace = [...] }", v)
+    (kind, args), = v.items()
+    numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
+    if kind in GRID_HELPERS:
+        return _grid_helper(source, f"{key}.{kind}", name, kind, args, default, numeric)
+    if kind not in DISTRIBUTIONS:
+        raise _err(source, key, f"unknown range {kind!r} (expected {', '.join(DISTRIBUTIONS + GRID_HELPERS)})", kind)
+    if design == "grid":
+        raise _err(source, f"{key}.{kind}", "a grid design takes levels (or linspace/logspace), not a range")
+    if not numeric or (kind == "integers") != isinstance(default, int):
+        raise _err(source, f"{key}.{kind}", f"a {kind} range does not fit {name!r} (default {default!r})")
+    if not (isinstance(args, list) and len(args) == 2 and all(isinstance(a, (int, float)) for a in args)):
+        raise _err(source, f"{key}.{kind}", "expected [low, high]", args)
+    lo, hi = float(args[0]), float(args[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise _err(source, f"{key}.{kind}", f"empty range [{lo:g}, {hi:g}]: expected finite low < high", args)
+    if kind == "loguniform" and lo <= 0:
+        raise _err(source, f"{key}.{kind}", f"a loguniform range needs low > 0, got {lo:g}", args)
+    return Factor(name, distribution=kind, low=lo, high=hi)
+
+
+def _grid_helper(source: str, key: str, name: str, kind: str, args: Any, default: Any, numeric: bool) -> Factor:
+    import numpy as np
+
+    if not (numeric and isinstance(default, float)):
+        raise _err(source, key, f"{kind} makes float levels; {name!r} has default {default!r}")
+    if not (isinstance(args, list) and len(args) == 3 and isinstance(args[2], int) and args[2] >= 1
+            and all(isinstance(a, (int, float)) for a in args[:2])):
+        raise _err(source, key, "expected [start, stop, count >= 1]", args)
+    if kind == "logspace" and not (args[0] > 0 and args[1] > 0):
+        raise _err(source, key, "logspace needs positive start and stop", args)
+    fn = np.linspace if kind == "linspace" else np.geomspace
+    return Factor(name, levels=tuple(float(x) for x in fn(float(args[0]), float(args[1]), args[2])))
+
+
+def _report(source: str, report: Any, factors: tuple[Factor, ...], metrics: tuple[str, ...]) -> dict[str, str]:
+    if not isinstance(report, Mapping):
+        raise _err(source, "report", "expected a table (x, y, metric)")
+    names = [f.name for f in factors]
+    for k, v in report.items():
+        if k not in ("x", "y", "metric"):
+            raise _err(source, f"report.{k}", "unknown key (expected x, y, metric)")
+        allowed = metrics if k == "metric" else names
+        if v not in allowed:
+            raise _err(source, f"report.{k}", f"expected one of {', '.join(allowed)}, got {v!r}", v)
+    return dict(report)
+
+
+def _probe(spec: SweepSpec, b: Any) -> None:
+    """Build the batch arrays of every level and both ends of every range (the other parameters at their
+    defaults), so that a value the experiment refuses (a negative noise, a duration off the control grid)
+    is named before any work."""
+    base = {**b.defaults, **spec.fixed}
+    probes: list[tuple[str, Any, dict[str, Any]]] = [("fixed", None, base)]
+    for f in spec.factors:
+        if f.levels is not None:
+            values: tuple[Any, ...] = f.levels
+        elif f.distribution == "integers":
+            values = (int(f.low), int(f.high) - 1)
+        else:
+            values = (f.low, f.high)
+        probes += [(f"factors.{f.name}", v, {**base, f.name: v}) for v in values]
+    for key, v, p in probes:
+        try:
+            batch_arrays(b, [p])
+        except ConfigError as exc:
+            what = f"the value {v!r} is refused" if v is not None else "refused"
+            raise _err(spec.source, key, f"{what}: {exc}", v) from exc

@@ -1,0 +1,106 @@
+"""Sweep results on disk: a Parquet dataset ``DIR/results/`` of one file per chunk, and ``DIR/sweep.json``.
+
+A chunk file is written under a hidden temporary name (``.chunk-000012.parquet.<pid>.tmp``, which Parquet
+readers skip) and renamed in one step: a file named ``chunk-*.parquet`` is always whole. The manifest
+``sweep.json`` holds the spec's digest and the chunking; a rerun with the same spec resumes (finished
+chunks are kept), a different spec in the same folder is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+
+__all__ = ["chunk_path", "write_chunk", "done_chunks", "read_results", "check_manifest", "clean_temporaries"]
+
+RESULTS = "results"
+MANIFEST = "sweep.json"
+
+
+def chunk_path(out: Path, c: int) -> Path:
+    """``DIR/results/chunk-000012.parquet``."""
+    return Path(out) / RESULTS / f"chunk-{c:06d}.parquet"
+
+
+def _arrow_column(values: Any) -> Any:
+    import pyarrow as pa
+
+    arr = np.asarray(values) if not isinstance(values, list) else None
+    if arr is not None and arr.dtype != object:
+        return pa.array(arr)
+    seq = list(values)
+    if seq and isinstance(seq[0], (list, tuple)):
+        return pa.array([[float(x) for x in v] for v in seq], type=pa.list_(pa.float64()))
+    return pa.array(seq)
+
+
+def write_chunk(out: Path, c: int, columns: Mapping[str, Any]) -> Path:
+    """Write one chunk's rows (columns of equal length) atomically; returns the final path."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    final = chunk_path(out, c)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+    table = pa.table({k: _arrow_column(v) for k, v in columns.items()})
+    pq.write_table(table, tmp)
+    os.replace(tmp, final)
+    return final
+
+
+def done_chunks(out: Path) -> set[int]:
+    """Indices of the chunks whose file exists (whole, by construction)."""
+    folder = Path(out) / RESULTS
+    if not folder.is_dir():
+        return set()
+    return {int(p.stem.split("-")[1]) for p in folder.glob("chunk-*.parquet")}
+
+
+def clean_temporaries(out: Path) -> int:
+    """Remove the temporary files an interrupted run left; returns how many."""
+    folder = Path(out) / RESULTS
+    gone = 0
+    for p in folder.glob(".chunk-*.tmp") if folder.is_dir() else ():
+        p.unlink(missing_ok=True)
+        gone += 1
+    return gone
+
+
+def read_results(out: Path) -> Any:
+    """The whole dataset as one ``pyarrow.Table`` sorted by point index."""
+    import pyarrow.dataset as ds
+
+    table = ds.dataset(Path(out) / RESULTS, format="parquet").to_table()
+    return table.sort_by("index")
+
+
+def check_manifest(out: Path, manifest: Mapping[str, Any], *, source: str) -> dict[str, Any]:
+    """Write ``DIR/sweep.json`` or check it against ``manifest`` (same digest); returns the stored one.
+
+    The chunk size of a resumed sweep is the stored one (so finished chunks keep their meaning).
+    """
+    path = Path(out) / MANIFEST
+    if path.exists():
+        old = json.loads(path.read_text())
+        if old.get("digest") != manifest["digest"]:
+            raise ConfigError(
+                f"{path} belongs to another sweep (digest {old.get('digest')}, this spec {manifest['digest']}): "
+                "choose another --out folder or delete that one", source=source, key="out")
+        return old
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(dict(manifest), indent=2, sort_keys=True))
+    os.replace(tmp, path)
+    return dict(manifest)
+
+
+def columns_of(rows: Sequence[Mapping[str, Any]], names: Sequence[str]) -> dict[str, list[Any]]:
+    """Rows (dicts) to columns ``names``."""
+    return {k: [r[k] for r in rows] for k in names}
