@@ -253,3 +253,22 @@ def test_killed_worker_is_replaced_and_its_chunk_rerun(inline_run: Path, tmp_pat
     sweep(spec, ref, scheduler="inline", chunk_size=2, report=False)
     _same_bits(_table(ref), _table(tmp_path / "killed"))
     _same_bits(_table(inline_run), _table(tmp_path / "dask"))  # two worker processes, other chunks: same bits
+
+
+def test_the_per_point_shortcuts_give_the_experiments_bits() -> None:
+    from peintre._kernels import packed
+    from peintre.experiments import control as ctl
+    from peintre.sweeps.binding import binding, frequency_gains, plant_column, unit_inertia
+
+    arm = PlanarArm.default()
+    rng = np.random.default_rng(1)
+    for payload in rng.uniform(0.0, 3.0, 20):
+        assert np.array_equal(plant_column(arm, packed(arm), float(payload)), packed(arm.with_payload(float(payload))))
+    q_ref = np.array([0.1, -0.4, 0.3, 0.2])
+    for name in ("track-computed-torque", "reg-pd", "reg-pid"):
+        b = binding(name, arm)
+        m = unit_inertia(b, q_ref)
+        for omega, zeta in rng.uniform(1.0, 100.0, (10, 2)):
+            p = {**b.defaults, "omega": float(omega), "zeta": float(zeta)}
+            g = ctl._gains(arm, "default", float(omega), float(zeta), q_ref, unit=name.startswith("track"))
+            assert np.array_equal(frequency_gains(b, p, q_ref, m), np.stack([g.kp, g.kd, g.ki])), name

@@ -1,10 +1,12 @@
 """The compiled sweep batch: many closed-loop runs, each with its own plant, gains, limits, start and noise,
 and their metrics computed inside the batch (numba).
 
-Each worker thread of :func:`sweep_batch` owns the logs of ONE run (``K = n_ticks + 1`` rows): it runs a
-point with exactly the loop of :func:`peintre.simulate` (the same ``_loop_core``, so the same bits),
-reduces the logs to the metrics of the experiment, and reuses them for its next point. Memory is
-``threads x K x ~40`` doubles, whatever the number of points; no trajectory leaves the batch.
+Each worker thread of :func:`sweep_batch` owns the logs of ONE run (``K = n_ticks + 1`` rows of q, qd, tau):
+it runs a point with exactly the loop of :func:`peintre.simulate` (the same ``_loop_core``, so the same bits;
+logging q, qd, tau only, as :func:`peintre.simulate_batch`), reduces the logs to the metrics of the
+experiment, and reuses them for its next point. Memory is ``threads x K x 3N`` doubles, whatever the
+number of points; no trajectory leaves the batch. Joint-space controllers only (the joint reference is
+the table ``jref``; a two-layer scheme integrates its own).
 
 Metric columns (:data:`METRICS`, rad, m, N m, s), as :mod:`peintre.metrics.dynamic` computes them from a
 Result (means and sums compensated, so they agree with numpy's pairwise sums to ~1e-16 relative):
@@ -31,6 +33,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._kernels import fk_k
 from ..control._law import make_scratch
 from ..simulation._loop import _NROWS, _fetch_add, _loop_core, make_stages
 
@@ -53,35 +56,47 @@ def _add(s, c, x):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def run_metrics(Q, TAU, REF, R, K, h, nsat, out):  # noqa: ANN001, ANN201
-    """Reduce the logs of one complete run (rows ``0..K-1``) to the :data:`METRICS` in ``out``."""
+def run_metrics(P, Q, TAU, jref, K, h, nsat, task, tip, tip_d, out):  # noqa: ANN001, ANN201
+    """Reduce the logs of one complete run (rows ``0..K-1``) to the :data:`METRICS` in ``out``.
+
+    ``task = False`` skips the tip error (two tip positions per sample: ~10 % of a tick), left NaN.
+
+    ``q_d`` at tick k is the joint reference ``jref[min(k, Kj - 1), 0]`` (as the loop reads it); the tips
+    ``f(q)`` and ``f(q_d)`` come from ``fk_k``, bit for bit the tip the loop computes. ``tip``, ``tip_d``: (2,).
+    """
     n = Q.shape[1]
+    kj = jref.shape[0]
     jmax = 0.0
     tmax = 0.0
     tpk = 0.0
     js, jc, ts, tc = 0.0, 0.0, 0.0, 0.0
     for k in range(K):
+        qd_k = jref[min(k, kj - 1), 0]
         for i in range(n):
-            e = REF[k, 0, i] - Q[k, i]
+            e = qd_k[i] - Q[k, i]
             jmax = max(jmax, abs(e))
             js, jc = _add(js, jc, e * e)
             tpk = max(tpk, abs(TAU[k, i]))
             ts, tc = _add(ts, tc, TAU[k, i] * TAU[k, i])
-        tmax = max(tmax, math.hypot(R[k, 2] - R[k, 0], R[k, 3] - R[k, 1]))
+        if task:
+            fk_k(P, Q[k], tip)
+            fk_k(P, qd_k, tip_d)
+            tmax = max(tmax, math.hypot(tip_d[0] - tip[0], tip_d[1] - tip[1]))
     m = K * n
     out[0] = jmax
     out[1] = math.sqrt((js + jc) / m)
-    out[2] = tmax
+    out[2] = tmax if task else math.nan
     out[3] = tpk
     out[4] = math.sqrt((ts + tc) / m)
     last = K - 1
+    q_end = jref[min(last, kj - 1), 0]
     sse = 0.0
     for i in range(n):
-        d = REF[last, 0, i] - Q[last, i]
+        d = q_end[i] - Q[last, i]
         sse += d * d
     out[5] = math.sqrt(sse)
     out[6] = _settling(Q, K, h)
-    out[7] = _overshoot(Q, REF, K)
+    out[7] = _overshoot(Q, q_end, K)
     out[8] = nsat / max(K - 1, 1)
 
 
@@ -105,13 +120,13 @@ def _settling(Q, K, h):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def _overshoot(Q, REF, K):  # noqa: ANN001, ANN202
+def _overshoot(Q, q_end, K):  # noqa: ANN001, ANN202
     """:func:`peintre.metrics.dynamic.overshoot` beyond q(T), steps ``q_d(T) - q(0)``."""
     n = Q.shape[1]
     best = -math.inf
     moving = False
     for i in range(n):
-        s = REF[K - 1, 0, i] - Q[0, i]
+        s = q_end[i] - Q[0, i]
         if abs(s) < 1e-6:
             continue
         moving = True
@@ -127,15 +142,16 @@ def _overshoot(Q, REF, K):  # noqa: ANN001, ANN202
 def sweep_batch(  # noqa: ANN201, PLR0913
     kind, Pm, tref, fpar, tau_c, flags,  # noqa: ANN001
     Ps, G, TL, Q0, QD0, jrefs, jidx, noises, nidx, elims,  # noqa: ANN001
-    n_ticks, nsub, dt, integ, max_abs, OUT, infos, n_workers,  # noqa: ANN001
+    n_ticks, nsub, dt, integ, max_abs, task, OUT, infos, n_workers,  # noqa: ANN001
 ):
     """Run the B points of a sweep and write their metrics ``OUT`` (B, len(METRICS)) and status ``infos`` (B, 5).
 
     Per point b: plant ``Ps[b]`` (packed arm), gains ``G[b]`` (3, N), applied-torque limits ``TL[b]``,
     start ``Q0[b], QD0[b]``, joint reference ``jrefs[jidx[b]]``, noise table ``noises[nidx[b]]`` (none if
-    ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J). Shared: the controller kind, its model ``Pm`` and
-    the fixed arrays of its ControlSpec. ``infos`` as :func:`peintre.simulation._loop.run_loop` writes it
-    (must be zeros on entry). Workers take the next point from an atomic counter (see ``run_batch``).
+    ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J); ``task``: compute ``task_error_max``. Shared:
+    the controller kind, its model ``Pm`` and the fixed arrays of its ControlSpec. ``infos`` as
+    :func:`peintre.simulation._loop.run_loop` writes it (must be zeros on entry). Workers take the next
+    point from an atomic counter (see ``run_batch``).
     """
     nb = Q0.shape[0]
     n = Q0.shape[1]
@@ -145,13 +161,14 @@ def sweep_batch(  # noqa: ANN201, PLR0913
     for _w in prange(n_workers):
         Q = np.zeros((K, n))
         QD = np.zeros((K, n))
-        QDD = np.zeros((K, n))
         TAU = np.zeros((K, n))
-        TCMD = np.zeros((K, n))
-        E = np.zeros(K)
-        REF = np.zeros((K, 3, n))
-        Z = np.zeros((K, n))
-        R = np.zeros((K, 4))
+        QDD = np.zeros((1, n))  # full = 0: the loop writes Q, QD, TAU only (as simulate_batch)
+        TCMD = np.zeros((1, n))
+        E = np.zeros(1)
+        REF = np.zeros((1, 3, n))
+        Z = np.zeros((1, n))
+        R = np.zeros((1, 4))
+        tip_d = np.zeros(2)
         SAT = np.zeros(n, dtype=np.int64)
         fout = np.zeros((4, n))
         W = np.zeros((_NROWS, n))
@@ -171,10 +188,10 @@ def sweep_batch(  # noqa: ANN201, PLR0913
                 W[3, i] = 1.0  # zmask
             noise = noises[nidx[b]] if nidx[b] >= 0 else none
             _loop_core(Ps[b], kind, G[b], Pm, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
-                       dt, integ, max_abs, elims[b], 1, 1, Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, infos[b], fout, W,
+                       dt, integ, max_abs, elims[b], 1, 0, Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, infos[b], fout, W,
                        tip, scratch, stages)
             if infos[b, 0] != 0:
                 for j in range(_NMET):
                     OUT[b, j] = math.nan
             else:
-                run_metrics(Q, TAU, REF, R, K, h, infos[b, 4], OUT[b])
+                run_metrics(Ps[b], Q, TAU, jrefs[jidx[b]], K, h, infos[b, 4], task, tip, tip_d, OUT[b])

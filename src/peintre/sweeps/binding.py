@@ -9,6 +9,7 @@ have in common: one reference table per distinct reference, one packed plant per
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -22,7 +23,6 @@ from ..experiments import control as ctl
 from ..experiments.dynamics import joint_vector
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
-from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..simulation._loop import INTEGRATOR_CODES
 from ..simulation.dynamic import _noise, grid
@@ -123,16 +123,15 @@ def _structure(p: Mapping[str, Any]) -> tuple[float, int, int, float, str]:
     return h, nsub, n_ticks, dt, integrator
 
 
-def _reference(b: Binding, p: Mapping[str, Any]) -> tuple[Any, np.ndarray, np.ndarray, tuple]:
-    """(reference, start q0, gains reference configuration, cache key) of point ``p``."""
+def _reference(b: Binding, p: Mapping[str, Any]) -> tuple[Any, np.ndarray, np.ndarray]:
+    """(reference, start q0, configuration where the gains take the inertia) of point ``p``."""
     if b.part == "regulation":
         q0 = joint_vector(b.arm, p["q0"], "q0")
         target = joint_vector(b.arm, p["q_d"], "q_d")
-        return target, q0, target, ("reg", tuple(target))
+        return target, q0, target
     qs = joint_vector(b.arm, p["q_start"], "q_start")
     qe = joint_vector(b.arm, p["q_end"], "q_end")
-    key = ("track", tuple(qs), tuple(qe), float(p["spline_duration"]), str(p["profile"]))
-    return JointSpline(qs, qe, float(p["spline_duration"]), str(p["profile"])), qs, qs, key
+    return JointSpline(qs, qe, float(p["spline_duration"]), str(p["profile"])), qs, qs
 
 
 class _Cache(dict):
@@ -148,48 +147,92 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
     Each point gets what :func:`peintre.experiments.control` would simulate: the plant
     ``arm.with_payload(payload)`` with torques limited to ``tau_max``, gains from ``gains`` / ``omega`` /
     ``zeta`` on the nominal model, the reference and start of the experiment, and the noise table of
-    :func:`peintre.simulate` for ``(sensor_noise, sensor_noise_qd)`` and ``seed``.
+    :func:`peintre.simulate` for ``(sensor_noise, sensor_noise_qd)`` and ``seed``. The per-point work is a
+    few dictionary look-ups and array writes (see :func:`plant_column` and :func:`frequency_gains`).
     """
     h, nsub, n_ticks, dt, integrator = _structure(points[0])
     times = np.arange(n_ticks + 1) * h
     n = b.arm.n
-    plants, gains = _Cache(), _Cache()
-    ref_rows: dict[tuple, int] = {}
+    P0 = packed(b.arm)
+    plants, gains, refs = _Cache(), _Cache(), _Cache()
     jrefs: list[np.ndarray] = []
     noises: list[np.ndarray] = []
     B = len(points)
-    Ps = np.empty((B, *packed(b.arm).shape))
+    Ps = np.empty((B, *P0.shape))
     G = np.empty((B, 3, n))
     TL = np.empty((B, n))
     Q0 = np.empty((B, n))
     jidx = np.empty(B, dtype=np.int64)
     nidx = np.full(B, -1, dtype=np.int64)
     elims = np.empty(B)
-    spec = None
+    specs = []
     for j, p in enumerate(points):
-        plant, P, e_lim = plants.get_or((float(p["payload"]), float(p["tau_max"])), lambda p=p: _plant(b, p))
-        reference, q0, q_ref, rkey = _reference(b, p)
-        gkey = (str(p["gains"]), float(p["omega"]), float(p["zeta"]), tuple(q_ref))
-        g = gains.get_or(gkey, lambda p=p, q_ref=q_ref: ctl._gains(
-            b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]), q_ref, unit=b.cls is ComputedTorque))
-        ctrl = b.cls(reference, gains=g, model=b.arm)
-        if rkey not in ref_rows:
-            spec = ctrl.spec(plant, times, q0, np.zeros(n))
-            ref_rows[rkey] = len(jrefs)
-            jrefs.append(spec.jref)
-        rg = ctrl.resolved_gains(plant)
-        Ps[j], G[j], TL[j], Q0[j], elims[j] = P, np.stack([rg.kp, rg.kd, rg.ki]), plant.tau_max, q0, e_lim
-        jidx[j] = ref_rows[rkey]
+        rkey = _ref_key(b, p)
+        if rkey not in refs:
+            reference, q0, q_ref = _reference(b, p)
+            ctrl = b.cls(reference, gains=ctl._gains(b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]),
+                                                     q_ref, unit=b.cls is ComputedTorque), model=b.arm)
+            specs.append(ctrl.spec(b.arm, times, q0, np.zeros(n)))
+            refs[rkey] = (len(jrefs), q0, q_ref, unit_inertia(b, q_ref))
+            jrefs.append(specs[-1].jref)
+        row, q0, q_ref, m = refs[rkey]
+        Ps[j], TL[j], elims[j] = plants.get_or((float(p["payload"]), float(p["tau_max"])), lambda p=p: _plant(b, P0, p))
+        G[j] = gains.get_or((str(p["gains"]), float(p["omega"]), float(p["zeta"]), rkey),
+                            lambda p=p, q_ref=q_ref, m=m: frequency_gains(b, p, q_ref, m))
+        Q0[j], jidx[j] = q0, row
         table = _noise((float(p["sensor_noise"]), float(p["sensor_noise_qd"])), int(p["seed"]), n_ticks + 1, n)
         if table.shape[0]:
             nidx[j] = len(noises)
             noises.append(table)
-    assert spec is not None
+    spec = specs[0]
     return Batch(
         kind=spec.kind, Pm=spec.Pm, tref=spec.tref, fpar=spec.fpar, tau_c=spec.tau_c, flags=spec.flags,
         Ps=Ps, G=G, TL=TL, Q0=Q0, QD0=np.zeros((B, n)), jrefs=_stack(jrefs, (1, 3, n)), jidx=jidx,
         noises=_stack(noises, (n_ticks + 1, 2 * n)), nidx=nidx, elims=elims, n_ticks=n_ticks, nsub=nsub, dt=dt,
         h=h, integ=INTEGRATOR_CODES[integrator], max_abs=MAX_ABS)
+
+
+def _ref_key(b: Binding, p: Mapping[str, Any]) -> tuple:
+    """The values that fix a point's reference and start (before any validation)."""
+    if b.part == "regulation":
+        return (tuple(p["q0"]), tuple(p["q_d"]))
+    return (tuple(p["q_start"]), tuple(p["q_end"]), p["spline_duration"], p["profile"])
+
+
+def frequency_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``(kp, kd, ki)`` (3, N) of the experiment's gains: a preset, or
+    :meth:`~peintre.control.Gains.from_frequency` with the joint inertia ``m`` taken once per reference
+    configuration (:func:`unit_inertia`): ``kp = m omega^2``, ``kd = 2 zeta omega m``,
+    ``ki = 0.1 omega kp`` (the same operations, so the same bits; the tests compare with the experiment's
+    own gains).
+    """
+    if str(p["gains"]) != "default":
+        g = ctl._gains(b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]), q_ref,
+                       unit=b.cls is ComputedTorque)
+        return np.stack([g.kp, g.kd, g.ki])
+    w, z = float(p["omega"]), float(p["zeta"])
+    kp = m * w**2
+    return np.broadcast_to(np.stack([kp, 2.0 * z * w * m, 0.1 * w * kp]), (3, b.arm.n))
+
+
+def unit_inertia(b: Binding, q_ref: np.ndarray) -> np.ndarray:
+    """The ``m`` of :meth:`Gains.from_frequency` for the experiment (``omega = zeta = 1`` gives ``kp = m``
+    exactly), taken at the reference configuration ``q_ref``."""
+    unit = b.cls is ComputedTorque
+    return ctl._gains(b.arm, "default", 1.0, 1.0, q_ref, unit=unit).kp[: 1 if unit else None]
+
+
+def plant_column(arm: PlanarArm, P: np.ndarray, payload: float) -> np.ndarray:
+    """The packed plant ``packed(arm.with_payload(payload))``: the last link's mass, CoM and inertia
+    (:meth:`PlanarArm.with_payload`'s formulas, in the same order), on a copy of the packed nominal ``P``."""
+    out = P.copy()
+    k = arm.n - 1
+    if payload:
+        m, c, i_c, d = float(arm.masses[-1]), float(arm.com[-1]), float(arm.inertia[-1]), float(arm.lengths[-1])
+        mt = m + payload
+        c_new = (m * c + payload * d) / mt
+        out[1, k], out[2, k], out[3, k] = mt, c_new, i_c + m * (c - c_new) ** 2 + payload * (d - c_new) ** 2
+    return out
 
 
 def _stack(tables: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
@@ -199,7 +242,13 @@ def _stack(tables: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
     return np.ascontiguousarray(np.stack(tables))
 
 
-def _plant(b: Binding, p: Mapping[str, Any]) -> tuple[PlanarArm, np.ndarray, float]:
-    plant = ctl._plant(b.arm, float(p["payload"]), float(p["tau_max"]))
-    e_ref = energy_ref(plant)
-    return plant, packed(plant), ENERGY_RATIO * (e_ref if e_ref > 0 else 1.0)
+def _plant(b: Binding, P0: np.ndarray, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, float]:
+    """(packed plant, applied-torque limits, energy-guard limit) of ``payload`` and ``tau_max``."""
+    payload, lim = float(p["payload"]), float(p["tau_max"])
+    if payload < 0 or not lim > 0:  # the experiment's own check names the parameter
+        ctl._plant(b.arm, payload, lim)
+    P = plant_column(b.arm, P0, payload)
+    tl = np.minimum(b.arm.tau_max, lim) if math.isfinite(lim) else np.array(b.arm.tau_max, dtype=float)
+    P[6, : b.arm.n] = tl
+    e_ref = float(np.sum(P[1, : b.arm.n]) * np.linalg.norm(b.arm.gravity) * np.sum(b.arm.lengths))
+    return P, tl, ENERGY_RATIO * (e_ref if e_ref > 0 else 1.0)

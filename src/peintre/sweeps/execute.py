@@ -51,7 +51,8 @@ class ChunkTask:
 
 @dataclass(frozen=True)
 class ChunkStats:
-    """What a chunk reports: its points, robot-steps (control periods), compute time (s), divergences."""
+    """What a chunk reports: its points, robot-steps (control periods), wall and CPU time of its thread (s),
+    divergences, and the worker's process id."""
 
     index: int
     points: int
@@ -59,6 +60,7 @@ class ChunkStats:
     seconds: float
     diverged: int
     pid: int
+    cpu_s: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -105,7 +107,7 @@ def _params(spec: SweepSpec, defaults: Mapping[str, Any], row: Mapping[str, Any]
 
 def run_chunk(task: ChunkTask) -> ChunkStats:
     """Compute chunk ``task.index`` and write ``DIR/results/chunk-XXXXXX.parquet``; return its stats."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     spec = task.spec
     b = binding(spec.experiment, spec.arm)
     params = [_params(spec, b.defaults, r) for r in task.rows]
@@ -121,7 +123,8 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
         o = np.empty((len(members), len(METRICS)))
         inf = np.zeros((len(members), 5), dtype=np.int64)
         sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
-                    x.noises, x.nidx, x.elims, x.n_ticks, x.nsub, x.dt, x.integ, x.max_abs, o, inf,
+                    x.noises, x.nidx, x.elims, x.n_ticks, x.nsub, x.dt, x.integ, x.max_abs,
+                    "task_error_max" in spec.metrics, o, inf,
                     max(1, min(task.threads, len(members))))
         out[members], infos[members] = o, inf
         div = inf[:, 0] != 0
@@ -129,7 +132,7 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
         steps += len(members) * x.n_ticks
     storage.write_chunk(Path(task.out), task.index, _columns(spec, task, out, infos, at))
     return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, int((infos[:, 0] != 0).sum()),
-                      os.getpid())
+                      os.getpid(), time.thread_time() - c0)
 
 
 def _columns(spec: SweepSpec, task: ChunkTask, out: np.ndarray, infos: np.ndarray, at: np.ndarray) -> dict:

@@ -1,0 +1,152 @@
+"""Sweep benchmarks: the sweep path against simulate_batch alone, one against two Dask workers, Dask's
+per-task overhead, and (``--big``) a 1e5-point random sweep of 1-second runs.
+
+Run: ``PYTHONPATH=src python benchmarks/sweep.py [--points 4000] [--big] [--out DIR]``. Prints a Markdown
+table and writes ``DIR/sweep-bench.json``. Every rate is robot-steps (control periods) per second of wall
+time, after a warm-up (numba's cache loaded in every process).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import peintre
+from peintre.control import ComputedTorque, Gains
+from peintre.experiments.control import TRACK_Q_END
+from peintre.experiments.dynamics import Q_REPORT
+from peintre.sweeps import sweep
+
+DURATION = 1.0
+
+
+def grid_spec(points: int) -> dict:
+    """A grid of ``points`` 1-second tracking runs over omega x payload (no noise, as simulate_batch)."""
+    n_pay = 20
+    return {"experiment": "track-computed-torque", "metrics": ["joint_error_max", "torque_peak", "diverged"],
+            "fixed": {"duration": DURATION, "spline_duration": DURATION},
+            "factors": {"omega": {"linspace": [10.0, 60.0, max(1, points // n_pay)]},
+                        "payload": {"linspace": [0.0, 2.0, n_pay]}}}
+
+
+def batch_alone(points: int, repeats: int = 3) -> float:
+    """simulate_batch on the same number of points (one shared controller: the default gains), best of repeats."""
+    arm = peintre.PlanarArm.default()
+    spline = peintre.JointSpline(Q_REPORT, TRACK_Q_END, DURATION, "quintic")
+    ctrl = ComputedTorque(spline, gains=Gains.from_frequency(20.0, 1.0, inertia="unit").resized(4), model=arm)
+    q0 = np.tile(np.asarray(Q_REPORT, dtype=float), (points, 1))
+    peintre.simulate_batch(arm, q0[:4], None, DURATION, controller=ctrl, record_every=1000)
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        b = peintre.simulate_batch(arm, q0, None, DURATION, controller=ctrl, record_every=1000)
+        best = min(best, time.perf_counter() - t)
+    return points * round(DURATION / b.meta["control_dt"]) / best
+
+
+def sweep_rate(spec: dict, root: Path, tag: str, *, client: object = None, scheduler: str | None = None,
+               repeats: int = 2) -> tuple[float, object]:
+    """Best throughput of ``repeats`` fresh sweeps of ``spec`` (new folders: nothing resumed)."""
+    best, best_run = 0.0, None
+    for r in range(repeats):
+        run = sweep(spec, root / f"{tag}-{r}", client=client, scheduler=scheduler, report=False)
+        if run.robot_steps_per_s > best:
+            best, best_run = run.robot_steps_per_s, run
+    return best, best_run
+
+
+def _warm(client: object, root: Path) -> None:
+    tiny = {**grid_spec(40), "fixed": {"duration": 0.01, "spline_duration": 0.01}}
+    sweep(tiny, root / f"warm-{time.monotonic_ns()}", client=client, report=False)
+
+
+def dask_overhead(client: object, tasks: int = 400) -> float:
+    """Wall time per trivial task (s) through submit / as_completed."""
+    from dask.distributed import as_completed
+
+    t = time.perf_counter()
+    futs = client.map(abs, range(tasks), pure=False)
+    for f in as_completed(futs):
+        f.result()
+    return (time.perf_counter() - t) / tasks
+
+
+def on_cluster(n_workers: int, spec: dict, root: Path) -> dict:
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster, Client(cluster) as client:
+        client.wait_for_workers(n_workers, timeout=300)
+        _warm(client, root)
+        rate, run = sweep_rate(spec, root, f"dask{n_workers}", client=client)
+        over = dask_overhead(client)
+    per_chunk = run.compute_s / run.chunks_run
+    return {"workers": n_workers, "rate": rate, "wall_s": run.wall_s, "chunks": run.chunks_run,
+            "chunk_points": run.chunk_size, "chunk_s": per_chunk, "task_overhead_s": over,
+            "busy": run.compute_s / (run.wall_s * n_workers)}
+
+
+def big(root: Path, samples: int = 100_000) -> dict:
+    """The 1e5-point random sweep of 1-second runs (random gains, payload, noise), default LocalCluster."""
+    spec = {"experiment": "track-computed-torque", "design": "random", "samples": samples, "seed": 2026,
+            "noise_seeds": "per-point",
+            "metrics": ["joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "diverged"],
+            "fixed": {"duration": DURATION, "spline_duration": DURATION},
+            "factors": {"omega": {"uniform": [5.0, 120.0]}, "zeta": {"uniform": [0.3, 1.5]},
+                        "payload": {"uniform": [0.0, 3.0]}, "sensor_noise": {"loguniform": [1e-5, 1e-2]}},
+            "report": {"x": "omega", "y": "payload", "metric": "joint_error_max"}}
+    out = root / "sweep-1e5"
+    t = time.perf_counter()
+    run = sweep(spec, out, progress=True)
+    total = time.perf_counter() - t
+    from peintre.sweeps.storage import read_results
+
+    table = read_results(out)
+    return {"points": table.num_rows, "wall_s": run.wall_s, "total_s": total, "rate": run.robot_steps_per_s,
+            "chunks": run.chunks_run, "chunk_points": run.chunk_size, "workers": run.workers,
+            "diverged": int(np.asarray(table.column("diverged")).sum()), "report": str(out / "sweep.html")}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--points", type=int, default=4000)
+    ap.add_argument("--big", action="store_true", help="also run the 1e5-point random sweep")
+    ap.add_argument("--out", default=None, help="folder for the results (default: a temporary one)")
+    args = ap.parse_args()
+    root = Path(args.out or tempfile.mkdtemp(prefix="sweep-bench-"))
+    spec = grid_spec(args.points)
+    res: dict = {"points": args.points, "duration_s": DURATION}
+    res["batch_alone"] = batch_alone(args.points)
+    sweep(grid_spec(40) | {"fixed": {"duration": 0.01, "spline_duration": 0.01}}, root / "warm-inline",
+          scheduler="inline", report=False)
+    res["inline"] = sweep_rate(spec, root, "inline", scheduler="inline")[0]
+    res["dask1"] = on_cluster(1, spec, root)
+    res["dask2"] = on_cluster(2, spec, root)
+    res["batch_alone_after"] = batch_alone(args.points)
+    if args.big:
+        res["big"] = big(root)
+    (root / "sweep-bench.json").write_text(json.dumps(res, indent=2))
+    alone = max(res["batch_alone"], res["batch_alone_after"])
+    print(f"| path | robot-steps/s | ratio |\n|---|---|---|\n| simulate_batch alone (2 threads) | {alone:.3g} | 1 |")
+    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline'] / alone:.3f} |")
+    for k in ("dask1", "dask2"):
+        d = res[k]
+        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['rate'] / alone:.3f} |")
+    print(f"\ntwo workers / one: {res['dask2']['rate'] / res['dask1']['rate']:.3f}")
+    for k in ("dask1", "dask2"):
+        d = res[k]
+        print(f"{k}: {d['chunks']} chunks of {d['chunk_points']} points, {d['chunk_s']:.3f} s per chunk, "
+              f"task overhead {1e3 * d['task_overhead_s']:.2f} ms, workers busy {100 * d['busy']:.1f} %")
+    if "big" in res:
+        print(f"1e5 sweep: {json.dumps(res['big'])}")
+    print(f"json: {root / 'sweep-bench.json'}")
+
+
+if __name__ == "__main__":
+    main()
