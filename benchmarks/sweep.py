@@ -35,30 +35,37 @@ def grid_spec(points: int) -> dict:
                         "payload": {"linspace": [0.0, 2.0, n_pay]}}}
 
 
-def batch_alone(points: int, repeats: int = 3) -> float:
-    """simulate_batch on the same number of points (one shared controller: the default gains), best of repeats."""
+def batch_alone(points: int, repeats: int = 3) -> tuple[float, float]:
+    """simulate_batch on the same number of points (one shared controller: the default gains), best of
+    repeats: (robot-steps per wall second, per CPU second of the process)."""
     arm = peintre.PlanarArm.default()
     spline = peintre.JointSpline(Q_REPORT, TRACK_Q_END, DURATION, "quintic")
     ctrl = ComputedTorque(spline, gains=Gains.from_frequency(20.0, 1.0, inertia="unit").resized(4), model=arm)
     q0 = np.tile(np.asarray(Q_REPORT, dtype=float), (points, 1))
     peintre.simulate_batch(arm, q0[:4], None, DURATION, controller=ctrl, record_every=1000)
-    best = math.inf
+    best, best_cpu = math.inf, math.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         b = peintre.simulate_batch(arm, q0, None, DURATION, controller=ctrl, record_every=1000)
-        best = min(best, time.perf_counter() - t)
-    return points * round(DURATION / b.meta["control_dt"]) / best
+        best, best_cpu = min(best, time.perf_counter() - t), min(best_cpu, time.process_time() - c)
+    steps = points * round(DURATION / b.meta["control_dt"])
+    return steps / best, steps / best_cpu
 
 
 def sweep_rate(spec: dict, root: Path, tag: str, *, client: object = None, scheduler: str | None = None,
-               repeats: int = 2) -> tuple[float, object]:
-    """Best throughput of ``repeats`` fresh sweeps of ``spec`` (new folders: nothing resumed)."""
-    best, best_run = 0.0, None
+               repeats: int = 2) -> tuple[float, object, float]:
+    """Best throughput of ``repeats`` fresh sweeps of ``spec`` (new folders: nothing resumed): robot-steps
+    per wall second, the run, and robot-steps per CPU second (this process's for inline runs, else the
+    chunks' own threads)."""
+    best, best_run, best_cpu = 0.0, None, 0.0
     for r in range(repeats):
+        c = time.process_time()
         run = sweep(spec, root / f"{tag}-{r}", client=client, scheduler=scheduler, report=False)
+        cpu = time.process_time() - c if client is None else sum(st.cpu_s for st in run.stats)
+        best_cpu = max(best_cpu, run.robot_steps / cpu)
         if run.robot_steps_per_s > best:
             best, best_run = run.robot_steps_per_s, run
-    return best, best_run
+    return best, best_run, best_cpu
 
 
 def _warm(client: object, root: Path) -> None:
@@ -84,10 +91,10 @@ def on_cluster(n_workers: int, spec: dict, root: Path) -> dict:
                       silence_logs=40) as cluster, Client(cluster) as client:
         client.wait_for_workers(n_workers, timeout=300)
         _warm(client, root)
-        rate, run = sweep_rate(spec, root, f"dask{n_workers}", client=client)
+        rate, run, cpu_rate = sweep_rate(spec, root, f"dask{n_workers}", client=client)
         over = dask_overhead(client)
     per_chunk = run.compute_s / run.chunks_run
-    return {"workers": n_workers, "rate": rate, "wall_s": run.wall_s, "chunks": run.chunks_run,
+    return {"workers": n_workers, "rate": rate, "cpu_rate": cpu_rate, "wall_s": run.wall_s, "chunks": run.chunks_run,
             "chunk_points": run.chunk_size, "chunk_s": per_chunk, "task_overhead_s": over,
             "busy": run.compute_s / (run.wall_s * n_workers)}
 
@@ -122,22 +129,26 @@ def main() -> None:
     root = Path(args.out or tempfile.mkdtemp(prefix="sweep-bench-"))
     spec = grid_spec(args.points)
     res: dict = {"points": args.points, "duration_s": DURATION}
-    res["batch_alone"] = batch_alone(args.points)
+    res["batch_alone"], res["batch_alone_cpu"] = batch_alone(args.points)
     sweep(grid_spec(40) | {"fixed": {"duration": 0.01, "spline_duration": 0.01}}, root / "warm-inline",
           scheduler="inline", report=False)
-    res["inline"] = sweep_rate(spec, root, "inline", scheduler="inline")[0]
+    res["inline"], _, res["inline_cpu"] = sweep_rate(spec, root, "inline", scheduler="inline")
     res["dask1"] = on_cluster(1, spec, root)
     res["dask2"] = on_cluster(2, spec, root)
-    res["batch_alone_after"] = batch_alone(args.points)
+    res["batch_alone_after"], res["batch_alone_cpu_after"] = batch_alone(args.points)
     if args.big:
         res["big"] = big(root)
     (root / "sweep-bench.json").write_text(json.dumps(res, indent=2))
     alone = max(res["batch_alone"], res["batch_alone_after"])
-    print(f"| path | robot-steps/s | ratio |\n|---|---|---|\n| simulate_batch alone (2 threads) | {alone:.3g} | 1 |")
-    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline'] / alone:.3f} |")
+    alone_cpu = max(res["batch_alone_cpu"], res["batch_alone_cpu_after"])
+    print("| path | robot-steps/s (wall) | ratio | robot-steps per CPU s | ratio |\n|---|---|---|---|---|")
+    print(f"| simulate_batch alone (2 threads) | {alone:.3g} | 1 | {alone_cpu:.3g} | 1 |")
+    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline'] / alone:.3f} | "
+          f"{res['inline_cpu']:.3g} | {res['inline_cpu'] / alone_cpu:.3f} |")
     for k in ("dask1", "dask2"):
         d = res[k]
-        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['rate'] / alone:.3f} |")
+        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['rate'] / alone:.3f} | "
+              f"{d['cpu_rate']:.3g} | {d['cpu_rate'] / alone_cpu:.3f} |")
     print(f"\ntwo workers / one: {res['dask2']['rate'] / res['dask1']['rate']:.3f}")
     for k in ("dask1", "dask2"):
         d = res[k]

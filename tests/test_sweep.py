@@ -272,3 +272,47 @@ def test_the_per_point_shortcuts_give_the_experiments_bits() -> None:
             p = {**b.defaults, "omega": float(omega), "zeta": float(zeta)}
             g = ctl._gains(arm, "default", float(omega), float(zeta), q_ref, unit=name.startswith("track"))
             assert np.array_equal(frequency_gains(b, p, q_ref, m), np.stack([g.kp, g.kd, g.ki])), name
+
+
+def test_the_example_spec_is_valid() -> None:
+    from peintre.sweeps import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / "sweep-robustness.toml")
+    assert make_design(spec).n == 140 and spec.report["x"] == "omega"
+
+
+def test_ctrl_c_on_the_command_line_leaves_only_whole_chunks(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    spec = {"experiment": "track-computed-torque", "metrics": ["joint_error_max", "diverged"], "chunk_size": 4,
+            "factors": {"omega": {"linspace": [10.0, 40.0, 100]}, "payload": [0.0, 1.0]}}  # 200 points of 6 s
+    path = tmp_path / "long.toml"
+    path.write_text(_toml(spec))
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    proc = subprocess.Popen([sys.executable, "-m", "peintre", "sweep", str(path), "--out", str(out), "--quiet",
+                             "--scheduler", "inline"], env=env, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list((out / "results").glob("chunk-*.parquet"))) < 2 and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=120) == 130
+    files = sorted((out / "results").iterdir())
+    assert 2 <= len(files) < 50 and all(f.name.startswith("chunk-") for f in files)  # no temporaries
+    assert all(pq.read_table(f).num_rows == 4 for f in files)
+
+
+def test_the_sweep_benchmark_compares_like_with_like(tmp_path: Path) -> None:
+    """benchmarks/sweep.py: its grid has the points it says, and its simulate_batch baseline runs (no timing)."""
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from benchmarks import sweep as bench
+
+    assert make_design(parse_spec(bench.grid_spec(400))).n == 400
+    wall, cpu = bench.batch_alone(4, repeats=1)
+    assert wall > 0 and cpu > 0

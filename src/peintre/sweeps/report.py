@@ -27,6 +27,8 @@ __all__ = ["write_report", "Cells", "cells_of"]
 
 #: Bins of a continuous factor on the figures.
 N_BINS = 12
+#: Levels spanning more than this ratio get a logarithmic axis.
+LOG_SPAN = 30.0
 #: A third factor gets one line per level when it has at most this many.
 MAX_LINES = 8
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#1d2430}"
@@ -52,7 +54,7 @@ def _numeric(col: np.ndarray) -> bool:
 
 def cells_of(f: Factor, values: np.ndarray) -> Cells:
     """The cells of factor ``f``: its distinct levels, or :data:`N_BINS` bins of its range (log for
-    ``loguniform``).
+    ``loguniform``). Positive levels spanning more than :data:`LOG_SPAN` are drawn on a log axis.
 
     Examples
     --------
@@ -63,7 +65,8 @@ def cells_of(f: Factor, values: np.ndarray) -> Cells:
     log = f.distribution == "loguniform"
     if f.levels is not None or f.distribution == "integers" and f.high - f.low <= N_BINS:
         centers = np.unique(values)
-        return Cells(f.name, np.searchsorted(centers, values), centers.astype(float), False, True)
+        wide = centers.size > 2 and centers[0] > 0 and centers[-1] / centers[0] > LOG_SPAN
+        return Cells(f.name, np.searchsorted(centers, values), centers.astype(float), bool(wide), True)
     lo, hi = (math.log10(f.low), math.log10(f.high)) if log else (f.low, f.high)
     edges = np.linspace(lo, hi, N_BINS + 1)
     v = np.log10(values) if log else values.astype(float)
@@ -161,6 +164,8 @@ def write_report(out: str | Path, spec: SweepSpec, run: Any = None) -> Path:
     if spec.fixed:
         parts.append("<p>Fixed: " + ", ".join(f"<code>{html.escape(k)} = {_fmt(v)}</code>"
                                               for k, v in spec.fixed.items()) + "</p>")
+    parts.append("<p class='note'>Means over the points that did not diverge; grey cells: every point "
+                 "diverged; the red line: half the points of a cell diverge.</p>")
     for caption, png in _figures(spec, cols) if n else []:
         data = base64.b64encode(png).decode("ascii")
         parts.append(f"<h2>{html.escape(caption)}</h2><img alt='{html.escape(caption)}' "

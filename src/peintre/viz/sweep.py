@@ -13,6 +13,7 @@ from typing import Any
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from .style import COLORS, FIG_DPI, RC, joint_color
 
@@ -61,9 +62,9 @@ def plot_sweep_heatmap(x: Axis, y: Axis, z: Any, diverged: Any, *, zlabel: str, 
         if np.any(d >= 1.0):
             ax.pcolor(_edges(x), _edges(y), np.ma.masked_less(d, 1.0), hatch="//", alpha=0.0, shading="flat")
         if x.centers.size > 1 and y.centers.size > 1 and np.nanmax(d) > 0.5 > np.nanmin(d):
-            cs = ax.contour(x.centers, y.centers, d, levels=[0.5], colors=COLORS["out_band"], linewidths=2.0)
-            cs.set_label("divergence boundary (50 % of the points diverge)")
-            ax.legend(loc="upper right")
+            ax.contour(x.centers, y.centers, d, levels=[0.5], colors=COLORS["out_band"], linewidths=2.0)
+            proxy = Line2D([], [], color=COLORS["out_band"], lw=2.0)
+            ax.legend([proxy], ["divergence boundary (half the points diverge)"], loc="upper right")
         for a, set_scale, set_label in ((x, ax.set_xscale, ax.set_xlabel), (y, ax.set_yscale, ax.set_ylabel)):
             set_scale("log" if a.log else "linear")
             set_label(a.label)
