@@ -87,7 +87,7 @@ def dask_overhead(client: object, tasks: int = 400) -> float:
 def on_cluster(n_workers: int, spec: dict, root: Path) -> dict:
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=40) as cluster, Client(cluster) as client:
         client.wait_for_workers(n_workers, timeout=300)
         _warm(client, root)

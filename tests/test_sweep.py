@@ -229,7 +229,7 @@ def test_killed_worker_is_replaced_and_its_chunk_rerun(inline_run: Path, tmp_pat
     from dask.distributed import Client, LocalCluster
 
     spec = {**TRACK, "fixed": {"duration": 0.6, "spline_duration": 0.6}}
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=50) as cluster, Client(cluster, timeout=120) as client:
         client.wait_for_workers(2, timeout=300)
         before = set(client.run(os.getpid).values())

@@ -36,6 +36,11 @@ class Design:
         """Points ``start .. stop - 1``."""
         return [self.point(i) for i in range(start, stop)]
 
+    def slice(self, start: int, stop: int) -> Design:
+        """The design of points ``start .. stop - 1`` (compact columns: what a chunk ships to a worker)."""
+        stop = min(stop, self.n)
+        return Design(stop - start, {k: v[start:stop] for k, v in self.columns.items()}, self.seeds[start:stop])
+
 
 def _plain(v: Any) -> Any:
     if isinstance(v, np.generic):

@@ -13,8 +13,9 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import islice
 from pathlib import Path
 from typing import Any
 
@@ -33,18 +34,20 @@ __all__ = ["ChunkTask", "ChunkStats", "SweepRun", "run_chunk", "run_sweep", "def
 INLINE = "inline"
 #: Robot-steps per chunk the default chunk size aims at (~1-2 s of one core: Dask's ~1 ms per task vanishes).
 CHUNK_STEPS = 2e6
+#: Chunks submitted per worker ahead of their turn (the rest are made as chunks finish).
+IN_FLIGHT = 4
 #: Largest per-chunk memory of the noise and reference tables (bytes).
 CHUNK_BYTES = 64e6
 
 
 @dataclass(frozen=True)
 class ChunkTask:
-    """What a worker needs to run chunk ``index``: the spec, its rows (factor values and seed), the folder."""
+    """What a worker needs to run chunk ``index``: the spec, its points (from ``start``), the folder."""
 
     spec: SweepSpec
     index: int
     start: int
-    rows: tuple[Mapping[str, Any], ...]
+    points: Design
     out: str
     threads: int = 1
 
@@ -110,7 +113,8 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
     t0, c0 = time.perf_counter(), time.thread_time()
     spec = task.spec
     b = binding(spec.experiment, spec.arm)
-    params = [_params(spec, b.defaults, r) for r in task.rows]
+    rows = task.points.rows(0, task.points.n)
+    params = [_params(spec, b.defaults, r) for r in rows]
     groups: dict[tuple, list[int]] = {}
     for j, p in enumerate(params):
         groups.setdefault(tuple(p[k] for k in STRUCTURAL), []).append(j)
@@ -130,17 +134,18 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
         div = inf[:, 0] != 0
         at[np.asarray(members)[div]] = np.minimum(inf[div, 1], x.n_ticks) * x.h
         steps += len(members) * x.n_ticks
-    storage.write_chunk(Path(task.out), task.index, _columns(spec, task, out, infos, at))
+    storage.write_chunk(Path(task.out), task.index, _columns(spec, task, rows, out, infos, at))
     return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, int((infos[:, 0] != 0).sum()),
                       os.getpid(), time.thread_time() - c0)
 
 
-def _columns(spec: SweepSpec, task: ChunkTask, out: np.ndarray, infos: np.ndarray, at: np.ndarray) -> dict:
-    cols: dict[str, Any] = {"index": np.arange(task.start, task.start + len(task.rows), dtype=np.int64),
-                            "seed": np.array([r["seed"] for r in task.rows], dtype=np.int64)}
+def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]], out: np.ndarray,
+             infos: np.ndarray, at: np.ndarray) -> dict:
+    cols: dict[str, Any] = {"index": np.arange(task.start, task.start + len(rows), dtype=np.int64),
+                            "seed": np.array([r["seed"] for r in rows], dtype=np.int64)}
     for name in spec.names:
         if name != "seed":
-            vals = [r[name] for r in task.rows]
+            vals = [r[name] for r in rows]
             cols[name] = vals if isinstance(vals[0], (list, str)) else np.asarray(vals)
     diverged = infos[:, 0] != 0
     for m in spec.metrics:
@@ -168,9 +173,11 @@ def default_chunk_size(spec: SweepSpec, design: Design) -> int:
     return max(1, int(size))
 
 
-def _tasks(spec: SweepSpec, design: Design, size: int, todo: Sequence[int], out: Path, threads: int) -> list:
-    return [ChunkTask(spec, c, c * size, tuple(design.rows(c * size, min((c + 1) * size, design.n))), str(out),
-                      threads) for c in todo]
+def _tasks(spec: SweepSpec, design: Design, size: int, todo: Sequence[int], out: Path,
+           threads: int) -> Iterator[ChunkTask]:
+    """The chunks to run, made as they are submitted."""
+    for c in todo:
+        yield ChunkTask(spec, c, c * size, design.slice(c * size, (c + 1) * size), str(out), threads)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
@@ -258,11 +265,12 @@ class _Engine:
                 self.client = Client(scheduler)
             else:
                 self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                            processes=True, dashboard_address=None, silence_logs=40)
+                                            processes=True, dashboard_address=":0", silence_logs=40)
                 self.client = Client(self.cluster)
         self.workers = len(self.client.scheduler_info()["workers"])
 
-    def run(self, tasks: list[ChunkTask], bar: _Progress, on_chunk: Any) -> list[ChunkStats]:
+    def run(self, tasks: Iterator[ChunkTask], bar: _Progress, on_chunk: Any) -> list[ChunkStats]:
+        """Run the chunks, at most :data:`IN_FLIGHT` per worker submitted at a time."""
         stats: list[ChunkStats] = []
         with bar:
             if self.client is None:
@@ -274,16 +282,21 @@ class _Engine:
                 return stats
             from dask.distributed import as_completed
 
-            futures = [self.client.submit(run_chunk, t, key=f"peintre-sweep-{t.spec.digest()}-{t.index}", pure=False)
-                       for t in tasks]
+            futures = {self.client.submit(run_chunk, t, pure=False) for t in islice(tasks, IN_FLIGHT * self.workers)}
+            pending = as_completed(futures)
             try:
-                for fut in as_completed(futures):
+                for fut in pending:
+                    futures.discard(fut)
                     stats.append(fut.result())
+                    for t in islice(tasks, 1):
+                        nxt = self.client.submit(run_chunk, t, pure=False)
+                        futures.add(nxt)
+                        pending.add(nxt)
                     bar.update(stats[-1])
                     if on_chunk is not None:
                         on_chunk(stats[-1])
             except BaseException:
-                self.client.cancel(futures)
+                self.client.cancel(list(futures))
                 raise
         return stats
 
