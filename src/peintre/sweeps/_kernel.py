@@ -37,11 +37,26 @@ from .._kernels import fk_k
 from ..control._law import make_scratch
 from ..simulation._loop import _NROWS, _fetch_add, _loop_core, make_stages
 
-__all__ = ["METRICS", "sweep_batch", "run_metrics"]
+__all__ = ["METRICS", "WANT_TASK", "WANT_SETTLING", "want_mask", "sweep_batch", "run_metrics"]
 
 METRICS = ("joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "torque_rms",
            "steady_state_error", "settling_time", "overshoot", "saturated_fraction")
 _NMET = len(METRICS)
+#: Bits of ``want`` (see :func:`run_metrics`).
+WANT_TASK = 1
+WANT_SETTLING = 2
+
+
+def want_mask(metrics: tuple[str, ...] | list[str]) -> int:
+    """The ``want`` bits for the metric names ``metrics``.
+
+    Examples
+    --------
+    >>> want_mask(["task_error_max", "torque_peak"]) == WANT_TASK
+    True
+    """
+    settling = WANT_SETTLING if {"settling_time", "overshoot"} & set(metrics) else 0
+    return (WANT_TASK if "task_error_max" in metrics else 0) | settling
 
 
 @njit(cache=True)
@@ -56,16 +71,19 @@ def _add(s, c, x):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def run_metrics(P, Q, TAU, jref, K, h, nsat, task, tip, tip_d, out):  # noqa: ANN001, ANN201
+def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: ANN001, ANN201
     """Reduce the logs of one complete run (rows ``0..K-1``) to the :data:`METRICS` in ``out``.
 
-    ``task = False`` skips the tip error (two tip positions per sample: ~10 % of a tick), left NaN.
+    ``want``: a bit mask of the costlier metrics to compute (:data:`WANT_TASK`: the tip error, two tip
+    positions per sample, ~10 % of a tick; :data:`WANT_SETTLING`: settling time and overshoot, two more
+    passes over the logs); those not wanted are NaN.
 
     ``q_d`` at tick k is the joint reference ``jref[min(k, Kj - 1), 0]`` (as the loop reads it); the tips
     ``f(q)`` and ``f(q_d)`` come from ``fk_k``, bit for bit the tip the loop computes. ``tip``, ``tip_d``: (2,).
     """
     n = Q.shape[1]
     kj = jref.shape[0]
+    task = want & WANT_TASK
     jmax = 0.0
     tmax = 0.0
     tpk = 0.0
@@ -95,8 +113,8 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, task, tip, tip_d, out):  # noqa: AN
         d = q_end[i] - Q[last, i]
         sse += d * d
     out[5] = math.sqrt(sse)
-    out[6] = _settling(Q, K, h)
-    out[7] = _overshoot(Q, q_end, K)
+    out[6] = _settling(Q, K, h) if want & WANT_SETTLING else math.nan
+    out[7] = _overshoot(Q, q_end, K) if want & WANT_SETTLING else math.nan
     out[8] = nsat / max(K - 1, 1)
 
 
@@ -142,13 +160,13 @@ def _overshoot(Q, q_end, K):  # noqa: ANN001, ANN202
 def sweep_batch(  # noqa: ANN201, PLR0913
     kind, Pm, tref, fpar, tau_c, flags,  # noqa: ANN001
     Ps, G, TL, Q0, QD0, jrefs, jidx, noises, nidx, elims,  # noqa: ANN001
-    n_ticks, nsub, dt, integ, max_abs, task, OUT, infos, n_workers,  # noqa: ANN001
+    n_ticks, nsub, dt, integ, max_abs, want, OUT, infos, n_workers,  # noqa: ANN001
 ):
     """Run the B points of a sweep and write their metrics ``OUT`` (B, len(METRICS)) and status ``infos`` (B, 5).
 
     Per point b: plant ``Ps[b]`` (packed arm), gains ``G[b]`` (3, N), applied-torque limits ``TL[b]``,
     start ``Q0[b], QD0[b]``, joint reference ``jrefs[jidx[b]]``, noise table ``noises[nidx[b]]`` (none if
-    ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J); ``task``: compute ``task_error_max``. Shared:
+    ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J); ``want``: see :func:`run_metrics`. Shared:
     the controller kind, its model ``Pm`` and the fixed arrays of its ControlSpec. ``infos`` as
     :func:`peintre.simulation._loop.run_loop` writes it (must be zeros on entry). Workers take the next
     point from an atomic counter (see ``run_batch``).
@@ -194,4 +212,4 @@ def sweep_batch(  # noqa: ANN201, PLR0913
                 for j in range(_NMET):
                     OUT[b, j] = math.nan
             else:
-                run_metrics(Ps[b], Q, TAU, jrefs[jidx[b]], K, h, infos[b, 4], task, tip, tip_d, OUT[b])
+                run_metrics(Ps[b], Q, TAU, jrefs[jidx[b]], K, h, infos[b, 4], want, tip, tip_d, OUT[b])

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from . import storage
-from ._kernel import METRICS, sweep_batch
+from ._kernel import METRICS, sweep_batch, want_mask
 from .binding import STRUCTURAL, batch_arrays, binding
 from .design import Design, make_design
 from .spec import SweepSpec
@@ -128,7 +128,7 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
         inf = np.zeros((len(members), 5), dtype=np.int64)
         sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
                     x.noises, x.nidx, x.elims, x.n_ticks, x.nsub, x.dt, x.integ, x.max_abs,
-                    "task_error_max" in spec.metrics, o, inf,
+                    want_mask(spec.metrics), o, inf,
                     max(1, min(task.threads, len(members))))
         out[members], infos[members] = o, inf
         div = inf[:, 0] != 0
