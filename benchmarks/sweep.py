@@ -52,20 +52,23 @@ def batch_alone(points: int, repeats: int = 3) -> tuple[float, float]:
     return steps / best, steps / best_cpu
 
 
-def sweep_rate(spec: dict, root: Path, tag: str, *, client: object = None, scheduler: str | None = None,
-               repeats: int = 2) -> tuple[float, object, float]:
-    """Best throughput of ``repeats`` fresh sweeps of ``spec`` (new folders: nothing resumed): robot-steps
-    per wall second, the run, and robot-steps per CPU second (this process's for inline runs, else the
-    chunks' own threads)."""
-    best, best_run, best_cpu = 0.0, None, 0.0
+def sweep_rate(spec: dict, root: Path, tag: str, points: int, *, client: object = None,
+               scheduler: str | None = None, repeats: int = 3) -> tuple[float, object, float, float]:
+    """``repeats`` rounds of (simulate_batch alone, a fresh sweep of ``spec``), interleaved so that both see
+    the same load: the best sweep throughput (robot-steps per wall second), its run, the best robot-steps
+    per CPU second (this process's for inline runs, else the chunks' own threads), and the median over the
+    rounds of (sweep / simulate_batch alone) in wall time."""
+    best, best_run, best_cpu, ratios = 0.0, None, 0.0, []
     for r in range(repeats):
+        alone = batch_alone(points, repeats=1)[0]
         c = time.process_time()
         run = sweep(spec, root / f"{tag}-{r}", client=client, scheduler=scheduler, report=False)
         cpu = time.process_time() - c if client is None else sum(st.cpu_s for st in run.stats)
         best_cpu = max(best_cpu, run.robot_steps / cpu)
+        ratios.append(run.robot_steps_per_s / alone)
         if run.robot_steps_per_s > best:
             best, best_run = run.robot_steps_per_s, run
-    return best, best_run, best_cpu
+    return best, best_run, best_cpu, float(np.median(ratios))
 
 
 def _warm(client: object, root: Path) -> None:
@@ -84,17 +87,18 @@ def dask_overhead(client: object, tasks: int = 400) -> float:
     return (time.perf_counter() - t) / tasks
 
 
-def on_cluster(n_workers: int, spec: dict, root: Path) -> dict:
+def on_cluster(n_workers: int, spec: dict, root: Path, points: int) -> dict:
     from dask.distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=40) as cluster, Client(cluster) as client:
         client.wait_for_workers(n_workers, timeout=300)
         _warm(client, root)
-        rate, run, cpu_rate = sweep_rate(spec, root, f"dask{n_workers}", client=client)
+        rate, run, cpu_rate, ratio = sweep_rate(spec, root, f"dask{n_workers}", points, client=client)
         over = dask_overhead(client)
     per_chunk = run.compute_s / run.chunks_run
-    return {"workers": n_workers, "rate": rate, "cpu_rate": cpu_rate, "wall_s": run.wall_s, "chunks": run.chunks_run,
+    return {"workers": n_workers, "rate": rate, "cpu_rate": cpu_rate, "ratio_interleaved": ratio,
+            "wall_s": run.wall_s, "chunks": run.chunks_run,
             "chunk_points": run.chunk_size, "chunk_s": per_chunk, "task_overhead_s": over,
             "busy": run.compute_s / (run.wall_s * n_workers)}
 
@@ -132,22 +136,24 @@ def main() -> None:
     res["batch_alone"], res["batch_alone_cpu"] = batch_alone(args.points)
     sweep(grid_spec(40) | {"fixed": {"duration": 0.01, "spline_duration": 0.01}}, root / "warm-inline",
           scheduler="inline", report=False)
-    res["inline"], _, res["inline_cpu"] = sweep_rate(spec, root, "inline", scheduler="inline")
-    res["dask1"] = on_cluster(1, spec, root)
-    res["dask2"] = on_cluster(2, spec, root)
+    res["inline"], _, res["inline_cpu"], res["inline_ratio"] = sweep_rate(spec, root, "inline", args.points,
+                                                                          scheduler="inline")
+    res["dask1"] = on_cluster(1, spec, root, args.points)
+    res["dask2"] = on_cluster(2, spec, root, args.points)
     res["batch_alone_after"], res["batch_alone_cpu_after"] = batch_alone(args.points)
     if args.big:
         res["big"] = big(root)
     (root / "sweep-bench.json").write_text(json.dumps(res, indent=2))
     alone = max(res["batch_alone"], res["batch_alone_after"])
     alone_cpu = max(res["batch_alone_cpu"], res["batch_alone_cpu_after"])
-    print("| path | robot-steps/s (wall) | ratio | robot-steps per CPU s | ratio |\n|---|---|---|---|---|")
+    print("| path | robot-steps/s (wall, best) | ratio, interleaved (median) | robot-steps per CPU s | ratio |\n"
+          "|---|---|---|---|---|")
     print(f"| simulate_batch alone (2 threads) | {alone:.3g} | 1 | {alone_cpu:.3g} | 1 |")
-    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline'] / alone:.3f} | "
+    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline_ratio']:.3f} | "
           f"{res['inline_cpu']:.3g} | {res['inline_cpu'] / alone_cpu:.3f} |")
     for k in ("dask1", "dask2"):
         d = res[k]
-        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['rate'] / alone:.3f} | "
+        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['ratio_interleaved']:.3f} | "
               f"{d['cpu_rate']:.3g} | {d['cpu_rate'] / alone_cpu:.3f} |")
     print(f"\ntwo workers / one: {res['dask2']['rate'] / res['dask1']['rate']:.3f}")
     for k in ("dask1", "dask2"):

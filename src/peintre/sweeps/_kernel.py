@@ -90,12 +90,16 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
     js, jc, ts, tc = 0.0, 0.0, 0.0, 0.0
     for k in range(K):
         qd_k = jref[min(k, kj - 1), 0]
+        e2 = 0.0
+        t2 = 0.0
         for i in range(n):
             e = qd_k[i] - Q[k, i]
             jmax = max(jmax, abs(e))
-            js, jc = _add(js, jc, e * e)
+            e2 += e * e
             tpk = max(tpk, abs(TAU[k, i]))
-            ts, tc = _add(ts, tc, TAU[k, i] * TAU[k, i])
+            t2 += TAU[k, i] * TAU[k, i]
+        js, jc = _add(js, jc, e2)  # one compensated addition per sample
+        ts, tc = _add(ts, tc, t2)
         if task:
             fk_k(P, Q[k], tip)
             fk_k(P, qd_k, tip_d)

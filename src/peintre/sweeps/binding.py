@@ -180,8 +180,9 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
         G[j] = gains.get_or((str(p["gains"]), float(p["omega"]), float(p["zeta"]), rkey),
                             lambda p=p, q_ref=q_ref, m=m: frequency_gains(b, p, q_ref, m))
         Q0[j], jidx[j] = q0, row
-        table = _noise((float(p["sensor_noise"]), float(p["sensor_noise_qd"])), int(p["seed"]), n_ticks + 1, n)
-        if table.shape[0]:
+        sigma = (float(p["sensor_noise"]), float(p["sensor_noise_qd"]))
+        if sigma != (0.0, 0.0):  # simulate's table is empty then
+            table = _noise(sigma, int(p["seed"]), n_ticks + 1, n)
             nidx[j] = len(noises)
             noises.append(table)
     spec = specs[0]

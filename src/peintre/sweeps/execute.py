@@ -34,6 +34,9 @@ __all__ = ["ChunkTask", "ChunkStats", "SweepRun", "run_chunk", "run_sweep", "def
 INLINE = "inline"
 #: Robot-steps per chunk the default chunk size aims at (~1-2 s of one core: Dask's ~1 ms per task vanishes).
 CHUNK_STEPS = 2e6
+#: Parameters that give a point its own noise table, or its own reference table.
+NOISE_PARAMS = ("sensor_noise", "sensor_noise_qd")
+REFERENCE_PARAMS = ("q0", "q_d", "q_start", "q_end", "spline_duration", "profile", "duration", "dt", "control_dt")
 #: Chunks submitted per worker ahead of their turn (the rest are made as chunks finish).
 IN_FLIGHT = 4
 #: Largest per-chunk memory of the noise and reference tables (bytes).
@@ -161,14 +164,18 @@ def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]]
 
 
 def default_chunk_size(spec: SweepSpec, design: Design) -> int:
-    """Points per chunk: ~:data:`CHUNK_STEPS` robot-steps, tables within :data:`CHUNK_BYTES`, >= 16 chunks.
+    """Points per chunk: ~:data:`CHUNK_STEPS` robot-steps, per-point tables (noise, reference) within
+    :data:`CHUNK_BYTES`, and at least 16 chunks.
 
     Depends only on the spec (not on the workers), so that a resumed sweep keeps its chunks.
     """
     b = binding(spec.experiment, spec.arm)
     p = {**b.defaults, **spec.fixed}
     ticks = max(1, round(float(p["duration"]) / float(p["control_dt"])))
-    per_point = 8 * (ticks + 1) * b.arm.n * 5  # noise (2N) and a reference table (3N) per point, at worst
+    names = set(spec.names)
+    noisy = bool(names & set(NOISE_PARAMS)) or any(float(p[k]) for k in NOISE_PARAMS)
+    own_reference = bool(names & set(REFERENCE_PARAMS))
+    per_point = 64 + 8 * (ticks + 1) * b.arm.n * (2 * noisy + 3 * own_reference)  # noise (2N), reference (3N)
     size = min(CHUNK_STEPS / ticks, CHUNK_BYTES / per_point, math.ceil(design.n / 16))
     return max(1, int(size))
 
