@@ -103,18 +103,12 @@ def on_cluster(n_workers: int, spec: dict, root: Path, points: int) -> dict:
             "busy": run.compute_s / (run.wall_s * n_workers)}
 
 
-def big(root: Path, samples: int = 100_000) -> dict:
-    """The 1e5-point random sweep of 1-second runs (random gains, payload, noise), default LocalCluster."""
-    spec = {"experiment": "track-computed-torque", "design": "random", "samples": samples, "seed": 2026,
-            "noise_seeds": "per-point",
-            "metrics": ["joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "diverged"],
-            "fixed": {"duration": DURATION, "spline_duration": DURATION},
-            "factors": {"omega": {"uniform": [5.0, 120.0]}, "zeta": {"uniform": [0.3, 1.5]},
-                        "payload": {"uniform": [0.0, 3.0]}, "sensor_noise": {"loguniform": [1e-5, 1e-2]}},
-            "report": {"x": "omega", "y": "payload", "metric": "joint_error_max"}}
+def big(root: Path) -> dict:
+    """The 1e5-point random sweep of 1-second runs (``benchmarks/sweep-1e5.toml``: random gains, payload,
+    noise), on the default LocalCluster; its page is ``ROOT/sweep-1e5/sweep.html``."""
     out = root / "sweep-1e5"
     t = time.perf_counter()
-    run = sweep(spec, out, progress=True)
+    run = sweep(Path(__file__).with_name("sweep-1e5.toml"), out, progress=True)
     total = time.perf_counter() - t
     from peintre.sweeps.storage import read_results
 

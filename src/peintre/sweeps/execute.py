@@ -196,6 +196,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     raised there, as from Ctrl-C, cancels the rest: finished chunk files stay, temporaries are removed).
     """
     out = Path(out)
+    if workers is not None and workers < 1:
+        raise ConfigError(f"expected at least one worker, got {workers}", key="workers", value=workers)
     design = make_design(spec)
     size = chunk_size or spec.chunk_size or default_chunk_size(spec, design)
     n_chunks = math.ceil(design.n / size)
@@ -257,8 +259,6 @@ class _Engine:
 
     def __init__(self, scheduler: str | None, workers: int | None, client: Any) -> None:
         self.client, self.cluster, self.own = client, None, client is None
-        if workers is not None and workers < 1:
-            raise ConfigError(f"expected at least one worker, got {workers}", key="workers", value=workers)
         if scheduler == INLINE and client is None:
             import numba
 

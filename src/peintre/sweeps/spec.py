@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._kernels import packed
 from ..errors import ConfigError
 from ..model import PlanarArm
 from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding
@@ -84,7 +85,7 @@ class SweepSpec:
         body = {k: getattr(self, k) for k in ("experiment", "design", "metrics", "samples", "seed", "noise_seeds")}
         body["fixed"] = dict(self.fixed)
         body["factors"] = [[f.name, f.levels, f.distribution, f.low, f.high] for f in self.factors]
-        body["arm"] = repr(self.arm)
+        body["arm"] = [self.arm.name, hashlib.sha256(packed(self.arm).tobytes()).hexdigest()]
         return hashlib.sha256(json.dumps(body, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
