@@ -272,7 +272,7 @@ class _Engine:
                 self.client = Client(scheduler)
             else:
                 self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                            processes=True, dashboard_address=":0", silence_logs=40)
+                                            processes=True, dashboard_address=":0", silence_logs=50)
                 self.client = Client(self.cluster)
         self.workers = len(self.client.scheduler_info()["workers"])
 
