@@ -2,7 +2,7 @@
 
 ``peintre sweep SPEC --out DIR`` and :func:`sweep` run a control experiment at every point of a design
 (:mod:`~peintre.sweeps.spec`, :mod:`~peintre.sweeps.design`), in chunks that are each one compiled batch
-computing the metrics inside the batch (:mod:`~peintre.sweeps._kernel`, :mod:`~peintre.sweeps.binding`), on
+computing the metrics inside the batch (:mod:`~peintre._kernels.sweep`, :mod:`~peintre.sweeps.binding`), on
 ``dask.distributed`` (:mod:`~peintre.sweeps.execute`), into a Parquet dataset ``DIR/results/``
 (:mod:`~peintre.sweeps.storage`) and a page ``DIR/sweep.html`` (:mod:`~peintre.sweeps.report`).
 """

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.codes import Integrator
 from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, PDGravity
 from ..errors import ConfigError
 from ..experiments import control as ctl
@@ -24,7 +25,6 @@ from ..experiments.dynamics import joint_vector
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
 from ..model import PlanarArm
-from ..simulation._loop import INTEGRATOR_CODES
 from ..simulation.dynamic import _noise, grid
 from ..simulation.guard import ENERGY_RATIO, MAX_ABS
 from ..simulation.integrators import ADAPTIVE, check_integrator
@@ -87,7 +87,7 @@ def binding(name: str, arm: PlanarArm) -> Binding:
 
 @dataclass
 class Batch:
-    """The arrays of one :func:`peintre.sweeps._kernel.sweep_batch` call (B points, N joints, K ticks)."""
+    """The arrays of one :func:`peintre._kernels.sweep.sweep_batch` call (B points, N joints, K ticks)."""
 
     kind: int
     Pm: np.ndarray
@@ -187,10 +187,10 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
             noises.append(table)
     spec = specs[0]
     return Batch(
-        kind=spec.kind, Pm=spec.Pm, tref=spec.tref, fpar=spec.fpar, tau_c=spec.tau_c, flags=spec.flags,
+        kind=int(spec.kind), Pm=spec.Pm, tref=spec.tref, fpar=spec.fpar, tau_c=spec.tau_c, flags=spec.flags,
         Ps=Ps, G=G, TL=TL, Q0=Q0, QD0=np.zeros((B, n)), jrefs=_stack(jrefs, (1, 3, n)), jidx=jidx,
         noises=_stack(noises, (n_ticks + 1, 2 * n)), nidx=nidx, elims=elims, n_ticks=n_ticks, nsub=nsub, dt=dt,
-        h=h, integ=INTEGRATOR_CODES[integrator], max_abs=MAX_ABS)
+        h=h, integ=int(Integrator.from_label(integrator)), max_abs=MAX_ABS)
 
 
 def _ref_key(b: Binding, p: Mapping[str, Any]) -> tuple:

@@ -1,7 +1,7 @@
 """Running a sweep: points in chunks, one compiled batch per chunk, chunks on ``dask.distributed``.
 
 A chunk (:func:`run_chunk`) builds the arrays of its points (:func:`~peintre.sweeps.binding.batch_arrays`),
-runs ONE :func:`~peintre.sweeps._kernel.sweep_batch` call per time grid (one call unless ``duration``, ``dt``,
+runs ONE :func:`~peintre._kernels.sweep.sweep_batch` call per time grid (one call unless ``duration``, ``dt``,
 ``control_dt`` or ``integrator`` are factors) and writes its Parquet file. The driver (:func:`run_sweep`)
 submits the chunks that have no file yet to a ``LocalCluster`` (one single-threaded worker process per
 core) or to the scheduler at ``scheduler``; ``scheduler="inline"`` runs them in this process (all numba
@@ -21,9 +21,10 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels.codes import Status
+from .._kernels.sweep import METRICS, sweep_batch, want_mask
 from ..errors import ConfigError
 from . import storage
-from ._kernel import METRICS, sweep_batch, want_mask
 from .binding import STRUCTURAL, batch_arrays, binding
 from .design import Design, make_design
 from .spec import SweepSpec
@@ -134,12 +135,13 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
                     want_mask(spec.metrics), o, inf,
                     max(1, min(task.threads, len(members))))
         out[members], infos[members] = o, inf
-        div = inf[:, 0] != 0
+        div = inf[:, 0] != Status.COMPLETED
         at[np.asarray(members)[div]] = np.minimum(inf[div, 1], x.n_ticks) * x.h
         steps += len(members) * x.n_ticks
     storage.write_chunk(Path(task.out), task.index, _columns(spec, task, rows, out, infos, at))
-    return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, int((infos[:, 0] != 0).sum()),
-                      os.getpid(), time.thread_time() - c0)
+    n_div = int((infos[:, 0] != Status.COMPLETED).sum())
+    return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, n_div, os.getpid(),
+                      time.thread_time() - c0)
 
 
 def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]], out: np.ndarray,
@@ -150,7 +152,7 @@ def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]]
         if name != "seed":
             vals = [r[name] for r in rows]
             cols[name] = vals if isinstance(vals[0], (list, str)) else np.asarray(vals)
-    diverged = infos[:, 0] != 0
+    diverged = infos[:, 0] != Status.COMPLETED
     for m in spec.metrics:
         if m == "diverged":
             cols[m] = diverged

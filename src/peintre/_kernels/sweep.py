@@ -2,7 +2,7 @@
 and their metrics computed inside the batch (numba).
 
 Each worker thread of :func:`sweep_batch` owns the logs of ONE run (``K = n_ticks + 1`` rows of q, qd, tau):
-it runs a point with exactly the loop of :func:`peintre.simulate` (the same ``_loop_core``, so the same bits;
+it runs a point with exactly the loop of :func:`peintre.simulate` (the same ``_loop_flat``, so the same bits;
 logging q, qd, tau only, as :func:`peintre.simulate_batch`), reduces the logs to the metrics of the
 experiment, and reuses them for its next point. Memory is ``threads x K x 3N`` doubles, whatever the
 number of points; no trajectory leaves the batch. Joint-space controllers only (the joint reference is
@@ -33,15 +33,17 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._kernels import fk_k
-from ..control._law import make_scratch
-from ..simulation._loop import _NROWS, _fetch_add, _loop_core, make_stages
+from .codes import Status
+from .control import make_scratch
+from .kinematics import fk_k
+from .loop import _NROWS, _fetch_add, _loop_flat, make_stages
 
 __all__ = ["METRICS", "WANT_TASK", "WANT_SETTLING", "want_mask", "sweep_batch", "run_metrics"]
 
 METRICS = ("joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "torque_rms",
            "steady_state_error", "settling_time", "overshoot", "saturated_fraction")
 _NMET = len(METRICS)
+_COMPLETED = int(Status.COMPLETED)
 #: Bits of ``want`` (see :func:`run_metrics`).
 WANT_TASK = 1
 WANT_SETTLING = 2
@@ -172,7 +174,7 @@ def sweep_batch(  # noqa: ANN201, PLR0913
     start ``Q0[b], QD0[b]``, joint reference ``jrefs[jidx[b]]``, noise table ``noises[nidx[b]]`` (none if
     ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J); ``want``: see :func:`run_metrics`. Shared:
     the controller kind, its model ``Pm`` and the fixed arrays of its ControlSpec. ``infos`` as
-    :func:`peintre.simulation._loop.run_loop` writes it (must be zeros on entry). Workers take the next
+    :func:`peintre._kernels.loop.run_loop` writes it (must be zeros on entry). Workers take the next
     point from an atomic counter (see ``run_batch``).
     """
     nb = Q0.shape[0]
@@ -209,10 +211,10 @@ def sweep_batch(  # noqa: ANN201, PLR0913
                 W[1, i] = QD0[b, i]
                 W[3, i] = 1.0  # zmask
             noise = noises[nidx[b]] if nidx[b] >= 0 else none
-            _loop_core(Ps[b], kind, G[b], Pm, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
+            _loop_flat(Ps[b], kind, G[b], Pm, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
                        dt, integ, max_abs, elims[b], 1, 0, Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, infos[b], fout, W,
                        tip, scratch, stages)
-            if infos[b, 0] != 0:
+            if infos[b, 0] != _COMPLETED:
                 for j in range(_NMET):
                     OUT[b, j] = math.nan
             else:
