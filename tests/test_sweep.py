@@ -270,7 +270,7 @@ def test_the_per_point_shortcuts_give_the_experiments_bits() -> None:
         m = unit_inertia(b, q_ref)
         for omega, zeta in rng.uniform(1.0, 100.0, (10, 2)):
             p = {**b.defaults, "omega": float(omega), "zeta": float(zeta)}
-            g = ctl._gains(arm, "default", float(omega), float(zeta), q_ref, unit=name.startswith("track"))
+            g = ctl._gains(arm, p, lambda: q_ref, unit=name.startswith("track"))
             assert np.array_equal(frequency_gains(b, p, q_ref, m), np.stack([g.kp, g.kd, g.ki])), name
 
 
@@ -316,3 +316,17 @@ def test_the_sweep_benchmark_compares_like_with_like(tmp_path: Path) -> None:
     assert make_design(parse_spec(bench.grid_spec(400))).n == 400
     wall, cpu = bench.batch_alone(4, repeats=1)
     assert wall > 0 and cpu > 0
+
+
+def test_per_joint_gains_are_factors_too(tmp_path: Path) -> None:
+    kps = [[100.0, 80.0, 40.0, 10.0], [400.0, 300.0, 100.0, 30.0]]
+    spec = {"experiment": "track-pd-gravity", "metrics": ["joint_error_max", "torque_rms"],
+            "fixed": {**SHORT, "kd": [20.0, 15.0, 8.0, 2.0]}, "factors": {"kp": kps}}
+    sweep(spec, tmp_path, scheduler="inline")
+    t = _table(tmp_path)
+    exp = registry.get("track-pd-gravity")
+    for i, kp in enumerate(kps):
+        m = exp.run(PlanarArm.default(), **SHORT, kp=kp, kd=[20.0, 15.0, 8.0, 2.0]).metrics
+        assert [float(x) for x in t["kp"][i]] == kp
+        for k in spec["metrics"]:
+            assert t[k][i] == pytest.approx(m[k], rel=1e-12, abs=0)

@@ -12,7 +12,7 @@ from ._kernels import linalg as RK
 from ._kernels import packed
 from ._kernels.objectives import fk_jac
 from ._validate import finite_vector, joint_array
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError
 from .model import PlanarArm
 from .tasks.end_effector import wrap_angle
 
@@ -164,7 +164,7 @@ def solve_ik(
     'unreachable'
     """
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     tgt = finite_vector(target, None, "target")
     if tgt.shape[0] not in (2, 3):

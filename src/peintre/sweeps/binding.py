@@ -50,6 +50,8 @@ PART_METRICS = {
 }
 #: Metrics every sweep offers besides the experiment's: the divergence flag and time, torque saturation.
 EXTRA_METRICS = ("diverged", "diverged_at", "saturated_fraction")
+#: Parameters that give the gains (see :func:`frequency_gains`).
+GAIN_PARAMS = ("gains", "omega", "zeta", "kp", "kd", "ki")
 #: Parameters that fix the time grid and integrator: points differing in them run in separate batch calls.
 STRUCTURAL = ("duration", "dt", "control_dt", "integrator")
 
@@ -170,14 +172,13 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
         rkey = _ref_key(b, p)
         if rkey not in refs:
             reference, q0, q_ref = _reference(b, p)
-            ctrl = b.cls(reference, gains=ctl._gains(b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]),
-                                                     q_ref, unit=b.cls is ComputedTorque), model=b.arm)
+            ctrl = b.cls(reference, gains=_experiment_gains(b, p, q_ref), model=b.arm)
             specs.append(ctrl.spec(b.arm, times, q0, np.zeros(n)))
             refs[rkey] = (len(jrefs), q0, q_ref, unit_inertia(b, q_ref))
             jrefs.append(specs[-1].jref)
         row, q0, q_ref, m = refs[rkey]
         Ps[j], TL[j], elims[j] = plants.get_or((float(p["payload"]), float(p["tau_max"])), lambda p=p: _plant(b, P0, p))
-        G[j] = gains.get_or((str(p["gains"]), float(p["omega"]), float(p["zeta"]), rkey),
+        G[j] = gains.get_or((repr([p[k] for k in GAIN_PARAMS]), rkey),
                             lambda p=p, q_ref=q_ref, m=m: frequency_gains(b, p, q_ref, m))
         Q0[j], jidx[j] = q0, row
         sigma = (float(p["sensor_noise"]), float(p["sensor_noise_qd"]))
@@ -201,15 +202,15 @@ def _ref_key(b: Binding, p: Mapping[str, Any]) -> tuple:
 
 
 def frequency_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """``(kp, kd, ki)`` (3, N) of the experiment's gains: a preset, or
+    """``(kp, kd, ki)`` (3, N) of the experiment's gains: ``kp``/``kd``/``ki`` or a preset as the experiment
+    takes them, or
     :meth:`~peintre.control.Gains.from_frequency` with the joint inertia ``m`` taken once per reference
     configuration (:func:`unit_inertia`): ``kp = m omega^2``, ``kd = 2 zeta omega m``,
     ``ki = 0.1 omega kp`` (the same operations, so the same bits; the tests compare with the experiment's
     own gains).
     """
-    if str(p["gains"]) != "default":
-        g = ctl._gains(b.arm, str(p["gains"]), float(p["omega"]), float(p["zeta"]), q_ref,
-                       unit=b.cls is ComputedTorque)
+    if any(p.get(k) is not None for k in ("kp", "kd", "ki", "gains")):
+        g = _experiment_gains(b, p, q_ref)
         return np.stack([g.kp, g.kd, g.ki])
     w, z = float(p["omega"]), float(p["zeta"])
     kp = m * w**2
@@ -220,7 +221,12 @@ def unit_inertia(b: Binding, q_ref: np.ndarray) -> np.ndarray:
     """The ``m`` of :meth:`Gains.from_frequency` for the experiment (``omega = zeta = 1`` gives ``kp = m``
     exactly), taken at the reference configuration ``q_ref``."""
     unit = b.cls is ComputedTorque
-    return ctl._gains(b.arm, "default", 1.0, 1.0, q_ref, unit=unit).kp[: 1 if unit else None]
+    return _experiment_gains(b, {"omega": 1.0, "zeta": 1.0}, q_ref).kp[: 1 if unit else None]
+
+
+def _experiment_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray) -> Any:
+    """The experiment's own gains for the parameters ``p`` (``kp``/``kd``/``ki``, a preset, or omega/zeta)."""
+    return ctl._gains(b.arm, dict(p), lambda: q_ref, unit=b.cls is ComputedTorque)
 
 
 def plant_column(arm: PlanarArm, P: np.ndarray, payload: float) -> np.ndarray:

@@ -202,6 +202,12 @@ def check_value(source: str, key: str, name: str, value: Any, default: Any, n: i
         return _typed(source, key, value, int)
     if isinstance(default, str):
         return _typed(source, key, value, str)
+    if default is None:  # an optional form (kp, kd, ki lists or a gains preset): a name, numbers, or N numbers
+        ok = isinstance(value, (str, int, float)) and not isinstance(value, bool) or (
+            isinstance(value, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value))
+        if not ok:
+            raise _err(source, key, f"expected a name, a number or a list of numbers, got {value!r}", value)
+        return [float(x) for x in value] if isinstance(value, list) else value
     if isinstance(default, (list, tuple)):
         if not (isinstance(value, list) and len(value) == n
                 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)):
@@ -293,19 +299,21 @@ def _report(source: str, report: Any, factors: tuple[Factor, ...], metrics: tupl
 
 
 def _probe(spec: SweepSpec, b: Any) -> None:
-    """Build the batch arrays of every level and both ends of every range (the other parameters at their
-    defaults), so that a value the experiment refuses (a negative noise, a duration off the control grid)
+    """Build the batch arrays of every level and both ends of every range (the other factors at their
+    first level or low end), so that a value the experiment refuses (a negative noise, a duration off the control grid)
     is named before any work."""
-    base = {**b.defaults, **spec.fixed}
-    probes: list[tuple[str, Any, dict[str, Any]]] = [("fixed", None, base)]
+    values: dict[str, tuple[Any, ...]] = {}
     for f in spec.factors:
         if f.levels is not None:
-            values: tuple[Any, ...] = f.levels
+            values[f.name] = f.levels
         elif f.distribution == "integers":
-            values = (int(f.low), int(f.high) - 1)
+            values[f.name] = (int(f.low), int(f.high) - 1)
         else:
-            values = (f.low, f.high)
-        probes += [(f"factors.{f.name}", v, {**base, f.name: v}) for v in values]
+            values[f.name] = (f.low, f.high)
+    base = {**b.defaults, **spec.fixed, **{k: v[0] for k, v in values.items()}}  # a whole point
+    probes: list[tuple[str, Any, dict[str, Any]]] = [("fixed", None, base)]
+    for name, vals in values.items():
+        probes += [(f"factors.{name}", v, {**base, name: v}) for v in vals]
     for key, v, p in probes:
         try:
             batch_arrays(b, [p])
