@@ -18,6 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "peintre"
 RANKS: dict[str, int] = {
     "errors": 0,
     "_validate": 0,
+    "engine": 0,
     "model": 1,
     "results": 2,
     "io": 2,

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
 from . import _kernels as K
 from .linalg import RCOND
@@ -120,6 +121,22 @@ class Diagnostics:
     cond: tuple[float, ...]
     warnings: tuple[str, ...] = field(default=())
 
+    def as_array(self, n_levels: int) -> np.ndarray:
+        """The raw diagnostics array (L, 6) of :meth:`Resolver.velocity` (a one-matrix method repeats its row).
+
+        Examples
+        --------
+        >>> d = Diagnostics("m", (0.0, 0.5), (1.0,), (2,), (0.0,), (1.0,))
+        >>> d.as_array(2)[:, :5].tolist()
+        [[0.0, 1.0, 2.0, 0.0, 1.0], [0.5, 1.0, 2.0, 0.0, 1.0]]
+        """
+        out = np.zeros((n_levels, K.N_DIAG))
+        for col, values in ((K.D_RESIDUAL, self.residuals), (K.D_SIGMA, self.sigma_min), (K.D_RANK, self.rank),
+                            (K.D_DAMPING, self.damping), (K.D_COND, self.cond)):
+            v = np.asarray(values, dtype=float).reshape(-1)
+            out[:, col] = v if v.shape[0] == n_levels else v[:1]
+        return out
+
     @property
     def worst_sigma_min(self) -> float:
         """The smallest singular value over all inversions."""
@@ -172,6 +189,8 @@ class Resolver:
     name = "resolver"
     _method = K.AUGMENTED
     max_levels: int | None = None
+    #: The methods the compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS = ("velocity", "resolve", "resolve_acceleration")
 
     def __init__(self, inverse: Inverse | None = None, *, lower: Inverse | None = None, rcond: float = RCOND):
         self.inverse = inverse if inverse is not None else Inverse()
@@ -185,6 +204,27 @@ class Resolver:
         self.warn_cond = math.inf
         self.switch_to_dls = False
         self.fallback_damping = 0.0
+
+    # -- the compiled form ----------------------------------------------------------------------
+    def compiled_form(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float] | None:
+        """The parameters the compiled loops run (:meth:`kernel_params`), or None without a compiled form.
+
+        A subclass that overrides :meth:`velocity`, :meth:`resolve` or :meth:`resolve_acceleration` without
+        declaring a ``compiled_form`` of its own has none (see :mod:`peintre.engine`): it runs in Python.
+
+        Examples
+        --------
+        >>> class Frozen(PseudoInverse):
+        ...     def velocity(self, levels, *, qd0=None):
+        ...         return np.zeros(2), np.zeros((1, 6))
+        >>> PseudoInverse().compiled_form(1)[0] == Frozen().kernel_params(1)[0], Frozen().compiled_form(1)
+        (True, None)
+        """
+        return None if self.engine_reason() else self.kernel_params(n_levels)
+
+    def engine_reason(self) -> str | None:
+        """Why this resolver runs in Python (e.g. ``"FreezeJoint overrides velocity()"``), or None."""
+        return python_reason(self, self.MATHS)
 
     # -- the arrays the compiled kernel needs ----------------------------------------------------
     def kernel_params(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float]:
@@ -380,6 +420,10 @@ class NullSpaceProjection(PseudoInverse):
     """
 
     name = "nullspace"
+
+    def compiled_form(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float] | None:
+        """As :meth:`Resolver.compiled_form`: this class's :meth:`resolve` only checks that ``qd0`` is given."""
+        return super().compiled_form(n_levels)
 
     def resolve(self, levels: Sequence[Any], *, qd0: Any = None) -> tuple[np.ndarray, Diagnostics]:
         if qd0 is None:

@@ -8,17 +8,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
+from ..engine import overridden
+from ..errors import ConfigError
 from ..redundancy import _kernels as RK
+from ..redundancy.resolvers import Resolver
 from ..tasks import _kernels as TK
-from ..tasks.base import Objective, Task
-from ..tasks.end_effector import EndEffectorTask
-from ..tasks.joint import JointTask
-from ..tasks.objectives import JointLimitDistance, JointRange, Manipulability
+from ..tasks.base import Objective, ObjectiveForm, Task, TaskForm
 from .integrators import _SCIPY_NAMES, ADAPTIVE, euler_step, rk4_step
 
 #: Joint angles or speeds beyond this magnitude stop the run (SimulationDiverged).
@@ -115,44 +116,67 @@ def _loop(lengths, q0, dt, nsteps, scheme, kinds, jidx, targets, gains, starts, 
     return nsteps + 1, -1
 
 
-def _compilable(tasks: Sequence[Task], objectives: Sequence[Objective]) -> bool:
-    return all(type(t) in (EndEffectorTask, JointTask) for t in tasks) and all(
-        type(o) in (JointRange, Manipulability, JointLimitDistance) for o in objectives
-    )
+#: The compiled loop's code of each task kind (an unknown kind raises, nothing falls through).
+_KIND_CODES = {"ee-position": _EE_POS, "ee-pose": _EE_POSE, "joint": _JOINT}
 
 
-def _run_compiled(arm, tasks, objectives, resolver, q0, t_grid, dt, scheme):
+class CompiledForms(NamedTuple):
+    """The declared compiled forms of one run's resolver, tasks and objectives."""
+
+    resolver: tuple
+    tasks: list[TaskForm]
+    objectives: list[ObjectiveForm]
+
+
+def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], resolver: Resolver,
+                   half: np.ndarray) -> tuple[CompiledForms | None, list[str]]:
+    """The compiled forms (references on the half-step grid ``half``), or None and why not."""
+    reasons: list[str] = []
+    rform = resolver.compiled_form(len(tasks))
+    if rform is None:
+        reasons.append(resolver.engine_reason() or f"{type(resolver).__name__} has no compiled form")
+    tforms = []
+    for task in tasks:
+        form = task.compiled_form(half)
+        if form is None:
+            reasons.append(task.engine_reason() or f"{type(task).__name__} has no compiled form")
+        elif form.kind not in _KIND_CODES:
+            raise ConfigError(f"{type(task).__name__}.compiled_form() returned the kind {form.kind!r}; the "
+                              f"compiled loop knows {', '.join(_KIND_CODES)}", key="tasks", value=form.kind)
+        tforms.append(form)
+    oforms = []
+    for obj in objectives:
+        form = obj.compiled_form(arm.n)
+        if form is None:
+            reasons.append(obj.engine_reason() or f"{type(obj).__name__} has no compiled form")
+        oforms.append(form)
+    return (None, reasons) if reasons else (CompiledForms(rform, tforms, oforms), reasons)
+
+
+def _run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, scheme):
     n = arm.n
+    tasks = forms.tasks
     L = len(tasks)
     nsteps = t_grid.shape[0] - 1
-    half = np.arange(2 * nsteps + 1) * (dt / 2.0)
-    kinds = np.zeros(L, dtype=np.int64)
-    jidx = np.zeros(L, dtype=np.int64)
-    targets = np.zeros(L)
+    kinds = np.array([_KIND_CODES[t.kind] for t in tasks], dtype=np.int64)
+    jidx = np.array([t.joint for t in tasks], dtype=np.int64)
+    targets = np.array([t.target for t in tasks], dtype=float)
     gains = np.array([t.gain for t in tasks], dtype=float)
-    rdes = np.zeros((L, half.shape[0], 2))
-    vdes = np.zeros((L, half.shape[0], 2))
+    rdes = np.zeros((L, 2 * nsteps + 1, 2))
+    vdes = np.zeros((L, 2 * nsteps + 1, 2))
     for k, task in enumerate(tasks):
-        if isinstance(task, JointTask):
-            kinds[k], jidx[k], targets[k] = _JOINT, task.joint, task.target
-        else:
-            kinds[k] = _EE_POS if task.orientation is None else _EE_POSE
-            targets[k] = 0.0 if task.orientation is None else task.orientation
-            r, rd, _ = task.trajectory.evaluate(half)
-            rdes[k], vdes[k] = np.asarray(r, float).reshape(-1, 2), np.asarray(rd, float).reshape(-1, 2)
-    starts = np.concatenate([[0], np.cumsum([t.dim for t in tasks])]).astype(np.int64)
+        if task.r is not None:
+            rdes[k], vdes[k] = task.r, task.rd
+    starts = np.concatenate([[0], np.cumsum([1 if t.kind == "joint" else 2 + (t.kind == "ee-pose")
+                                             for t in tasks])]).astype(np.int64)
     obj_a, obj_b = np.zeros(n), np.zeros(n)
     man_gain = lim_gain = 0.0
-    for obj in objectives:
-        if isinstance(obj, JointRange):
-            a, b = obj.weights(n)
-            obj_a += obj.gain * a
-            obj_b += obj.gain * b
-        elif isinstance(obj, Manipulability):
-            man_gain += obj.gain
-        else:
-            lim_gain += obj.gain
-    method, lam, eps, rcond, sw_cond, sw_lam = resolver.kernel_params(L)
+    for obj in forms.objectives:
+        obj_a += obj.a
+        obj_b += obj.b
+        man_gain += obj.manipulability
+        lim_gain += obj.limits
+    method, lam, eps, rcond, sw_cond, sw_lam = forms.resolver
     K = t_grid.shape[0]
     out_q, out_qd = np.zeros((K, n)), np.zeros((K, n))
     out_diag, out_err = np.zeros((K, L, RK.N_DIAG)), np.zeros((K, L))
@@ -167,12 +191,19 @@ def _run_compiled(arm, tasks, objectives, resolver, q0, t_grid, dt, scheme):
 # Python engine
 # ------------------------------------------------------------------------------------------------
 def _python_rhs(arm, tasks, objectives, resolver):
+    # a subclass that redefines resolve() but not velocity() is called through resolve()
+    by_resolve = overridden(type(resolver), ("resolve",)) and not overridden(type(resolver), ("velocity",))
+
     def evaluate(t: float, q: np.ndarray, errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         levels = [task.level(arm, t, q) for task in tasks]
         qd0 = np.zeros(arm.n)
         for obj in objectives:
             qd0 = qd0 + obj.null_velocity(arm, q)
-        qd, diag = resolver.velocity(levels, qd0=qd0)
+        if by_resolve:
+            qd, d = resolver.resolve(levels, qd0=qd0)
+            diag = d.as_array(len(levels))
+        else:
+            qd, diag = resolver.velocity(levels, qd0=qd0)
         if not errors:
             return qd, diag, None
         errs = np.array([float(np.linalg.norm(task.error(arm, t, q))) for task in tasks])

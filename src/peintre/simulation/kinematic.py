@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import joint_array
+from ..engine import ENGINES, check_engine, choose_engine
 from ..errors import ConfigError, IntegrationFailed, SimulationDiverged
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
@@ -25,14 +26,13 @@ from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance
-from ._clik import HUGE, _compilable, _run_compiled, _run_python
+from ._clik import HUGE, _run_compiled, _run_python, compiled_forms
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
 KINEMATIC_INTEGRATORS = ("rk4", "euler") + ADAPTIVE
-ENGINES = ("auto", "compiled", "python")
 #: Largest ``K dt`` accepted by the fixed-step integrators (the explicit Euler loop diverges at 2).
 MAX_GAIN_STEP = 2.0
 #: A level whose smallest singular value falls below this is reported in the warnings.
@@ -108,8 +108,10 @@ def simulate_kinematic(
     rtol, atol : float, optional
         Tolerances of the adaptive integrators.
     engine : {"auto", "compiled", "python"}, optional
-        ``auto`` uses the compiled loop when the integrator is fixed-step and every task and objective is
-        built in; both engines give the same numbers.
+        ``auto`` uses the compiled loop when the integrator is fixed-step and the resolver, every task and
+        every objective declare a compiled form (:mod:`peintre.engine`: a subclass that overrides
+        ``velocity``, ``level``, ``gradient``... has none), else the Python loop; both engines give the same
+        numbers. ``compiled`` refuses, naming the class and the method, what has no compiled form.
 
     Returns
     -------
@@ -117,7 +119,9 @@ def simulate_kinematic(
         ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
         matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
-        ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
+        ``method``, ``engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g.
+        ``"FreezeJoint overrides velocity()"``; empty when compiled), ``warnings``, ``sigma_min_min``,
+        ``cond_max``, ``success``, ``message``, ``wall_time_s``.
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
 
@@ -174,8 +178,7 @@ def simulate_kinematic(
     if integrator not in KINEMATIC_INTEGRATORS:
         raise ConfigError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
                           f"{integrator!r}", key="integrator", value=integrator)
-    if engine not in ENGINES:
-        raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
+    check_engine(engine)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (dt > 0 and math.isfinite(dt)):
         raise ConfigError(f"expected a positive step in s, got {dt!r}", key="dt", value=dt)
     if duration is None:
@@ -200,21 +203,21 @@ def simulate_kinematic(
             f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
-    if engine == "compiled" and not (fixed and _compilable(task_list, obj_list)):
-        raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
-                          key="engine", value=engine)
-    use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
     t_grid = np.arange(nsteps + 1) * dt
+    forms, reasons = (None, []) if engine == "python" else compiled_forms(
+        arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
+    if not fixed:
+        reasons.insert(0, f"the adaptive integrator {integrator!r} runs in Python")
+    choice = choose_engine(engine, reasons, what="this kinematic run")
     message = ""
-    if use_compiled:
-        out = _run_compiled(arm, task_list, obj_list, resolver, qa, t_grid, dt, 1 if integrator == "rk4" else 0)
+    if choice.compiled:
+        out = _run_compiled(arm, forms, qa, t_grid, dt, 1 if integrator == "rk4" else 0)
         out_q, out_qd, out_diag, out_err, done, bad = out
     else:
         out_q, out_qd, out_diag, out_err, done, bad, message = _run_python(
             arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
-                       integrator=integrator, dt=dt, engine="compiled" if use_compiled else "python",
-                       rtol=rtol, atol=atol, wall0=wall0)
+                       integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0)
     if bad == 2:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if bad in (0, 1):
@@ -300,7 +303,8 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "resolver": resolver.describe(),
         "tasks": [repr(x) for x in tasks],
         "objectives": [f"{o.label} (k0 = {o.gain:g})" for o in objectives],
-        "engine": engine,
+        "engine": engine.engine,
+        "engine_reason": engine.reason,
         "duration": float(t_grid[-1]),
         "warnings": warnings,
         "sigma_min_min": float(sigma.min()) if k else math.nan,

@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from .base import Objective, Task
+from .base import Objective, ObjectiveForm, Task, TaskForm
 from .end_effector import EndEffectorTask, wrap_angle
 from .joint import JointTask
 from .objectives import CustomObjective, JointLimitDistance, JointRange, Manipulability, null_space_velocity
@@ -24,4 +24,6 @@ __all__ = [
     "CustomObjective",
     "null_space_velocity",
     "wrap_angle",
+    "TaskForm",
+    "ObjectiveForm",
 ]

@@ -6,14 +6,62 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..engine import python_reason
 from ..errors import ConfigError
 from ..model import PlanarArm
 
-__all__ = ["Task", "Objective", "check_gain"]
+__all__ = ["Task", "Objective", "TaskForm", "ObjectiveForm", "TASK_KINDS", "check_gain"]
+
+#: The task kinds the compiled CLIK loop knows.
+TASK_KINDS = ("ee-position", "ee-pose", "joint")
+
+
+class TaskForm(NamedTuple):
+    """What the compiled CLIK loop runs for one task (see :meth:`Task.compiled_form`).
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`TASK_KINDS`: the tip position, the tip position and orientation, or one joint.
+    gain : float
+        The CLIK gain K (1/s).
+    joint : int
+        The joint of a ``"joint"`` task (0-based).
+    target : float
+        The joint target of a ``"joint"`` task, or the tip orientation of an ``"ee-pose"`` task (rad).
+    r, rd : ndarray, shape (T, 2), optional
+        The tip position (m) and velocity (m/s) references at the given times (end-effector tasks).
+    """
+
+    kind: str
+    gain: float
+    joint: int = 0
+    target: float = 0.0
+    r: np.ndarray | None = None
+    rd: np.ndarray | None = None
+
+
+class ObjectiveForm(NamedTuple):
+    """What the compiled CLIK loop runs for one objective: ``qd0 = b - a q + k_w grad w - k_l grad H_l``.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (N,)
+        The linear part (1/s and rad/s): a quadratic cost such as :class:`~peintre.tasks.JointRange`.
+    manipulability : float
+        ``k_w`` of the manipulability gradient kernel (0: none).
+    limits : float
+        ``k_l`` of the joint-limit barrier gradient kernel (0: none).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    manipulability: float = 0.0
+    limits: float = 0.0
 
 
 def check_gain(value: Any, key: str = "gain") -> float:
@@ -46,6 +94,21 @@ class Task(abc.ABC):
     gain: float = 0.0
     #: Short label, used in result metadata.
     label: str = "task"
+    #: The methods a compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS = ("level", "value", "jacobian", "error", "reference")
+
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """The parameters the compiled CLIK loop runs at ``times`` (s), or None: a Python task has none.
+
+        The built-in tasks declare theirs; a subclass overriding one of :attr:`MATHS` without declaring
+        its own loses it (see :mod:`peintre.engine`) and runs in the Python loop.
+        """
+        del times
+        return None
+
+    def engine_reason(self) -> str | None:
+        """Why this task runs in Python (e.g. ``"ElbowTask overrides value()"``), or None."""
+        return python_reason(self, self.MATHS)
 
     @property
     @abc.abstractmethod
@@ -115,6 +178,17 @@ class Objective(abc.ABC):
 
     gain: float = 1.0
     label: str = "objective"
+    #: The methods a compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS = ("gradient", "null_velocity")
+
+    def compiled_form(self, n: int) -> ObjectiveForm | None:
+        """The parameters the compiled CLIK loop runs for ``n`` joints, or None: a Python objective has none."""
+        del n
+        return None
+
+    def engine_reason(self) -> str | None:
+        """Why this objective runs in Python (e.g. ``"Mine overrides gradient()"``), or None."""
+        return python_reason(self, self.MATHS)
 
     @abc.abstractmethod
     def value(self, arm: PlanarArm, q: Any) -> np.ndarray:

@@ -11,7 +11,7 @@ from ..errors import ConfigError
 from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
 from . import _kernels
-from .base import Task, check_gain
+from .base import Task, TaskForm, check_gain
 
 __all__ = ["EndEffectorTask", "wrap_angle"]
 
@@ -81,6 +81,15 @@ class EndEffectorTask(Task):
         d = getattr(self.trajectory, "duration", None)
         return None if d is None else float(d)
 
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """The tip references at ``times`` and the gain, for the compiled CLIK loop (None if overridden)."""
+        if self.engine_reason():
+            return None
+        r, rd, _ = self.trajectory.evaluate(np.asarray(times, dtype=float))
+        kind = "ee-position" if self.orientation is None else "ee-pose"
+        return TaskForm(kind, self.gain, target=0.0 if self.orientation is None else self.orientation,
+                        r=np.asarray(r, float).reshape(-1, 2), rd=np.asarray(rd, float).reshape(-1, 2))
+
     def value(self, arm: PlanarArm, q: Any) -> np.ndarray:
         return forward_kinematics(arm, q, orientation=self.orientation is not None)
 
@@ -109,7 +118,7 @@ class EndEffectorTask(Task):
 
     def level(self, arm: PlanarArm, t: float, q: Any) -> tuple[np.ndarray, np.ndarray]:
         qa = np.asarray(q, dtype=float)
-        if qa.shape != (arm.n,):
+        if qa.shape != (arm.n,) or self._python_maths():
             return super().level(arm, t, q)
         x, J = _kernels.fk_jac(arm.lengths, qa)
         r_d, rd_d, _ = self.trajectory.evaluate(np.asarray(float(t)))
@@ -122,6 +131,12 @@ class EndEffectorTask(Task):
             e[2] = float(wrap_angle(self.orientation - x[2]))
             v[2] = 0.0
         return J[:m].copy(), v + self.gain * e
+
+    def _python_maths(self) -> bool:
+        """True when a subclass redefines a part of the level (then :meth:`level` calls those methods)."""
+        cls = type(self)
+        return any(getattr(cls, m) is not getattr(EndEffectorTask, m) for m in ("value", "jacobian", "error",
+                                                                               "reference"))
 
     def __repr__(self) -> str:
         extra = "" if self.orientation is None else f", orientation={self.orientation:g}"

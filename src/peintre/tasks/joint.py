@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..model import PlanarArm
-from .base import Task, check_gain
+from .base import Task, TaskForm, check_gain
 
 __all__ = ["JointTask"]
 
@@ -64,6 +64,11 @@ class JointTask(Task):
                 key="joint",
                 value=self.joint,
             )
+
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """The joint, its target and the gain, for the compiled CLIK loop (None if overridden)."""
+        del times
+        return None if self.engine_reason() else TaskForm("joint", self.gain, joint=self.joint, target=self.target)
 
     def value(self, arm: PlanarArm, q: Any) -> np.ndarray:
         self.check(arm)

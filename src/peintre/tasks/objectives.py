@@ -17,7 +17,7 @@ import numpy as np
 from .._validate import joint_array
 from ..errors import ConfigError
 from ..model import PlanarArm
-from .base import Objective, check_gain
+from .base import Objective, ObjectiveForm, check_gain
 
 #: The study's band half-width (rad).
 TEN_DEGREES = math.radians(10.0)
@@ -80,6 +80,13 @@ class JointRange(Objective):
         if bad:
             raise ConfigError(f"joint index {bad[0]} is out of range for a {arm.n}-joint arm", key="joints")
 
+    def compiled_form(self, n: int) -> ObjectiveForm | None:
+        """``qd0 = k0 (b - a q)`` for the compiled CLIK loop (None if overridden)."""
+        if self.engine_reason():
+            return None
+        a, b = self.weights(n)
+        return ObjectiveForm(self.gain * a, self.gain * b)
+
     def weights(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``(a, b)`` of shape (N,) with ``grad H = a q - b`` (``a_i = 1 / h_i^2``, ``b_i = c_i / h_i^2``)."""
         a = np.zeros(n)
@@ -128,6 +135,10 @@ class Manipulability(Objective):
 
     def __init__(self, *, gain: float = 1.0):
         self.gain = check_gain(gain)
+
+    def compiled_form(self, n: int) -> ObjectiveForm | None:
+        """The manipulability gradient kernel with gain ``k0`` (None if overridden)."""
+        return None if self.engine_reason() else ObjectiveForm(np.zeros(n), np.zeros(n), manipulability=self.gain)
 
     @staticmethod
     def _sums(arm: PlanarArm, q: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -190,6 +201,10 @@ class JointLimitDistance(Objective):
     def __init__(self, *, gain: float = 0.01):
         self.gain = check_gain(gain)
 
+    def compiled_form(self, n: int) -> ObjectiveForm | None:
+        """The joint-limit barrier gradient kernel with gain ``k0`` (None if overridden)."""
+        return None if self.engine_reason() else ObjectiveForm(np.zeros(n), np.zeros(n), limits=self.gain)
+
     def check(self, arm: PlanarArm) -> None:
         if not np.any(np.isfinite(arm.q_min) & np.isfinite(arm.q_max)):
             raise ConfigError("the arm has no finite joint limits to stay away from", key="q_min")
@@ -242,6 +257,10 @@ class CustomObjective(Objective):
         self._value = value
         self.gain = check_gain(gain)
         self.label = str(label)
+
+    def engine_reason(self) -> str | None:
+        """A user's gradient function has no compiled form: always the Python loop."""
+        return "CustomObjective has no compiled form (its gradient is a Python function)"
 
     def value(self, arm: PlanarArm, q: Any) -> np.ndarray:
         if self._value is None:
