@@ -1,8 +1,10 @@
 """Controllers of the dynamic robot: joint space, task space, gains.
 
 Controllers are small frozen objects of parameters; :func:`peintre.simulate` runs the built-in ones
-inside its compiled loop at the control rate (zero-order hold). A user's own Python function
-``controller(t, q, qd) -> tau`` works too, through a slower path with the same semantics.
+inside its compiled loop at the control rate (zero-order hold). Each also has its law in Python,
+``torque(t, q, qd, state) -> tau`` (:class:`ControlState`), with the same numbers: a subclass that
+overrides it runs in the Python loop around the same compiled plant. A user's own Python function
+``controller(t, q, qd) -> tau`` works too, through that slower path with the same semantics.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from .joint_space import (
     as_gains,
     torque_limits,
 )
+from .state import ControlState
 from .task_space import TaskSpaceOneLayer, TaskSpaceTwoLayer, task_table
 
 __all__ = [
@@ -41,4 +44,5 @@ __all__ = [
     "as_gains",
     "torque_limits",
     "task_table",
+    "ControlState",
 ]

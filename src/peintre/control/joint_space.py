@@ -1,8 +1,11 @@
 """Joint-space controllers: PD, PID (anti-windup), PD + gravity, PD + feedforward, computed torque.
 
-Each controller is a small frozen object of parameters. The simulator turns it into arrays
-(:meth:`JointController.spec`) and runs its law inside the compiled loop, once per control period,
-with the torque held in between (zero-order hold). With ``e = q_d - q`` and ``edot = qd_d - qd``:
+Each controller is a small frozen object of parameters with two forms of one law: its compiled form
+(:meth:`JointController.compiled_form`, the arrays of :meth:`JointController.spec` that the compiled loop
+runs) and its Python law :meth:`JointController.torque` ``(t, q, qd, state) -> tau``, which gives the same
+numbers. The simulator evaluates the law once per control period, with the torque held in between
+(zero-order hold). A subclass that overrides ``torque`` runs in the Python loop (:mod:`peintre.engine`).
+With ``e = q_d - q`` and ``edot = qd_d - qd``:
 
 =================  =====================================================================================
 PD                 ``tau = Kp e + Kd edot``
@@ -29,6 +32,8 @@ import numpy as np
 
 from .._kernels import packed
 from .._validate import finite_vector
+from ..dynamics import gravity_vector, inverse_dynamics
+from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
 from ._law import (
@@ -42,6 +47,7 @@ from ._law import (
     ControlSpec,
 )
 from .gains import Gains
+from .state import ControlState
 
 __all__ = [
     "DEFAULT_OMEGA",
@@ -193,8 +199,45 @@ class JointController:
         g = Gains.from_frequency(DEFAULT_OMEGA, 1.0, arm=model, q=q0, inertia=self.default_inertia)
         return g.resized(arm.n)
 
+    #: The methods the compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque",)
+
+    def compiled_form(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec | None:
+        """The :meth:`spec` the compiled loop runs, or None when a subclass redefined :meth:`torque`."""
+        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)
+
+    def engine_reason(self) -> str | None:
+        """Why this controller runs in Python (e.g. ``"MyPD overrides torque()"``), or None."""
+        return python_reason(self, self.MATHS)
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """The Python law ``tau = Kp e + Kd edot`` (N m, before saturation) at time ``t`` (s).
+
+        Parameters
+        ----------
+        t : float
+            Time (s) of the control tick.
+        q, qd : ndarray, shape (N,)
+            Measured joint angles (rad) and velocities (rad/s).
+        state : ControlState
+            The reference, the integral, the gains and the model at this tick.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+
+        Examples
+        --------
+        >>> import peintre
+        >>> s = ControlState.start(peintre.PlanarArm.default(), np.array([[2.0] * 4, [1.0] * 4, [0.0] * 4]))
+        >>> PD([0.0] * 4).torque(0.0, np.full(4, 0.5), np.ones(4), s).tolist()
+        [-2.0, -2.0, -2.0, -2.0]
+        """
+        del t
+        return state.kp * (state.q_d - q) + state.kd * (state.qd_d - qd)
+
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
-        """Arrays for the compiled loop (reference tabulated at ``times``, the control ticks)."""
+        """Arrays for the loops (reference tabulated at ``times``, the control ticks)."""
         del qd0
         g = self.resolved_gains(arm, None if self.reference is not None else q0)
         table = (
@@ -253,6 +296,11 @@ class PID(JointController):
 
     kind: ClassVar[int] = KIND_PID
     name: ClassVar[str] = "pid"
+    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = Kp e + Kd edot + Ki z``, ``z`` the integral the simulator keeps (with the anti-windup)."""
+        return super().torque(t, q, qd, state) + state.ki * state.z
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         s = super().spec(arm, times, q0, qd0)
@@ -271,6 +319,11 @@ class PDGravity(JointController):
 
     kind: ClassVar[int] = KIND_PDG
     name: ClassVar[str] = "pd-gravity"
+    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = Kp e + Kd edot + G^(q)``."""
+        return super().torque(t, q, qd, state) + gravity_vector(state.model, q)
 
 
 @dataclass(frozen=True)
@@ -288,6 +341,11 @@ class PDFeedforward(JointController):
 
     kind: ClassVar[int] = KIND_FFW
     name: ClassVar[str] = "pd-feedforward"
+    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = M^(q_d) qdd_d + C^(q_d, qd_d) qd_d + G^(q_d) + tau_f^(qd_d) + Kp e + Kd edot``."""
+        return inverse_dynamics(state.model, state.q_d, state.qd_d, state.qdd_d) + super().torque(t, q, qd, state)
 
 
 @dataclass(frozen=True)
@@ -307,6 +365,11 @@ class ComputedTorque(JointController):
     kind: ClassVar[int] = KIND_CT
     name: ClassVar[str] = "computed-torque"
     default_inertia: ClassVar[str] = "unit"
+    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = M^(q) (qdd_d + Kp e + Kd edot) + C^(q, qd) qd + G^(q) + tau_f^(qd)``."""
+        return inverse_dynamics(state.model, q, qd, state.qdd_d + super().torque(t, q, qd, state))
 
 
 @dataclass(frozen=True)
@@ -330,8 +393,33 @@ class ConstantTorque:
             raise ShapeError(f"tau: expected joint torques in N m (numbers), got {self.tau!r}") from exc
         object.__setattr__(self, "tau", finite_vector(tau, None, "tau"))
 
+    MATHS: ClassVar[tuple[str, ...]] = ("torque",)
+
+    def compiled_form(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec | None:
+        """The :meth:`spec` the compiled loop runs, or None when a subclass redefined :meth:`torque`."""
+        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)
+
+    def engine_reason(self) -> str | None:
+        """Why this controller runs in Python, or None."""
+        return python_reason(self, self.MATHS)
+
+    def model_for(self, arm: PlanarArm) -> PlanarArm:
+        """The arm itself (a constant torque has no model)."""
+        return arm
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """The Python law: ``tau`` whatever the state (N m).
+
+        Examples
+        --------
+        >>> ConstantTorque([1.0, 2.0]).torque(0.0, np.zeros(2), np.zeros(2), None).tolist()
+        [1.0, 2.0]
+        """
+        del t, q, qd, state
+        return np.array(self.tau, dtype=float)
+
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
-        """Arrays for the compiled loop."""
+        """Arrays for the loops."""
         del times, q0, qd0
         if self.tau.shape != (arm.n,):
             raise ShapeError(f"tau: expected shape ({arm.n},) for a {arm.n}-joint arm, got {self.tau.shape}")

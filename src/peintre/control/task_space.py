@@ -24,10 +24,14 @@ import numpy as np
 
 from .._kernels import packed
 from .._validate import positive_scalar
+from ..dynamics import inverse_dynamics
+from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
+from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
 from ._law import KIND_TASK1, ControlSpec, generate_reference
 from .joint_space import ComputedTorque, JointController, torque_limits
+from .state import ControlState
 
 __all__ = ["TaskSpaceTwoLayer", "TaskSpaceOneLayer", "task_table"]
 
@@ -75,6 +79,8 @@ class _TaskBase:
     tau_max: Any = None
 
     name: ClassVar[str] = "task"
+    #: The methods the compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque", "acceleration")
 
     def model_for(self, arm: PlanarArm) -> PlanarArm:
         """The controller's model of the arm (default ``arm``)."""
@@ -82,6 +88,31 @@ class _TaskBase:
         if model.n != arm.n:
             raise ConfigError(f"the controller's model has {model.n} joints, the arm has {arm.n}", key="model")
         return model
+
+    def compiled_form(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec | None:
+        """The spec the compiled loop runs, or None when a subclass redefined the law."""
+        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)
+
+    def engine_reason(self) -> str | None:
+        """Why this controller runs in Python (e.g. ``"MyTask overrides torque()"``), or None."""
+        return python_reason(self, self.MATHS)
+
+    def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
+        """Arrays for the loops (defined by each scheme)."""
+        raise NotImplementedError
+
+    def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``, in Python.
+
+        ``qdd* = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)`` with
+        ``J# = J^T (J J^T + lambda^2 I)^-1`` and the tip reference ``state.r_d, rd_d, rdd_d``.
+        """
+        J = jacobian(model, q)
+        jq = J @ qd
+        a = (state.rdd_d - jacobian_dot_qd(model, q, qd) + self.kp * (state.r_d - forward_kinematics(model, q))
+             + self.kd * (state.rd_d - jq) + self.k_null * jq)
+        y = np.linalg.solve(J @ J.T + self.damping**2 * np.eye(2), a)
+        return J.T @ y - self.k_null * qd
 
 
 @dataclass(frozen=True)
@@ -122,6 +153,17 @@ class TaskSpaceTwoLayer(_TaskBase):
     inner: JointController | None = None
 
     name: ClassVar[str] = "task-two-layer"
+    #: The reference generator runs the same compiled kernel in both loops; the law is the inner one's.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque",)
+    compiled_form = _TaskBase.compiled_form  # declared: the compiled loop runs this torque()
+
+    def engine_reason(self) -> str | None:
+        """Why this scheme runs in Python: its own ``torque`` or its inner controller's reason, or None."""
+        return python_reason(self, self.MATHS) or self.inner_controller().engine_reason()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """The inner controller's Python law on the generated reference ``state.q_d, qd_d, qdd_d`` (N m)."""
+        return self.inner_controller().torque(t, q, qd, state)
 
     def inner_controller(self) -> JointController:
         """The joint controller in use."""
@@ -203,6 +245,12 @@ class TaskSpaceOneLayer(_TaskBase):
     """
 
     name: ClassVar[str] = "task-one-layer"
+    compiled_form = _TaskBase.compiled_form  # declared: the compiled loop runs this torque() and acceleration()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = M^(q) qdd* + C^(q, qd) qd + G^(q) + tau_f^(qd)``, ``qdd*`` by :meth:`acceleration` (N m)."""
+        del t
+        return inverse_dynamics(state.model, q, qd, self.acceleration(state.model, q, qd, state))
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the compiled loop."""

@@ -16,6 +16,7 @@ from scipy.integrate import solve_ivp
 from .._kernels import energy_k, fk_k, forward_dynamics_k
 from ..control._law import KIND_CONST, KIND_PID, ControlSpec, control_law, make_scratch, reference_step
 from ..control._law import resolve_acc_k as _resolve_acc_k
+from ..control.state import ControlState
 from ._loop import INTEGRATOR_CODES, VARIABLES, integral_mask, make_stages, plant_advance, rhs, saturate
 from .guard import first_bad
 from .integrators import ADAPTIVE
@@ -77,8 +78,13 @@ def _log_tip(P: np.ndarray, logs: Logs, k: int, q: np.ndarray, qr: np.ndarray, s
 def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noise: np.ndarray,
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
-               tau_lim: np.ndarray) -> tuple[Logs, Stop | None]:
-    """The loop of ``run_loop`` in Python: for a callable ``fn`` and/or an adaptive integrator."""
+               tau_lim: np.ndarray, state: ControlState | None = None) -> tuple[Logs, Stop | None]:
+    """The loop of ``run_loop`` in Python: for a callable ``fn`` and/or an adaptive integrator.
+
+    With ``spec`` and ``fn`` both given, ``fn`` is a controller's Python law in place of the compiled one
+    and ``state`` (a :class:`~peintre.control.ControlState`) is filled with this tick's reference and
+    integral before each call.
+    """
     n = q0.shape[0]
     k_total = times.shape[0]
     h = float(times[1] - times[0])
@@ -114,6 +120,8 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
         qm = q + noise[k, :n] if noise.shape[0] else q.copy()
         qdm = qd + noise[k, n:] if noise.shape[0] else qd.copy()
         if fn is not None:
+            if state is not None:
+                state.at(k, qr, vr, ar, z)
             try:
                 out = fn(t, qm, qdm)
             except Exception as exc:

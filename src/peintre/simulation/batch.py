@@ -178,6 +178,8 @@ def simulate_batch(
         "n_substeps": nsub,
         "record_every": rec,
         "controller": spec.label,
+        "engine": "compiled",
+        "engine_reason": "",
         "n_robots": nb,
         "loop_time_s": loop_s,
         "robot_steps_per_s": nb * n_ticks / loop_s if loop_s > 0 else math.inf,

@@ -19,6 +19,8 @@ from .._kernels import packed
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
 from ..control._law import KIND_CONST, KIND_PID, KIND_TASK1, KIND_ZERO, ControlSpec
+from ..control.state import ControlState
+from ..engine import EngineChoice, check_engine, choose_engine
 from ..errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
@@ -30,7 +32,7 @@ from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, 
 from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
 
-__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec"]
+__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec", "as_controller"]
 
 #: Default control period (s): 1 kHz.
 DEFAULT_CONTROL_DT = 1e-3
@@ -78,16 +80,14 @@ def _noise(sensor_noise: Any, seed: int, k: int, n: int) -> np.ndarray:
     )
 
 
-def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
-    """A ControlSpec for built-in controllers (and constants), or the callable itself."""
+def as_controller(controller: Any, arm: PlanarArm) -> Any:
+    """The controller object: None and torque arrays become :class:`ConstantTorque`; callables stay."""
     if controller is None:
-        return ConstantTorque(np.zeros(arm.n)).spec(arm, times, q0, qd0)
-    if hasattr(controller, "spec"):
-        return controller.spec(arm, times, q0, qd0)
-    if callable(controller):
+        return ConstantTorque(np.zeros(arm.n))
+    if hasattr(controller, "spec") or callable(controller):
         return controller
     try:
-        const = ConstantTorque(controller)
+        return ConstantTorque(controller)
     except ShapeError as exc:  # numbers, but not a finite torque vector
         raise ConfigError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
                           key="controller", value=controller) from exc
@@ -97,7 +97,58 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
             f"controller(t, q, qd) -> tau, got {controller!r}",
             key="controller",
         ) from exc
-    return const.spec(arm, times, q0, qd0)
+
+
+def _compiled_form(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
+    """The controller's declared compiled form (a ControlSpec), or None."""
+    declare = getattr(ctrl, "compiled_form", None)
+    return declare(arm, times, q0, qd0) if declare is not None else ctrl.spec(arm, times, q0, qd0)
+
+
+def _no_form_reason(ctrl: Any) -> str:
+    reason = getattr(ctrl, "engine_reason", lambda: None)()
+    return reason or f"{type(ctrl).__name__} has no compiled form"
+
+
+def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
+    """The compiled form (ControlSpec) of a controller, or the callable itself.
+
+    Raises a :class:`ConfigError` naming the class and the method when the controller has no compiled form
+    (a subclass that overrides ``torque``): the compiled loops cannot run it.
+    """
+    ctrl = as_controller(controller, arm)
+    if not hasattr(ctrl, "spec"):
+        return ctrl
+    form = _compiled_form(ctrl, arm, times, q0, qd0)
+    if form is None:
+        raise ConfigError(f"the compiled loop cannot run this controller: {_no_form_reason(ctrl)}; "
+                          "use peintre.simulate, which runs it in Python", key="controller", value=type(ctrl).__name__)
+    return form
+
+
+def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray, engine: str,
+          integrator: str) -> tuple[ControlSpec | None, Any, EngineChoice]:
+    """What runs: (the loop's spec, the Python law or callable or None, the engine choice)."""
+    reasons = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
+    if not hasattr(ctrl, "spec"):  # a plain callable controller(t, q, qd)
+        name = getattr(ctrl, "__name__", type(ctrl).__name__)
+        choice = choose_engine(engine, reasons + [f"the controller {name!r} is a Python callable"],
+                               what="this simulation")
+        return None, ctrl, choice
+    form = None if engine == "python" else _compiled_form(ctrl, arm, times, q0, qd0)
+    if form is None and engine != "python":
+        reasons.append(_no_form_reason(ctrl))
+    choice = choose_engine(engine, reasons, what="this simulation")
+    if form is not None and (choice.compiled or engine == "auto"):
+        return form, None, choice  # the compiled law (inside the Python loop with an adaptive integrator)
+    spec = ctrl.spec(arm, times, q0, qd0)
+    state = ControlState.start(ctrl.model_for(arm), spec.gains, spec.tref)
+
+    def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        return ctrl.torque(t, q, qd, state)
+
+    law.state = state  # type: ignore[attr-defined]  # the loop fills it at every tick
+    return spec, law, choice
 
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
@@ -128,6 +179,7 @@ def simulate(
     seed: int = 0,
     max_abs: float = MAX_ABS,
     energy_ratio: float = ENERGY_RATIO,
+    engine: str = "auto",
 ) -> Result:
     """Simulate the arm under a controller held at the control rate (zero-order hold).
 
@@ -164,6 +216,12 @@ def simulate(
         Divergence guard: largest magnitude accepted in q, qd, qdd, tau. Default 1e10.
     energy_ratio : float, optional
         Divergence guard: largest energy change accepted, in units of ``E_ref = sum m |g| sum l``.
+    engine : {"auto", "compiled", "python"}, optional
+        ``auto``: the compiled loop when the controller declares a compiled form and the integrator is
+        fixed-step, else the Python loop around the same compiled plant (a controller subclass that
+        overrides ``torque`` runs its own law there). ``python``: the controller's Python law
+        ``torque(t, q, qd, state)`` (same numbers). ``compiled`` refuses, naming the class and the method,
+        what has no compiled form.
 
     Returns
     -------
@@ -173,7 +231,8 @@ def simulate(
         ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m); with a reference ``q_d, qd_d, qdd_d``
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
-        compiled, wall_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
+        compiled, engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g. ``"MyPD
+        overrides torque()"``), ``wall_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
         ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
         exactly known work of the held torques, so it measures the integration error; see
         :func:`peintre.metrics.dynamic.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
@@ -224,28 +283,27 @@ def simulate(
     times = np.arange(n_ticks + 1) * h
     noise = _noise(sensor_noise, seed, n_ticks + 1, n)
     P = packed(arm)
-    ctrl = as_spec(controller, arm, times, q0a, qd0a)
-    spec = ctrl if isinstance(ctrl, ControlSpec) else None
-    fn = None if spec is not None else ctrl
-    label = spec.label if spec is not None else getattr(fn, "__name__", type(fn).__name__)
+    check_engine(engine)
+    ctrl = as_controller(controller, arm)
+    spec, fn, choice = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    label = _label(ctrl, spec)
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
     adaptive = integrator in ADAPTIVE
     stop: Stop | None = None
-    compiled = spec is not None and not adaptive
     try:
-        if compiled:
+        if choice.compiled:
             logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim)
             info = logs.info
             if info[0]:
                 stop = Stop("diverged", int(info[1]), "", VARIABLES[int(info[2])],
                              int(info[3]) if info[3] >= 0 else None)
-        elif adaptive and _constant(spec):
+        elif adaptive and fn is None and _constant(spec):
             logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol)
         else:
             logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim)
+                                     rtol, atol, tau_lim, getattr(fn, "state", None))
     except ControllerRaised as err:
-        partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, False, t_start,
+        partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                           False, f"controller failed at t = {err.t:g} s", noise)
         cause = f"{type(err.exc).__name__}: {err.exc}" if err.exc is not None else err.what
         raise ControllerFailed(
@@ -267,7 +325,7 @@ def simulate(
         )
     elif stop is not None:
         message = stop.message
-    res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, compiled, t_start,
+    res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                   stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None)
     if stop is not None and not ignore_errors:
         if stop.kind == "diverged":
@@ -278,7 +336,7 @@ def simulate(
 
 
 def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: ControlSpec | None, label: str,
-            integrator: str, dt: float, h: float, nsub: int, compiled: bool, t_start: float, success: bool,
+            integrator: str, dt: float, h: float, nsub: int, engine: EngineChoice, t_start: float, success: bool,
             message: str, noise: np.ndarray, *, rtol: float | None = None,
             atol: float | None = None) -> Result:
     """Assemble the Result of the first ``k`` samples (one Result, no copies of copies)."""
@@ -299,7 +357,9 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         "n_substeps": nsub,
         "duration": float(times[-1]),
         "controller": label,
-        "compiled": compiled,
+        "compiled": engine.compiled,
+        "engine": engine.engine,
+        "engine_reason": engine.reason,
         "success": success,
         "message": message,
         "sensor_noise": bool(noise.shape[0]),
@@ -334,6 +394,13 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     meta["wall_time_s"] = time.perf_counter() - t_start
     return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)
+
+
+def _label(ctrl: Any, spec: ControlSpec | None) -> str:
+    """The controller's name in the Result: the built-in label, or the class of a subclass that changed the law."""
+    if spec is None:
+        return getattr(ctrl, "__name__", type(ctrl).__name__)
+    return type(ctrl).__name__ if getattr(ctrl, "engine_reason", lambda: None)() else spec.label
 
 
 def _constant(spec: ControlSpec | None) -> bool:
