@@ -79,6 +79,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments import registry
     from .study import ExperimentSpec, parse_override, run_experiment
 
+    for ref in args.plugin or []:
+        registry.load_plugin(ref)
     exp = registry.get(args.name)
     params = dict(parse_override(s) for s in args.set or [])
     for k in params:
@@ -272,6 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the report as JSON")
     s.add_argument("--no-video", action="store_true", help="skip the animation")
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    s.add_argument("--plugin", action="append", metavar="MODULE", help="import your experiments from a module "
+                   "or .py file first (also: $PEINTRE_PLUGINS)")
     s.set_defaults(fn=cmd_run)
 
     s = sub.add_parser("study", help="run the whole study and write DIR/report.html")

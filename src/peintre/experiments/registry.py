@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import importlib.util
 import inspect
+import os
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..results import Result
 
-__all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all"]
+__all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all", "load_plugin",
+           "PLUGINS_ENV"]
+
+#: Environment variable naming the user's experiment modules (dotted names or ``.py`` files, separated by
+#: ``os.pathsep``), imported by :func:`load_all` after the built-in ones.
+PLUGINS_ENV = "PEINTRE_PLUGINS"
+_PLUGINS_LOADED: set[str] = set()
 
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
 #: Parameters holding one value per joint, and joint indices, whose defaults are written for the study's
@@ -154,14 +164,48 @@ def experiment(name: str, *, part: str, title: str, equation: str = "") -> Calla
     return wrap
 
 
+def load_plugin(ref: str) -> None:
+    """Import the user's experiment module ``ref``: a dotted module name or a path to a ``.py`` file.
+
+    Its ``@experiment`` decorators register its experiments (once, however often it is named).
+
+    Raises
+    ------
+    ConfigError
+        No such file or module.
+    """
+    key = str(Path(ref).resolve()) if ref.endswith(".py") else ref
+    if key in _PLUGINS_LOADED:
+        return
+    if ref.endswith(".py"):
+        path = Path(ref)
+        if not path.is_file():
+            raise ConfigError(f"no experiment file {ref!r}", key=PLUGINS_ENV, value=ref)
+        name = f"peintre_plugin_{path.stem}_{abs(hash(key)) % 10**8}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+        sys.modules[name] = module
+        _PLUGINS_LOADED.add(key)
+        spec.loader.exec_module(module)  # type: ignore[union-attr]
+        return
+    try:
+        _PLUGINS_LOADED.add(key)
+        importlib.import_module(ref)
+    except ModuleNotFoundError as exc:
+        _PLUGINS_LOADED.discard(key)
+        raise ConfigError(f"no experiment module {ref!r} ({exc})", key=PLUGINS_ENV, value=ref) from exc
+
+
 def load_all() -> dict[str, Experiment]:
-    """Import every experiment module and return the registry."""
+    """Import every experiment module (the built-in ones, then those of ``$PEINTRE_PLUGINS``); the registry."""
     for mod in EXPERIMENT_MODULES:
         try:
             importlib.import_module(mod)
         except ModuleNotFoundError as exc:
             if exc.name != mod:
                 raise
+    for ref in filter(None, os.environ.get(PLUGINS_ENV, "").split(os.pathsep)):
+        load_plugin(ref)
     return EXPERIMENTS
 
 

@@ -40,6 +40,8 @@ _META_KEYS = (
     "energy_drift_rel",
     "sigma_min_min",
     "saturated_fraction",
+    "engine",
+    "engine_reason",
 )
 
 
