@@ -408,3 +408,43 @@ def test_control_state_reaches_the_law():
     assert [k for k, _, _ in seen] == list(range(res.n_samples))
     assert np.allclose(np.array([qd for _, qd, _ in seen]), res["q_d"], atol=0, rtol=0)
     assert np.allclose(np.array([z for _, _, z in seen]), res["integral"], atol=0, rtol=0)
+
+
+def test_a_user_acceleration_law_in_the_one_layer_scheme():
+    calls = []
+
+    @dataclass(frozen=True)
+    class NoNullDamping(TaskSpaceOneLayer):
+        def acceleration(self, model, q, qd, state):
+            calls.append(state.k)
+            return super().acceleration(model, q, qd, state) + self.k_null * qd  # drop the -K_N qd term
+
+    qd0 = np.array([0.0, 0.5, -0.5, 0.5])  # a start with self-motion
+    res = peintre.simulate(ARM, Q0, qd0, 0.2, controller=NoNullDamping(CIRCLE))
+    ref = peintre.simulate(ARM, Q0, qd0, 0.2, controller=TaskSpaceOneLayer(CIRCLE))
+    assert len(calls) == res.n_samples and res.meta["engine_reason"] == "NoNullDamping overrides acceleration()"
+    # without the null-space damping the self-motion is not braked: the joints end faster
+    assert np.linalg.norm(res.qd[-1]) > 2 * np.linalg.norm(ref.qd[-1])
+
+
+def test_bad_returns_of_user_methods_are_named():
+    class Short(PseudoInverse):
+        def velocity(self, levels, *, qd0=None):
+            return np.zeros(3), np.zeros((1, 6))
+
+    class Wrong(Objective):
+        def value(self, arm, q):
+            return 0.0
+
+        def gradient(self, arm, q):
+            return np.zeros(2)
+
+    with pytest.raises(ConfigError, match=r"Short\.velocity\(\) \(the joint velocity\) returned shape \(3,\)"):
+        simulate_kinematic(ARM, EndEffectorTask(CIRCLE), Q0, resolver=Short(), duration=0.01)
+    with pytest.raises(ConfigError, match=r"Wrong\.null_velocity\(\) returned shape \(2,\), expected \(4,\)"):
+        simulate_kinematic(ARM, EndEffectorTask(CIRCLE), Q0, objectives=[Wrong()], duration=0.01)
+
+
+def test_batch_records_its_engine():
+    b = peintre.simulate_batch(ARM, np.tile(Q_HOLD, (2, 1)), None, 0.01, controller=PD(Q_HOLD))
+    assert b.meta["engine"] == "compiled" and b.result(0).meta["engine"] == "compiled"

@@ -229,13 +229,14 @@ class Resolver:
     # -- the arrays the compiled kernel needs ----------------------------------------------------
     def kernel_params(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float]:
         """``(method, lam (L,), eps (L,), rcond, switch_cond, switch_lam)`` for the compiled kernel."""
-        self._check_levels(n_levels)
+        self.check_levels(n_levels)
         lam = np.array([self.inverse.damping] + [self.lower.damping] * (n_levels - 1), dtype=float)
         eps = np.array([self.inverse.epsilon] + [self.lower.epsilon] * (n_levels - 1), dtype=float)
         switch = self.warn_cond if self.switch_to_dls else math.inf
         return self._method, lam, eps, self.rcond, switch, float(self.fallback_damping)
 
-    def _check_levels(self, n_levels: int) -> None:
+    def check_levels(self, n_levels: int) -> None:
+        """Raise a :class:`ConfigError` if this resolver cannot take ``n_levels`` levels."""
         if self.max_levels is not None and n_levels > self.max_levels:
             raise ConfigError(
                 f"the {self.name} resolver takes {self.max_levels} level, got {n_levels}; "

@@ -190,20 +190,36 @@ def _run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, scheme):
 # ------------------------------------------------------------------------------------------------
 # Python engine
 # ------------------------------------------------------------------------------------------------
+def _checked(value, shape: tuple[int, ...], what: str, key: str) -> np.ndarray:
+    """A user method's return value as a float array of ``shape``, or a ConfigError naming the method."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{what} returned {value!r}, not numbers", key=key) from exc
+    if a.shape != shape:
+        raise ConfigError(f"{what} returned shape {a.shape}, expected {shape}", key=key)
+    return a
+
+
 def _python_rhs(arm, tasks, objectives, resolver):
     # a subclass that redefines resolve() but not velocity() is called through resolve()
     by_resolve = overridden(type(resolver), ("resolve",)) and not overridden(type(resolver), ("velocity",))
 
+    n, L = arm.n, len(tasks)
+    rname = f"{type(resolver).__name__}.{'resolve' if by_resolve else 'velocity'}()"
+
     def evaluate(t: float, q: np.ndarray, errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         levels = [task.level(arm, t, q) for task in tasks]
-        qd0 = np.zeros(arm.n)
+        qd0 = np.zeros(n)
         for obj in objectives:
-            qd0 = qd0 + obj.null_velocity(arm, q)
+            qd0 = qd0 + _checked(obj.null_velocity(arm, q), (n,), f"{type(obj).__name__}.null_velocity()", "objectives")
         if by_resolve:
             qd, d = resolver.resolve(levels, qd0=qd0)
-            diag = d.as_array(len(levels))
+            diag = d.as_array(L)
         else:
             qd, diag = resolver.velocity(levels, qd0=qd0)
+        qd = _checked(qd, (n,), f"{rname} (the joint velocity)", "resolver")
+        diag = _checked(diag, (L, RK.N_DIAG), f"{rname} (the diagnostics)", "resolver")
         if not errors:
             return qd, diag, None
         errs = np.array([float(np.linalg.norm(task.error(arm, t, q))) for task in tasks])

@@ -127,28 +127,27 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
 
 
 def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray, engine: str,
-          integrator: str) -> tuple[ControlSpec | None, Any, EngineChoice]:
-    """What runs: (the loop's spec, the Python law or callable or None, the engine choice)."""
+          integrator: str) -> tuple[ControlSpec | None, Any, ControlState | None, EngineChoice]:
+    """What runs: the loop's spec, the Python law or callable (or None), the law's state, the engine."""
     reasons = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
     if not hasattr(ctrl, "spec"):  # a plain callable controller(t, q, qd)
         name = getattr(ctrl, "__name__", type(ctrl).__name__)
         choice = choose_engine(engine, reasons + [f"the controller {name!r} is a Python callable"],
                                what="this simulation")
-        return None, ctrl, choice
+        return None, ctrl, None, choice
     form = None if engine == "python" else _compiled_form(ctrl, arm, times, q0, qd0)
     if form is None and engine != "python":
         reasons.append(_no_form_reason(ctrl))
     choice = choose_engine(engine, reasons, what="this simulation")
     if form is not None and (choice.compiled or engine == "auto"):
-        return form, None, choice  # the compiled law (inside the Python loop with an adaptive integrator)
+        return form, None, None, choice  # the compiled law (inside the Python loop with an adaptive integrator)
     spec = ctrl.spec(arm, times, q0, qd0)
     state = ControlState.start(ctrl.model_for(arm), spec.gains, spec.tref)
 
     def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        return ctrl.torque(t, q, qd, state)
+        return ctrl.torque(t, q, qd, state)  # the loop fills ``state`` before each call
 
-    law.state = state  # type: ignore[attr-defined]  # the loop fills it at every tick
-    return spec, law, choice
+    return spec, law, state, choice
 
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
@@ -195,7 +194,8 @@ def simulate(
         Plant step (s) of the fixed-step integrators. Default 1e-3.
     controller : None, array_like (N,), controller object or callable, optional
         ``None``: zero torque; an array: a constant torque (N m); a :mod:`peintre.control` controller
-        (runs compiled); or any Python callable ``controller(t, q, qd) -> tau`` (slower path, same
+        (runs compiled; a subclass overriding its law ``torque(t, q, qd, state)`` runs that law in the
+        Python loop); or any Python callable ``controller(t, q, qd) -> tau`` (slower path, same
         semantics: called exactly once per sample, K times).
     integrator : {"rk4", "semi-implicit-euler", "euler", "dop853", "rk45", "radau", "lsoda"}, optional
         Fixed-step methods take ``control_dt / dt`` steps per period; adaptive scipy methods integrate
@@ -285,7 +285,7 @@ def simulate(
     P = packed(arm)
     check_engine(engine)
     ctrl = as_controller(controller, arm)
-    spec, fn, choice = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    spec, fn, state, choice = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
     label = _label(ctrl, spec)
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
     adaptive = integrator in ADAPTIVE
@@ -301,7 +301,7 @@ def simulate(
             logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol)
         else:
             logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim, getattr(fn, "state", None))
+                                     rtol, atol, tau_lim, state)
     except ControllerRaised as err:
         partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                           False, f"controller failed at t = {err.t:g} s", noise)

@@ -169,7 +169,7 @@ def simulate_kinematic(
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
         raise ConfigError(f"expected a Resolver, got {resolver!r}", key="resolver")
-    resolver.kernel_params(len(task_list))  # checks the number of levels
+    resolver.check_levels(len(task_list))
     if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
         pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
     if resolver.name == "nullspace" and not obj_list:
