@@ -415,9 +415,9 @@ def test_a_user_acceleration_law_in_the_one_layer_scheme():
 
     @dataclass(frozen=True)
     class NoNullDamping(TaskSpaceOneLayer):
-        def acceleration(self, model, q, qd, state):
-            calls.append(state.k)
-            return super().acceleration(model, q, qd, state) + self.k_null * qd  # drop the -K_N qd term
+        def acceleration(self, model, q, qd, tip_ref):
+            calls.append(1)
+            return super().acceleration(model, q, qd, tip_ref) + self.k_null * qd  # drop the -K_N qd term
 
     qd0 = np.array([0.0, 0.5, -0.5, 0.5])  # a start with self-motion
     res = peintre.simulate(ARM, Q0, qd0, 0.2, controller=NoNullDamping(CIRCLE))
@@ -425,6 +425,24 @@ def test_a_user_acceleration_law_in_the_one_layer_scheme():
     assert len(calls) == res.n_samples and res.meta["engine_reason"] == "NoNullDamping overrides acceleration()"
     # without the null-space damping the self-motion is not braked: the joints end faster
     assert np.linalg.norm(res.qd[-1]) > 2 * np.linalg.norm(ref.qd[-1])
+
+
+def test_a_user_reference_generator_in_the_two_layer_scheme():
+    calls = []
+
+    @dataclass(frozen=True)
+    class SlowTip(TaskSpaceTwoLayer):
+        def acceleration(self, model, q, qd, tip_ref):
+            calls.append(1)
+            return super().acceleration(model, q, qd, tip_ref * np.array([[1.0], [0.5], [0.25]]))
+
+    res = peintre.simulate(ARM, Q0, None, 0.2, controller=SlowTip(CIRCLE))
+    ref = peintre.simulate(ARM, Q0, None, 0.2, controller=TaskSpaceTwoLayer(CIRCLE))
+    assert len(calls) == 4 * (res.n_samples - 1) + 1
+    assert res.meta["engine_reason"] == "SlowTip overrides acceleration()"
+    # a reference generated with half the path speed lags the circle: 0.25 m behind at 0.2 s, against 0.085 m
+    # for the built-in (the start at rest on a moving path)
+    assert res["task_error"][-1] > 2 * ref["task_error"][-1]
 
 
 def test_bad_returns_of_user_methods_are_named():

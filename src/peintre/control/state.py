@@ -36,6 +36,8 @@ class ControlState:
         The integral of ``q_d - q`` (rad s), integrated by the simulator with the plant (PID).
     r_d, rd_d, rdd_d : ndarray, shape (2,)
         The tip reference at this tick (m, m/s, m/s^2) of a task-space controller (zeros otherwise).
+    tref : ndarray, shape (2K - 1, 3, 2)
+        The whole tip reference on the half-tick grid ``t = j control_dt / 2`` (row ``2k`` is this tick).
 
     Examples
     --------

@@ -101,16 +101,37 @@ class _TaskBase:
         """Arrays for the loops (defined by each scheme)."""
         raise NotImplementedError
 
-    def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+    def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, tip_ref: np.ndarray) -> np.ndarray:
         """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``, in Python.
 
-        ``qdd* = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)`` with
-        ``J# = J^T (J J^T + lambda^2 I)^-1`` and the tip reference ``state.r_d, rd_d, rdd_d``.
+        Parameters
+        ----------
+        model : PlanarArm
+            The controller's model.
+        q, qd : ndarray, shape (N,)
+            Joint angles (rad) and velocities (rad/s).
+        tip_ref : ndarray, shape (3, 2)
+            Rows ``r_d`` (m), ``rd_d`` (m/s), ``rdd_d`` (m/s^2): the tip reference at this instant.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            ``qdd* = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)``
+            with ``J# = J^T (J J^T + lambda^2 I)^-1``.
+
+        Examples
+        --------
+        >>> import peintre
+        >>> arm = peintre.PlanarArm.default()
+        >>> q, qd = np.array([0.1, 0.2, 0.3, 0.4]), np.zeros(4)
+        >>> ref = np.stack([peintre.forward_kinematics(arm, q), np.zeros(2), np.zeros(2)])
+        >>> TaskSpaceOneLayer(peintre.Circle()).acceleration(arm, q, qd, ref).round(12).tolist()  # at rest on it
+        [0.0, 0.0, 0.0, 0.0]
         """
         J = jacobian(model, q)
         jq = J @ qd
-        a = (state.rdd_d - jacobian_dot_qd(model, q, qd) + self.kp * (state.r_d - forward_kinematics(model, q))
-             + self.kd * (state.rd_d - jq) + self.k_null * jq)
+        a = (tip_ref[2] - jacobian_dot_qd(model, q, qd) + self.kp * (tip_ref[0] - forward_kinematics(model, q))
+             + self.kd * (tip_ref[1] - jq) + self.k_null * jq)
         y = np.linalg.solve(J @ J.T + self.damping**2 * np.eye(2), a)
         return J.T @ y - self.k_null * qd
 
@@ -153,8 +174,8 @@ class TaskSpaceTwoLayer(_TaskBase):
     inner: JointController | None = None
 
     name: ClassVar[str] = "task-two-layer"
-    #: The reference generator runs the same compiled kernel in both loops; the law is the inner one's.
-    MATHS: ClassVar[tuple[str, ...]] = ("torque",)
+    #: The law is the inner controller's, on the reference that :meth:`acceleration` generates.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque", "acceleration")
     compiled_form = _TaskBase.compiled_form  # declared: the compiled loop runs this torque()
 
     def engine_reason(self) -> str | None:
@@ -250,7 +271,7 @@ class TaskSpaceOneLayer(_TaskBase):
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
         """``tau = M^(q) qdd* + C^(q, qd) qd + G^(q) + tau_f^(qd)``, ``qdd*`` by :meth:`acceleration` (N m)."""
         del t
-        return inverse_dynamics(state.model, q, qd, self.acceleration(state.model, q, qd, state))
+        return inverse_dynamics(state.model, q, qd, self.acceleration(state.model, q, qd, state.tref[2 * state.k]))
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the compiled loop."""

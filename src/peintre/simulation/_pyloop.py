@@ -21,7 +21,8 @@ from ._loop import INTEGRATOR_CODES, VARIABLES, integral_mask, make_stages, plan
 from .guard import first_bad
 from .integrators import ADAPTIVE
 
-__all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant"]
+__all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant",
+           "reference_rk4"]
 
 #: scipy's names of the adaptive methods.
 SCIPY_METHODS = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "lsoda": "LSODA"}
@@ -75,15 +76,35 @@ def _log_tip(P: np.ndarray, logs: Logs, k: int, q: np.ndarray, qr: np.ndarray, s
         logs.r[k, 2:] = tip
 
 
+def reference_rk4(acc: Callable, k: int, h: float, qr: np.ndarray, vr: np.ndarray, ar: np.ndarray) -> None:
+    """Advance the two-layer reference ``(q_d, qd_d, qdd_d)`` in place from tick ``k`` to ``k + 1`` (RK4).
+
+    ``acc(q, qd, j)`` is the resolved acceleration with the tip reference of half-tick row ``j``; the
+    stages read rows ``2k``, ``2k + 1``, ``2k + 2`` as :func:`peintre.control._law.reference_step` does.
+    """
+    v2 = vr + 0.5 * h * ar
+    k2 = acc(qr + 0.5 * h * vr, v2, 2 * k + 1)
+    v3 = vr + 0.5 * h * k2
+    k3 = acc(qr + 0.5 * h * v2, v3, 2 * k + 1)
+    v4 = vr + h * k3
+    k4 = acc(qr + h * v3, v4, 2 * k + 2)
+    qr += h / 6.0 * (vr + 2.0 * v2 + 2.0 * v3 + v4)
+    vr += h / 6.0 * (ar + 2.0 * k2 + 2.0 * k3 + k4)
+    ar[:] = acc(qr, vr, 2 * k + 2)
+
+
 def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noise: np.ndarray,
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
-               tau_lim: np.ndarray, state: ControlState | None = None) -> tuple[Logs, Stop | None]:
+               tau_lim: np.ndarray, state: ControlState | None = None,
+               ref_acc: Callable | None = None) -> tuple[Logs, Stop | None]:
     """The loop of ``run_loop`` in Python: for a callable ``fn`` and/or an adaptive integrator.
 
     With ``spec`` and ``fn`` both given, ``fn`` is a controller's Python law in place of the compiled one
     and ``state`` (a :class:`~peintre.control.ControlState`) is filled with this tick's reference and
-    integral before each call.
+    integral before each call. ``ref_acc(q, qd, j)``, if given, is the two-layer scheme's resolved
+    acceleration at half-tick row ``j`` in Python: the joint reference is then integrated by
+    :func:`reference_rk4` instead of the compiled generator (the same RK4 at the control rate).
     """
     n = q0.shape[0]
     k_total = times.shape[0]
@@ -100,7 +121,10 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     has_z = spec is not None and spec.kind == KIND_PID
     two_layer = spec is not None and bool(spec.flags[1])
     aw = int(spec.flags[0]) if spec is not None else 0
-    if two_layer:
+    if two_layer and ref_acc is not None:
+        qr[:], vr[:] = q0, qd0
+        ar[:] = ref_acc(qr, vr, 0)
+    elif two_layer:
         qr[:], vr[:] = q0, qd0
         _resolve_acc_k(spec.Pm, qr, vr, spec.tref, 0, spec.fpar[0], spec.fpar[1], spec.fpar[2], spec.fpar[3],
                        J, r2, jdq, ar)
@@ -187,7 +211,9 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
         else:
             plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd, a1, qs, v2, a2, v3, a3, v4, a4,
                           zs, fw)
-        if two_layer:
+        if two_layer and ref_acc is not None:
+            reference_rk4(ref_acc, k, h, qr, vr, ar)
+        elif two_layer:
             reference_step(spec.Pm, spec.tref, k, spec.fpar, qr, vr, ar, h, rs, vs, k2, k3, k4, acc, J, r2, jdq)
     if stop is None or stop.variable != "energy":
         logs.fout[0] = q

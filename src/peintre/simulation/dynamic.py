@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -126,28 +126,44 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
     return form
 
 
+class _Plan(NamedTuple):
+    """What runs: the loop's spec, the Python law (or callable) and its state, the two-layer reference law."""
+
+    spec: ControlSpec | None
+    fn: Any
+    state: ControlState | None
+    ref_acc: Any
+    choice: EngineChoice
+
+
 def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray, engine: str,
-          integrator: str) -> tuple[ControlSpec | None, Any, ControlState | None, EngineChoice]:
-    """What runs: the loop's spec, the Python law or callable (or None), the law's state, the engine."""
+          integrator: str) -> _Plan:
+    """Choose the engine and gather what the chosen loop runs for ``ctrl``."""
     reasons = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
     if not hasattr(ctrl, "spec"):  # a plain callable controller(t, q, qd)
         name = getattr(ctrl, "__name__", type(ctrl).__name__)
         choice = choose_engine(engine, reasons + [f"the controller {name!r} is a Python callable"],
                                what="this simulation")
-        return None, ctrl, None, choice
+        return _Plan(None, ctrl, None, None, choice)
     form = None if engine == "python" else _compiled_form(ctrl, arm, times, q0, qd0)
     if form is None and engine != "python":
         reasons.append(_no_form_reason(ctrl))
     choice = choose_engine(engine, reasons, what="this simulation")
     if form is not None and (choice.compiled or engine == "auto"):
-        return form, None, None, choice  # the compiled law (inside the Python loop with an adaptive integrator)
+        return _Plan(form, None, None, None, choice)  # the compiled law (in the Python loop if adaptive)
     spec = ctrl.spec(arm, times, q0, qd0)
-    state = ControlState.start(ctrl.model_for(arm), spec.gains, spec.tref)
+    model = ctrl.model_for(arm)
+    state = ControlState.start(model, spec.gains, spec.tref)
 
     def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         return ctrl.torque(t, q, qd, state)  # the loop fills ``state`` before each call
 
-    return spec, law, state, choice
+    ref_acc = None
+    if spec.flags[1] and hasattr(ctrl, "acceleration"):  # a two-layer scheme: its reference, in Python too
+        def ref_acc(q: np.ndarray, qd: np.ndarray, j: int) -> np.ndarray:
+            return ctrl.acceleration(model, q, qd, spec.tref[j])
+
+    return _Plan(spec, law, state, ref_acc, choice)
 
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
@@ -285,7 +301,8 @@ def simulate(
     P = packed(arm)
     check_engine(engine)
     ctrl = as_controller(controller, arm)
-    spec, fn, state, choice = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    plan = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    spec, fn, choice = plan.spec, plan.fn, plan.choice
     label = _label(ctrl, spec)
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
     adaptive = integrator in ADAPTIVE
@@ -301,7 +318,7 @@ def simulate(
             logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol)
         else:
             logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim, state)
+                                     rtol, atol, tau_lim, plan.state, plan.ref_acc)
     except ControllerRaised as err:
         partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                           False, f"controller failed at t = {err.t:g} s", noise)
