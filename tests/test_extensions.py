@@ -466,3 +466,28 @@ def test_bad_returns_of_user_methods_are_named():
 def test_batch_records_its_engine():
     b = peintre.simulate_batch(ARM, np.tile(Q_HOLD, (2, 1)), None, 0.01, controller=PD(Q_HOLD))
     assert b.meta["engine"] == "compiled" and b.result(0).meta["engine"] == "compiled"
+
+
+def _subclasses(base):
+    out, todo = [], [base]
+    while todo:
+        cls = todo.pop()
+        out.append(cls)
+        todo.extend(cls.__subclasses__())
+    return out
+
+
+def test_every_built_in_class_declares_its_compiled_form_or_none():
+    """A built-in whose maths differ from the form it inherits would run someone else's law: none may."""
+    from peintre.control.task_space import _TaskBase
+    from peintre.engine import overridden
+    from peintre.redundancy import Resolver
+
+    bases = (Resolver, Task, Objective, JointController, ConstantTorque, _TaskBase)
+    built_in = {c for b in bases for c in _subclasses(b) if c.__module__.startswith("peintre.")}
+    assert len(built_in) >= 20
+    for cls in built_in:
+        assert callable(getattr(cls, "compiled_form", None)), cls
+        assert overridden(cls, cls.MATHS) is None, (
+            f"{cls.__name__} overrides {overridden(cls, cls.MATHS)}() without declaring its compiled form: define "
+            "compiled_form in its body (returning None when it has none; see peintre.engine)")

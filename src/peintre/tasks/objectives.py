@@ -258,6 +258,10 @@ class CustomObjective(Objective):
         self.gain = check_gain(gain)
         self.label = str(label)
 
+    def compiled_form(self, n: int) -> None:
+        """Declared: none (the gradient is the user's Python function)."""
+        del n
+
     def engine_reason(self) -> str | None:
         """A user's gradient function has no compiled form: always the Python loop."""
         return "CustomObjective has no compiled form (its gradient is a Python function)"
