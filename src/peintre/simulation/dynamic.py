@@ -2,9 +2,10 @@
 
 The plant ``M(q) qdd + C(q, qd) qd + G(q) + tau_f(qd) = tau`` is integrated with steps of ``dt``; the
 controller runs every ``control_dt`` (a multiple of ``dt``) and its torque is held in between
-(zero-order hold). Built-in controllers (:mod:`peintre.control`) run inside one compiled loop; a user's
-Python callable ``controller(t, q, qd) -> tau`` runs in a Python loop around the same compiled plant
-step, with the same semantics and the same Result.
+(zero-order hold). Built-in controllers (:mod:`peintre.control`) run inside one compiled loop; a
+controller subclass that overrides its law (``torque``) and a user's Python callable
+``controller(t, q, qd) -> tau`` run in a Python loop around the same compiled plant step, with the same
+semantics and the same Result (``meta["engine"]``, ``meta["engine_reason"]`` say which ran and why).
 """
 
 from __future__ import annotations
