@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import peintre
 from peintre import Circle, JointSpline, PlanarArm
@@ -491,3 +493,27 @@ def test_every_built_in_class_declares_its_compiled_form_or_none():
         assert overridden(cls, cls.MATHS) is None, (
             f"{cls.__name__} overrides {overridden(cls, cls.MATHS)}() without declaring its compiled form: define "
             "compiled_form in its body (returning None when it has none; see peintre.engine)")
+
+
+LAWS = {k: v for k, v in BUILT_IN_CONTROLLERS.items() if k not in ("pid-saturated", "task-two-layer")}
+
+
+@settings(max_examples=25)
+@given(name=st.sampled_from(sorted(LAWS)), x=st.lists(st.floats(-2.0, 2.0), min_size=24, max_size=24),
+       k=st.integers(0, 199))
+def test_python_laws_equal_the_compiled_laws_at_any_state(name, x, k):
+    """One evaluation of each law at a random state, reference and integral: Python against compiled."""
+    from peintre._kernels import packed
+    from peintre.control._law import control_law, make_scratch
+
+    ctrl = LAWS[name]
+    times = np.arange(201) * 1e-3
+    spec = ctrl.spec(ARM, times, Q_HOLD, np.zeros(4))
+    q, qd, qr, vr, ar, z = (np.array(x[i:i + 4]) for i in range(0, 24, 4))
+    v, g, J, r, jdq, *_ = make_scratch(4)
+    tau = np.zeros(4)
+    control_law(spec.kind, spec.gains, packed(ctrl.model_for(ARM)), qr, vr, ar, spec.tref, spec.fpar, spec.tau_c,
+                k, q, qd, z, tau, v, g, J, r, jdq)
+    state = ControlState.start(ctrl.model_for(ARM), spec.gains, spec.tref).at(k, qr, vr, ar, z)
+    mine = ctrl.torque(k * 1e-3, q, qd, state)
+    assert np.abs(mine - tau).max() <= 1e-12 * max(1.0, np.abs(tau).max())
