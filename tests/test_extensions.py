@@ -504,7 +504,7 @@ LAWS = {k: v for k, v in BUILT_IN_CONTROLLERS.items() if k not in ("pid-saturate
 def test_python_laws_equal_the_compiled_laws_at_any_state(name, x, k):
     """One evaluation of each law at a random state, reference and integral: Python against compiled."""
     from peintre._kernels import packed
-    from peintre.control._law import control_law, make_scratch
+    from peintre._kernels.control import control_law, make_scratch
 
     ctrl = LAWS[name]
     times = np.arange(201) * 1e-3
@@ -512,7 +512,7 @@ def test_python_laws_equal_the_compiled_laws_at_any_state(name, x, k):
     q, qd, qr, vr, ar, z = (np.array(x[i:i + 4]) for i in range(0, 24, 4))
     v, g, J, r, jdq, *_ = make_scratch(4)
     tau = np.zeros(4)
-    control_law(spec.kind, spec.gains, packed(ctrl.model_for(ARM)), qr, vr, ar, spec.tref, spec.fpar, spec.tau_c,
+    control_law(int(spec.kind), spec.gains, packed(ctrl.model_for(ARM)), qr, vr, ar, spec.tref, spec.fpar, spec.tau_c,
                 k, q, qd, z, tau, v, g, J, r, jdq)
     state = ControlState.start(ctrl.model_for(ARM), spec.gains, spec.tref).at(k, qr, vr, ar, z)
     mine = ctrl.torque(k * 1e-3, q, qd, state)

@@ -31,21 +31,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.codes import ControlKind
+from .._kernels.control import ControlSpec
 from .._validate import finite_vector
 from ..dynamics import gravity_vector, inverse_dynamics
 from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
-from ._law import (
-    KIND_CONST,
-    KIND_CT,
-    KIND_FFW,
-    KIND_PD,
-    KIND_PDG,
-    KIND_PID,
-    KIND_ZERO,
-    ControlSpec,
-)
 from .gains import Gains
 from .state import ControlState
 
@@ -174,7 +166,7 @@ class JointController:
     model: PlanarArm | None = None
     tau_max: Any = None
 
-    kind: ClassVar[int] = KIND_PD
+    kind: ClassVar[ControlKind] = ControlKind.PD
     name: ClassVar[str] = "joint"
     #: How default gains are scaled: by the joint inertia ("diagonal") or not ("unit").
     default_inertia: ClassVar[str] = "diagonal"
@@ -254,7 +246,7 @@ class JointController:
             fpar=np.zeros(8),
             tau_c=np.zeros(arm.n),
             tau_lim=torque_limits(arm, self.tau_max),
-            flags=np.array([0, 0, int(self.kind == KIND_PID), 0], dtype=np.int64),
+            flags=np.array([0, 0, int(self.kind == ControlKind.PID), 0], dtype=np.int64),
             label=self.name,
         )
 
@@ -272,7 +264,7 @@ class PD(JointController):
     [100.0, 100.0, 100.0, 100.0]
     """
 
-    kind: ClassVar[int] = KIND_PD
+    kind: ClassVar[ControlKind] = ControlKind.PD
     name: ClassVar[str] = "pd"
 
 
@@ -294,7 +286,7 @@ class PID(JointController):
 
     anti_windup: bool = True
 
-    kind: ClassVar[int] = KIND_PID
+    kind: ClassVar[ControlKind] = ControlKind.PID
     name: ClassVar[str] = "pid"
     compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
 
@@ -317,7 +309,7 @@ class PDGravity(JointController):
     'pd-gravity'
     """
 
-    kind: ClassVar[int] = KIND_PDG
+    kind: ClassVar[ControlKind] = ControlKind.PDG
     name: ClassVar[str] = "pd-gravity"
     compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
 
@@ -339,7 +331,7 @@ class PDFeedforward(JointController):
     'pd-feedforward'
     """
 
-    kind: ClassVar[int] = KIND_FFW
+    kind: ClassVar[ControlKind] = ControlKind.FFW
     name: ClassVar[str] = "pd-feedforward"
     compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
 
@@ -362,7 +354,7 @@ class ComputedTorque(JointController):
     [400.0, 400.0, 400.0, 400.0]
     """
 
-    kind: ClassVar[int] = KIND_CT
+    kind: ClassVar[ControlKind] = ControlKind.CT
     name: ClassVar[str] = "computed-torque"
     default_inertia: ClassVar[str] = "unit"
     compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
@@ -425,7 +417,7 @@ class ConstantTorque:
             raise ShapeError(f"tau: expected shape ({arm.n},) for a {arm.n}-joint arm, got {self.tau.shape}")
         allzero = not np.any(self.tau)
         return ControlSpec(
-            kind=KIND_ZERO if allzero else KIND_CONST,
+            kind=ControlKind.ZERO if allzero else ControlKind.CONST,
             gains=np.zeros((3, arm.n)),
             Pm=packed(arm),
             jref=np.zeros((1, 3, arm.n)),

@@ -23,13 +23,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.codes import ControlKind
+from .._kernels.control import ControlSpec, generate_reference
 from .._validate import positive_scalar
 from ..dynamics import inverse_dynamics
 from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
 from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
-from ._law import KIND_TASK1, ControlSpec, generate_reference
 from .joint_space import ComputedTorque, JointController, torque_limits
 from .state import ControlState
 
@@ -278,7 +279,7 @@ class TaskSpaceOneLayer(_TaskBase):
         del q0, qd0
         n = arm.n
         return ControlSpec(
-            kind=KIND_TASK1,
+            kind=ControlKind.TASK1,
             gains=np.zeros((3, n)),
             Pm=packed(self.model_for(arm)),
             jref=np.zeros((1, 3, n)),
