@@ -4,12 +4,15 @@ Controllers are small frozen objects of parameters; :func:`peintre.simulate` run
 inside its compiled loop at the control rate (zero-order hold). Each also has its law in Python,
 ``torque(t, q, qd, state) -> tau`` (:class:`ControlState`), with the same numbers: a subclass that
 overrides it runs in the Python loop around the same compiled plant. A user's own Python function
-``controller(t, q, qd) -> tau`` works too, through that slower path with the same semantics.
+``controller(t, q, qd) -> tau`` works too, through that slower path with the same semantics;
+:class:`HQPTaskSpace` is one (a strict hierarchy with torque, acceleration, velocity and position
+limits as its first level).
 """
 
 from __future__ import annotations
 
 from .gains import PRESETS, Gains, joint_inertia
+from .hqp import HQPTaskSpace
 from .joint_space import (
     DEFAULT_OMEGA,
     PD,
@@ -45,4 +48,5 @@ __all__ = [
     "torque_limits",
     "task_table",
     "ControlState",
+    "HQPTaskSpace",
 ]
