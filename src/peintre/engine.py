@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .errors import ConfigError
+from .errors import ConfigError, UnknownNameError
 
 __all__ = ["ENGINES", "EngineChoice", "overridden", "python_reason", "check_engine", "choose_engine"]
 
@@ -94,7 +94,7 @@ def check_engine(engine: object) -> str:
     'auto'
     """
     if not isinstance(engine, str) or engine not in ENGINES:
-        raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
+        raise UnknownNameError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
     return engine
 
 

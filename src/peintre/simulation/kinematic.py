@@ -18,7 +18,7 @@ from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator, Status
 from .._validate import joint_array
 from ..engine import ENGINES, check_engine, choose_engine
-from ..errors import ConfigError, IntegrationFailed, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged, UnknownNameError
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
 from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
@@ -47,7 +47,7 @@ def _as_tasks(tasks: Any, arm: PlanarArm) -> list[Task]:
         raise ConfigError("expected at least one task", key="tasks")
     for k, task in enumerate(seq):
         if not isinstance(task, Task):
-            raise ConfigError(f"expected a Task, got {task!r}", key=f"tasks[{k}]")
+            raise ArgumentTypeError(f"expected a Task, got {task!r}", key=f"tasks[{k}]", value=task)
         task.check(arm)
     return seq
 
@@ -56,7 +56,7 @@ def _as_objectives(objectives: Any, arm: PlanarArm) -> list[Objective]:
     seq = [objectives] if isinstance(objectives, Objective) else list(objectives or ())
     for k, obj in enumerate(seq):
         if not isinstance(obj, Objective):
-            raise ConfigError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]")
+            raise ArgumentTypeError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]", value=obj)
         obj.check(arm)
     return seq
 
@@ -155,7 +155,7 @@ def simulate_kinematic(
     """
     wall0 = run_clock()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {arm!r}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     task_list = _as_tasks(tasks, arm)
     obj_list = _as_objectives(objectives, arm)
     qa = joint_array(q0, arm.n, "q0").reshape(arm.n).astype(float).copy()
@@ -170,7 +170,7 @@ def simulate_kinematic(
     if resolver is None:
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
-        raise ConfigError(f"expected a Resolver, got {resolver!r}", key="resolver")
+        raise ArgumentTypeError(f"expected a Resolver, got {resolver!r}", key="resolver", value=resolver)
     resolver.check_levels(len(task_list))
     if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
         pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
@@ -178,7 +178,7 @@ def simulate_kinematic(
         raise ConfigError("null-space projection needs at least one objective", key="objectives")
     check_integrator(integrator)
     if integrator not in KINEMATIC_INTEGRATORS:
-        raise ConfigError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
+        raise UnknownNameError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
                           f"{integrator!r}", key="integrator", value=integrator)
     check_engine(engine)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (dt > 0 and math.isfinite(dt)):

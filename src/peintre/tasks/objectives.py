@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import joint_array
-from ..errors import ConfigError
+from ..errors import ConfigError, OutOfRangeError
 from ..model import PlanarArm
 from .base import Objective, ObjectiveForm, check_gain
 
@@ -78,7 +78,8 @@ class JointRange(Objective):
     def check(self, arm: PlanarArm) -> None:
         bad = [j for j in self.joints if j >= arm.n]
         if bad:
-            raise ConfigError(f"joint index {bad[0]} is out of range for a {arm.n}-joint arm", key="joints")
+            raise OutOfRangeError(f"joint index {bad[0]} is out of range for a {arm.n}-joint arm", key="joints",
+                                  value=bad[0])
 
     def compiled_form(self, n: int) -> ObjectiveForm | None:
         """``qd0 = k0 (b - a q)`` for the compiled CLIK loop (None if overridden)."""
