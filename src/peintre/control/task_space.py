@@ -91,16 +91,12 @@ class _TaskBase:
         return model
 
     def compiled_form(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec | None:
-        """The spec the compiled loop runs, or None when a subclass redefined the law."""
-        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)
+        """The spec the compiled loop runs (each scheme's ``spec``), or None when a subclass redefined the law."""
+        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)  # type: ignore[attr-defined]
 
     def engine_reason(self) -> str | None:
         """Why this controller runs in Python (e.g. ``"MyTask overrides torque()"``), or None."""
         return python_reason(self, self.MATHS)
-
-    def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
-        """Arrays for the loops (defined by each scheme)."""
-        raise NotImplementedError
 
     def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, tip_ref: np.ndarray) -> np.ndarray:
         """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``, in Python.
