@@ -26,9 +26,13 @@ from .._kernels import packed
 from .._kernels.codes import ControlKind
 from .._kernels.control import ControlSpec, generate_reference
 from .._validate import positive_scalar
+from ..dynamics import inverse_dynamics
+from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
+from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
 from .joint_space import ComputedTorque, JointController, torque_limits
+from .state import ControlState
 
 __all__ = ["TaskSpaceTwoLayer", "TaskSpaceOneLayer", "task_table"]
 
@@ -76,6 +80,8 @@ class _TaskBase:
     tau_max: Any = None
 
     name: ClassVar[str] = "task"
+    #: The methods the compiled form stands for: a subclass overriding one of them runs in Python.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque", "acceleration")
 
     def model_for(self, arm: PlanarArm) -> PlanarArm:
         """The controller's model of the arm (default ``arm``)."""
@@ -83,6 +89,48 @@ class _TaskBase:
         if model.n != arm.n:
             raise ConfigError(f"the controller's model has {model.n} joints, the arm has {arm.n}", key="model")
         return model
+
+    def compiled_form(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec | None:
+        """The spec the compiled loop runs (each scheme's ``spec``), or None when a subclass redefined the law."""
+        return None if self.engine_reason() else self.spec(arm, times, q0, qd0)  # type: ignore[attr-defined]
+
+    def engine_reason(self) -> str | None:
+        """Why this controller runs in Python (e.g. ``"MyTask overrides torque()"``), or None."""
+        return python_reason(self, self.MATHS)
+
+    def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, tip_ref: np.ndarray) -> np.ndarray:
+        """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``, in Python.
+
+        Parameters
+        ----------
+        model : PlanarArm
+            The controller's model.
+        q, qd : ndarray, shape (N,)
+            Joint angles (rad) and velocities (rad/s).
+        tip_ref : ndarray, shape (3, 2)
+            Rows ``r_d`` (m), ``rd_d`` (m/s), ``rdd_d`` (m/s^2): the tip reference at this instant.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            ``qdd* = J# (rdd_d + Kd_t (rd_d - J qd) + Kp_t (r_d - f(q)) - Jdot qd) + (I - J# J)(-K_N qd)``
+            with ``J# = J^T (J J^T + lambda^2 I)^-1``.
+
+        Examples
+        --------
+        >>> import peintre
+        >>> arm = peintre.PlanarArm.default()
+        >>> q, qd = np.array([0.1, 0.2, 0.3, 0.4]), np.zeros(4)
+        >>> ref = np.stack([peintre.forward_kinematics(arm, q), np.zeros(2), np.zeros(2)])
+        >>> TaskSpaceOneLayer(peintre.Circle()).acceleration(arm, q, qd, ref).round(12).tolist()  # at rest on it
+        [0.0, 0.0, 0.0, 0.0]
+        """
+        J = jacobian(model, q)
+        jq = J @ qd
+        a = (tip_ref[2] - jacobian_dot_qd(model, q, qd) + self.kp * (tip_ref[0] - forward_kinematics(model, q))
+             + self.kd * (tip_ref[1] - jq) + self.k_null * jq)
+        y = np.linalg.solve(J @ J.T + self.damping**2 * np.eye(2), a)
+        return J.T @ y - self.k_null * qd
 
 
 @dataclass(frozen=True)
@@ -123,6 +171,17 @@ class TaskSpaceTwoLayer(_TaskBase):
     inner: JointController | None = None
 
     name: ClassVar[str] = "task-two-layer"
+    #: The law is the inner controller's, on the reference that :meth:`acceleration` generates.
+    MATHS: ClassVar[tuple[str, ...]] = ("torque", "acceleration")
+    compiled_form = _TaskBase.compiled_form  # declared: the compiled loop runs this torque()
+
+    def engine_reason(self) -> str | None:
+        """Why this scheme runs in Python: its own ``torque`` or its inner controller's reason, or None."""
+        return python_reason(self, self.MATHS) or self.inner_controller().engine_reason()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """The inner controller's Python law on the generated reference ``state.q_d, qd_d, qdd_d`` (N m)."""
+        return self.inner_controller().torque(t, q, qd, state)
 
     def inner_controller(self) -> JointController:
         """The joint controller in use."""
@@ -204,6 +263,12 @@ class TaskSpaceOneLayer(_TaskBase):
     """
 
     name: ClassVar[str] = "task-one-layer"
+    compiled_form = _TaskBase.compiled_form  # declared: the compiled loop runs this torque() and acceleration()
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
+        """``tau = M^(q) qdd* + C^(q, qd) qd + G^(q) + tau_f^(qd)``, ``qdd*`` by :meth:`acceleration` (N m)."""
+        del t
+        return inverse_dynamics(state.model, q, qd, self.acceleration(state.model, q, qd, state.tref[2 * state.k]))
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the compiled loop."""
