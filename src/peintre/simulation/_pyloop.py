@@ -37,9 +37,11 @@ from .._kernels.loop import (
     tick_sense,
     tick_start,
 )
+from ..control.state import ControlState
 from .integrators import ADAPTIVE
 
-__all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant"]
+__all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant",
+           "reference_rk4"]
 
 #: scipy's names of the adaptive methods.
 SCIPY_METHODS = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "lsoda": "LSODA"}
@@ -123,11 +125,36 @@ def _solve_period(p: LoopParams, W: np.ndarray, t: float, t1: float, integrator:
     return ""
 
 
+def reference_rk4(acc: Callable, k: int, h: float, qr: np.ndarray, vr: np.ndarray, ar: np.ndarray) -> None:
+    """Advance the two-layer reference ``(q_d, qd_d, qdd_d)`` in place from tick ``k`` to ``k + 1`` (RK4).
+
+    ``acc(q, qd, j)`` is the resolved acceleration with the tip reference of half-tick row ``j``; the
+    stages read rows ``2k``, ``2k + 1``, ``2k + 2`` as :func:`peintre._kernels.control.reference_step` does.
+    """
+    v2 = vr + 0.5 * h * ar
+    k2 = acc(qr + 0.5 * h * vr, v2, 2 * k + 1)
+    v3 = vr + 0.5 * h * k2
+    k3 = acc(qr + 0.5 * h * v2, v3, 2 * k + 1)
+    v4 = vr + h * k3
+    k4 = acc(qr + h * v3, v4, 2 * k + 2)
+    qr += h / 6.0 * (vr + 2.0 * v2 + 2.0 * v3 + v4)
+    vr += h / 6.0 * (ar + 2.0 * k2 + 2.0 * k3 + k4)
+    ar[:] = acc(qr, vr, 2 * k + 2)
+
+
 def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noise: np.ndarray,
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
-               tau_lim: np.ndarray) -> tuple[Logs, Stop | None]:
-    """The ticks of ``run_loop`` driven from Python: for a callable ``fn`` and/or an adaptive integrator."""
+               tau_lim: np.ndarray, state: ControlState | None = None,
+               ref_acc: Callable | None = None) -> tuple[Logs, Stop | None]:
+    """The ticks of ``run_loop`` driven from Python: for a callable ``fn`` and/or an adaptive integrator.
+
+    With ``spec`` and ``fn`` both given, ``fn`` is a controller's Python law in place of the compiled one
+    and ``state`` (a :class:`~peintre.control.ControlState`) is filled with this tick's reference and
+    integral before each call. ``ref_acc(q, qd, j)``, if given, is the two-layer scheme's resolved
+    acceleration at half-tick row ``j`` in Python: the joint reference is then integrated by
+    :func:`reference_rk4` (the same RK4 at the control rate as the compiled generator).
+    """
     n = q0.shape[0]
     k_total = times.shape[0]
     adaptive = integrator in ADAPTIVE
@@ -138,6 +165,9 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     W, tip = make_work(q0, qd0)
     scratch, stages = make_scratch(n), make_stages(n)
     e0 = tick_start(p, W, scratch)
+    python_ref = ref_acc is not None and bool(p.flags[1])
+    if python_ref:
+        W[12] = ref_acc(W[10].copy(), W[11].copy(), 0)
     en, var, joint, stop, k = e0, -1, -1, None, 0
     while k < k_total:
         t = float(times[k])
@@ -147,6 +177,8 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
         if fn is None:
             tick_control(p, k, W, scratch)
         else:
+            if state is not None:
+                state.at(k, W[10], W[11], W[12], W[2])
             W[7] = _call(fn, k, t, W[5].copy(), W[6].copy(), n, logs)
         var, joint, en = tick_apply(p, logs, k, W, tip, stages[9], e0)
         if var >= 0:
@@ -154,7 +186,11 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
         if k == k_total - 1:
             k += 1
             break
+        ref = W[10:13].copy() if python_ref else None
         tick_advance(p, k, W, scratch, stages, not adaptive)
+        if ref is not None:  # the reference again, by the Python law (the compiled step's result is replaced)
+            reference_rk4(ref_acc, k, nsub * dt, ref[0], ref[1], ref[2])
+            W[10:13] = ref
         if adaptive:
             message = _solve_period(p, W, t, float(times[k + 1]), integrator, rtol, atol, stages[9])
             if message:
