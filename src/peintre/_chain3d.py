@@ -141,12 +141,11 @@ def choose_plane(normal: np.ndarray, gravity: np.ndarray | None) -> Plane:
             return Plane(np.cross(e2, n), e2, n)
     if np.array_equal(n, [0.0, 0.0, 1.0]):
         return Plane(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), n)
-    for ref in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])):
-        p = ref - (ref @ n) * n
-        if np.linalg.norm(p) > 1e-6:
-            e1 = _unit(p)
-            return Plane(e1, np.cross(n, e1), n)
-    raise AssertionError("unreachable: x or y is off any unit normal")
+    p = np.array([1.0, 0.0, 0.0]) - n[0] * n  # the base x projected, or y if x is the normal
+    if not np.linalg.norm(p) > 1e-6:
+        p = np.array([0.0, 1.0, 0.0]) - n[1] * n
+    e1 = _unit(p)
+    return Plane(e1, np.cross(n, e1), n)
 
 
 def _wrap(a: float) -> float:

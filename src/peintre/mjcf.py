@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ._chain3d import Body, MovingJoint, _compose, reduce_chain, transform
-from .errors import ConfigError
+from .errors import ArgumentTypeError, ConfigError
 from .model import PlanarArm
 from .urdf import ImportedRobot
 
@@ -60,7 +60,8 @@ def _load(path_or_xml: str | os.PathLike[str]) -> tuple[Any, str, Any]:
         mj = _mujoco(source)
         loader = lambda: mj.MjModel.from_xml_path(str(p))  # noqa: E731
     else:
-        raise TypeError(f"path_or_xml: expected MJCF text or a file path, got {type(path_or_xml).__name__}")
+        raise ArgumentTypeError(f"expected MJCF text or a file path, got {type(path_or_xml).__name__}",
+                                key="path_or_xml", value=path_or_xml)
     try:
         model = loader()
     except ValueError as exc:  # MuJoCo's compiler: the message has the element and line
