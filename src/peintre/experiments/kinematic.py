@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import ConfigError, ExperimentFailed
 from ..ik import solve_ik
-from ..metrics.kinematic import kinematic_metrics
+from ..metrics.kinematic import MET_TOL, kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import (
     Inverse,
@@ -210,13 +210,13 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     out = _outcome(res, [])
     m = out.metrics
     half = res.t >= res.t[-1] / 2
-    lv = {k: res[f"level{k}_error"] for k in range(2, 2 + len(targets))}
-    settled = res.t >= min(res.t[-1], 10.0 / max(joint_gain, 1e-9))
     notes = [_tracking_note(m)]
-    for k, e in lv.items():
-        notes.append(f"level {k} (q{tasks[k - 1].joint + 1} = {tasks[k - 1].target:.4g} rad): met to 1e-6 rad on "
-                     f"{100 * np.mean(e[settled] < 1e-6):.1f} % of the samples after the transient, "
-                     f"error up to {e[half].max():.3g} rad over the second half")
+    for k in range(2, 2 + len(targets)):
+        e = res[f"level{k}_error"]
+        notes.append(f"level {k} (q{tasks[k - 1].joint + 1} = {tasks[k - 1].target:.4g} rad): met to "
+                     f"{MET_TOL:g} rad on {100 * m[f'level{k}_fraction_met']:.1f} % of the second half, "
+                     f"error up to {e[half].max():.3g} rad there; sigma_min of its matrix down to "
+                     f"{m[f'sigma_min_level{k}']:.3g}")
     return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
 
 

@@ -26,6 +26,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "peintre.experiments.kinematic",
     "peintre.experiments.dynamics",
     "peintre.experiments.control",
+    "peintre.experiments.planning",
 )
 
 

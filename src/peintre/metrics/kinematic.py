@@ -28,6 +28,8 @@ __all__ = [
     "level_error_rms",
     "level_error_fraction_met",
     "kinematic_metrics",
+    "MET_TOL",
+    "MET_FROM_FRACTION",
 ]
 
 
@@ -193,7 +195,14 @@ def level_error_rms(result: Result, level: int) -> float:
     return _rms(np.asarray(result[f"level{level}_error"]))
 
 
-def level_error_fraction_met(result: Result, level: int, *, tol: float = 1e-3, from_fraction: float = 0.5) -> float:
+#: The one definition of "met" for a lower level: error at most MET_TOL (rad or task units) ...
+MET_TOL = 1e-3
+#: ... over the window from this fraction of the run to its end (the second half: the CLIK transient is over).
+MET_FROM_FRACTION = 0.5
+
+
+def level_error_fraction_met(result: Result, level: int, *, tol: float = MET_TOL,
+                             from_fraction: float = MET_FROM_FRACTION) -> float:
     """Fraction of the samples of the second half of the run where a lower level is met to ``tol``.
 
     Parameters
@@ -238,7 +247,9 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
         ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q1_q4``,
         ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
         ``level2_error_rms``, ``level3_error_rms``, ... and ``level2_fraction_met``, ... (the fraction of the
-        second half where the level is met to 1e-3) when the run has lower levels.
+        second half where the level is met to 1e-3) when the run has lower levels; ``sigma_min_level1``,
+        ``cond_max_level1``, ... (smallest singular value and largest condition number of the matrix inverted at
+        each level) when the run logs them.
 
     Examples
     --------
@@ -265,6 +276,11 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     if "cond" in result:
         out["jacobian_cond_max"] = jacobian_cond_max(result)
     out["cyclicity"] = cyclicity(result)
+    level = 1
+    while f"sigma_min_level{level}" in result:  # the matrix inverted at each level (priority)
+        out[f"sigma_min_level{level}"] = float(np.min(result[f"sigma_min_level{level}"]))
+        out[f"cond_max_level{level}"] = float(np.max(result[f"cond_level{level}"]))
+        level += 1
     level = 2
     while f"level{level}_error" in result:
         out[f"level{level}_error_rms"] = level_error_rms(result, level)

@@ -116,7 +116,8 @@ def simulate_kinematic(
     Result
         ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
-        matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
+        matrices actually inverted), ``damping``, ``manipulability``, and for a resolver that inverts one
+        matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix); meta ``integrator``, ``dt``, ``K``,
         ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
@@ -255,6 +256,10 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
     series["sigma_min"] = sigma
     series["cond"] = cond
     series["damping"] = rows[:, :, RK.D_DAMPING].max(axis=1)
+    if rows.shape[1] > 1:  # one matrix inverted per level: its own conditioning
+        for lev in range(rows.shape[1]):
+            series[f"sigma_min_level{lev + 1}"] = rows[:, lev, RK.D_SIGMA]
+            series[f"cond_level{lev + 1}"] = rows[:, lev, RK.D_COND]
     series["manipulability"] = manipulability(arm, q)
     warnings: list[str] = []
     if k:
