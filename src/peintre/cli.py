@@ -133,7 +133,8 @@ def cmd_study(args: argparse.Namespace) -> int:
             raise ConfigError(f"expected gif and/or mp4, got {v!r}", source="--video", value=v)
     done: list = []
     t0 = time.perf_counter()
-    kw = dict(title=study.title, robot=arm.name, versions=versions())
+    kw = dict(title=study.title, robot=arm.name, versions=versions(), arm=arm, robot_file=robot,
+              description=study.description)
     n_total = len(args.only) if args.only else len(study.experiments)
     interrupted = False
     with Progress(

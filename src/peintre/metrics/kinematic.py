@@ -30,6 +30,8 @@ __all__ = [
     "kinematic_metrics",
     "MET_TOL",
     "MET_FROM_FRACTION",
+    "LOST_TOL",
+    "task_lost_fraction",
 ]
 
 
@@ -201,6 +203,25 @@ MET_TOL = 1e-3
 MET_FROM_FRACTION = 0.5
 
 
+#: A tip error above LOST_TOL (m) counts as the task lost (:func:`task_lost_fraction`).
+LOST_TOL = 1e-2
+
+
+def task_lost_fraction(result: Result, *, tol: float = LOST_TOL, from_fraction: float = 0.5) -> float:
+    """Fraction of the samples of the second half of the run where the tip error exceeds ``tol`` (m).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0, 3.0], q=[[0.0]] * 4, qd=[[0.0]] * 4, series={"task_error": [1.0, 1.0, 0.5, 0.0]})
+    >>> task_lost_fraction(r)
+    0.5
+    """
+    t = result.t
+    start = t[0] + from_fraction * (t[-1] - t[0])
+    err = np.asarray(result["task_error"])[t >= start]
+    return float(np.mean(err > tol)) if err.size else float("nan")
+
+
 def level_error_fraction_met(result: Result, level: int, *, tol: float = MET_TOL,
                              from_fraction: float = MET_FROM_FRACTION) -> float:
     """Fraction of the samples of the second half of the run where a lower level is met to ``tol``.
@@ -265,6 +286,7 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
             task_error_rms=task_error_rms(result),
             task_error_final=task_error_final(result),
             task_error_max_tracking=task_error_max_tracking(result),
+            task_lost_fraction=task_lost_fraction(result),
         )
     out.update(
         joint_speed_max=joint_speed_max(result),

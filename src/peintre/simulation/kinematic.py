@@ -117,7 +117,8 @@ def simulate_kinematic(
         ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
         matrices actually inverted), ``damping``, ``manipulability``, and for a resolver that inverts one
-        matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix); meta ``integrator``, ``dt``, ``K``,
+        matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix);
+        meta ``integrator``, ``dt``, ``K``,
         ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s``.
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).

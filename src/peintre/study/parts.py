@@ -24,10 +24,13 @@ PARTS: tuple[Part, ...] = (
     Part(
         "redundancy",
         "Redundancy resolution at the velocity level",
-        "questions 1-7",
-        "A 4-joint arm draws a 2-D circle: two degrees of redundancy. Each method picks one joint velocity "
-        "among the infinitely many that realise the task velocity, with closed-loop (CLIK) feedback on the "
-        "task error e = r_d - f(q), integrated with a real integrator.",
+        "questions 4-7",
+        "The arm draws a 2-D circle (centre (0.5, 0.5) m, radius 0.5 m, one turn in 10 s): with 4 joints, two "
+        "degrees of redundancy. Each method picks one joint velocity among the infinitely many that realise the "
+        "task velocity, with closed-loop (CLIK) feedback on the task error e = r_d - f(q) of gain K, integrated "
+        "with a real integrator (RK4, dt = 1 ms). Question 6 (ik-plan) plans with K = 0 from a start on the "
+        "circle and checks the plan by integrating it; question 7 starts off the circle, at q(0) = (π/6, π/6, "
+        "π/6, π/6), and the error decays at the rate K.",
         (
             "pseudo-inverse: q̇ = J⁺ (ṙ_d + K e)",
             "null space: q̇ = J⁺ (ṙ_d + K e) + (I − J⁺J) (−k₀ ∇H(q))",
@@ -40,11 +43,20 @@ PARTS: tuple[Part, ...] = (
             "task_error_max",
             "task_error_rms",
             "task_error_max_tracking",
+            "task_lost_fraction",
+            "drift_max",
+            "drift_max_check",
+            "drift_max_discrete",
             "joint_speed_max",
             "band_fraction_q1_q4",
             "jacobian_cond_max",
+            "sigma_min_level1",
+            "sigma_min_level2",
+            "sigma_min_level3",
             "level2_error_rms",
+            "level2_fraction_met",
             "level3_error_rms",
+            "level3_fraction_met",
             "cyclicity",
         ),
     ),
@@ -64,7 +76,9 @@ PARTS: tuple[Part, ...] = (
         "regulation",
         "Regulation to a configuration",
         "question 10",
-        "Bring the arm to a fixed q_d against gravity.",
+        "Bring the arm to a fixed q_d against gravity. Default gains from a natural frequency (ω = 20 rad/s, ζ = 1) "
+        "scaled by the inertia each joint sees, at 1 kHz; the course's gains (K_p = diag(10000, 5000, 2500, 1250), "
+        "K_d = K_p / 20, K_i = K_p) run at the rate stated in the table.",
         (
             "PD: τ = K_p (q_d − q) − K_d q̇",
             "PID: τ = K_p e − K_d q̇ + K_i ∫e dt (with anti-windup)",
@@ -76,7 +90,8 @@ PARTS: tuple[Part, ...] = (
         "tracking",
         "Joint trajectory tracking",
         "question 11",
-        "Follow a joint spline q_d(t).",
+        "Follow a joint spline q_d(t): q1 sweeps a quarter turn in 5 s (quintic) while the other joints hold. "
+        "The course's gains run at the rate stated in the table.",
         (
             "PD + gravity: τ = K_p e + K_d ė + G(q)",
             "PD + feedforward: τ = M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + G(q_d) + K_p e + K_d ė",
@@ -91,7 +106,7 @@ PARTS: tuple[Part, ...] = (
         "The circle again, now on the dynamic arm: the acceleration-level resolution gives q̈_d, integrated "
         "to q_d, q̇_d for a joint controller (two layers), or used directly in computed torque (one layer).",
         ("q̈_d = J⁺ (r̈_d + K_d,t ė + K_p,t e − J̇ q̇) + (I − J⁺J)(−K_N q̇)",),
-        ("task_error_max", "task_error_rms", "joint_error_rms", "wall_time_s"),
+        ("task_error_max", "task_error_rms", "joint_error_rms", "wall_time_s", "compile_time_s"),
     ),
 )
 

@@ -40,6 +40,9 @@ _META_KEYS = (
     "energy_drift_rel",
     "sigma_min_min",
     "saturated_fraction",
+    "engine",
+    "compile_time_s",
+    "status",
 )
 
 

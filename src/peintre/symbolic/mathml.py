@@ -20,6 +20,7 @@ from .latex import grouped_terms
 __all__ = ["MathBlock", "to_mathml", "kinematics_symbolic", "study_mathml"]
 
 _DOT = re.compile(r"<mi>qdot</mi>")
+_ENTITIES = {"&InvisibleTimes;": "\u2062", "&ApplyFunction;": "\u2061", "&#x2062;": "\u2062"}
 
 
 def to_mathml(expr: Any) -> str:
@@ -33,6 +34,8 @@ def to_mathml(expr: Any) -> str:
     '<msub><mover><mi>q</mi><mo>˙</mo></mover><mi>1</mi></msub>'
     """
     text = _sympy_mathml(expr, printer="presentation", mat_delim="[")
+    for entity, char in _ENTITIES.items():  # HTML entity names are not XML: write the characters
+        text = text.replace(entity, char)
     return _DOT.sub("<mover><mi>q</mi><mo>˙</mo></mover>", text)
 
 

@@ -1,0 +1,165 @@
+"""The interactive replay of the report: per part, the runs' data as compact JSON for ``player.js``.
+
+Each run is decimated to at most ``max_frames`` of its own samples (never interpolated, so a frame is
+exactly a sample of ``data.npz``), rounded to ``digits`` decimals, and carries the joint positions of
+every frame (the arm drawn as a polyline, base included), the joint angles, the desired path and one key
+time series for the plot under the canvas.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import io as pio
+from ..kinematics import forward_kinematics, joint_positions
+from ..results import Result
+from .runner import ExperimentReport
+
+__all__ = ["PlotSeries", "key_series", "decimate_indices", "run_payload", "part_payload", "player_script",
+           "MAX_FRAMES", "DIGITS"]
+
+MAX_FRAMES = 400
+DIGITS = 4
+#: Values below this are drawn at this height on a log-scale plot (a zero error has no logarithm).
+LOG_FLOOR = 1e-16
+PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f")
+
+
+@dataclass(frozen=True)
+class PlotSeries:
+    """The time series drawn under the arm: values (K,), its label, unit and whether the axis is log."""
+
+    values: np.ndarray
+    label: str
+    unit: str
+    log: bool
+
+
+def key_series(result: Result, part: str) -> PlotSeries:
+    """The one series that tells a run of ``part`` apart: task error, joint error, or the tip height.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.0], [0.0]], series={"q_d": [[0.0], [0.0]]})
+    >>> s = key_series(r, "regulation")
+    >>> s.label, s.values.tolist()
+    ('joint error max_i |q_d,i − q_i|', [0.0, 0.1])
+    """
+    if "task_error" in result and part not in ("regulation", "tracking"):
+        return PlotSeries(np.asarray(result["task_error"], float), "tip error ||r_d − f(q)||", "m", True)
+    if "q_d" in result:
+        e = np.max(np.abs(np.asarray(result["q_d"]) - result.q), axis=-1)
+        return PlotSeries(e, "joint error max_i |q_d,i − q_i|", "rad", True)
+    if "r" in result:
+        return PlotSeries(np.asarray(result["r"])[:, 1], "tip height y", "m", False)
+    return PlotSeries(result.q[:, 0], "q1", "rad", False)
+
+
+def decimate_indices(n: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
+    """At most ``max_frames`` sample indices spread evenly over ``0 .. n-1``, first and last included.
+
+    Examples
+    --------
+    >>> decimate_indices(10, 4).tolist()
+    [0, 3, 6, 9]
+    >>> decimate_indices(3, 400).tolist()
+    [0, 1, 2]
+    """
+    if n <= max_frames:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, max_frames)).astype(int))
+
+
+def _r(a: Any, digits: int = DIGITS) -> list:
+    return np.round(np.asarray(a, dtype=float), digits).tolist()
+
+
+def _finite(a: np.ndarray, fill: float) -> np.ndarray:
+    return np.where(np.isfinite(a), a, fill)
+
+
+def run_payload(rep: ExperimentReport, result: Result, part: str, color: str, *,
+                max_frames: int = MAX_FRAMES, digits: int = DIGITS) -> dict[str, Any]:
+    """The JSON-ready data of one run: frame times, joint points, q, desired path, key series."""
+    arm = result.arm
+    idx = decimate_indices(result.n_samples, max_frames)
+    q = result.q[idx]
+    pts = joint_positions(arm, q)  # (F, N+1, 2)
+    desired = None
+    if "r_d" in result:
+        desired = np.asarray(result["r_d"])[idx, :2]
+    elif "q_d" in result:
+        desired = forward_kinematics(arm, np.asarray(result["q_d"])[idx])
+    ser = key_series(result, part)
+    vals = ser.values[idx]
+    vals = np.maximum(np.abs(_finite(vals, LOG_FLOOR)), LOG_FLOOR) if ser.log else _finite(vals, 0.0)
+    return {
+        "id": rep.id,
+        "color": color,
+        "t": _r(result.t[idx], 6),
+        "pts": _r(_finite(pts.reshape(len(idx), -1), 0.0), digits),
+        "q": _r(_finite(q, 0.0), digits),
+        "desired": None if desired is None else _r(_finite(desired, 0.0), digits),
+        "y": [float(f"{v:.4g}") for v in vals],
+        "plot_label": f"{ser.label} ({ser.unit})",
+        "log": ser.log,
+    }
+
+
+def _view(runs: Sequence[dict[str, Any]]) -> list[float]:
+    xs: list[float] = []
+    ys: list[float] = []
+    for r in runs:
+        p = np.asarray(r["pts"]).reshape(-1, 2)
+        xs += [float(p[:, 0].min()), float(p[:, 0].max())]
+        ys += [float(p[:, 1].min()), float(p[:, 1].max())]
+        if r["desired"]:
+            d = np.asarray(r["desired"])
+            xs += [float(d[:, 0].min()), float(d[:, 0].max())]
+            ys += [float(d[:, 1].min()), float(d[:, 1].max())]
+    if not xs:
+        return [-1.0, 1.0, -1.0, 1.0]
+    return [min(xs), max(xs), min(ys), max(ys)]
+
+
+def part_payload(part: str, title: str, reports: Sequence[ExperimentReport], folder: Path, *,
+                 max_frames: int = MAX_FRAMES) -> dict[str, Any] | None:
+    """The player data of one part (every run with a ``data.npz``), or ``None`` when it has none."""
+    runs = []
+    for rep in reports:
+        if not rep.data or not (folder / rep.data).exists():
+            continue
+        result = pio.load_result(folder / rep.data)
+        if result.arm is None or result.n_samples < 1:
+            continue
+        color = PALETTE[len(runs) % len(PALETTE)]
+        runs.append(run_payload(rep, result, part, color, max_frames=max_frames))
+    if not runs:
+        return None
+    return {"part": part, "title": title, "runs": runs, "view": _view(runs), "plot_label": runs[0]["plot_label"],
+            "log": runs[0]["log"], "duration": max(r["t"][-1] for r in runs)}
+
+
+def to_json(payload: Any) -> str:
+    """Compact JSON safe inside a ``<script>`` element (no ``</`` sequence).
+
+    Examples
+    --------
+    >>> to_json({"a": "</script>"})
+    '{"a":"<\\\\/script>"}'
+    """
+    text = json.dumps(payload, separators=(",", ":"), allow_nan=False)
+    return text.replace("</", "<\\/")
+
+
+def player_script() -> str:
+    """The player's JavaScript (``player.js`` beside this module)."""
+    return (resources.files("peintre.study") / "player.js").read_text(encoding="utf-8")
+
