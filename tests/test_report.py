@@ -197,7 +197,7 @@ def test_decimated_frames_are_samples_of_the_run(tmp_path):
     spec = load_study().experiments[1]  # ik-pinv
     rep = run_experiment(spec, ARM, tmp_path, video=(), figures=False)
     res = pio.load_result(tmp_path / rep.data)
-    payload = run_payload(rep, res, "redundancy", "#000")
+    payload = run_payload(rep.id, res, "redundancy")
     assert len(payload["t"]) <= 400 and payload["t"][0] == 0.0 and payload["t"][-1] == pytest.approx(res.t[-1])
     for i, t in enumerate(payload["t"][::97]):
         k = int(np.argmin(np.abs(res.t - t)))

@@ -94,13 +94,15 @@ def _check_players(page, out):
         page.evaluate(f"""() => {{ const s = document.querySelectorAll('input.pp-slider')[{i}];
             s.value = String({t_target}); s.dispatchEvent(new Event('input')); }}""")
         assert page.evaluate(f"window.peintrePlayers[{i}].drawn()") > before
+        t_now = page.evaluate(f"window.peintrePlayers[{i}].time()")  # the slider snaps to its step
+        assert abs(t_now - t_target) <= page.evaluate(f"window.peintrePlayers[{i}].dt")
         frames = page.evaluate(f"window.peintrePlayers[{i}].frames()")
         poses = page.evaluate(f"window.peintrePlayers[{i}].pose()")
         for run_id, f in frames.items():
             res = pio.load_result(out / run_id / "data.npz")
             k = int(np.argmin(np.abs(res.t - f["t"])))
-            assert abs(res.t[k] - f["t"]) < 1e-9 and f["t"] <= t_target + 1e-9
-            assert res.t[-1] < t_target or t_target - f["t"] < 0.05  # the frame shown is the one at t
+            assert abs(res.t[k] - f["t"]) < 1e-9 and f["t"] <= t_now + 1e-9
+            assert res.t[-1] < t_now or t_now - f["t"] < 0.05  # the frame shown is the one at t
             np.testing.assert_allclose(poses[run_id], res.q[k], atol=6e-5)
         # step by frame, then play advances time
         page.evaluate(f"document.querySelectorAll('button.pp-fwd')[{i}].click()")

@@ -20,9 +20,8 @@ import numpy as np
 from .. import io as pio
 from ..kinematics import forward_kinematics, joint_positions
 from ..results import Result
-from .runner import ExperimentReport
 
-__all__ = ["PlotSeries", "key_series", "decimate_indices", "run_payload", "part_payload", "player_script",
+__all__ = ["PlotSeries", "key_series", "decimate_indices", "run_payload", "load_run", "part_payload", "player_script",
            "MAX_FRAMES", "DIGITS"]
 
 MAX_FRAMES = 400
@@ -85,9 +84,9 @@ def _finite(a: np.ndarray, fill: float) -> np.ndarray:
     return np.where(np.isfinite(a), a, fill)
 
 
-def run_payload(rep: ExperimentReport, result: Result, part: str, color: str, *,
-                max_frames: int = MAX_FRAMES, digits: int = DIGITS) -> dict[str, Any]:
-    """The JSON-ready data of one run: frame times, joint points, q, desired path, key series."""
+def run_payload(run_id: str, result: Result, part: str, *, max_frames: int = MAX_FRAMES,
+                digits: int = DIGITS) -> dict[str, Any]:
+    """The JSON-ready data of one run: frame times, joint points, q, desired path, key series (no colour yet)."""
     arm = result.arm
     idx = decimate_indices(result.n_samples, max_frames)
     q = result.q[idx]
@@ -101,8 +100,7 @@ def run_payload(rep: ExperimentReport, result: Result, part: str, color: str, *,
     vals = ser.values[idx]
     vals = np.maximum(np.abs(_finite(vals, LOG_FLOOR)), LOG_FLOOR) if ser.log else _finite(vals, 0.0)
     return {
-        "id": rep.id,
-        "color": color,
+        "id": run_id,
         "t": _r(result.t[idx], 6),
         "pts": _r(_finite(pts.reshape(len(idx), -1), 0.0), digits),
         "q": _r(_finite(q, 0.0), digits),
@@ -129,18 +127,18 @@ def _view(runs: Sequence[dict[str, Any]]) -> list[float]:
     return [min(xs), max(xs), min(ys), max(ys)]
 
 
-def part_payload(part: str, title: str, reports: Sequence[ExperimentReport], folder: Path, *,
-                 max_frames: int = MAX_FRAMES) -> dict[str, Any] | None:
-    """The player data of one part (every run with a ``data.npz``), or ``None`` when it has none."""
-    runs = []
-    for rep in reports:
-        if not rep.data or not (folder / rep.data).exists():
-            continue
-        result = pio.load_result(folder / rep.data)
-        if result.arm is None or result.n_samples < 1:
-            continue
-        color = PALETTE[len(runs) % len(PALETTE)]
-        runs.append(run_payload(rep, result, part, color, max_frames=max_frames))
+def load_run(path: str | Path, run_id: str, part: str) -> tuple[tuple[float, ...], dict[str, Any] | None]:
+    """A run's start ``q(0)`` (rounded to 1e-4 rad) and its player data, from its ``data.npz``."""
+    result = pio.load_result(path)
+    if result.n_samples < 1:
+        return (), None
+    start = tuple(float(x) for x in np.round(result.q[0], 4))
+    return start, (run_payload(run_id, result, part) if result.arm is not None else None)
+
+
+def part_payload(part: str, title: str, runs: Sequence[dict[str, Any] | None]) -> dict[str, Any] | None:
+    """The player data of one part from its runs' data (``None`` entries skipped), each run in its colour."""
+    runs = [{**r, "color": PALETTE[i % len(PALETTE)]} for i, r in enumerate(x for x in runs if x is not None)]
     if not runs:
         return None
     return {"part": part, "title": title, "runs": runs, "view": _view(runs), "plot_label": runs[0]["plot_label"],

@@ -196,32 +196,29 @@ def _data_key(folder: Path, rep: ExperimentReport) -> tuple[str, int] | None:
     return (str(p), p.stat().st_mtime_ns) if p is not None and p.exists() else None
 
 
-@functools.lru_cache(maxsize=64)
-def _start_of(key: tuple[str, int]) -> tuple[float, ...]:
-    q = pio.load_result(key[0]).q
-    return tuple(float(x) for x in np.round(q[0], 4)) if q.shape[0] else ()
+@functools.lru_cache(maxsize=128)
+def _run_data(key: tuple[str, int], run_id: str, part: str) -> tuple[tuple[float, ...], dict[str, Any] | None]:
+    """One run's start and player data, loaded once per file version (the page is rewritten after each run)."""
+    return replay.load_run(key[0], run_id, part)
 
 
-def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple[float, ...]]:
-    """Each run's start q(0), rounded to 1e-4 rad, by id (runs without data are left out)."""
+def _runs_data(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple]:
     out = {}
     for r in reps:
         key = _data_key(folder, r)
         if key is not None:
-            out[r.id] = _start_of(key)
+            out[r.id] = _run_data(key, r.id, r.part)
     return out
 
 
-_PAYLOADS: dict[tuple, Any] = {}
+def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple[float, ...]]:
+    """Each run's start q(0), rounded to 1e-4 rad, by id (runs without data are left out)."""
+    return {k: v[0] for k, v in _runs_data(reps, folder).items() if v[0]}
 
 
 def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> str:
-    keys = tuple(_data_key(folder, r) for r in reps)
-    ck = (part, tuple(r.id for r in reps), keys)
-    if ck not in _PAYLOADS:
-        _PAYLOADS.clear() if len(_PAYLOADS) > 32 else None
-        _PAYLOADS[ck] = replay.part_payload(part, title, reps, folder)
-    data = _PAYLOADS[ck]
+    runs = _runs_data(reps, folder)
+    data = replay.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
     if data is None:
         return ""
     pid = f"player-{part}"
@@ -279,8 +276,15 @@ def _info_rows(reps: Sequence[ExperimentReport]) -> list[str]:
     def engine(r: ExperimentReport) -> str:
         return html.escape(str(r.meta.get("engine") or r.metrics.get("engine") or "—"))
 
+    def seconds(key: str) -> Any:
+        def get(r: ExperimentReport) -> str:
+            v = r.metrics.get(key, r.meta.get(key))
+            return _fmt(v) if _is_number(v) else "—"
+        return get
+
     return [row("status", "", status), row("engine", "", engine), row("integrator, dt", "s", step),
-            row("control rate", "Hz", rate)]
+            row("control rate", "Hz", rate), row("run time", "s", seconds("wall_time_s")),
+            row("compile time", "s", seconds("compile_time_s"))]
 
 
 def _cell(r: ExperimentReport, m: str) -> str:
@@ -319,8 +323,11 @@ def metrics_table(reps: Sequence[ExperimentReport], headline: Sequence[str],
                     + "".join(_cell(r, m) for r in reps) + "</tr>")
         legend.append(f"<dt>{html.escape(m)} ({html.escape(unit)})</dt><dd>{html.escape(definition)}</dd>")
     flags = ""
+    if not any(_is_number(r.metrics.get("compile_time_s", r.meta.get("compile_time_s"))) for r in reps):
+        flags += ("<p class='small'>Run time is the simulation's wall-clock time; where no compile time is given, "
+                  "the first run of its kind in a worker process includes the JIT compilation.</p>")
     if any(integration_warning(r) for r in reps):
-        flags = ("<p class='small'>⚠ a number measured over a run whose integration warned (see its warnings): it "
+        flags += ("<p class='small'>⚠ a number measured over a run whose integration warned (see its warnings): it "
                  "depends on the step dt and is left out of the reading; "
                  f"{', '.join(ROBUST_AFTER_WARNING)} does not (checked at four steps).</p>")
     return (f"<table><tr><th class='k'>metric</th><th class='k'>unit</th>{head}</tr>{''.join(rows)}</table>"
