@@ -216,3 +216,27 @@ def test_player_is_inlinable_and_page_embeds_it(tmp_path):
     assert "<math" in page and "The robot" in page and "x.toml" in page
     data = page.split("class='peintre-player-data' data-target='player-redundancy'>")[1].split("</script>")[0]
     assert json.loads(data)["runs"][0]["id"] == "ik-pinv"
+
+
+def test_summary_marks_warned_runs_and_the_page_flags_their_notes(tmp_path):
+    warn = "unreliable integration: q3 moved 4.39 rad in one step at t = 5.129 s (...)"
+    reps = [_rep("ik-augmented-conflict", {"task_lost_fraction": 0.29, "jacobian_cond_max": 3.3e4}, warnings=(warn,)),
+            _rep("reg-pd", {"steady_state_error": 0.06}, part="regulation", meta={"status": "warning"})]
+    page = render_report(reps, tmp_path)
+    summary = page.split("<h2 id='summary'>")[1].split("<h2")[0]
+    assert "href='#ik-augmented-conflict'>ik-augmented-conflict</a> ⚠" in summary
+    assert "href='#reg-pd'>reg-pd</a> ⚠" in summary
+    assert "3.3e+04" not in summary and "29 %" in summary
+    assert "⚠ The integration of this run warned at t = 5.129 s" in page
+
+
+def test_default_study_runs_the_course_gains_for_every_control_experiment_at_a_stated_rate():
+    specs = load_study().experiments
+    with_gains = {s.name for s in specs if "gains" in registry.get(s.name).defaults
+                  and "payload" not in s.name and registry.get(s.name).defaults.get("payload", 0) == 0}
+    course = {s.name: s for s in specs if s.params.get("gains") == "report"}
+    assert with_gains and with_gains <= set(course), with_gains - set(course)
+    for s in course.values():
+        dt = s.params["control_dt"]
+        assert s.params["dt"] <= dt and f"{1 / dt / 1000:g} kHz" in s.title, s.id
+    assert any(s.name == "ik-plan" for s in specs)

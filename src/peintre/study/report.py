@@ -104,6 +104,11 @@ def _experiment_html(r: ExperimentReport, folder: Path) -> str:
     if warns:
         items = "".join(f"<li>{html.escape(str(w))}</li>" for w in warns)
         parts.append(f"<p class='small'>Warnings:</p><ul class='small'>{items}</ul>")
+    warned = integration_warning(r)
+    if warned:
+        when = f" at t = {warned[1]:g} s" if warned[1] is not None else ""
+        parts.append(f"<p class='fail'>⚠ The integration of this run warned{when}: the numbers below that include "
+                     "later samples depend on the step dt.</p>")
     if r.notes:
         parts.append("<ul class='note'>" + "".join(f"<li>{html.escape(n)}</li>" for n in r.notes) + "</ul>")
     figs = [f for f in r.figures if (folder / f).exists()]
