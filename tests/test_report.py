@@ -240,3 +240,12 @@ def test_default_study_runs_the_course_gains_for_every_control_experiment_at_a_s
         dt = s.params["control_dt"]
         assert s.params["dt"] <= dt and f"{1 / dt / 1000:g} kHz" in s.title, s.id
     assert any(s.name == "ik-plan" for s in specs)
+
+
+def test_an_unreadable_data_file_leaves_the_run_out_of_the_replay_only(tmp_path):
+    spec = load_study().experiments[1]
+    rep = run_experiment(spec, ARM, tmp_path, video=(), figures=False)
+    (tmp_path / rep.data).write_bytes(b"not a npz")
+    with pytest.warns(UserWarning, match="left out of the replay"):
+        page = render_report([rep], tmp_path)
+    assert "peintre-player-data" not in page.split("<script>")[0] and "ik-pinv" in page

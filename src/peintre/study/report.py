@@ -16,6 +16,7 @@ import html
 import math
 import platform
 import time
+import warnings
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -203,8 +204,15 @@ def _data_key(folder: Path, rep: ExperimentReport) -> tuple[str, int] | None:
 
 @functools.lru_cache(maxsize=128)
 def _run_data(key: tuple[str, int], run_id: str, part: str) -> tuple[tuple[float, ...], dict[str, Any] | None]:
-    """One run's start and player data, loaded once per file version (the page is rewritten after each run)."""
-    return replay.load_run(key[0], run_id, part)
+    """One run's start and player data, loaded once per file version (the page is rewritten after each run).
+
+    A data file that cannot be read leaves the run out of the replay; the page is still written.
+    """
+    try:
+        return replay.load_run(key[0], run_id, part)
+    except (OSError, ValueError, KeyError) as exc:
+        warnings.warn(f"{key[0]}: left out of the replay: {exc}", stacklevel=2)
+        return (), None
 
 
 def _runs_data(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple]:
