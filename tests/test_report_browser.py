@@ -112,6 +112,11 @@ def _check_players(page, out):
         page.wait_for_timeout(400)
         assert page.evaluate(f"window.peintrePlayers[{i}].time()") > t1
         page.evaluate(f"window.peintrePlayers[{i}].pause()")
+        # the keyboard: the right arrow steps one frame on
+        t2 = page.evaluate(f"window.peintrePlayers[{i}].time()")
+        page.evaluate(f"document.querySelectorAll('div.player')[{i}].focus()")
+        page.keyboard.press("ArrowRight")
+        assert page.evaluate(f"window.peintrePlayers[{i}].time()") > t2
 
 
 def test_report_opens_without_animations(tmp_path):

@@ -81,6 +81,14 @@
     this.slider.addEventListener("input", function () { self.pause(); self.setTime(parseFloat(self.slider.value)); });
     this.speedSel.addEventListener("change", function () { self.speed = parseFloat(self.speedSel.value); });
     this.ghostBox.addEventListener("change", function () { self.ghosts = self.ghostBox.checked; self.draw(); });
+    // keyboard, once the player has the focus (click it): space plays or pauses, arrows step by one frame
+    root.setAttribute("tabindex", "0");
+    root.addEventListener("keydown", function (ev) {
+      if (ev.target.tagName === "SELECT" || ev.target.tagName === "INPUT") return;
+      if (ev.key === " ") { if (self.isPlaying) self.pause(); else self.play(); ev.preventDefault(); }
+      else if (ev.key === "ArrowRight") { self.step(1); ev.preventDefault(); }
+      else if (ev.key === "ArrowLeft") { self.step(-1); ev.preventDefault(); }
+    });
     this.draw();
   }
 
@@ -241,7 +249,7 @@
     ctx.fillText(d.log ? "1e" + lo.toFixed(0) : lo.toPrecision(3), 4, T + H);
     ctx.fillText("0", L - 3, T + H + 14);
     ctx.fillText(d.duration.toFixed(1) + " s", L + W - 30, T + H + 14);
-    ctx.fillText(d.plot_label, L + 6, T + H + 14 + 0);
+    ctx.fillText(d.plot_label + (d.log ? ", log scale" : ""), L + 30, T + H + 14);
     d.runs.forEach(function (run, r) {
       if (!self.visible[r] || run.plot_label !== d.plot_label) return;
       ctx.strokeStyle = run.color;

@@ -237,7 +237,8 @@ def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Pat
     pid = f"player-{part}"
     return (f"<div class='player' id='{html.escape(pid)}'><p class='small'>Replay of this part: every run on one "
             "canvas (dashed: the desired path; thin line: the traced path), the time cursor on the plot below; "
-            "tick runs on and off, ghosts show earlier poses.</p></div>"
+            "tick runs on and off, ghosts show earlier poses; with the player focused, space plays or pauses and the "
+            "arrows step one frame.</p></div>"
             f"<script type='application/json' class='peintre-player-data' data-target='{html.escape(pid)}'>"
             f"{replay.to_json(data)}</script>")
 
