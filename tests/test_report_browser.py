@@ -117,6 +117,10 @@ def _check_players(page, out):
         page.evaluate(f"document.querySelectorAll('div.player')[{i}].focus()")
         page.keyboard.press("ArrowRight")
         assert page.evaluate(f"window.peintrePlayers[{i}].time()") > t2
+        # the plot switched to the joint angles of the first run still draws (and logs no error)
+        page.evaluate(f"""() => {{ const s = document.querySelectorAll('select.pp-series')[{i}];
+            s.value = '0'; s.dispatchEvent(new Event('change')); }}""")
+        assert page.evaluate(_INK.replace("canvas.pp-arm", "canvas.pp-plot"), i) > 300
 
 
 def test_report_opens_without_animations(tmp_path):

@@ -5,6 +5,7 @@
 (function () {
   "use strict";
   var SPEEDS = [0.25, 0.5, 1, 2, 4];
+  var JOINT_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
 
   function frameAt(ts, t) {
     // largest index with ts[i] <= t (binary search), clamped to the run
@@ -54,7 +55,13 @@
     this.ghostBox = el("input", { type: "checkbox", "class": "pp-ghosts" });
     ghostLabel.appendChild(this.ghostBox);
     ghostLabel.appendChild(document.createTextNode(" ghosts"));
-    [this.btnBack, this.btnPlay, this.btnFwd, this.slider, this.speedSel, this.clock, ghostLabel].forEach(
+    this.seriesSel = el("select", { "class": "pp-series", title: "what the plot under the arm shows" });
+    this.seriesSel.appendChild(el("option", { value: "key" }, "plot: " + data.plot_label));
+    data.runs.forEach(function (run, i) {
+      self.seriesSel.appendChild(el("option", { value: String(i) }, "plot: joint angles of " + run.id));
+    });
+    [this.btnBack, this.btnPlay, this.btnFwd, this.slider, this.speedSel, this.clock, ghostLabel,
+     this.seriesSel].forEach(
       function (x) { bar.appendChild(x); });
 
     var legend = el("div", { "class": "pp-legend" });
@@ -81,6 +88,7 @@
     this.slider.addEventListener("input", function () { self.pause(); self.setTime(parseFloat(self.slider.value)); });
     this.speedSel.addEventListener("change", function () { self.speed = parseFloat(self.speedSel.value); });
     this.ghostBox.addEventListener("change", function () { self.ghosts = self.ghostBox.checked; self.draw(); });
+    this.seriesSel.addEventListener("change", function () { self.draw(); });
     // keyboard, once the player has the focus (click it): space plays or pauses, arrows step by one frame
     root.setAttribute("tabindex", "0");
     root.addEventListener("keydown", function (ev) {
@@ -221,17 +229,34 @@
     });
   };
 
+  Player.prototype.plotLines = function () {
+    // what the plot shows: the part's key series of every visible run, or the joint angles of one run
+    var d = this.data, self = this, mode = this.seriesSel.value;
+    if (mode === "key") {
+      var lines = [];
+      d.runs.forEach(function (run, r) {
+        if (self.visible[r] && run.plot_label === d.plot_label) lines.push({ t: run.t, y: run.y, color: run.color });
+      });
+      return { lines: lines, log: d.log, label: d.plot_label, names: [] };
+    }
+    var run = d.runs[parseInt(mode, 10)], n = run.q[0].length, out = [], names = [];
+    for (var j = 0; j < n; j++) {
+      out.push({ t: run.t, y: run.q.map(function (row) { return row[j]; }), color: JOINT_COLORS[j % JOINT_COLORS.length] });
+      names.push("q" + (j + 1));
+    }
+    return { lines: out, log: false, label: "joint angles of " + run.id + " (rad)", names: names };
+  };
+
   Player.prototype.drawPlot = function () {
-    var c = this.plot, ctx = c.getContext("2d"), d = this.data, self = this;
+    var c = this.plot, ctx = c.getContext("2d"), d = this.data, what = this.plotLines(), log = what.log;
     var L = 56, R = 10, T = 10, B = 26, W = c.width - L - R, H = c.height - T - B;
     ctx.clearRect(0, 0, c.width, c.height);
     ctx.fillStyle = "#ffffff";
     ctx.fillRect(0, 0, c.width, c.height);
     var lo = Infinity, hi = -Infinity;
-    d.runs.forEach(function (run, r) {
-      if (run.plot_label !== d.plot_label) return;
-      run.y.forEach(function (v) {
-        var y = d.log ? Math.log10(v) : v;
+    what.lines.forEach(function (line) {
+      line.y.forEach(function (v) {
+        var y = log ? Math.log10(v) : v;
         if (y < lo) lo = y;
         if (y > hi) hi = y;
       });
@@ -239,24 +264,27 @@
     if (!isFinite(lo)) { lo = 0; hi = 1; }
     if (hi - lo < 1e-12) { hi = lo + 1; }
     function X(t) { return L + W * t / Math.max(d.duration, 1e-12); }
-    function Y(v) { var y = d.log ? Math.log10(v) : v; return T + H * (1 - (y - lo) / (hi - lo)); }
+    function Y(v) { var y = log ? Math.log10(v) : v; return T + H * (1 - (y - lo) / (hi - lo)); }
     ctx.strokeStyle = "#c9d0db";
     ctx.lineWidth = 1;
     ctx.strokeRect(L, T, W, H);
     ctx.fillStyle = "#475266";
     ctx.font = "11px sans-serif";
-    ctx.fillText(d.log ? "1e" + hi.toFixed(0) : hi.toPrecision(3), 4, T + 10);
-    ctx.fillText(d.log ? "1e" + lo.toFixed(0) : lo.toPrecision(3), 4, T + H);
+    ctx.fillText(log ? "1e" + hi.toFixed(0) : hi.toPrecision(3), 4, T + 10);
+    ctx.fillText(log ? "1e" + lo.toFixed(0) : lo.toPrecision(3), 4, T + H);
     ctx.fillText("0", L - 3, T + H + 14);
     ctx.fillText(d.duration.toFixed(1) + " s", L + W - 30, T + H + 14);
-    ctx.fillText(d.plot_label + (d.log ? ", log scale" : ""), L + 30, T + H + 14);
-    d.runs.forEach(function (run, r) {
-      if (!self.visible[r] || run.plot_label !== d.plot_label) return;
-      ctx.strokeStyle = run.color;
+    ctx.fillText(what.label + (log ? ", log scale" : ""), L + 30, T + H + 14);
+    what.names.forEach(function (name, j) {
+      ctx.fillStyle = what.lines[j].color;
+      ctx.fillText(name, L + 8 + 28 * j, T + 12);
+    });
+    what.lines.forEach(function (line) {
+      ctx.strokeStyle = line.color;
       ctx.lineWidth = 1.4;
       ctx.beginPath();
-      for (var i = 0; i < run.t.length; i++) {
-        var px = X(run.t[i]), py = Y(run.y[i]);
+      for (var i = 0; i < line.t.length; i++) {
+        var px = X(line.t[i]), py = Y(line.y[i]);
         if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
       }
       ctx.stroke();
