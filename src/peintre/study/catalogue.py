@@ -82,6 +82,39 @@ CATALOGUE: dict[str, MetricInfo] = {
                                                      "matches its model (no payload)"),
     "degradation": MetricInfo("1", "joint_error_max with the unknown payload / joint_error_max with the exact "
                                    "model"),
+    # strict hierarchies (HQP)
+    "band_fraction": MetricInfo("fraction", "fraction of the samples with every band joint within the band "
+                                            "(to 1e-9 rad)"),
+    "band_entry_time": MetricInfo("s", "first time every band joint is inside the band"),
+    "band_fraction_after_entry": MetricInfo("fraction", "fraction of the samples from the band entry on with every "
+                                                        "band joint inside the band"),
+    "band_excess_after_entry_max": MetricInfo("rad", "largest excess of a band joint beyond the band after the "
+                                                     "entry"),
+    "task_error_max_after_entry": MetricInfo("m", "largest tip error from the band entry on"),
+    "task_error_max_after_give_way": MetricInfo("m", "largest tip error after the last sample where a level gave "
+                                                     "way"),
+    "nullspace_band_fraction": MetricInfo("fraction", "band_fraction of the null-space projection run from the "
+                                                      "same start (the soft version of the band)"),
+    "nullspace_band_fraction_after_entry": MetricInfo("fraction", "band_fraction_after_entry of that null-space "
+                                                                  "run"),
+    "position_limit_violation_max": MetricInfo("rad", "largest excess over a joint position limit at any sample"),
+    "speed_limit_violation_max": MetricInfo("rad/s", "largest excess over a joint speed limit at any sample"),
+    "limit_violation_max": MetricInfo("rad or rad/s", "the larger of the position and speed limit excesses"),
+    "torque_violation_max": MetricInfo("N m", "largest excess of the applied torque over its limit"),
+    "torque_limit_min": MetricInfo("N m", "smallest torque limit over the joints"),
+    "unconstrained_task_error_max": MetricInfo("m", "largest tip error of the same law without torque limits"),
+    "gravity_share_of_peak_max": MetricInfo("fraction", "largest share of gravity |G_i(q)| in the unconstrained "
+                                                        "run's peak torque of a joint"),
+    "gravity_over_limit_fraction": MetricInfo("fraction", "fraction of the ticks where gravity alone exceeds a "
+                                                          "torque limit"),
+    "clipped_task_error_max": MetricInfo("m", "largest tip error of the one-layer law with its torques clipped "
+                                              "to the limits"),
+    "clipped_task_error_rms": MetricInfo("m", "root mean square tip error of that clipped law"),
+    "clipped_saturated_fraction": MetricInfo("fraction", "fraction of the ticks where the clipped law saturated"),
+    "solve_wall_time_mean_us": MetricInfo("µs", "mean wall-clock time of one hierarchy solve"),
+    "solve_wall_time_median_us": MetricInfo("µs", "median wall-clock time of one hierarchy solve"),
+    "solve_wall_time_p99_us": MetricInfo("µs", "99th percentile of the wall-clock time of one hierarchy solve"),
+    "qp_per_solve_mean": MetricInfo("1", "mean number of QPs solved per hierarchy"),
     # time and provenance
     "wall_time_s": MetricInfo("s", "wall-clock time of the run (without compilation when compile_time_s is "
                                    "given)"),
@@ -98,6 +131,10 @@ _PATTERNS: tuple[tuple[re.Pattern[str], str, str], ...] = (
      "pseudo-inverse amplifies by 1/σ_min"),
     (re.compile(r"^cond_max_level(\d+)$"), "1",
      "largest condition number of the matrix inverted at level {0} (1 for a one-row level)"),
+    (re.compile(r"^slack_level(\d+)_max$"), "task units",
+     "largest slack of level {0} of the strict hierarchy (how far that level gave way)"),
+    (re.compile(r"^slack_level(\d+)_fraction$"), "fraction",
+     "fraction of the samples where level {0} gave way (slack above 1e-9)"),
     (re.compile(r"^band_fraction_(\w+)$"), "fraction",
      "fraction of the samples with every joint of {0} inside the ±10° band (angles wrapped)"),
 )

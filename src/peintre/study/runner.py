@@ -34,6 +34,7 @@ _META_KEYS = (
     "dt",
     "control_dt",
     "wall_time_s",
+    "compile_time_s",
     "success",
     "message",
     "warnings",
@@ -41,7 +42,6 @@ _META_KEYS = (
     "sigma_min_min",
     "saturated_fraction",
     "engine",
-    "compile_time_s",
     "status",
 )
 
