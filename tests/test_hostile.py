@@ -40,7 +40,7 @@ from peintre import (
     solve_ik,
 )
 from peintre.control import PD, ConstantTorque, TaskSpaceOneLayer
-from peintre.errors import ConfigError, ShapeError, SimulationDiverged
+from peintre.errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
 from peintre.redundancy import Inverse, PseudoInverse, SingularityRobustPriority, TaskPriority
 from peintre.simulation.guard import ControllerFailed
 from peintre.tasks import EndEffectorTask, JointLimitDistance, JointTask
@@ -180,7 +180,7 @@ def test_solve_ik_and_simulations_refuse_a_non_arm():
         lambda: simulate_batch("arm", np.zeros((2, 4)), None, 0.01),
         lambda: simulate_kinematic({"n": 4}, EndEffectorTask(circle), [0.1] * 4),
     ):
-        with pytest.raises(ConfigError, match=r"^arm: expected a PlanarArm, got "):
+        with pytest.raises(ArgumentTypeError, match=r"^arm: expected a PlanarArm, got "):
             call_it()
 
 
@@ -515,11 +515,11 @@ def test_torque_saturation_holds_for_every_kind_of_controller():
         (dict(duration=0.0105), ConfigError,
          "duration: duration = 0.0105 s must be a whole multiple of the control period 0.001 s"),
         (dict(sensor_noise=-1e-3), ConfigError, "sensor_noise: expected non-negative noise levels, got -0.001"),
-        (dict(controller=[0.0, math.nan, 0.0, 0.0]), ConfigError,
+        (dict(controller=[0.0, math.nan, 0.0, 0.0]), ShapeError,
          "controller: a constant torque (N m) was given, but tau: holds a non-finite value"),
         (dict(controller=ConstantTorque([1.0, 2.0, 3.0])), ShapeError,
          "tau: expected shape (4,) for a 4-joint arm, got (3,)"),
-        (dict(controller=PD(np.zeros(4), gains=([1.0] * 3, [1.0] * 3))), ConfigError,
+        (dict(controller=PD(np.zeros(4), gains=([1.0] * 3, [1.0] * 3))), ShapeError,
          "gains: kp: expected a number or 4 numbers (one per joint), got [1.0, 1.0, 1.0]"),
         (dict(q0=[0.0, 0.0, 0.0]), ShapeError, "q0: expected shape (4,), got (3,)"),
         (dict(q0=[0.0, math.inf, 0.0, 0.0]), ShapeError, "q0: holds a non-finite value"),
@@ -561,12 +561,13 @@ def test_kinematic_run_arguments_are_validated():
         (dict(duration=0.0105), "duration: duration 0.0105 s is not a whole number of steps dt = 0.001 s"),
         (dict(integrator="semi-implicit-euler"), "expected one of rk4, euler, dop853, rk45, radau, lsoda for a "
          "kinematic run, got 'semi-implicit-euler'"),
-        (dict(resolver="pinv"), "resolver: expected a Resolver, got 'pinv'"),
     ]
     for kwargs, words in cases:
         with pytest.raises(ConfigError) as info:
             simulate_kinematic(ARM, task, [0.1] * 4, **kwargs)
         assert words in str(info.value), kwargs
+    with pytest.raises(ArgumentTypeError, match="^resolver: expected a Resolver, got 'pinv'$"):
+        simulate_kinematic(ARM, task, [0.1] * 4, resolver="pinv")
     with pytest.raises(ShapeError, match=r"^q0: expected shape \(\.\.\., 4\) for a 4-joint arm, got \(3,\)"):
         simulate_kinematic(ARM, task, [0.1] * 3)
     with pytest.raises(ShapeError, match=r"^q0: holds a non-finite value nan at index \(2,\)"):

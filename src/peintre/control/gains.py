@@ -16,8 +16,8 @@ import numpy as np
 
 from .._kernels import mass_k, packed
 from .._validate import finite_vector, joint_array, positive_scalar
-from ..errors import ConfigError
-from ..model import PlanarArm
+from ..errors import ConfigError, ShapeError, UnknownNameError
+from ..model import PlanarArm, check_arm
 
 __all__ = ["Gains", "PRESETS", "INERTIA_MODES", "joint_inertia"]
 
@@ -84,8 +84,9 @@ def joint_inertia(arm: PlanarArm, q: Any = None, *, mode: str = "diagonal", samp
     >>> bool(np.all(joint_inertia(arm, mode="effective") <= m))
     True
     """
+    check_arm(arm)
     if mode not in INERTIA_MODES:
-        raise ConfigError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
+        raise UnknownNameError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
     n = arm.n
     if mode == "unit":
         return np.ones(n)
@@ -142,7 +143,8 @@ class Gains:
             return self
         if self.n == 1:
             return Gains(np.full(n, self.kp[0]), np.full(n, self.kd[0]), np.full(n, self.ki[0]))
-        raise ConfigError(f"gains are for {self.n} joints, the arm has {n}", key="gains")
+        raise ShapeError(f"gains are for {self.n} joints, the arm has {n}: expected 1 or {n} values per gain",
+                         key="gains", value=self.kp.tolist())
 
     @classmethod
     def uniform(cls, kp: float, kd: float, ki: float = 0.0, *, n: int = 1) -> Gains:
@@ -165,11 +167,12 @@ class Gains:
         True
         """
         if name not in PRESETS:
-            raise ConfigError(f"expected one of {', '.join(PRESETS)}, got {name!r}", key="gains", value=name)
+            raise UnknownNameError(f"expected one of {', '.join(PRESETS)}, got {name!r}", key="gains", value=name)
         p = PRESETS[name]
         if len(p["kp"]) != n:
-            raise ConfigError(
-                f"preset {name!r} is for {len(p['kp'])} joints, the arm has {n}", key="gains", value=name
+            raise ShapeError(
+                f"preset {name!r} is for {len(p['kp'])} joints, the arm has {n}: give omega/zeta or kp/kd/ki",
+                key="gains", value=name,
             )
         return cls(p["kp"], p["kd"], p["ki"])
 

@@ -17,7 +17,8 @@ import numpy as np
 
 from .._kernels import linalg as K
 from .._kernels.codes import ResolveMethod
-from ..errors import ConfigError, ShapeError
+from ..errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameError
+from ..model import value_error
 from .linalg import RCOND
 
 __all__ = [
@@ -62,7 +63,7 @@ class Inverse:
         for key in ("damping", "epsilon"):
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"expected a non-negative finite number, got {v!r}", key=key, value=v)
+                raise value_error(v)(f"expected a non-negative finite number, got {v!r}", key=key, value=v)
         if self.epsilon > 0 and self.damping == 0:
             raise ConfigError("variable damping (epsilon > 0) needs damping (lambda_max) > 0", key="damping")
 
@@ -179,7 +180,7 @@ class Resolver:
         self.lower = lower if lower is not None else self.inverse
         for key, inv in (("inverse", self.inverse), ("lower", self.lower)):
             if not isinstance(inv, Inverse):
-                raise ConfigError(f"expected an Inverse, got {inv!r}", key=key, value=inv)
+                raise ArgumentTypeError(f"expected an Inverse, got {inv!r}", key=key, value=inv)
         if not (isinstance(rcond, (int, float)) and 0 < rcond < 1):
             raise ConfigError(f"expected 0 < rcond < 1, got {rcond!r}", key="rcond", value=rcond)
         self.rcond = float(rcond)
@@ -521,5 +522,5 @@ def make_resolver(name: str, **options: Any) -> Resolver:
     'priority'
     """
     if name not in RESOLVERS:
-        raise ConfigError(f"expected one of {', '.join(RESOLVERS)}, got {name!r}", key="method", value=name)
+        raise UnknownNameError(f"expected one of {', '.join(RESOLVERS)}, got {name!r}", key="method", value=name)
     return RESOLVERS[name](**options)

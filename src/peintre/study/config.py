@@ -11,6 +11,20 @@ Format::
     title = "..."                  # optional: overrides the experiment's title on the report
     [experiment.params]            # optional: overrides of the experiment's defaults
     gain = 10.0
+
+The joint gains of a control experiment take one of three forms, never two at once::
+
+    omega = 15.0                   # natural frequency (rad/s) and damping ratio, scaled by the joint inertia
+    zeta = 0.9
+    # or
+    kp = [400.0, 300.0, 200.0, 100.0]   # per joint (or one number for every joint), N m/rad
+    kd = [40.0, 30.0, 20.0, 10.0]       # N m s/rad
+    ki = 0.0                            # N m/(rad s), optional
+    # or
+    gains = "report"               # a named preset (peintre.control.gains.PRESETS)
+
+and the task gains of a task-space experiment ``kp_task``/``kd_task`` or ``omega_task``/``zeta_task``.
+``metrics.json`` records the parameters each experiment ran with (``parameters``), gains as arrays.
 """
 
 from __future__ import annotations
@@ -23,7 +37,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ShapeError, UnknownNameError
 from ..experiments import registry
 
 __all__ = ["StudySpec", "ExperimentSpec", "load_study", "default_study_path", "parse_study", "parse_override"]
@@ -55,21 +69,21 @@ class StudySpec:
 
 
 def default_study_path() -> Path:
-    """The study that ships with peintre (every experiment of STUDY.md)."""
+    """The study that ships with peintre (every experiment of docs/study.md)."""
     return Path(str(resources.files("peintre.study") / "default_study.toml"))
 
 
 def _unknown(key: str, known: tuple[str, ...] | list[str], where: str, source: str) -> ConfigError:
     close = difflib.get_close_matches(key, list(known), n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    return ConfigError(
+    return UnknownNameError(
         f"unknown key {key!r}{hint} (expected one of: {', '.join(known)})", source=source, key=where, value=key
     )
 
 
 def _check_param_value(value: Any, source: str, key: str) -> None:
     if isinstance(value, float) and value != value:
-        raise ConfigError("expected a number, got nan", source=source, key=key, value=value)
+        raise ShapeError("expected a number, got nan", source=source, key=key, value=value)
     if isinstance(value, dict):
         raise ConfigError(
             f"expected a number, string, boolean or list, got a table {value!r}", source=source, key=key, value=value
@@ -86,7 +100,7 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
     >>> parse_study({"titel": "t"})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    peintre.errors.ConfigError: <study>: titel: unknown key 'titel'; did you mean 'title'? ...
+    peintre.errors.UnknownNameError: <study>: titel: unknown key 'titel'; did you mean 'title'? ...
     """
     for k in data:
         if k not in _TOP_KEYS:
@@ -121,7 +135,8 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
         if name not in reg:
             close = difflib.get_close_matches(name, list(reg), n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
-            raise ConfigError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name", value=name)
+            raise UnknownNameError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name",
+                                   value=name)
         eid = e.get("id", name)
         if not isinstance(eid, str) or not _ID.match(eid):
             raise ConfigError(
@@ -146,6 +161,7 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
             if k not in known:
                 raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
             _check_param_value(v, source, f"{where}.params.{k}")
+        registry.check_forms(reg[name].forms, params, source=source, where=f"{where}.params.")
         t = e.get("title")
         if t is not None and not isinstance(t, str):
             raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)

@@ -38,6 +38,7 @@ MOVES_TOL = 1e-3
 ROBUST_AFTER_WARNING = ("task_lost_fraction",)
 
 _AT_T = re.compile(r"at t = ([-+0-9.eE]+) s")
+_BAND = re.compile(r"^band_fraction_q\d+(_q\d+)*$")
 
 
 def integration_warning(rep: ExperimentReport) -> tuple[str, float | None] | None:
@@ -104,6 +105,13 @@ def _m(reports: Sequence[ExperimentReport], key: str, metric: str) -> float | No
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
 
+def _band(reports: Sequence[ExperimentReport], key: str) -> float | None:
+    """The run's band metric, whichever joints it names (``band_fraction_q1_q4`` on the 4-joint arm)."""
+    r = _rep(reports, key)
+    names = sorted(k for k in (r.metrics if r else {}) if _BAND.match(k))
+    return _m(reports, key, names[0]) if names else None
+
+
 def _same_start(reports: Sequence[ExperimentReport], starts: dict[str, tuple] | None, a: str, b: str) -> bool:
     if starts is None:
         return True
@@ -122,7 +130,7 @@ def _redundancy(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None)
         if disc is not None:
             txt += f"; the course report's discrete update every second misses the circle by up to {disc:.2g} m"
         out.append(txt + ".")
-    pinv_band, ns_band = _m(rs, "ik-pinv", "band_fraction_q1_q4"), _m(rs, "ik-nullspace", "band_fraction_q1_q4")
+    pinv_band, ns_band = _band(rs, "ik-pinv"), _band(rs, "ik-nullspace")
     pinv_err = _m(rs, "ik-pinv", "task_error_max_tracking")
     if pinv_err is not None:
         out.append(f"The pseudo-inverse {word_hold(pinv_err)} ({pinv_err:.2g} m over the second half)"
