@@ -18,6 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "peintre"
 RANKS: dict[str, int] = {
     "errors": 0,
     "_validate": 0,
+    "engine": 0,
     "model": 1,
     "results": 2,
     "io": 2,
@@ -37,6 +38,7 @@ RANKS: dict[str, int] = {
     "experiments": 8,
     "viz": 9,
     "study": 10,
+    "sweeps": 10,
     "cli": 11,
     "__main__": 11,
 }

@@ -17,6 +17,7 @@ from .._kernels import linalg as RK
 from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator, Status
 from .._validate import joint_array
+from ..engine import ENGINES, check_engine, choose_engine
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged, UnknownNameError
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
@@ -26,14 +27,13 @@ from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance
-from ._clik import HUGE, compilable, run_compiled, run_python
+from ._clik import HUGE, compiled_forms, run_compiled, run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
 KINEMATIC_INTEGRATORS = ("rk4", "euler") + ADAPTIVE
-ENGINES = ("auto", "compiled", "python")
 #: Largest ``K dt`` accepted by the fixed-step integrators (the explicit Euler loop diverges at 2).
 MAX_GAIN_STEP = 2.0
 #: A level whose smallest singular value falls below this is reported in the warnings.
@@ -109,8 +109,10 @@ def simulate_kinematic(
     rtol, atol : float, optional
         Tolerances of the adaptive integrators.
     engine : {"auto", "compiled", "python"}, optional
-        ``auto`` uses the compiled loop when the integrator is fixed-step and every task and objective is
-        built in; both engines give the same numbers.
+        ``auto`` uses the compiled loop when the integrator is fixed-step and the resolver, every task and
+        every objective declare a compiled form (:mod:`peintre.engine`: a subclass that overrides
+        ``velocity``, ``level``, ``gradient``... has none), else the Python loop; both engines give the same
+        numbers. ``compiled`` refuses, naming the class and the method, what has no compiled form.
 
     Returns
     -------
@@ -119,8 +121,10 @@ def simulate_kinematic(
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
         matrices actually inverted), ``damping``, ``manipulability``, and for a resolver that inverts one
         matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix);
-        meta ``integrator``, ``dt``, ``K``, ``method``, ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``,
-        ``message``, ``wall_time_s`` (the run), ``compile_time_s`` (kernels compiled/loaded).
+        meta ``integrator``, ``dt``, ``K``, ``method``, ``engine`` (``"compiled"`` or ``"python"``),
+        ``engine_reason`` (why Python, e.g. ``"FreezeJoint overrides velocity()"``; empty when compiled),
+        ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s`` (the run),
+        ``compile_time_s`` (kernels compiled/loaded).
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
 
@@ -168,9 +172,7 @@ def simulate_kinematic(
         resolver = PseudoInverse() if len(task_list) == 1 else TaskPriority()
     if not isinstance(resolver, Resolver):
         raise ArgumentTypeError(f"expected a Resolver, got {resolver!r}", key="resolver", value=resolver)
-    compiled_form = getattr(resolver, "compiled", True)  # False: the resolver runs in the Python loop only
-    if compiled_form:
-        resolver.kernel_params(len(task_list))  # checks the number of levels
+    resolver.check_levels(len(task_list))
     if obj_list and resolver.name == "pinv" and type(resolver) is PseudoInverse:
         pass  # a pseudo-inverse with objectives is null-space projection; accepted as such
     if resolver.name == "nullspace" and not obj_list:
@@ -179,8 +181,7 @@ def simulate_kinematic(
     if integrator not in KINEMATIC_INTEGRATORS:
         raise UnknownNameError(f"expected one of {', '.join(KINEMATIC_INTEGRATORS)} for a kinematic run, got "
                           f"{integrator!r}", key="integrator", value=integrator)
-    if engine not in ENGINES:
-        raise UnknownNameError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="engine", value=engine)
+    check_engine(engine)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (dt > 0 and math.isfinite(dt)):
         raise ConfigError(f"expected a positive step in s, got {dt!r}", key="dt", value=dt)
     if duration is None:
@@ -205,25 +206,21 @@ def simulate_kinematic(
             f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
-    if engine == "compiled" and not compiled_form:
-        raise ConfigError(f"the {resolver.name} resolver has no compiled form: use engine='python' or 'auto'",
-                          key="engine", value=engine)
-    if engine == "compiled" and not (fixed and compilable(task_list, obj_list)):
-        raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
-                          key="engine", value=engine)
-    use_compiled = compiled_form and (
-        engine == "compiled" or (engine == "auto" and fixed and compilable(task_list, obj_list)))
     t_grid = np.arange(nsteps + 1) * dt
+    forms, reasons = (None, []) if engine == "python" else compiled_forms(
+        arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
+    if not fixed:
+        reasons.insert(0, f"the adaptive integrator {integrator!r} runs in Python")
+    choice = choose_engine(engine, reasons, what="this kinematic run")
     message = ""
-    if use_compiled:
-        out = run_compiled(arm, task_list, obj_list, resolver, qa, t_grid, dt, Integrator.from_label(integrator))
+    if choice.compiled:
+        out = run_compiled(arm, forms, qa, t_grid, dt, Integrator.from_label(integrator))
         out_q, out_qd, out_diag, out_err, done, status = out
     else:
         out_q, out_qd, out_diag, out_err, done, status, message = run_python(
             arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
-                       integrator=integrator, dt=dt, engine="compiled" if use_compiled else "python",
-                       rtol=rtol, atol=atol, wall0=wall0)
+                       integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0)
     if status is Status.INTEGRATION_FAILED:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if status in (Status.DIVERGED, Status.VELOCITY_DIVERGED):
@@ -313,7 +310,8 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "resolver": resolver.describe(),
         "tasks": [repr(x) for x in tasks],
         "objectives": [f"{o.label} (k0 = {o.gain:g})" for o in objectives],
-        "engine": engine,
+        "engine": engine.engine,
+        "engine_reason": engine.reason,
         "duration": float(t_grid[-1]),
         "warnings": warnings,
         "sigma_min_min": float(sigma.min()) if k else math.nan,

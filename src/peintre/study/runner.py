@@ -42,6 +42,7 @@ _META_KEYS = (
     "sigma_min_min",
     "saturated_fraction",
     "engine",
+    "engine_reason",
     "status",
 )
 
