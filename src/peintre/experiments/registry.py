@@ -37,6 +37,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "peintre.experiments.dynamics",
     "peintre.experiments.control",
     "peintre.experiments.hqp",
+    "peintre.experiments.planning",
 )
 
 

@@ -29,6 +29,10 @@ __all__ = [
     "level_error_rms",
     "level_error_fraction_met",
     "kinematic_metrics",
+    "MET_TOL",
+    "MET_FROM_FRACTION",
+    "LOST_TOL",
+    "task_lost_fraction",
 ]
 
 
@@ -205,7 +209,33 @@ def level_error_rms(result: Result, level: int) -> float:
     return _rms(np.asarray(result[f"level{level}_error"]))
 
 
-def level_error_fraction_met(result: Result, level: int, *, tol: float = 1e-3, from_fraction: float = 0.5) -> float:
+#: The one definition of "met" for a lower level: error at most MET_TOL (rad or task units) ...
+MET_TOL = 1e-3
+#: ... over the window from this fraction of the run to its end (the second half: the CLIK transient is over).
+MET_FROM_FRACTION = 0.5
+
+
+#: A tip error above LOST_TOL (m) counts as the task lost (:func:`task_lost_fraction`).
+LOST_TOL = 1e-2
+
+
+def task_lost_fraction(result: Result, *, tol: float = LOST_TOL, from_fraction: float = 0.5) -> float:
+    """Fraction of the samples of the second half of the run where the tip error exceeds ``tol`` (m).
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0, 3.0], q=[[0.0]] * 4, qd=[[0.0]] * 4, series={"task_error": [1.0, 1.0, 0.5, 0.0]})
+    >>> task_lost_fraction(r)
+    0.5
+    """
+    t = result.t
+    start = t[0] + from_fraction * (t[-1] - t[0])
+    err = np.asarray(result["task_error"])[t >= start]
+    return float(np.mean(err > tol)) if err.size else float("nan")
+
+
+def level_error_fraction_met(result: Result, level: int, *, tol: float = MET_TOL,
+                             from_fraction: float = MET_FROM_FRACTION) -> float:
     """Fraction of the samples of the second half of the run where a lower level is met to ``tol``.
 
     Parameters
@@ -251,7 +281,9 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
         ``joint_speed_max`` (rad/s), ``joint_path_length`` (rad), ``band_fraction_q<i>_q<j>...`` (the watched joints),
         ``manipulability_min`` (m^2), ``jacobian_cond_max``, ``cyclicity`` (rad), and
         ``level2_error_rms``, ``level3_error_rms``, ... and ``level2_fraction_met``, ... (the fraction of the
-        second half where the level is met to 1e-3) when the run has lower levels.
+        second half where the level is met to 1e-3) when the run has lower levels; ``sigma_min_level1``,
+        ``cond_max_level1``, ... (smallest singular value and largest condition number of the matrix inverted at
+        each level) when the run logs them.
 
     Examples
     --------
@@ -267,6 +299,7 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
             task_error_rms=task_error_rms(result),
             task_error_final=task_error_final(result),
             task_error_max_tracking=task_error_max_tracking(result),
+            task_lost_fraction=task_lost_fraction(result),
         )
     out.update(joint_speed_max=joint_speed_max(result), joint_path_length=joint_path_length(result))
     out[band_metric_name(band_joints)] = band_fraction(result, joints=band_joints, band_deg=band_deg)
@@ -275,6 +308,11 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
     if "cond" in result:
         out["jacobian_cond_max"] = jacobian_cond_max(result)
     out["cyclicity"] = cyclicity(result)
+    level = 1
+    while f"sigma_min_level{level}" in result:  # the matrix inverted at each level (priority)
+        out[f"sigma_min_level{level}"] = float(np.min(result[f"sigma_min_level{level}"]))
+        out[f"cond_max_level{level}"] = float(np.max(result[f"cond_level{level}"]))
+        level += 1
     level = 2
     while f"level{level}_error" in result:
         out[f"level{level}_error_rms"] = level_error_rms(result, level)
