@@ -143,6 +143,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .study import load_study, run_study, versions, write_report
+    from .study.runner import select
 
     study = load_study(args.study)
     robot = args.robot or (str(study.robot) if study.robot else None)
@@ -156,7 +157,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     kw = dict(title=study.title, robot=arm.name, versions=versions(), arm=arm, robot_file=robot,
               description=study.description)
-    n_total = len(args.only) if args.only else len(study.experiments)
+    n_total = len(select(study.experiments, args.only)) if args.only else len(study.experiments)
     interrupted = False
     with Progress(
         TextColumn("{task.description}"),

@@ -261,6 +261,24 @@ def _worker(args: tuple) -> ExperimentReport:
     return run_experiment(spec, arm, out, video=video, figures=figures, fps=fps)
 
 
+def select(specs: Sequence[Any], only: Sequence[str]) -> list[Any]:
+    """The entries of a study that ``--only`` names, in study order.
+
+    A name that is an entry's id selects that entry alone (``reg-pd`` is not also its variant
+    ``reg-pd-course-gains``); a name that is no id selects every entry of that experiment.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as E
+    >>> specs = [E(id="reg-pd", name="reg-pd"), E(id="reg-pd-course-gains", name="reg-pd"),
+    ...          E(id="a", name="ik-pinv"), E(id="b", name="ik-pinv")]
+    >>> [s.id for s in select(specs, ["reg-pd", "ik-pinv"])]
+    ['reg-pd', 'a', 'b']
+    """
+    ids = {s.id for s in specs}
+    return [s for s in specs if s.id in only or (s.name in only and s.name not in ids)]
+
+
 def run_study(
     study: StudySpec,
     arm: PlanarArm,
@@ -306,7 +324,7 @@ def run_study(
                 close = difflib.get_close_matches(o, sorted(known), n=3)
                 hint = f"; did you mean {', '.join(close)}?" if close else ""
                 raise UnknownNameError(f"no experiment {o!r} in this study{hint}", source="--only", value=o)
-        specs = [s for s in specs if s.id in only or s.name in only]
+        specs = select(specs, only)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
