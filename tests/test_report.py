@@ -249,3 +249,14 @@ def test_an_unreadable_data_file_leaves_the_run_out_of_the_replay_only(tmp_path)
     with pytest.warns(UserWarning, match="left out of the replay"):
         page = render_report([rep], tmp_path)
     assert "peintre-player-data" not in page.split("<script>")[0] and "ik-pinv" in page
+
+
+def test_a_general_arm_is_said_to_differ_from_the_typeset_reference_form():
+    from peintre import PlanarArm
+    from peintre.study.report import _general_form_note
+
+    ref = PlanarArm.default()
+    assert _general_form_note(ref) == ""
+    general = ref.replace(offsets=[0.1, 0.0, 0.0, 0.0])
+    assert not general.is_reference_form
+    assert "general planar form" in _general_form_note(general)

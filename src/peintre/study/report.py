@@ -373,7 +373,19 @@ def _robot_section(arm: PlanarArm | None, robot_file: str | None) -> str:
     return ("<h2 id='robot'>The robot <span class='small'>(question 1)</span></h2>" + robot_table(arm, robot_file)
             + "<h2 id='model'>Kinematics and dynamics, symbolically <span class='small'>(questions 2, 3, 8)</span>"
             "</h2><p>From the symbolic derivation (sympy, Lagrange), for every arm of this form: l_i, m_i, c_i, I_i "
-            "are the parameters of the table above; θ_i = q_1 + … + q_i.</p>" + math_section(arm.n))
+            "are the parameters of the table above; θ_i = q_1 + … + q_i.</p>" + _general_form_note(arm)
+            + math_section(arm.n))
+
+
+def _general_form_note(arm: PlanarArm) -> str:
+    """Say so when the arm has a base pose, offsets, CoM across, rotor inertia or flipped axes."""
+    if getattr(arm, "is_reference_form", True):
+        return ""
+    return ("<p class='warn'>This arm is of the general planar form (base pose, joint offsets, CoM across the "
+            "link, rotor inertia or joint axes along −z): the expressions typeset below are those of the "
+            "reference form; every number on this page comes from the general chain, θ_i = β + Σ_{j≤i} "
+            "(s_j q_j + o_j), with the CoM at (c_i, d_i) in link i's frame and the rotor inertia on M's "
+            "diagonal (<code>peintre.symbolic.derive(n, general=True)</code> derives the general form).</p>")
 
 
 def render_report(
