@@ -82,6 +82,7 @@ def test_task_space_results(outcomes: dict) -> None:
         assert res.n_samples == 10001
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_report_gains_stop_with_a_partial_result() -> None:
     with pytest.raises(SimulationDiverged) as info:
         registry.get("reg-pd").run(ARM, gains="report")

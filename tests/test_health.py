@@ -69,6 +69,7 @@ DYNAMIC_RUNS = {
 }
 
 
+@pytest.mark.allow_infeasible("torque", "gains")
 @pytest.mark.parametrize("name", list(DYNAMIC_RUNS))
 def test_every_dynamic_run_records_integrator_steps_drift_and_warnings(name):
     kwargs, integrator, bound = DYNAMIC_RUNS[name]
@@ -114,6 +115,7 @@ def test_zero_gravity_drift_is_relative_to_the_runs_energy_not_nan():
     assert energy_drift_rel(res) == drift
 
 
+@pytest.mark.allow_infeasible("reach")
 def test_task_space_run_through_a_singularity_warns():
     """Two layers on a line beyond the reach: the reference stretches the arm, sigma_min of J(q_d) -> 0."""
     line = peintre.Line((1.5, 0.0), (2.5, 0.0), 1.0)
@@ -123,6 +125,7 @@ def test_task_space_run_through_a_singularity_warns():
     assert any(w.startswith("singular: sigma_min of J fell to") for w in res.meta["warnings"])
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_a_diverged_run_keeps_its_health_record():
     with pytest.raises(SimulationDiverged) as info:
         simulate(ARM, Q0, None, 1.0, dt=1e-2, integrator="euler", controller=PD(Q_D, gains=(3e3, 0.0)))
@@ -156,6 +159,7 @@ def test_every_kinematic_run_records_integrator_step_sigma_and_warnings(name, in
     assert "energy_drift_rel" not in meta  # a kinematic run has no energy
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_batch_results_record_health_and_their_own_warnings():
     q0s = np.array([Q0, Q0 + 0.1])
     batch = simulate_batch(ARM, q0s, None, 0.05, controller=PD(Q_D, gains=(3e3, 0.0)), dt=1e-2, integrator="euler",

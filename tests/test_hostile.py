@@ -349,6 +349,7 @@ def test_circle_through_the_base_of_a_two_link_arm():
     assert damped["task_error"].max() <= 0.025  # measured 4.6e-3: the price of damping near the base
 
 
+@pytest.mark.allow_infeasible("reach")
 def test_line_through_the_stretched_pose():
     """A line from inside the workspace to 0.5 m beyond the reach: the pseudo-inverse flags the crossing,
     DLS stays bounded and ends stretched toward the target."""
@@ -405,6 +406,7 @@ def test_trajectories_refuse_non_finite_times():
 # ================================================================================================
 # simulation
 # ================================================================================================
+@pytest.mark.allow_infeasible("gains")
 def test_gains_too_stiff_for_the_step_name_time_variable_joint_and_remedy():
     ctrl = PD(np.full(4, -math.pi / 4), gains=(3e3, 0.0))
     with pytest.raises(SimulationDiverged) as info:
@@ -476,6 +478,7 @@ def test_controller_returning_something_that_is_not_a_torque(returned, words):
     assert "failed at t = 0 s (sample 0)" in str(info.value) and words in str(info.value)
 
 
+@pytest.mark.allow_infeasible("torque", "gains")
 def test_torque_saturation_holds_for_every_kind_of_controller():
     arm = ARM.replace(tau_max=[20.0, 10.0, 4.0, 1.0])
     target = np.array([1.0, -1.0, 1.0, -1.0])
@@ -585,6 +588,7 @@ def test_integer_lists_simulate_exactly_like_floats():
     assert a.q.dtype == np.float64 and np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
 
 
+@pytest.mark.allow_infeasible()
 def test_no_runtime_warnings_on_the_hostile_paths():
     """numpy RuntimeWarnings (divide by zero, invalid value) are silent-NaN symptoms: none is raised."""
     with warnings.catch_warnings():

@@ -193,6 +193,7 @@ def test_nan_torque_at_half_second() -> None:
     assert part.meta["success"] is False
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_stiff_gains_with_euler_detected_within_one_second() -> None:
     ctrl = peintre.PD(Q_STAR, gains=(1e9, 0.0))
     with pytest.raises(SimulationDiverged) as info:
@@ -203,6 +204,7 @@ def test_stiff_gains_with_euler_detected_within_one_second() -> None:
     assert np.all(np.isfinite(err.result.q)) and np.all(np.abs(err.result.q) <= 1e10)
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_report_gains_diverge_at_1khz_and_say_so() -> None:
     """The report's gains are too stiff for the light last links at 1 kHz: measured, it diverges in ms."""
     ctrl = peintre.PDGravity([math.pi / 4, -math.pi / 4, math.pi / 4, math.pi / 4], gains="report")
@@ -298,6 +300,7 @@ def test_noise_is_seen_by_a_python_controller_the_same_way() -> None:
     np.testing.assert_allclose(noise, rng.normal(0.0, 1e-3, (11, 4)), atol=1e-15)
 
 
+@pytest.mark.allow_infeasible("torque", "gains")
 def test_torque_saturation() -> None:
     arm = ARM.replace(tau_max=[30.0, 15.0, 5.0, 1.0])
     ctrl = peintre.PD([1.0, -1.0, 1.0, -1.0], gains=(200.0, 10.0))
@@ -328,6 +331,7 @@ def test_batch_matches_single_runs() -> None:
     assert batch.result(2, ARM).n_samples == 1001
 
 
+@pytest.mark.allow_infeasible("gains")
 def test_batch_divergence_is_reported_per_robot() -> None:
     q0s = np.zeros((3, 4))
     ctrl = peintre.PD(Q_STAR, gains="report")

@@ -1,7 +1,7 @@
 """The command line: parse, call, print; every command returns an exit code.
 
-Exit codes: 0 ok, 1 an experiment failed (or a simulation diverged), 2 bad usage or configuration,
-130 interrupted.
+Exit codes: 0 ok, 1 an experiment failed (or a simulation diverged; with ``--strict``, a warning), 2 bad
+usage or configuration (a run refused before it started: too large, or it cannot succeed), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -40,6 +40,52 @@ def _console():
     from rich.console import Console
 
     return Console(stderr=False, highlight=False)
+
+
+def _guarded(args: argparse.Namespace):
+    """The preflight limits and allowances of ``--max-memory``, ``--max-steps``, ``--allow-infeasible``."""
+    import contextlib
+
+    from .simulation import plan
+
+    stack = contextlib.ExitStack()
+    stack.enter_context(plan.limits(max_memory=args.max_memory, max_steps=args.max_steps))
+    if args.allow_infeasible:
+        stack.enter_context(plan.allow("all"))
+    return stack
+
+
+def _announce(plan) -> None:  # noqa: ANN001
+    """Say what a long run will take before it starts (the compiled loop itself cannot report progress)."""
+    if plan.seconds >= 5.0:
+        print(f"peintre: a long run: {plan.describe()}", file=sys.stderr, flush=True)
+
+
+def _print_warnings(con, reports: list) -> None:  # noqa: ANN001
+    for rep in reports:
+        for w in rep.warnings:
+            con.print(f"[yellow]warning[/yellow] ({rep.id}): {w}", markup=True, highlight=False)
+
+
+def _exit_code(reports: list, strict: bool) -> int:
+    """1 if a run failed, 2 if the failures are refusals or bad configuration, 1 for a warning under --strict."""
+    failed = [r for r in reports if not r.ok]
+    if any(not _usage(r) for r in failed):
+        return EXIT_FAILED
+    if failed:
+        return EXIT_USAGE
+    return EXIT_FAILED if strict and any(r.status == "warning" for r in reports) else EXIT_OK
+
+
+def _usage(rep) -> bool:  # noqa: ANN001
+    from . import errors
+
+    cls = getattr(errors, rep.error_type, None)
+    return isinstance(cls, type) and issubclass(cls, (ConfigError, ShapeError))
+
+
+def _status(rep) -> str:  # noqa: ANN001
+    return {"ok": "ok", "warning": "[yellow]warning[/yellow]"}.get(rep.status, f"[red]{rep.status}[/red]")
 
 
 # -- commands ---------------------------------------------------------------------------------
@@ -95,31 +141,41 @@ def cmd_run(args: argparse.Namespace) -> int:
     arm = _arm(args.robot)
     out = Path(args.out)
     video = () if args.no_video else ("gif",)
-    rep = run_experiment(
-        ExperimentSpec(name=args.name, id=args.name, params=params), arm, out, video=video, figures=not args.no_figures
-    )
+    from .simulation.plan import observe
+
+    had = (out / args.name / "metrics.json").exists()
+    with _guarded(args), observe(_announce):
+        rep = run_experiment(ExperimentSpec(name=args.name, id=args.name, params=params), arm, out, video=video,
+                             figures=not args.no_figures)
     if args.json:
         print(json.dumps(rep.to_json(), indent=2, sort_keys=True))
     else:
         from rich.table import Table
 
-        table = Table(title=f"{args.name}: {rep.status}")
+        table = Table(title=f"{args.name}: {_status(rep)}")
         table.add_column("metric")
         table.add_column("value", justify="right")
         for k, v in rep.metrics.items():
             table.add_row(k, f"{v:.6g}" if isinstance(v, (int, float)) else str(v))
         con = _console()
-        con.print(table)
+        if rep.metrics:
+            con.print(table)
+        else:
+            con.print(table.title)
+        _print_warnings(con, [rep])
         if rep.error:
             con.print(f"[red]{rep.error}[/red]")
-        con.print(f"written to {out / args.name}/")
-    if not rep.ok:
-        return EXIT_USAGE if rep.error_type in ("ConfigError", "ShapeError") else EXIT_FAILED
-    return EXIT_OK
+        if rep.refused and not had:
+            con.print(f"nothing was run (the refusal is recorded in {out / args.name}/metrics.json)")
+        elif rep.refused:
+            con.print(f"nothing was run; the earlier results in {out / args.name}/ are kept")
+        else:
+            con.print(f"written to {out / args.name}/")
+    return _exit_code([rep], args.strict)
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from .study import load_study, run_study, versions, write_report
 
@@ -141,6 +197,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         BarColumn(),
         TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(),
+        TimeRemainingColumn(),
         console=_console(),
         transient=False,
     ) as progress:
@@ -148,7 +205,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
         def on_done(rep) -> None:
             done.append(rep)
-            mark = "ok" if rep.ok else f"[red]{rep.status}[/red]"
+            mark = _status(rep)
             progress.console.print(
                 f"  {rep.id}: {mark} ({rep.compute_s:.2f} s + render {rep.render_s:.2f} s)"
                 + (f" — {rep.error}" if rep.error else "")
@@ -157,26 +214,22 @@ def cmd_study(args: argparse.Namespace) -> int:
             write_report(_ordered(done, study), out, **kw)
 
         try:
-            run_study(
-                study,
-                arm,
-                out,
-                only=args.only,
-                video=video,
-                jobs=args.jobs,
-                on_done=on_done,
-                figures=not args.no_figures,
-            )
+            with _guarded(args):
+                run_study(study, arm, out, only=args.only, video=video, jobs=args.jobs, on_done=on_done,
+                          figures=not args.no_figures)
         except KeyboardInterrupt:
             interrupted = True
     page = write_report(_ordered(done, study), out, interrupted=interrupted, **kw)
     failed = [r for r in done if not r.ok]
+    warned = [r for r in done if r.status == "warning"]
     con = _console()
-    con.print(f"{len(done)} experiments in {time.perf_counter() - t0:.1f} s, {len(failed)} failed; report: {page}")
+    _print_warnings(con, _ordered(warned, study))
+    con.print(f"{len(done)} experiments in {time.perf_counter() - t0:.1f} s, {len(failed)} failed, {len(warned)} with "
+              f"warnings; report: {page}")
     if interrupted:
         con.print("[red]interrupted: the finished experiments are whole and on the report[/red]")
         return EXIT_INTERRUPTED
-    return EXIT_FAILED if failed else EXIT_OK
+    return _exit_code(done, args.strict)
 
 
 def _ordered(done: list, study) -> list:
@@ -272,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the report as JSON")
     s.add_argument("--no-video", action="store_true", help="skip the animation")
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    _preflight_options(s)
     s.set_defaults(fn=cmd_run)
 
     s = sub.add_parser("study", help="run the whole study and write DIR/report.html")
@@ -283,6 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
     s.add_argument("--video", default="gif,mp4", help="animation formats: gif, mp4 or gif,mp4 (default)")
     s.add_argument("--jobs", type=int, default=None, metavar="N", help="parallel processes (default: cores)")
+    _preflight_options(s)
     s.set_defaults(fn=cmd_study)
 
     s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")
@@ -303,6 +358,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="FILE", help="URDF file to write (default: print)")
     s.set_defaults(fn=cmd_robot)
     return p
+
+
+def _preflight_options(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--strict", action="store_true", help="exit 1 when a run carries a warning")
+    s.add_argument("--max-memory", metavar="SIZE", help="memory a run may take, e.g. 4G (default: 2 GiB or half "
+                   "of the available memory, whichever is lower)")
+    s.add_argument("--max-steps", metavar="N", help="integration steps a run may take (default 1e9)")
+    s.add_argument("--allow-infeasible", action="store_true",
+                   help="run what the feasibility checks refuse (out of reach, unstable gains...), with a warning")
 
 
 def _version() -> str:

@@ -16,6 +16,8 @@ __all__ = [
     "SimulationDiverged",
     "IntegrationFailed",
     "ExperimentFailed",
+    "RunTooLarge",
+    "Infeasible",
 ]
 
 
@@ -102,3 +104,32 @@ class IntegrationFailed(PeintreError, RuntimeError):
 
 class ExperimentFailed(PeintreError, RuntimeError):
     """An experiment of a study failed; the others still run."""
+
+
+class RunTooLarge(ConfigError):
+    """A run would take more steps or memory than allowed; refused before anything is allocated.
+
+    Attributes
+    ----------
+    plan : RunPlan
+        The estimate (:class:`peintre.simulation.plan.RunPlan`): steps, samples, bytes per series.
+    """
+
+    def __init__(self, message: str, *, plan: Any = None, key: str | None = None, value: Any = None) -> None:
+        self.plan = plan
+        super().__init__(message, key=key, value=value)
+
+
+class Infeasible(ConfigError):
+    """A run that cannot succeed (a path out of reach, a target outside the joint limits, an unstable
+    sampled loop, a target the torque limits cannot hold); refused before it starts.
+
+    Attributes
+    ----------
+    findings : tuple of Finding
+        What the checks found (:class:`peintre.simulation.plan.Finding`), the refusals first.
+    """
+
+    def __init__(self, message: str, *, findings: tuple = (), key: str | None = None) -> None:
+        self.findings = findings
+        super().__init__(message, key=key)

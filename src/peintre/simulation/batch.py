@@ -21,6 +21,7 @@ from ._loop import INTEGRATOR_CODES, VARIABLES, batch_logs, run_batch
 from .dynamic import as_spec, grid
 from .guard import ENERGY_RATIO, MAX_ABS, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
+from .plan import preflight_dynamic
 
 __all__ = ["BatchResult", "simulate_batch"]
 
@@ -57,6 +58,7 @@ class BatchResult:
         warnings = [m for m in self.meta.get("messages", []) if m.startswith(f"robot {b} ")]
         if self.diverged[b] and not warnings:
             warnings = [f"robot {b} diverged (see the batch's messages)"]
+        warnings = [*warnings, *self.meta.get("warnings", [])]
         if arm is not None:
             warnings += limit_warnings(arm.q_min, arm.q_max, self.t[:k], self.q[b, :k])
         meta = {"robot": b, **{k2: v for k2, v in self.meta.items() if k2 != "messages"}}
@@ -141,16 +143,15 @@ def simulate_batch(
     if rec < 1:
         raise ConfigError(f"expected record_every >= 1, got {record_every!r}", key="record_every")
     h, nsub, n_ticks = grid(duration, dt, control_dt)
-    times = np.arange(n_ticks + 1) * h
     if callable(controller) and not hasattr(controller, "spec"):
         raise ConfigError("simulate_batch runs built-in controllers only; use simulate for a Python "
                           "callable", key="controller")
+    pre = preflight_dynamic(arm, controller, q0b, duration, dt, h, nsub, n_ticks, what="simulate_batch",
+                            record_every=rec)  # refuses before anything is allocated
+    times = np.arange(n_ticks + 1) * h
     spec = as_spec(controller, arm, times, q0b[0], qd0b[0])
     nb = q0b.shape[0]
     kr = n_ticks // rec + 1
-    need = 3 * nb * kr * n * 8
-    if need > 4e9:
-        raise ConfigError(f"the batch would record {need / 1e9:.1f} GB: raise record_every", key="record_every")
     Qb, QDb, TAUb = batch_logs(nb, kr, n)  # every row is written by run_batch
     SATb = np.zeros((nb, n), dtype=np.int64)
     infos = np.zeros((nb, 5), dtype=np.int64)
@@ -183,6 +184,7 @@ def simulate_batch(
         "robot_steps_per_s": nb * n_ticks / loop_s if loop_s > 0 else math.inf,
         "saturated_fraction": float(infos[:, 4].sum()) / max(nb * n_ticks, 1),
         "messages": messages,
+        "warnings": pre,
         "wall_time_s": time.perf_counter() - t_start,
         "success": not bool(diverged.any()),
     }

@@ -29,6 +29,7 @@ from ._pyloop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_py
 from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
+from .plan import preflight_dynamic
 
 __all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec"]
 
@@ -221,6 +222,8 @@ def simulate(
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
+    pre = preflight_dynamic(arm, controller, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise,
+                            compiled=integrator not in ADAPTIVE)  # refuses before anything is allocated
     times = np.arange(n_ticks + 1) * h
     noise = _noise(sensor_noise, seed, n_ticks + 1, n)
     P = packed(arm)
@@ -269,6 +272,7 @@ def simulate(
         message = stop.message
     res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, compiled, t_start,
                   stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None)
+    res.meta["warnings"].extend(pre)
     if stop is not None and not ignore_errors:
         if stop.kind == "diverged":
             raise SimulationDiverged(message, result=res, time=float(times[min(stop.tick, n_ticks)]),

@@ -28,6 +28,7 @@ from ..tasks.objectives import JointLimitDistance
 from ._clik import HUGE, _compilable, _run_compiled, _run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
+from .plan import preflight_kinematic
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
@@ -204,6 +205,7 @@ def simulate_kinematic(
         raise ConfigError("the compiled engine takes rk4 or euler and built-in tasks and objectives only",
                           key="engine", value=engine)
     use_compiled = engine == "compiled" or (engine == "auto" and fixed and _compilable(task_list, obj_list))
+    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, compiled=use_compiled)  # before any allocation
     t_grid = np.arange(nsteps + 1) * dt
     message = ""
     if use_compiled:
@@ -215,6 +217,7 @@ def simulate_kinematic(
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
                        integrator=integrator, dt=dt, engine="compiled" if use_compiled else "python",
                        rtol=rtol, atol=atol, wall0=wall0)
+    result.meta["warnings"].extend(pre)
     if bad == 2:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if bad in (0, 1):

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import io as pio
-from ..errors import ConfigError, PeintreError
+from ..errors import ConfigError, Infeasible, PeintreError, RunTooLarge
 from ..experiments import registry
 from ..model import PlanarArm
 from ..results import Result
@@ -53,7 +53,7 @@ class ExperimentReport:
     title: str
     equation: str
     params: dict[str, Any]
-    status: str  # "ok", "failed" or "interrupted"
+    status: str  # "ok", "warning" (it ran, but a warning qualifies its numbers), "failed" or "interrupted"
     metrics: dict[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     meta: dict[str, Any] = field(default_factory=dict)
@@ -67,7 +67,18 @@ class ExperimentReport:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """It ran to the end (``ok`` or ``warning``)."""
+        return self.status in ("ok", "warning")
+
+    @property
+    def warnings(self) -> list[str]:
+        """The warnings that qualify the numbers (preflight and run), as written to ``metrics.json``."""
+        return [str(w) for w in self.meta.get("warnings", [])]
+
+    @property
+    def refused(self) -> bool:
+        """Refused before it started (too large, or it cannot succeed): nothing ran, nothing was replaced."""
+        return self.error_type in (RunTooLarge.__name__, Infeasible.__name__)
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -146,6 +157,8 @@ def run_experiment(
             result = partial if isinstance(partial, Result) else None
         compute_s = time.perf_counter() - t0
         meta = {k: result.meta[k] for k in _META_KEYS if result is not None and k in result.meta}
+        if status == "ok" and meta.get("warnings"):
+            status = "warning"  # it ran, but a warning says the numbers may not mean what they seem
         fig_files: list[str] = []
         anim_files: list[str] = []
         data = ""
@@ -175,7 +188,7 @@ def run_experiment(
                     p = viz.animate(result, staging / f"animation.{fmt}", fps=fps)
                     anim_files.append(f"{spec.id}/{p.name}")
             except Exception as exc:
-                if status == "ok":
+                if status != "failed":
                     status, error = "failed", "rendering failed: " + _describe(exc)
                     error_type = type(exc).__name__
         render_s = time.perf_counter() - t1
@@ -199,6 +212,7 @@ def run_experiment(
                 "experiment": spec.name,
                 "id": spec.id,
                 "status": status,
+                "warnings": list(meta.get("warnings", [])),
                 "error": error,
                 "params": params,
                 "metrics": metrics,
@@ -207,7 +221,8 @@ def run_experiment(
                 "robot": arm.name,
             },
         )
-        _swap_into_place(staging, out / spec.id)
+        if not (report.refused and (out / spec.id).exists()):  # a refused run keeps what an earlier run wrote
+            _swap_into_place(staging, out / spec.id)
         return report
     finally:
         if staging.exists():
