@@ -342,7 +342,7 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
     --------
     >>> p = plan_dynamic(PlanarArm.default(), 10.0, 1e-3, 1e-3, 1, 10_000)
     >>> p.steps, p.samples, p.bytes // 10_001
-    (10000, 10001, 376)
+    (10000, 10001, 632)
     """
     n, k = arm.n, n_ticks + 1
     d = 8  # bytes per double
@@ -354,7 +354,7 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
         series += [("q, qd, qdd, tau, tau_cmd, integral (K x N each)", 6 * d * k * n),
                    ("reference q_d, qd_d, qdd_d (K x 3 x N)", 3 * d * k * n),
                    ("energy, r, r_d, task_error (K x 6)", 6 * d * k),
-                   ("working copies (K x 2N)", 2 * d * k * n)]
+                   ("working copies (K x 9N)", 9 * d * k * n)]
     if noise:
         series.append(("sensor noise (K x 2N)", 2 * d * k * n))
     if reference == "joint":
@@ -373,7 +373,7 @@ def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, com
     --------
     >>> p = plan_kinematic(PlanarArm.default(), 1, 10_000, 1e-3)
     >>> p.samples, p.bytes // 10_001
-    (10001, 528)
+    (10001, 424)
     """
     n, k, d, lv = arm.n, nsteps + 1, 8, n_levels
     series = (
@@ -382,7 +382,7 @@ def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, com
         (f"diagnostics ({lv} level(s) x K x 7)", 7 * d * k * lv),
         (f"desired path r_d, rd_d on the half steps ({lv} x 2K x 2 each)", 8 * d * k * lv),
         ("r, r_d, task_error, sigma_min, cond, damping, manipulability (K x 9)", 9 * d * k),
-        ("working copies (K x 3N)", 3 * d * k * n),
+        ("working copies (K x 5N)", 5 * d * k * n),
     )
     return RunPlan("simulate_kinematic", float(nsteps * dt), float(dt), float(dt), int(nsteps), k, series,
                    "compiled-kinematic" if compiled else "python")
