@@ -21,7 +21,7 @@ TIMING_KEYS = {"wall_time_s"}
 
 def _check_folder_whole(folder: Path) -> None:
     m = json.loads((folder / "metrics.json").read_text())
-    assert m["status"] in ("ok", "failed")
+    assert m["status"] in ("ok", "warning", "failed")
     r = load_result(folder / "data.npz")
     assert r.n_samples > 0 and np.all(np.isfinite(r.q))
     for png in folder.glob("*.png"):

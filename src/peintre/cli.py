@@ -55,10 +55,55 @@ def _guarded(args: argparse.Namespace):
     return stack
 
 
-def _announce(plan) -> None:  # noqa: ANN001
-    """Say what a long run will take before it starts (the compiled loop itself cannot report progress)."""
-    if plan.seconds >= 5.0:
+#: Runs estimated to take longer than this (s) are announced, with a progress bar on a terminal.
+LONG_RUN_S = 5.0
+_BAR = r"""
+import sys, time
+total, label, t0 = float(sys.argv[1]), sys.argv[2], time.monotonic()
+while True:
+    e = time.monotonic() - t0
+    f = min(e / total, 0.99)
+    n = int(30 * f)
+    left = f"about {total - e:.0f} s left" if e < total else "longer than estimated"
+    sys.stderr.write(f"\r{label} [{'#' * n}{'.' * (30 - n)}] {100 * f:3.0f} % {left} (estimated)   ")
+    sys.stderr.flush()
+    time.sleep(0.5)
+"""
+
+
+class _LongRuns:
+    """Announce each long run; on a terminal draw a bar with the time left, from the plan's estimate.
+
+    The bar is drawn by a child process: the compiled loop holds the interpreter for its whole run, so
+    nothing in this process could redraw it (the loop does not report its progress).
+    """
+
+    def __init__(self, bar: bool | None = None) -> None:
+        self.bar = sys.stderr.isatty() if bar is None else bar
+        self.child = None
+
+    def __call__(self, plan) -> None:  # noqa: ANN001
+        self.stop()
+        if plan.seconds < LONG_RUN_S:
+            return
         print(f"peintre: a long run: {plan.describe()}", file=sys.stderr, flush=True)
+        if self.bar:
+            import subprocess
+
+            self.child = subprocess.Popen([sys.executable, "-c", _BAR, f"{plan.seconds:.6g}", plan.what])
+
+    def stop(self) -> None:
+        if self.child is not None:
+            self.child.terminate()
+            self.child.wait()
+            self.child = None
+            print("\r\033[K", end="", file=sys.stderr, flush=True)
+
+    def __enter__(self) -> _LongRuns:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
 
 
 def _print_warnings(con, reports: list) -> None:  # noqa: ANN001
@@ -144,7 +189,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .simulation.plan import observe
 
     had = (out / args.name / "metrics.json").exists()
-    with _guarded(args), observe(_announce):
+    with _guarded(args), _LongRuns() as long_runs, observe(long_runs):
         rep = run_experiment(ExperimentSpec(name=args.name, id=args.name, params=params), arm, out, video=video,
                              figures=not args.no_figures)
     if args.json:
