@@ -204,6 +204,16 @@ def test_api_python_controller_is_planned_at_its_own_speed() -> None:
     assert seen[0].engine == "python" and seen[0].seconds > seen[0].steps / P.RATES["compiled-dynamic"]
 
 
+def test_api_python_controller_gets_the_same_time_not_the_same_steps() -> None:
+    fn = lambda t, q, qd: np.zeros(4)  # noqa: E731
+    err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1e4, controller=fn), RunTooLarge)
+    assert "1e+07 steps exceed the limit of 8e+05 for a Python loop" in str(err) and "h" in str(err)
+    with P.limits(max_steps=1e13):
+        err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1e4, controller=fn, max_abs=-1.0),
+                        ValueError)  # the arguments are checked first, by name
+    assert "max_abs" in str(err)
+
+
 def test_api_memory_limit_names_record_every_for_simulate() -> None:
     with P.limits(max_memory="10K"):
         err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1.0), RunTooLarge)

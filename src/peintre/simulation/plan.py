@@ -61,7 +61,8 @@ __all__ = [
 GIB = 1 << 30
 #: Memory limit (bytes) unless the machine has less than twice as much available.
 DEFAULT_MAX_MEMORY = 2 * GIB
-#: Integration steps a run may take (about 15 min of the compiled loop of a 4-joint arm).
+#: Integration steps a run may take (about 15 min of the compiled loop of a 4-joint arm; a Python loop, a
+#: controller callable or an adaptive solver, gets the same time: fewer steps, see :meth:`RunPlan.check`).
 DEFAULT_MAX_STEPS = 10**9
 ENV_MEMORY, ENV_STEPS, ENV_ALLOW = "PEINTRE_MAX_MEMORY", "PEINTRE_MAX_STEPS", "PEINTRE_ALLOW"
 #: The feasibility checks; a refusal by one of them can be turned into a warning on purpose (:func:`allow`).
@@ -293,10 +294,14 @@ class RunPlan:
     def check(self, lim: Limits | None = None) -> RunPlan:
         """Refuse (:class:`~peintre.errors.RunTooLarge`) a plan above the limits; return it otherwise."""
         lim = Limits.current() if lim is None else lim
-        if self.steps > lim.max_steps:
+        max_steps, which = lim.max_steps, ""
+        if self.engine == "python":  # the same budget of time: a Python loop is ~1000 times slower
+            max_steps = max(1, int(lim.max_steps * RATES["python"] / RATES["compiled-dynamic"]))
+            which = f" for a Python loop ({lim.max_steps:.3g} for the compiled loops, scaled by their speeds)"
+        if self.steps > max_steps:
             raise RunTooLarge(
                 f"refused before starting: {self.describe()}; {self.steps:.3g} steps exceed the limit of "
-                f"{lim.max_steps:.3g}. Change: a shorter duration, a larger dt{self._fewer_ticks()}, or raise the "
+                f"{max_steps:.3g}{which}. Change: a shorter duration, a larger dt{self._fewer_ticks()}, or raise the "
                 "limit with --max-steps (Python: peintre.simulation.plan.limits(max_steps=...))",
                 plan=self, key="duration", value=self.duration)
         if self.bytes > lim.max_memory:
