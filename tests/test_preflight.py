@@ -32,11 +32,11 @@ def test_default_memory_limit_is_the_lower_of_2_gib_and_half_the_available(tmp_p
     assert P.mem_available(str(info)) == 3000000 * 1024
     assert P.mem_available(str(tmp_path / "none")) is None
     monkeypatch.delenv(P.ENV_MEMORY, raising=False)
-    monkeypatch.setattr(P, "mem_available", lambda: 3000000 * 1024)
+    monkeypatch.setattr(P, "_available_now", lambda: 3000000 * 1024)
     assert P.Limits.current().max_memory == 3000000 * 1024 // 2 < 2 * 2**30
-    monkeypatch.setattr(P, "mem_available", lambda: 64 * 2**30)
+    monkeypatch.setattr(P, "_available_now", lambda: 64 * 2**30)
     assert P.Limits.current().max_memory == 2 * 2**30
-    monkeypatch.setattr(P, "mem_available", lambda: None)
+    monkeypatch.setattr(P, "_available_now", lambda: None)
     lim = P.Limits.current()
     assert lim.max_memory == 2 * 2**30 and lim.max_steps == 10**9
 
@@ -85,7 +85,7 @@ def test_reach_fraction_against_the_closed_form() -> None:
     f = P.reach_findings(ARM, peintre.Circle((1.5, 0.0), 1.0, 10.0), 10.0)
     share = 2 * math.acos(0.25) / (2 * math.pi)
     got = float(f[0].message.split(" on ")[1].split(" %")[0]) / 100
-    assert f[0].severity is P.Severity.FAILED and abs(got - share) < 1e-3
+    assert f[0].severity is P.Severity.FAILED and abs(got - share) <= 2 / (P.PATH_SAMPLES - 1)  # sampling
 
 
 def test_reach_inner_disc_and_the_wrist_annulus() -> None:

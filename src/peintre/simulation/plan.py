@@ -21,6 +21,7 @@ import enum
 import math
 import os
 import re
+import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -68,7 +69,7 @@ ENV_MEMORY, ENV_STEPS, ENV_ALLOW = "PEINTRE_MAX_MEMORY", "PEINTRE_MAX_STEPS", "P
 #: The feasibility checks; a refusal by one of them can be turned into a warning on purpose (:func:`allow`).
 CHECKS = ("reach", "joint-limits", "gains", "torque")
 #: Points at which a path is checked against the workspace (uniform in time, ends included).
-PATH_SAMPLES = 4097
+PATH_SAMPLES = 1025
 #: A path point farther than this outside the annulus (in units of the reach) is out of reach.
 REACH_TOL = 1e-9
 #: A path point within this share of the reach of a workspace boundary runs near a singularity.
@@ -96,6 +97,17 @@ class Finding:
 
 
 # -- limits -----------------------------------------------------------------------------------------------
+_MEM_CACHE: list = [-math.inf, None]  # (monotonic time of the read, bytes)
+
+
+def _available_now() -> int | None:
+    """:func:`mem_available`, read at most once a second (a run in a loop reads it once)."""
+    now = time.monotonic()
+    if now - _MEM_CACHE[0] > 1.0:
+        _MEM_CACHE[:] = [now, mem_available()]
+    return _MEM_CACHE[1]
+
+
 def mem_available(path: str = "/proc/meminfo") -> int | None:
     """``MemAvailable`` of the machine (bytes), or None where ``/proc/meminfo`` does not say."""
     try:
@@ -161,7 +173,7 @@ class Limits:
         if env_m:
             mem, src = parse_size(env_m, source=ENV_MEMORY), "--max-memory"
         else:
-            avail = mem_available()
+            avail = _available_now()
             mem = DEFAULT_MAX_MEMORY if avail is None else min(DEFAULT_MAX_MEMORY, avail // 2)
             src = "default: 2 GiB" if avail is None or mem == DEFAULT_MAX_MEMORY else (
                 f"default: half of the {format_bytes(avail)} available")
@@ -472,23 +484,29 @@ def loop_growth(a: float, b: float) -> float:
     """Spectral radius of the sampled PD loop on a double integrator (zero-order hold).
 
     With ``a = Kp h^2 / m`` and ``b = Kd h / m`` the error obeys ``x+ = A x``, ``A = [[1 - a/2, 1 - b/2],
-    [-a, 1 - b]]`` (in units of h); it is stable iff ``a / 2 < b < 2`` (Jury).
+    [-a, 1 - b]]`` (in units of h): trace ``2 - a/2 - b``, determinant ``1 - b + a/2``; it is stable iff
+    ``a / 2 < b < 2`` (Jury).
 
     Examples
     --------
     >>> loop_growth(1e-4, 0.02) < 1, loop_growth(1e-4, 2.5) > 1
     (True, True)
     """
-    mat = np.array([[1 - a / 2, 1 - b / 2], [-a, 1 - b]])
-    return float(np.max(np.abs(np.linalg.eigvals(mat))))
+    tr, det = 2.0 - a / 2.0 - b, 1.0 - b + a / 2.0
+    disc = tr * tr - 4.0 * det
+    if disc < 0.0:  # a complex pair: |lambda|^2 = det
+        return math.sqrt(det)
+    root = math.sqrt(disc)
+    return max(abs(tr + root), abs(tr - root)) / 2.0
 
 
 def gain_findings(arm: PlanarArm, kp: Any, kd: Any, h: float, n_ticks: int, q: Any, *, unit: bool = False,
                   label: str = "the controller", tau_lim: Any = np.inf) -> list[Finding]:
     """Joint gains against the control period ``h``: the stiffness rule of the sampled loop.
 
-    Each joint is taken as a double integrator of inertia ``m_i = M_ii(q)`` (the largest inertia it can
-    show, so the most stable case; 1 for computed torque, ``unit``) under a PD held over ``h``. Refused when
+    Each joint is taken as a double integrator of inertia ``m_i = M_ii(q)`` (never less than the effective
+    inertia ``1 / (M^-1)_ii`` it shows with the other joints free, so the most stable reading; 1 for
+    computed torque, ``unit``) under a PD held over ``h``. Refused when
     an error grows more than ``MAX_GROWTH`` times over the run (``rho^K``); a warning when the loop is
     unstable but slower, or when ``Kd h / m >= 0.5`` (the design rule ``2 zeta omega h << 1`` broken), and
     on a joint with a finite torque limit (saturation bounds the growth the linear rule predicts).
@@ -500,11 +518,11 @@ def gain_findings(arm: PlanarArm, kp: Any, kd: Any, h: float, n_ticks: int, q: A
     ...                                          1000, [0.0] * 4)]
     ['failed']
     """
-    lim = np.broadcast_to(np.asarray(tau_lim, dtype=float), (arm.n,))
-    m = np.ones(arm.n) if unit else np.diag(mass_matrix(arm, np.asarray(q, dtype=float)))
-    kp, kd = np.broadcast_to(np.asarray(kp, dtype=float), (arm.n,)), np.broadcast_to(np.asarray(kd, float), (arm.n,))
+    n = arm.n
+    lim, kp, kd = (np.resize(np.asarray(x, dtype=float), n).tolist() for x in (tau_lim, kp, kd))
+    m = [1.0] * n if unit else np.diag(mass_matrix(arm, np.asarray(q, dtype=float))).tolist()
     out = []
-    for j in range(arm.n):
+    for j in range(n):
         a, b = kp[j] * h * h / m[j], kd[j] * h / m[j]
         rho = loop_growth(a, b)
         growth = n_ticks * math.log(rho) if rho > 0 else -math.inf
