@@ -166,3 +166,17 @@ def test_long_runs_are_announced_with_a_bar_that_stops_with_the_run(capsys) -> N
     assert child.poll() is not None and runs.child is None  # the bar ends with the block
     err = capsys.readouterr().err
     assert "a long run: simulate" in err and "about 1 min" in err
+
+
+@pytest.mark.parametrize(("kp", "kd", "diverges"), [(1e7, 10.0, True), (1e5, 3000.0, True), (1e5, 600.0, False),
+                                                    (100.0, 20.0, False)])
+def test_task_space_stiffness_rule_agrees_with_the_simulation(kp: float, kd: float, diverges: bool) -> None:
+    """The verdict of the rule (refused or not) against what the simulated closed loop does, allowed to run."""
+    c = peintre.Circle((0.5, 0.5), 0.5, 1.0)
+    q0 = solve_ik(ARM, c.evaluate(0.0)[0], [0.5] * 4).q
+    ctrl = peintre.TaskSpaceOneLayer(c, kp=kp, kd=kd)
+    refused = P.axis_finding("law", kp, kd, 1.0, 1e-3, 1000)
+    assert (refused is not None and refused.severity is P.Severity.FAILED) == diverges
+    with P.allow("gains"):
+        res = peintre.simulate(ARM, q0, None, 1.0, controller=ctrl, ignore_errors=True)
+    assert res.meta["success"] is not diverges

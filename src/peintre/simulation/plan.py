@@ -50,6 +50,7 @@ __all__ = [
     "reach_findings",
     "joint_findings",
     "gain_findings",
+    "axis_finding",
     "torque_findings",
     "decide",
     "allow",
@@ -521,22 +522,35 @@ def gain_findings(arm: PlanarArm, kp: Any, kd: Any, h: float, n_ticks: int, q: A
     n = arm.n
     lim, kp, kd = (np.resize(np.asarray(x, dtype=float), n).tolist() for x in (tau_lim, kp, kd))
     m = [1.0] * n if unit else np.diag(mass_matrix(arm, np.asarray(q, dtype=float))).tolist()
-    out = []
-    for j in range(n):
-        a, b = kp[j] * h * h / m[j], kd[j] * h / m[j]
-        rho = loop_growth(a, b)
-        growth = n_ticks * math.log(rho) if rho > 0 else -math.inf
-        what = (f"{label} on joint {j + 1}: Kp = {kp[j]:.4g}, Kd = {kd[j]:.4g} against the inertia {m[j]:.3g} "
-                f"kg m^2 at control_dt = {h:g} s gives Kd h / m = {b:.3g}, Kp h^2 / m = {a:.3g}")
-        if rho > 1 and growth > math.log(MAX_GROWTH) and not math.isfinite(lim[j]):
-            out.append(Finding("gains", Severity.FAILED,
-                               f"{what}: the sampled loop is unstable (an error grows {rho:.3g} times per period; "
-                               f"stable needs Kp h / 2 < Kd < 2 m / h); {_gain_remedy(kp[j], kd[j], m[j])}"))
-        elif rho > 1 or b >= 0.5:
-            out.append(Finding("gains", Severity.WARNING,
-                               f"{what}: the sampled loop is {'slowly unstable' if rho > 1 else 'near its limit'} "
-                               "(the design rule wants 2 zeta omega h << 1): the response is not the continuous one"))
-    return out
+    return [f for j in range(n) if (f := axis_finding(f"{label} on joint {j + 1}", kp[j], kd[j], m[j], h, n_ticks,
+                                                      limited=math.isfinite(lim[j]))) is not None]
+
+
+def axis_finding(where: str, kp: float, kd: float, m: float, h: float, n_ticks: int, *,
+                 limited: bool = False) -> Finding | None:
+    """The stiffness rule for one axis ``m e'' + Kd e' + Kp e = 0`` under a PD held over ``h`` (see
+    :func:`gain_findings`); None when the sampled loop is well inside its stable region.
+
+    Examples
+    --------
+    >>> axis_finding("the law", 100.0, 20.0, 1.0, 1e-3, 1000) is None
+    True
+    """
+    a, b = kp * h * h / m, kd * h / m
+    rho = loop_growth(a, b)
+    growth = n_ticks * math.log(rho) if rho > 0 else -math.inf
+    inertia = "" if m == 1.0 else f" against the inertia {m:.3g} kg m^2"
+    what = (f"{where}: Kp = {kp:.4g}, Kd = {kd:.4g}{inertia} at control_dt = {h:g} s gives Kd h / m = {b:.3g}, "
+            f"Kp h^2 / m = {a:.3g}")
+    if rho > 1 and growth > math.log(MAX_GROWTH) and not limited:
+        return Finding("gains", Severity.FAILED,
+                       f"{what}: the sampled loop is unstable (an error grows {rho:.3g} times per period; stable "
+                       f"needs Kp h / 2 < Kd < 2 m / h); {_gain_remedy(kp, kd, m)}")
+    if rho > 1 or b >= 0.5:
+        return Finding("gains", Severity.WARNING,
+                       f"{what}: the sampled loop is {'slowly unstable' if rho > 1 else 'near its limit'} (the "
+                       "design rule wants 2 zeta omega h << 1): the response is not the continuous one")
+    return None
 
 
 def _gain_remedy(kp: float, kd: float, m: float) -> str:
@@ -593,7 +607,11 @@ def _controller_findings(arm: PlanarArm, controller: Any, q0: np.ndarray, h: flo
         found += reach_findings(arm, controller.path, duration, what="the task path")
         tau_lim = torque_limits(arm, controller.tau_max)
         inner = controller.inner_controller() if isinstance(controller, TaskSpaceTwoLayer) else None
-        if inner is not None:
+        if inner is None:  # the one-layer law is unit-inertia in task space: e'' + Kd_t e' + Kp_t e = 0, sampled
+            f = axis_finding(f"the {controller.name} controller in task space", float(controller.kp),
+                             float(controller.kd), 1.0, h, n_ticks, limited=bool(np.isfinite(tau_lim).any()))
+            found += [f] if f is not None else []
+        else:
             g = inner.resolved_gains(arm, q0)
             found += gain_findings(arm, g.kp, g.kd, h, n_ticks, q0, unit=inner.default_inertia == "unit",
                                    label=f"the inner {inner.name}", tau_lim=tau_lim)
