@@ -316,14 +316,14 @@ class RunPlan:
                 f"refused before starting: {self.describe()}; {self.steps:.3g} steps exceed the limit of "
                 f"{max_steps:.3g}{which}. Change: a shorter duration, a larger dt{self._fewer_ticks()}, or raise the "
                 "limit with --max-steps (Python: peintre.simulation.plan.limits(max_steps=...))",
-                plan=self, key="duration", value=self.duration)
+                plan=self)
         if self.bytes > lim.max_memory:
             raise RunTooLarge(
                 f"refused before allocating: {self.describe()}; {format_bytes(self.bytes)} exceed the memory limit of "
                 f"{format_bytes(lim.max_memory)} ({lim.memory_source}). Change: {self._record_hint()}a shorter "
                 "duration, a larger dt or control_dt, or raise the limit with --max-memory (Python: "
                 "peintre.simulation.plan.limits(max_memory=...))",
-                plan=self, key="duration", value=self.duration)
+                plan=self)
         for fn in list(_OBSERVERS):
             fn(self)
         return self
