@@ -105,10 +105,17 @@ def test_simulate_kinematic_twice_is_bit_identical(name):
     assert_identical(*runs)
 
 
+#: Experiments whose loop runs in Python (a QP cascade per tick): twice over 1 s instead of 10 s keeps the
+#: check (every tick solves the same hierarchies) at a tenth of the time.
+SHORTENED = {"ik-hqp-band": {"duration": 1.0}, "ik-hqp-limits": {"duration": 1.0},
+             "task-space-hqp-torque": {"duration": 1.0}}
+
+
 def test_every_experiment_twice_gives_identical_metrics_notes_and_data():
     for name in registry.names():
         exp = registry.get(name)
-        a, b = exp.run(ARM), exp.run(ARM)
+        params = SHORTENED.get(name, {})
+        a, b = exp.run(ARM, **params), exp.run(ARM, **params)
         assert same(untimed(a.metrics), untimed(b.metrics)), name
         keep = [n for n in a.notes if "wall time" not in n]
         assert keep == [n for n in b.notes if "wall time" not in n], name
