@@ -141,12 +141,14 @@ def test_allow_demotes_only_the_named_checks() -> None:
             pass
 
 
-def test_observers_see_accepted_plans_only() -> None:
+def test_observers_see_the_runs_that_start_only() -> None:
     seen: list = []
     with P.observe(seen.append):
         peintre.simulate(ARM, [0.0] * 4, None, 0.01)
         with pytest.raises(peintre.errors.RunTooLarge):
             peintre.simulate(ARM, [0.0] * 4, None, 1e7)
+        with pytest.raises(peintre.errors.Infeasible):
+            peintre.simulate_kinematic(ARM, EndEffectorTask(peintre.Circle((0.5, 0.5), 5.0, 1.0)), [0.5] * 4)
     assert len(seen) == 1 and seen[0].steps == 10 and seen[0].what == "simulate"
 
 

@@ -244,7 +244,8 @@ _OBSERVERS: list[Callable[[RunPlan], None]] = []
 
 @contextlib.contextmanager
 def observe(fn: Callable[[RunPlan], None]) -> Iterator[None]:
-    """Call ``fn(plan)`` for every accepted plan inside the block (the CLI announces long runs)."""
+    """Call ``fn(plan)`` for every run that starts inside the block (accepted by the plan and the checks; the
+    CLI announces long runs)."""
     _OBSERVERS.append(fn)
     try:
         yield
@@ -324,6 +325,10 @@ class RunPlan:
                 "duration, a larger dt or control_dt, or raise the limit with --max-memory (Python: "
                 "peintre.simulation.plan.limits(max_memory=...))",
                 plan=self)
+        return self
+
+    def announce(self) -> RunPlan:
+        """Tell the observers (:func:`observe`) that this run starts now."""
         for fn in list(_OBSERVERS):
             fn(self)
         return self
@@ -648,10 +653,13 @@ def preflight_dynamic(arm: PlanarArm, controller: Any, q0s: Any, duration: float
     reference = "task" if isinstance(controller, _TaskBase) else (
         "joint" if isinstance(controller, JointController) and hasattr(controller.reference, "evaluate") else "none")
     compiled = compiled and not callable_only(controller)
-    plan_dynamic(arm, duration, dt, h, nsub, n_ticks, what=what, n_robots=q0b.shape[0], record_every=record_every,
-                 noise=_nonzero(noise), reference=reference, compiled=compiled).check()
+    plan = plan_dynamic(arm, duration, dt, h, nsub, n_ticks, what=what, n_robots=q0b.shape[0],
+                        record_every=record_every, noise=_nonzero(noise), reference=reference, compiled=compiled)
+    plan.check()
     found = _controller_findings(arm, controller, q0b[0], h, n_ticks, duration)
-    return decide(found, what=what.replace("_", " ") + " run")
+    warnings = decide(found, what=what.replace("_", " ") + " run")
+    plan.announce()
+    return warnings
 
 
 def _nonzero(x: Any) -> bool:
@@ -672,7 +680,7 @@ def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: i
     from ..tasks.end_effector import EndEffectorTask
     from ..tasks.joint import JointTask
 
-    plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled).check()
+    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled).check()
     duration = nsteps * dt
     found: list[Finding] = []
     for k, task in enumerate(tasks):
@@ -685,4 +693,6 @@ def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: i
                 found.append(Finding("joint-limits", Severity.FAILED,
                                      f"the level-{k + 1} target q{j + 1} = {task.target:.4g} rad is outside its limits "
                                      f"[{arm.q_min[j]:g}, {arm.q_max[j]:g}] rad; choose a target inside the limits"))
-    return decide(found, what="kinematic run")
+    warnings = decide(found, what="kinematic run")
+    plan.announce()
+    return warnings
