@@ -14,9 +14,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, PeintreError, ShapeError
+from .errors import ArgumentTypeError, ConfigError, PeintreError, UnknownNameError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: Errors that mean a bad input (exit 2), by the name a failed experiment's report records.
+_USAGE_ERRORS = ("ConfigError", "ShapeError", "UnknownNameError", "OutOfRangeError", "ArgumentTypeError")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -126,7 +128,7 @@ def _usage(rep) -> bool:  # noqa: ANN001
     from . import errors
 
     cls = getattr(errors, rep.error_type, None)
-    return isinstance(cls, type) and issubclass(cls, (ConfigError, ShapeError))
+    return rep.error_type in _USAGE_ERRORS or (isinstance(cls, type) and issubclass(cls, ConfigError))
 
 
 def _status(rep) -> str:  # noqa: ANN001
@@ -142,7 +144,8 @@ def cmd_list(args: argparse.Namespace) -> int:
         print(
             json.dumps(
                 {
-                    n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults)}
+                    n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults),
+                        "forms": [[list(form) for form in setting] for setting in e.forms]}
                     for n, e in reg.items()
                 },
                 indent=2,
@@ -178,11 +181,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             close = difflib.get_close_matches(k, list(exp.defaults), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(
+            raise UnknownNameError(
                 f"unknown parameter {k!r} for {args.name}{hint} (known: {', '.join(sorted(exp.defaults))})",
                 source="--set",
                 value=k,
             )
+    registry.check_forms(exp.forms, params, source="--set")
     arm = _arm(args.robot)
     out = Path(args.out)
     video = () if args.no_video else ("gif",)
@@ -202,11 +206,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         table.add_column("value", justify="right")
         for k, v in rep.metrics.items():
             table.add_row(k, f"{v:.6g}" if isinstance(v, (int, float)) else str(v))
+        ran = Table(title="parameters it ran with")
+        ran.add_column("parameter")
+        ran.add_column("value", justify="right")
+        for k, v in rep.parameters.items():
+            ran.add_row(k, json.dumps(v))
         con = _console()
         if rep.metrics:
             con.print(table)
         else:
             con.print(table.title)
+        con.print(ran)
         _print_warnings(con, [rep])
         if rep.error:
             con.print(f"[red]{rep.error}[/red]")
@@ -433,7 +443,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         return int(args.fn(args))
-    except (ConfigError, ShapeError) as exc:
+    except (ConfigError, ArgumentTypeError) as exc:
         print(f"peintre: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except PeintreError as exc:

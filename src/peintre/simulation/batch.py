@@ -16,7 +16,7 @@ from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator
 from .._kernels.loop import VARIABLES, batch_logs, loop_params, run_batch
 from .._validate import joint_array, positive_scalar
-from ..errors import ConfigError, ShapeError, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
 from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..results import Result
@@ -128,7 +128,7 @@ def simulate_batch(
     """
     t_start = run_clock()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     q0b = np.ascontiguousarray(joint_array(q0s, n, "q0s"), dtype=float)
     if q0b.ndim != 2:

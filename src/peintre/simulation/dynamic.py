@@ -21,7 +21,7 @@ from .._kernels.control import ControlSpec
 from .._kernels.loop import VARIABLES, loop_params, make_logs, run_loop
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
-from ..errors import ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
+from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
 from ..model import PlanarArm
@@ -91,10 +91,10 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
     try:
         const = ConstantTorque(controller)
     except ShapeError as exc:  # numbers, but not a finite torque vector
-        raise ConfigError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
+        raise ShapeError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
                           key="controller", value=controller) from exc
     except (ValueError, TypeError) as exc:
-        raise ConfigError(
+        raise ArgumentTypeError(
             f"expected None, a torque array, a peintre.control controller or a callable "
             f"controller(t, q, qd) -> tau, got {controller!r}",
             key="controller",
@@ -208,7 +208,7 @@ def simulate(
     """
     t_start = run_clock()
     if not isinstance(arm, PlanarArm):
-        raise ConfigError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm")
+        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
     n = arm.n
     q0a = np.ascontiguousarray(finite_vector(q0, n, "q0"))
     qd0a = np.zeros(n) if qd0 is None else np.ascontiguousarray(finite_vector(qd0, n, "qd0"))
