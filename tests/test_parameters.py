@@ -121,6 +121,7 @@ def test_metrics_json_records_what_ran_on_a_7_joint_arm(tmp_path):
     assert ran["omega"] == 10.0 and ran["duration"] == 0.1 and ran["tau_max"] == "inf"
 
 
+@pytest.mark.allow_infeasible("gains")  # the preflight refuses these gains at 1 kHz; here they run and diverge
 def test_a_failed_experiment_still_records_its_resolved_parameters(tmp_path):
     spec = ExperimentSpec(name="reg-pd", id="stiff", params={"gains": "report", "duration": 2.0})
     rep = run_experiment(spec, ARM, tmp_path, video=(), figures=False)
