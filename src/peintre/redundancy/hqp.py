@@ -286,6 +286,14 @@ class HierarchicalQP(Resolver):
         raise ConfigError("the hqp resolver has no compiled form: run simulate_kinematic with engine='python'",
                           key="engine", value="compiled")
 
+    def compiled_form(self, n_levels: int) -> None:
+        """Declared: none (a cascade of QPs solved in Python); see :mod:`peintre.engine`."""
+        del n_levels
+
+    def engine_reason(self) -> str:
+        """Why this resolver runs in Python."""
+        return "HierarchicalQP has no compiled form (a cascade of QPs solved in Python)"
+
     def _key(self, levels: list[Level], qd0: np.ndarray | None) -> list[bytes]:
         parts = []
         for lev in levels:

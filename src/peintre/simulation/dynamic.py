@@ -2,15 +2,16 @@
 
 The plant ``M(q) qdd + C(q, qd) qd + G(q) + tau_f(qd) = tau`` is integrated with steps of ``dt``; the
 controller runs every ``control_dt`` (a multiple of ``dt``) and its torque is held in between
-(zero-order hold). Built-in controllers (:mod:`peintre.control`) run inside one compiled loop; a user's
-Python callable ``controller(t, q, qd) -> tau`` runs in a Python loop around the same compiled plant
-step, with the same semantics and the same Result.
+(zero-order hold). Built-in controllers (:mod:`peintre.control`) run inside one compiled loop; a
+controller subclass that overrides its law (``torque``) and a user's Python callable
+``controller(t, q, qd) -> tau`` run in a Python loop around the same compiled plant step, with the same
+semantics and the same Result (``meta["engine"]``, ``meta["engine_reason"]`` say which ran and why).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -21,6 +22,8 @@ from .._kernels.control import ControlSpec
 from .._kernels.loop import VARIABLES, loop_params, make_logs, run_loop
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
+from ..control.state import ControlState
+from ..engine import EngineChoice, check_engine, choose_engine
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
@@ -32,7 +35,7 @@ from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
 from .plan import preflight_dynamic
 
-__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec"]
+__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec", "as_controller"]
 
 #: Default control period (s): 1 kHz.
 DEFAULT_CONTROL_DT = 1e-3
@@ -80,16 +83,14 @@ def _noise(sensor_noise: Any, seed: int, k: int, n: int) -> np.ndarray:
     )
 
 
-def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
-    """A ControlSpec for built-in controllers (and constants), or the callable itself."""
+def as_controller(controller: Any, arm: PlanarArm) -> Any:
+    """The controller object: None and torque arrays become :class:`ConstantTorque`; callables stay."""
     if controller is None:
-        return ConstantTorque(np.zeros(arm.n)).spec(arm, times, q0, qd0)
-    if hasattr(controller, "spec"):
-        return controller.spec(arm, times, q0, qd0)
-    if callable(controller):
+        return ConstantTorque(np.zeros(arm.n))
+    if hasattr(controller, "spec") or callable(controller):
         return controller
     try:
-        const = ConstantTorque(controller)
+        return ConstantTorque(controller)
     except ShapeError as exc:  # numbers, but not a finite torque vector
         raise ShapeError(f"a constant torque (N m) was given, but {exc}; expected {arm.n} finite numbers",
                           key="controller", value=controller) from exc
@@ -99,7 +100,73 @@ def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, 
             f"controller(t, q, qd) -> tau, got {controller!r}",
             key="controller",
         ) from exc
-    return const.spec(arm, times, q0, qd0)
+
+
+def _compiled_form(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
+    """The controller's declared compiled form (a ControlSpec), or None."""
+    declare = getattr(ctrl, "compiled_form", None)
+    return declare(arm, times, q0, qd0) if declare is not None else ctrl.spec(arm, times, q0, qd0)
+
+
+def _no_form_reason(ctrl: Any) -> str:
+    reason = getattr(ctrl, "engine_reason", lambda: None)()
+    return reason or f"{type(ctrl).__name__} has no compiled form"
+
+
+def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
+    """The compiled form (ControlSpec) of a controller, or the callable itself.
+
+    Raises a :class:`ConfigError` naming the class and the method when the controller has no compiled form
+    (a subclass that overrides ``torque``): the compiled loops cannot run it.
+    """
+    ctrl = as_controller(controller, arm)
+    if not hasattr(ctrl, "spec"):
+        return ctrl
+    form = _compiled_form(ctrl, arm, times, q0, qd0)
+    if form is None:
+        raise ConfigError(f"the compiled loop cannot run this controller: {_no_form_reason(ctrl)}; "
+                          "use peintre.simulate, which runs it in Python", key="controller", value=type(ctrl).__name__)
+    return form
+
+
+class _Plan(NamedTuple):
+    """What runs: the loop's spec, the Python law (or callable) and its state, the two-layer reference law."""
+
+    spec: ControlSpec | None
+    fn: Any
+    state: ControlState | None
+    ref_acc: Any
+    choice: EngineChoice
+
+
+def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray, engine: str,
+          integrator: str) -> _Plan:
+    """Choose the engine and gather what the chosen loop runs for ``ctrl``."""
+    reasons = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
+    if not hasattr(ctrl, "spec"):  # a plain callable controller(t, q, qd)
+        name = getattr(ctrl, "__name__", type(ctrl).__name__)
+        choice = choose_engine(engine, reasons + [f"the controller {name!r} is a Python callable"],
+                               what="this simulation")
+        return _Plan(None, ctrl, None, None, choice)
+    form = None if engine == "python" else _compiled_form(ctrl, arm, times, q0, qd0)
+    if form is None and engine != "python":
+        reasons.append(_no_form_reason(ctrl))
+    choice = choose_engine(engine, reasons, what="this simulation")
+    if form is not None and (choice.compiled or engine == "auto"):
+        return _Plan(form, None, None, None, choice)  # the compiled law (in the Python loop if adaptive)
+    spec = ctrl.spec(arm, times, q0, qd0)
+    model = ctrl.model_for(arm)
+    state = ControlState.start(model, spec.gains, spec.tref)
+
+    def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        return ctrl.torque(t, q, qd, state)  # the loop fills ``state`` before each call
+
+    ref_acc = None
+    if spec.flags[1] and hasattr(ctrl, "acceleration"):  # a two-layer scheme: its reference, in Python too
+        def ref_acc(q: np.ndarray, qd: np.ndarray, j: int) -> np.ndarray:
+            return ctrl.acceleration(model, q, qd, spec.tref[j])
+
+    return _Plan(spec, law, state, ref_acc, choice)
 
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
@@ -128,6 +195,7 @@ def simulate(
     seed: int = 0,
     max_abs: float = MAX_ABS,
     energy_ratio: float = ENERGY_RATIO,
+    engine: str = "auto",
 ) -> Result:
     """Simulate the arm under a controller held at the control rate (zero-order hold).
 
@@ -143,7 +211,8 @@ def simulate(
         Plant step (s) of the fixed-step integrators. Default 1e-3.
     controller : None, array_like (N,), controller object or callable, optional
         ``None``: zero torque; an array: a constant torque (N m); a :mod:`peintre.control` controller
-        (runs compiled); or any Python callable ``controller(t, q, qd) -> tau`` (slower path, same
+        (runs compiled; a subclass overriding its law ``torque(t, q, qd, state)`` runs that law in the
+        Python loop); or any Python callable ``controller(t, q, qd) -> tau`` (slower path, same
         semantics: called exactly once per sample, K times).
     integrator : {"rk4", "semi-implicit-euler", "euler", "dop853", "rk45", "radau", "lsoda"}, optional
         Fixed-step methods take ``control_dt / dt`` steps per period; adaptive scipy methods integrate
@@ -164,6 +233,12 @@ def simulate(
         Divergence guard: largest magnitude accepted in q, qd, qdd, tau. Default 1e10.
     energy_ratio : float, optional
         Divergence guard: largest energy change accepted, in units of ``E_ref = sum m |g| sum l``.
+    engine : {"auto", "compiled", "python"}, optional
+        ``auto``: the compiled loop when the controller declares a compiled form and the integrator is
+        fixed-step, else the Python loop around the same compiled plant (a controller subclass that
+        overrides ``torque`` runs its own law there). ``python``: the controller's Python law
+        ``torque(t, q, qd, state)`` (same numbers). ``compiled`` refuses, naming the class and the method,
+        what has no compiled form.
 
     Returns
     -------
@@ -173,7 +248,9 @@ def simulate(
         ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m); with a reference ``q_d, qd_d, qdd_d``
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
-        compiled, wall_time_s, compile_time_s, success, message, warnings``, ``saturated_fraction`` (with limits),
+        compiled, engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g. ``"MyPD
+        overrides torque()"``), ``wall_time_s, compile_time_s, success, message, warnings``,
+        ``saturated_fraction`` (with limits),
         ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
         exactly known work of the held torques, so it measures the integration error; see
         :func:`peintre.metrics.dynamic.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
@@ -226,28 +303,28 @@ def simulate(
     times = np.arange(n_ticks + 1) * h
     noise = _noise(sensor_noise, seed, n_ticks + 1, n)
     P = packed(arm)
-    ctrl = as_spec(controller, arm, times, q0a, qd0a)
-    spec = ctrl if isinstance(ctrl, ControlSpec) else None
-    fn = None if spec is not None else ctrl
-    label = spec.label if spec is not None else getattr(fn, "__name__", type(fn).__name__)
+    check_engine(engine)
+    ctrl = as_controller(controller, arm)
+    plan = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    spec, fn, choice = plan.spec, plan.fn, plan.choice
+    label = _label(ctrl, spec)
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
     adaptive = integrator in ADAPTIVE
     stop: Stop | None = None
-    compiled = spec is not None and not adaptive
     try:
-        if compiled:
+        if choice.compiled:
             logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim)
             info = logs.info
             if info[0]:
                 stop = Stop("diverged", int(info[1]), "", VARIABLES[int(info[2])],
                              int(info[3]) if info[3] >= 0 else None)
-        elif adaptive and _constant(spec):
+        elif adaptive and fn is None and _constant(spec):
             logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol)
         else:
             logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim)
+                                     rtol, atol, tau_lim, plan.state, plan.ref_acc)
     except ControllerRaised as err:
-        partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, False, t_start,
+        partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                           False, f"controller failed at t = {err.t:g} s", noise)
         cause = f"{type(err.exc).__name__}: {err.exc}" if err.exc is not None else err.what
         raise ControllerFailed(
@@ -269,7 +346,7 @@ def simulate(
         )
     elif stop is not None:
         message = stop.message
-    res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, compiled, t_start,
+    res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                   stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None)
     res.meta["warnings"].extend(pre)
     if stop is not None and not ignore_errors:
@@ -281,7 +358,7 @@ def simulate(
 
 
 def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: ControlSpec | None, label: str,
-            integrator: str, dt: float, h: float, nsub: int, compiled: bool, t_start: RunClock, success: bool,
+            integrator: str, dt: float, h: float, nsub: int, engine: EngineChoice, t_start: RunClock, success: bool,
             message: str, noise: np.ndarray, *, rtol: float | None = None,
             atol: float | None = None) -> Result:
     """Assemble the Result of the first ``k`` samples (one Result, no copies of copies)."""
@@ -302,7 +379,9 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         "n_substeps": nsub,
         "duration": float(times[-1]),
         "controller": label,
-        "compiled": compiled,
+        "compiled": engine.compiled,
+        "engine": engine.engine,
+        "engine_reason": engine.reason,
         "success": success,
         "message": message,
         "sensor_noise": bool(noise.shape[0]),
@@ -337,6 +416,13 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     meta.update(t_start.meta())  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
     return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)
+
+
+def _label(ctrl: Any, spec: ControlSpec | None) -> str:
+    """The controller's name in the Result: the built-in label, or the class of a subclass that changed the law."""
+    if spec is None:
+        return getattr(ctrl, "__name__", type(ctrl).__name__)
+    return type(ctrl).__name__ if getattr(ctrl, "engine_reason", lambda: None)() else spec.label
 
 
 def _constant(spec: ControlSpec | None) -> bool:
