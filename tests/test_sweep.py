@@ -134,6 +134,7 @@ def test_another_spec_in_the_same_folder_is_refused(inline_run: Path) -> None:
         sweep(other, inline_run, scheduler="inline")
 
 
+@pytest.mark.allow_infeasible("gains")  # the experiment alone is refused by the preflight; here it runs and diverges
 def test_a_diverging_point_is_a_row(tmp_path: Path) -> None:
     spec = {"experiment": "track-pd-gravity", "metrics": ["joint_error_max", "diverged", "diverged_at"],
             "fixed": SHORT, "factors": {"omega": [20.0, 3000.0]}}
