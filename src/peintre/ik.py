@@ -85,9 +85,17 @@ def workspace_radii(lengths: Any) -> tuple[float, float]:
     return max(0.0, 2.0 * float(la.max()) - total) if la.size else 0.0, total
 
 
+def _joint_angles(arm: PlanarArm, theta: np.ndarray) -> np.ndarray:
+    """The joint angles that give the absolute link angles ``theta``: ``q_i = s_i (theta_i - theta_{i-1} - o_i)``."""
+    if arm.is_reference_form:
+        return np.diff(np.concatenate([[0.0], theta]))
+    return arm.axis_sign * (np.diff(np.concatenate([[arm.base_angle], theta])) - arm.offsets)
+
+
 def _reachable(arm: PlanarArm, target: np.ndarray, tol: float) -> tuple[bool, str]:
+    base = arm.base_position
     if target.shape[0] == 2:
-        d = float(np.hypot(*target))
+        d = float(np.hypot(*(target - base)))
         lo, hi = workspace_radii(arm.lengths)
         if d > hi + tol:
             return False, f"the target is {d:.6g} m from the base, beyond the reach {hi:.6g} m"
@@ -95,7 +103,7 @@ def _reachable(arm: PlanarArm, target: np.ndarray, tol: float) -> tuple[bool, st
             return False, f"the target is {d:.6g} m from the base, inside the unreachable disc of radius {lo:.6g} m"
         return True, ""
     phi = target[2]
-    wrist = target[:2] - arm.lengths[-1] * np.array([math.cos(phi), math.sin(phi)])
+    wrist = target[:2] - base - arm.lengths[-1] * np.array([math.cos(phi), math.sin(phi)])
     d = float(np.hypot(*wrist))
     lo, hi = workspace_radii(arm.lengths[:-1]) if arm.n > 1 else (0.0, 0.0)
     if d > hi + tol or d < lo - tol:
@@ -190,19 +198,19 @@ def solve_ik(
                         "the start was moved inside")
         q = np.clip(q, lo, hi)
     reachable, why = _reachable(arm, tgt, tol)
-    if not reachable and m == 2 and np.hypot(*tgt) > arm.reach:
+    rel = tgt[:2] - arm.base_position
+    if not reachable and m == 2 and np.hypot(*rel) > arm.reach:
         # The closest pose: stretched toward the target (within the limits when they apply).
-        stretched = np.zeros(n)
-        stretched[0] = math.atan2(tgt[1], tgt[0])
+        stretched = _joint_angles(arm, np.full(n, math.atan2(rel[1], rel[0])))
         if np.all((stretched >= lo) & (stretched <= hi)):
             q = stretched
     elif not reachable and m == 2:
         # Inside the unreachable disc: the closest pose points the longest link at the target and folds the
         # others back along it (the tip then lies at the inner radius, straight toward the target).
-        phi = math.atan2(tgt[1], tgt[0])
+        phi = math.atan2(rel[1], rel[0])
         theta = np.full(n, phi + math.pi)
         theta[int(np.argmax(arm.lengths))] = phi
-        folded = np.diff(np.concatenate([[0.0], theta]))
+        folded = _joint_angles(arm, theta)
         if np.all((folded >= lo) & (folded <= hi)):
             q = folded
 

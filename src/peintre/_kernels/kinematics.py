@@ -1,6 +1,8 @@
 """Compiled kinematics kernels of the planar chain (one state, allocation-free).
 
-See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions.
+See :mod:`peintre._kernels` for the packed-parameter layout ``P`` and the conventions: ``theta_i =
+sum_{j <= i} (q_j + P[8, j])`` (joint offsets, the base angle folded into ``P[8, 0]``), the base joint
+at ``P[11, :2]``.
 """
 
 from __future__ import annotations
@@ -14,13 +16,13 @@ __all__ = ["fk_k", "jac_k", "jdot_qd_k"]
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def fk_k(P, q, out):
-    """Tip position ``r = sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
+    """Tip position ``r = p_0 + sum_i l_i (cos theta_i, sin theta_i)`` into ``out`` (2,)."""
     n = q.shape[0]
     th = 0.0
-    x = 0.0
-    y = 0.0
+    x = P[11, 0]
+    y = P[11, 1]
     for i in range(n):
-        th += q[i]
+        th += P[12, i] * q[i] + P[8, i]
         li = P[0, i]
         x += li * math.cos(th)
         y += li * math.sin(th)
@@ -30,17 +32,24 @@ def fk_k(P, q, out):
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def jac_k(P, q, out):
-    """Tip Jacobian into ``out`` (2, N): ``J_k = sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
+    """Tip Jacobian into ``out`` (2, N): ``J_k = s_k sum_{i >= k} l_i (-sin theta_i, cos theta_i)``."""
     n = q.shape[0]
     th = 0.0
     for i in range(n):
-        th += q[i]
+        th += P[12, i] * q[i] + P[8, i]
         li = P[0, i]
         out[0, i] = -li * math.sin(th)
         out[1, i] = li * math.cos(th)
+    # suffix sums in registers, each column times its axis sign (1.0 on the reference arm: exact)
+    sx = out[0, n - 1]
+    sy = out[1, n - 1]
+    out[0, n - 1] = P[12, n - 1] * sx
+    out[1, n - 1] = P[12, n - 1] * sy
     for i in range(n - 2, -1, -1):
-        out[0, i] += out[0, i + 1]
-        out[1, i] += out[1, i + 1]
+        sx += out[0, i]
+        sy += out[1, i]
+        out[0, i] = P[12, i] * sx
+        out[1, i] = P[12, i] * sy
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -52,8 +61,8 @@ def jdot_qd_k(P, q, qd, out):
     x = 0.0
     y = 0.0
     for i in range(n):
-        th += q[i]
-        om += qd[i]
+        th += P[12, i] * q[i] + P[8, i]
+        om += P[12, i] * qd[i]
         w = P[0, i] * om * om
         x -= w * math.cos(th)
         y -= w * math.sin(th)

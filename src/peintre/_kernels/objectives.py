@@ -22,17 +22,18 @@ _NO_RT = {"cache": True, "_nrt": False}
 
 @njit(**_NO_RT)
 def pose_jac_k(P, q, x, J):  # pragma: no cover - compiled
-    """Tip pose ``x = (x, y, phi)`` (3,) and its Jacobian ``J`` (3, N) (last row all ones), in place.
+    """Tip pose ``x = (x, y, phi)`` (3,) and its Jacobian ``J`` (3, N) (last row the axis signs), in place.
 
-    ``phi = sum_i q_i``; ``x[:2]`` and ``J[:2]`` are :func:`fk_k` and :func:`jac_k`.
+    ``phi = theta_N = sum_i (s_i q_i + o_i)`` (the base angle in ``o_1``; ``sum_i q_i`` on the reference
+    arm); ``x[:2]`` and ``J[:2]`` are :func:`fk_k` and :func:`jac_k`.
     """
     n = q.shape[0]
     fk_k(P, q, x)
     jac_k(P, q, J)
     phi = 0.0
     for i in range(n):
-        phi += q[i]
-        J[2, i] = 1.0
+        phi += P[12, i] * q[i] + P[8, i]
+        J[2, i] = P[12, i]
     x[2] = phi
 
 
@@ -59,8 +60,8 @@ def manipulability_grad_k(P, q, J, grad):  # pragma: no cover - compiled
     b = 0.0
     d = 0.0
     for j in range(n):
-        sj = -J[0, j]
-        cj = J[1, j]
+        sj = -J[0, j] * P[12, j]  # the chain's own columns: J J^T does not see the axis signs
+        cj = J[1, j] * P[12, j]
         a += sj * sj
         b -= sj * cj
         d += cj * cj
@@ -76,14 +77,14 @@ def manipulability_grad_k(P, q, J, grad):  # pragma: no cover - compiled
         dd = 0.0
         for j in range(n):
             mj = j if j > k else k
-            hx = -J[1, mj]
-            hy = J[0, mj]
-            jx = J[0, j]
-            jy = J[1, j]
+            hx = -J[1, mj] * P[12, mj]
+            hy = J[0, mj] * P[12, mj]
+            jx = J[0, j] * P[12, j]
+            jy = J[1, j] * P[12, j]
             da += 2.0 * hx * jx
             db += hx * jy + hy * jx
             dd += 2.0 * hy * jy
-        grad[k] = (da * d + a * dd - 2.0 * b * db) / (2.0 * w)
+        grad[k] = P[12, k] * ((da * d + a * dd - 2.0 * b * db) / (2.0 * w))  # d/dq_k = s_k d/d(s_k q_k)
     return w
 
 

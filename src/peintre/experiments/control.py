@@ -52,6 +52,7 @@ from ..results import Result
 from ..simulation.dynamic import simulate
 from ..trajectory import Circle, JointSpline
 from .dynamics import Q_REPORT, joint_vector
+from .kinematic import _from_base
 from .registry import Outcome, experiment
 
 __all__ = ["REG_Q_D", "TRACK_Q_END", "TASK_Q_GUESS", "INNER"]
@@ -140,7 +141,7 @@ def _resolve_task_space(arm: PlanarArm, p: dict[str, Any]) -> dict[str, Any]:
     if "inner" not in p:  # the one-layer scheme has no joint gains
         return out
     cls = _inner(p["inner"])
-    q_ref = lambda: _task_start(arm, _task_circle(p), p)  # noqa: E731
+    q_ref = lambda: _task_start(arm, _task_circle(arm, p), p)  # noqa: E731
     return _gain_record(out, _gains(arm, p, q_ref, unit=cls is ComputedTorque))
 
 
@@ -340,8 +341,9 @@ def _start_on_circle(arm: PlanarArm, circle: Circle, q_guess: Any) -> np.ndarray
     return np.array(ik.q, dtype=float)
 
 
-def _task_circle(p: dict[str, Any]) -> Circle:
-    return Circle(center=list(p["center"]), radius=p["radius"], duration=p["duration"], timing=p["timing"])
+def _task_circle(arm: PlanarArm, p: dict[str, Any]) -> Circle:
+    """The study's circle, its centre measured from the arm's base joint."""
+    return Circle(center=_from_base(arm, p["center"]), radius=p["radius"], duration=p["duration"], timing=p["timing"])
 
 
 def _task_start(arm: PlanarArm, circle: Circle, p: dict[str, Any]) -> np.ndarray:
@@ -356,7 +358,7 @@ def _inner(name: Any) -> type[JointController]:
 
 def _task_space(name: str, arm: PlanarArm, p: dict[str, Any]) -> Outcome:
     two_layer = "inner" in p
-    circle = _task_circle(p)
+    circle = _task_circle(arm, p)
     q0 = _task_start(arm, circle, p)
     plant = _plant(arm, p["payload"], p["tau_max"])
     kp_t, kd_t = _task_gains(p)

@@ -6,6 +6,8 @@ closed-loop inverse kinematics, integrated with RK4 at 1 kHz, and returns its Re
 ``start="on-path"`` first solves the position IK for the circle's first point from the guess ``q0``.
 Every experiment measures the time the joints ``band_joints`` (0-based; q1 and the last joint by default)
 spend inside ``+-band_deg``, as the metric named after them (``band_fraction_q1_q4`` on the 4-joint arm).
+The circle's centre is measured from the arm's base joint (``arm.base_position``, the origin on the
+reference arm), so a robot imported with its base elsewhere draws the same circle relative to itself.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError, ExperimentFailed, OutOfRangeError, UnknownNameError
 from ..ik import solve_ik
-from ..metrics.kinematic import band_metric_name, kinematic_metrics
+from ..metrics.kinematic import MET_TOL, band_metric_name, kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import (
     Inverse,
@@ -43,6 +45,14 @@ STUDY_Q0 = [math.pi / 6] * 4
 #: q1 and q4 (0-based), the joints of the +-10 degree band (q1 and the last joint on another arm).
 BAND_JOINTS = [0, 3]
 STARTS = ("initial-error", "on-path")
+
+
+def _from_base(arm: PlanarArm, center: Any) -> list[float]:
+    """The study's centre, given from the base joint, in the plane's coordinates (unchanged at the origin)."""
+    c = [float(x) for x in center]
+    if not arm.base_position.any():
+        return c
+    return [c[0] + float(arm.base_position[0]), c[1] + float(arm.base_position[1])] + c[2:]
 
 
 def _circle(center: Any, radius: float, duration: float, timing: str) -> Circle:
@@ -116,7 +126,7 @@ def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: f
             start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
             band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
     """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion."""
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
@@ -137,7 +147,7 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
                  band_deg: float = 10.0, band_joints: Sequence[int] = BAND_JOINTS,
                  objective_gain: float = 1.0) -> Outcome:
     """Gradient projection of the joint-range cost on ``band_joints`` (q1 and q4; half-width ``band_deg``)."""
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     objective = JointRange(band[0], half_width=math.radians(band[1]), gain=objective_gain)
@@ -154,7 +164,7 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
 
 def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius, timing, start, q0, integrator,
                target_joints, targets, joint_gain, warn_cond, switch_to_dls, band_joints, band_deg) -> Outcome:
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
@@ -214,7 +224,7 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
 
     ``method="priority-sr"`` runs Chiaverini's singularity-robust form instead.
     """
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
@@ -230,13 +240,13 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     out = _outcome(res, [], band)
     m = out.metrics
     half = res.t >= res.t[-1] / 2
-    lv = {k: res[f"level{k}_error"] for k in range(2, 2 + len(targets))}
-    settled = res.t >= min(res.t[-1], 10.0 / max(joint_gain, 1e-9))
     notes = [_tracking_note(m)]
-    for k, e in lv.items():
-        notes.append(f"level {k} (q{tasks[k - 1].joint + 1} = {tasks[k - 1].target:.4g} rad): met to 1e-6 rad on "
-                     f"{100 * np.mean(e[settled] < 1e-6):.1f} % of the samples after the transient, "
-                     f"error up to {e[half].max():.3g} rad over the second half")
+    for k in range(2, 2 + len(targets)):
+        e = res[f"level{k}_error"]
+        notes.append(f"level {k} (q{tasks[k - 1].joint + 1} = {tasks[k - 1].target:.4g} rad): met to "
+                     f"{MET_TOL:g} rad on {100 * m[f'level{k}_fraction_met']:.1f} % of the second half, "
+                     f"error up to {e[half].max():.3g} rad there; sigma_min of its matrix down to "
+                     f"{m[f'sigma_min_level{k}']:.3g}")
     return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
 
 
@@ -252,7 +262,7 @@ def ik_dls(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: fl
 
     With ``compare`` the pseudo-inverse is run from the same start and summarised in the notes.
     """
-    circle = _circle(list(center), radius, duration, timing)
+    circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     task = EndEffectorTask(circle, gain=gain)

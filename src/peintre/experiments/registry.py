@@ -28,7 +28,7 @@ _PLUGINS_LOADED: set[str] = set()
 #: Modules defining experiments, imported by :func:`load_all` (in study order).
 #: Parameters holding one value per joint, and joint indices, whose defaults are written for the study's
 #: 4-joint arm; :meth:`Experiment.run` adapts those defaults (never a value the user gave) to another N.
-JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess")
+JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess", "limit_deg")
 JOINT_INDEX_PARAMS = ("band_joints", "target_joints")
 DEFAULT_N = 4
 
@@ -37,6 +37,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "peintre.experiments.dynamics",
     "peintre.experiments.control",
     "peintre.experiments.hqp",
+    "peintre.experiments.planning",
 )
 
 

@@ -120,11 +120,12 @@ def simulate_kinematic(
     Result
         ``t`` (K,), ``q``, ``qd`` (K, N), and series ``r``, ``r_d`` (K, 2) (m), ``task_error`` (K,) (m),
         ``level2_error``, ``level3_error``, ... (one per lower level), ``sigma_min``, ``cond`` (of the
-        matrices actually inverted), ``damping``, ``manipulability``; meta ``integrator``, ``dt``, ``K``,
-        ``method``, ``engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g.
-        ``"FreezeJoint overrides velocity()"``; empty when compiled), ``warnings``, ``sigma_min_min``,
-        ``cond_max``, ``success``, ``message``, ``wall_time_s`` (the run), ``compile_time_s`` (kernels
-        compiled/loaded).
+        matrices actually inverted), ``damping``, ``manipulability``, and for a resolver that inverts one
+        matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix);
+        meta ``integrator``, ``dt``, ``K``, ``method``, ``engine`` (``"compiled"`` or ``"python"``),
+        ``engine_reason`` (why Python, e.g. ``"FreezeJoint overrides velocity()"``; empty when compiled),
+        ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s`` (the run),
+        ``compile_time_s`` (kernels compiled/loaded).
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
 
@@ -252,7 +253,7 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         series["r_d"] = r_d
         series["task_error"] = np.linalg.norm(r_d - series["r"], axis=-1)
         if first_ee.orientation is not None:
-            phi = np.cumsum(q, axis=-1)[:, -1]
+            phi = forward_kinematics(arm, q, orientation=True)[:, 2]  # theta_N of the general chain
             series["orientation_error"] = np.abs((first_ee.orientation - phi + np.pi) % (2 * np.pi) - np.pi)
     for lev in range(L):
         if lev == 0 and first_ee is tasks[0]:
@@ -264,6 +265,10 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
     series["sigma_min"] = sigma
     series["cond"] = cond
     series["damping"] = rows[:, :, RK.D_DAMPING].max(axis=1)
+    if rows.shape[1] > 1:  # one matrix inverted per level: its own conditioning
+        for lev in range(rows.shape[1]):
+            series[f"sigma_min_level{lev + 1}"] = rows[:, lev, RK.D_SIGMA]
+            series[f"cond_level{lev + 1}"] = rows[:, lev, RK.D_COND]
     series["manipulability"] = manipulability(arm, q)
     warnings: list[str] = []
     if k:

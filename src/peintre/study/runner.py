@@ -43,6 +43,7 @@ _META_KEYS = (
     "saturated_fraction",
     "engine",
     "engine_reason",
+    "status",
 )
 
 
