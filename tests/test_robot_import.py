@@ -386,11 +386,11 @@ def test_the_study_runs_on_an_imported_robot(name, only, tmp_path):
          "--jobs", "1", "--out", str(tmp_path), "--only", *only],
         capture_output=True, text=True, timeout=600,
     )
-    assert out.returncode in (0, 1), out.stderr
+    assert out.returncode in (0, 1, 2), out.stderr  # 2: the preflight refused a path out of this arm's reach
     study = json.loads((tmp_path / "study.json").read_text())
     assert {e["id"] for e in study["experiments"]} == set(only)
     for e in study["experiments"]:
-        assert e["error_type"] in ("", "ExperimentFailed"), (e["id"], e["error_type"], e["error"])
+        assert e["error_type"] in ("", "ExperimentFailed", "Infeasible"), (e["id"], e["error_type"], e["error"])
         if not e["error_type"]:
             assert e["metrics"] and all(np.isfinite(v) for v in e["metrics"].values() if isinstance(v, float))
     assert (tmp_path / "report.html").is_file()

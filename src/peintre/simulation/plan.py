@@ -437,6 +437,7 @@ def reach_findings(arm: PlanarArm, path: Any, duration: float, *, orientation: f
     r = np.asarray(path.evaluate(t)[0], dtype=float).reshape(t.shape[0], -1)[:, :2]
     if not np.all(np.isfinite(r)):
         return [Finding("reach", Severity.FAILED, f"{what} holds non-finite points")]
+    r = r - np.asarray(getattr(arm, "base_position", (0.0, 0.0)), dtype=float)  # |r - base|
     lengths, label = arm.lengths, "the tip"
     if orientation is not None and arm.n > 1:
         r = r - arm.lengths[-1] * np.array([math.cos(orientation), math.sin(orientation)])
