@@ -41,6 +41,8 @@ __all__ = [
     "IntegrationFailed",
     "ExperimentFailed",
     "RenderFailed",
+    "RunTooLarge",
+    "Infeasible",
 ]
 
 
@@ -158,3 +160,32 @@ class ExperimentFailed(PeintreError, RuntimeError):
 
 class RenderFailed(PeintreError, RuntimeError):
     """An external renderer (the ffmpeg of ``imageio-ffmpeg``) failed; the message carries its output."""
+
+
+class RunTooLarge(ConfigError):
+    """A run would take more steps or memory than allowed; refused before anything is allocated.
+
+    Attributes
+    ----------
+    plan : RunPlan
+        The estimate (:class:`peintre.simulation.plan.RunPlan`): steps, samples, bytes per series.
+    """
+
+    def __init__(self, message: str, *, plan: Any = None, key: str | None = None, value: Any = None) -> None:
+        self.plan = plan
+        super().__init__(message, key=key, value=value)
+
+
+class Infeasible(ConfigError):
+    """A run that cannot succeed (a path out of reach, a target outside the joint limits, an unstable
+    sampled loop, a target the torque limits cannot hold); refused before it starts.
+
+    Attributes
+    ----------
+    findings : tuple of Finding
+        What the checks found (:class:`peintre.simulation.plan.Finding`), the refusals first.
+    """
+
+    def __init__(self, message: str, *, findings: tuple = (), key: str | None = None) -> None:
+        self.findings = findings
+        super().__init__(message, key=key)

@@ -30,6 +30,7 @@ from ..tasks.objectives import JointLimitDistance
 from ._clik import HUGE, compiled_forms, run_compiled, run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
+from .plan import preflight_kinematic
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
@@ -206,6 +207,8 @@ def simulate_kinematic(
             f"K dt = {kdt:g} >= {MAX_GAIN_STEP:g}: with the largest gain K = {max(gains):g} 1/s and dt = {dt:g} s "
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
+    # before any allocation (the engine is chosen below: the plan assumes the compiled loop for a fixed step)
+    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, compiled=fixed and engine != "python")
     t_grid = np.arange(nsteps + 1) * dt
     forms, reasons = (None, []) if engine == "python" else compiled_forms(
         arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
@@ -221,6 +224,7 @@ def simulate_kinematic(
             arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
                        integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0)
+    result.meta["warnings"].extend(pre)
     if status is Status.INTEGRATION_FAILED:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if status in (Status.DIVERGED, Status.VELOCITY_DIVERGED):

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import io as pio
-from ..errors import PeintreError, UnknownNameError
+from ..errors import Infeasible, PeintreError, RunTooLarge, UnknownNameError
 from ..experiments import registry
 from ..model import PlanarArm
 from ..results import Result
@@ -57,7 +57,7 @@ class ExperimentReport:
     title: str
     equation: str
     params: dict[str, Any]  # what the study or --set gave
-    status: str  # "ok", "failed" or "interrupted"
+    status: str  # "ok", "warning" (it ran, but a warning qualifies its numbers), "failed" or "interrupted"
     metrics: dict[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     meta: dict[str, Any] = field(default_factory=dict)
@@ -73,7 +73,18 @@ class ExperimentReport:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """It ran to the end (``ok`` or ``warning``)."""
+        return self.status in ("ok", "warning")
+
+    @property
+    def warnings(self) -> list[str]:
+        """The warnings that qualify the numbers (preflight and run), as written to ``metrics.json``."""
+        return [str(w) for w in self.meta.get("warnings", [])]
+
+    @property
+    def refused(self) -> bool:
+        """Refused before it started (too large, or it cannot succeed): nothing ran, nothing was replaced."""
+        return self.error_type in (RunTooLarge.__name__, Infeasible.__name__)
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -158,6 +169,8 @@ def run_experiment(
             parameters = _parameters_of_failed(exp, arm, spec.params)
         compute_s = time.perf_counter() - t0
         meta = {k: result.meta[k] for k in _META_KEYS if result is not None and k in result.meta}
+        if status == "ok" and meta.get("warnings"):
+            status = "warning"  # it ran, but a warning says the numbers may not mean what they seem
         fig_files: list[str] = []
         anim_files: list[str] = []
         data = ""
@@ -187,7 +200,7 @@ def run_experiment(
                     p = viz.animate(result, staging / f"animation.{fmt}", fps=fps)
                     anim_files.append(f"{spec.id}/{p.name}")
             except Exception as exc:
-                if status == "ok":
+                if status != "failed":
                     status, error = "failed", "rendering failed: " + _describe(exc)
                     error_type = type(exc).__name__
         render_s = time.perf_counter() - t1
@@ -212,6 +225,7 @@ def run_experiment(
                 "experiment": spec.name,
                 "id": spec.id,
                 "status": status,
+                "warnings": list(meta.get("warnings", [])),
                 "error": error,
                 "params": params,
                 "parameters": parameters,
@@ -221,7 +235,8 @@ def run_experiment(
                 "robot": arm.name,
             },
         )
-        _swap_into_place(staging, out / spec.id)
+        if not (report.refused and (out / spec.id).exists()):  # a refused run keeps what an earlier run wrote
+            _swap_into_place(staging, out / spec.id)
         return report
     finally:
         if staging.exists():
