@@ -170,12 +170,21 @@ def test_ik_plan_drift_is_the_integrators():
     assert a["drift_max_discrete"] > 1e-2  # the report's 1 s update misses the circle
 
 
-def test_course_gains_diverge_at_1khz_and_run_at_10khz():
+def test_course_gains_are_refused_at_1khz_and_run_at_10khz():
+    from peintre.errors import Infeasible
+
     reg = registry.get("reg-pd")
-    with pytest.raises(SimulationDiverged):
+    with pytest.raises(Infeasible, match="control"):  # the preflight's stiffness rule, before any step
         reg.run(ARM, gains="report", dt=1e-3, control_dt=1e-3, duration=0.2)
     ok = reg.run(ARM, gains="report", dt=1e-4, control_dt=1e-4, duration=1.0)
     assert ok.result.meta["control_dt"] == 1e-4 and math.isfinite(ok.metrics["steady_state_error"])
+
+
+@pytest.mark.allow_infeasible("gains")
+def test_course_gains_really_diverge_at_1khz():
+    """What the preflight refusal predicts: let through, the run diverges."""
+    with pytest.raises(SimulationDiverged):
+        registry.get("reg-pd").run(ARM, gains="report", dt=1e-3, control_dt=1e-3, duration=0.2)
 
 
 def test_priority_logs_each_levels_matrix():
@@ -260,3 +269,11 @@ def test_a_general_arm_is_said_to_differ_from_the_typeset_reference_form():
     general = ref.replace(offsets=[0.1, 0.0, 0.0, 0.0])
     assert not general.is_reference_form
     assert "general planar form" in _general_form_note(general)
+
+
+def test_the_status_badge_has_three_colours():
+    from peintre.study.report import _status_badge
+
+    assert "class='ok'" in _status_badge("ok")
+    assert "class='warn'" in _status_badge("warning") and "warning" in _status_badge("warning")
+    assert "class='fail'" in _status_badge("failed")

@@ -43,7 +43,7 @@ h3{margin-top:1.6em}.eq{font-family:Cambria,Georgia,serif;background:#f4f6fa;bor
 padding:.35em .8em;margin:.3em 0}table{border-collapse:collapse;margin:.8em 0;font-size:.9em}
 th,td{border:1px solid #d8dde6;padding:.25em .6em;text-align:right}th{background:#eef1f6}
 td.k,th.k{text-align:left;font-family:ui-monospace,monospace}.fail{color:#b00020;font-weight:600}
-.ok{color:#1b7a33}.figs img{max-width:48%;margin:.3%;border:1px solid #e3e7ee}
+.ok{color:#1b7a33}.warn{color:#9a6700;font-weight:600}.figs img{max-width:48%;margin:.3%;border:1px solid #e3e7ee}
 .anim img{max-width:420px;border:1px solid #e3e7ee}.note{color:#475266}.reading{background:#f7f9f3;
 border-left:3px solid #8ab06b;padding:.4em .9em}.small{font-size:.85em;color:#5a6577}
 code{background:#f1f3f7;padding:0 .25em}td.u{text-align:left;color:#5a6577}td.flag{background:#fff4e0}
@@ -80,18 +80,27 @@ def _img_data(path: Path) -> str:
     return f"data:image/png;base64,{data}"
 
 
+def _status_badge(status: str) -> str:
+    """``ok`` in green, ``warning`` in amber, anything else (``failed``, ``interrupted``) in red."""
+    cls = {"ok": "ok", "warning": "warn"}.get(status, "fail")
+    return f"<span class='{cls}'>{html.escape(status)}</span>"
+
+
 def _experiment_html(r: ExperimentReport, folder: Path) -> str:
     parts = [
         f"<h3 id='{html.escape(r.id)}'>{html.escape(r.id)} — {html.escape(r.title)} "
-        + ("<span class='ok'>ok</span>" if r.ok else f"<span class='fail'>{html.escape(r.status)}</span>")
+        + _status_badge(r.status)
         + "</h3>"
     ]
     if r.equation:
         parts.append(f"<div class='eq'>{html.escape(r.equation)}</div>")
-    params = ", ".join(f"<code>{html.escape(k)} = {_fmt(v)}</code>" for k, v in sorted(r.params.items()))
+    given = ", ".join(f"<code>{html.escape(k)} = {_fmt(v)}</code>" for k, v in sorted(r.params.items()))
+    ran = ", ".join(f"<code>{html.escape(k)} = {_fmt(v)}</code>" for k, v in sorted(r.parameters.items())
+                    if v is not None)
     parts.append(
-        f"<p class='small'>Parameters: {params or 'defaults'}. Computed in {r.compute_s:.3g} s"
-        f" (rendering {r.render_s:.3g} s).</p>"
+        f"<p class='small'>Parameters set by the study: {given or 'none (the defaults)'}. Computed in "
+        f"{r.compute_s:.3g} s (rendering {r.render_s:.3g} s).</p>"
+        + (f"<details class='small'><summary>Parameters it ran with</summary><p>{ran}</p></details>" if ran else "")
     )
     if not r.ok:
         parts.append(f"<p class='fail'>This experiment failed: {html.escape(r.error)}</p>")
