@@ -312,3 +312,12 @@ def test_api_contradictory_options_still_fail_by_name_before_the_plan() -> None:
         peintre.simulate(ARM, [0.0] * 4, None, 1e9, dt=1e-2, control_dt=1e-3)
     with pytest.raises(ConfigError, match="record_every"):
         peintre.simulate_batch(ARM, np.zeros((2, 4)), None, 1e9, record_every=0)
+
+
+@pytest.mark.parametrize("name", ["task-space-two-layer", "task-space-one-layer", "task-space-hqp-torque"])
+def test_task_space_experiments_refuse_a_circle_out_of_reach_before_their_ik(name):
+    """The IK of the start would fail as an experiment failure (exit 1); the circle's reach is checked first."""
+    from peintre.experiments import registry
+
+    with pytest.raises(Infeasible, match=r"out of reach .* 100\.0 % of the run"):
+        registry.get(name).run(peintre.PlanarArm.default(), radius=5.0)

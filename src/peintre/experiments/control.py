@@ -50,6 +50,7 @@ from ..metrics.dynamic import regulation_metrics, task_space_metrics, tracking_m
 from ..model import PlanarArm
 from ..results import Result
 from ..simulation.dynamic import simulate
+from ..simulation.plan import decide, reach_findings
 from ..trajectory import Circle, JointSpline
 from .dynamics import Q_REPORT, joint_vector
 from .kinematic import _from_base
@@ -334,6 +335,8 @@ for _fn in (track_pd_gravity, track_pd_ffw, track_computed_torque, track_compute
 
 # -- task space (questions 12 to 16) --------------------------------------------------------------
 def _start_on_circle(arm: PlanarArm, circle: Circle, q_guess: Any) -> np.ndarray:
+    # the whole circle against the reachable annulus first: out of reach is a refusal (exit 2), not a failure
+    decide(reach_findings(arm, circle, circle.duration, what="the task-space circle"), what="task-space run")
     r0 = circle.evaluate(np.zeros(1))[0][0]
     ik = solve_ik(arm, r0, joint_vector(arm, q_guess, "q_guess"), tol=1e-12, max_iter=500)
     if not ik.success:

@@ -33,6 +33,7 @@ from ..redundancy import (
 )
 from ..results import Result
 from ..simulation.kinematic import simulate_kinematic
+from ..simulation.plan import decide, reach_findings
 from ..tasks import EndEffectorTask, JointRange, JointTask
 from ..trajectory import Circle
 from .dynamics import joint_vector
@@ -65,6 +66,8 @@ def _start(arm: PlanarArm, circle: Circle, start: str, q0: Any) -> np.ndarray:
     q = joint_vector(arm, q0, "q0")
     if start == "initial-error":
         return q
+    # the whole circle against the reachable annulus first: out of reach is a refusal (exit 2), not a failure
+    decide(reach_findings(arm, circle, circle.duration, what="the circle"), what="kinematic run")
     ik = solve_ik(arm, circle.evaluate(0.0)[0], q, max_iter=500)
     if not ik.success:
         raise ExperimentFailed(f"on-path start: the IK for the circle's first point failed: {ik.message}")
