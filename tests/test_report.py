@@ -131,7 +131,7 @@ def test_robot_table_is_generic_over_the_fields():
     html_ = robot_table(arm, "my_arm.toml")
     assert "<td class='k'>rotor_inertia</td>" in html_ and "my_arm.toml" in html_
     for f in dataclasses.fields(PlanarArm):
-        if f.name != "name":
+        if f.name not in ("name", "source"):  # the source is named in the sentence above the table
             assert f"{f.name}</" in html_
 
 
@@ -277,3 +277,15 @@ def test_the_status_badge_has_three_colours():
     assert "class='ok'" in _status_badge("ok")
     assert "class='warn'" in _status_badge("warning") and "warning" in _status_badge("warning")
     assert "class='fail'" in _status_badge("failed")
+
+
+def test_the_robot_table_takes_units_from_the_model_and_names_the_source():
+    from peintre import PlanarArm
+    from peintre.study.report import robot_table
+
+    t = robot_table(PlanarArm.default())
+    for name, unit in (("com_across", "m"), ("offsets", "rad"), ("rotor_inertia", "kg m²"), ("masses", "kg")):
+        assert f"<td class='k'>{name}</td><td class='u'>{unit}</td>" in t
+    assert "<code>source</code>" not in t
+    named = robot_table(PlanarArm.default().replace(source="arm3.urdf"))
+    assert "from the robot file <code>arm3.urdf</code>" in named

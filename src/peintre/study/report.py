@@ -152,6 +152,13 @@ FIELD_UNITS = {"lengths": "m", "masses": "kg", "com": "m", "inertia": "kg m²", 
                "coulomb": "N m"}
 
 
+def _unit_of(f: dataclasses.Field) -> str:
+    """A field's unit: the model's own metadata (``"1"``: none), else the table above, typeset."""
+    unit = f.metadata.get("unit") if f.metadata else None
+    unit = FIELD_UNITS.get(f.name, "") if unit is None else ("" if unit == "1" else str(unit))
+    return unit.replace("^2", "²")
+
+
 def robot_table(arm: PlanarArm, robot_file: str | None = None) -> str:
     """The robot's parameters as an HTML table: one row per field of :class:`PlanarArm`, one column per link.
 
@@ -169,7 +176,10 @@ def robot_table(arm: PlanarArm, robot_file: str | None = None) -> str:
         if f.name == "name":
             continue
         v = getattr(arm, f.name)
-        unit = FIELD_UNITS.get(f.name, "")
+        unit = _unit_of(f)
+        if f.name == "source":
+            robot_file = robot_file or v or None
+            continue
         a = np.asarray(v) if v is not None and not isinstance(v, str) else None
         if a is not None and a.dtype.kind in "fiub" and a.shape == (n,):
             cells = "".join(f"<td>{_fmt(float(x))}</td>" for x in a)
