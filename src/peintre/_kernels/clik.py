@@ -18,14 +18,22 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import literally, njit, types
-from numba.extending import overload
+from numba import njit
 
 from .codes import Integrator, ResolveMethod, Status, TaskKind, UnknownKind
-from .linalg import AUGMENTED, N_DIAG, PRIORITY, ROBUST, resolve_augmented, resolve_priority, resolve_robust
+from .linalg import (
+    AUGMENTED,
+    N_DIAG,
+    PRIORITY,
+    ROBUST,
+    resolve_augmented,
+    resolve_priority,
+    resolve_robust,
+    work_shape,
+)
 from .objectives import limit_barrier_grad_k, manipulability_grad_k, pose_jac_k
 
-__all__ = ["ClikParams", "ClikLogs", "clik_loop", "HUGE"]
+__all__ = ["ClikParams", "ClikLogs", "ClikWork", "make_work", "clik_loop", "HUGE"]
 
 #: Joint angles or speeds beyond this magnitude stop the run (SimulationDiverged).
 HUGE = 1e10
@@ -38,6 +46,9 @@ _EULER = int(Integrator.EULER)
 _COMPLETED = int(Status.COMPLETED)
 _DIVERGED = int(Status.DIVERGED)
 _VEL_DIVERGED = int(Status.VELOCITY_DIVERGED)
+#: The loop's inner functions are called only from compiled code: numba builds no Python wrapper for them
+#: (unboxing the three bundles, ~40 arrays, in each wrapper was a large part of the first run's compile time).
+_INNER = {"cache": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 
 
 class ClikParams(NamedTuple):
@@ -74,29 +85,33 @@ class ClikLogs(NamedTuple):
     err: np.ndarray   #: (K, L) task error norms
 
 
-def _resolve_by(method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag):  # noqa: ANN001, ANN202
-    """Compiled only: the resolver kernel of the literal ``method`` (see the overload below)."""
-    raise NotImplementedError("compiled only")
+class ClikWork(NamedTuple):
+    """The loop's scratch, allocated once by :func:`clik_loop` (the compiled loop allocates nothing)."""
+
+    q: np.ndarray       #: (N,) the state
+    qs: np.ndarray      #: (N,) the state of a stage
+    slopes: np.ndarray  #: (4, N) the stages' slopes qd (Euler uses the first row)
+    x: np.ndarray     #: (3,) the tip pose
+    Jee: np.ndarray   #: (3, N) its Jacobian
+    J: np.ndarray     #: (m, N) the stacked task Jacobian
+    v: np.ndarray     #: (m,) the stacked task velocity
+    qd0: np.ndarray   #: (N,) the objectives' null-space velocity
+    g: np.ndarray     #: (N,) an objective's gradient
+    svd: np.ndarray   #: the resolver's scratch, :func:`~peintre._kernels.linalg.work_shape`
+    diag: np.ndarray  #: (L, N_DIAG) the diagnostics of the unlogged stages
+    err: np.ndarray   #: (L,) their task errors
 
 
-@overload(_resolve_by)
-def _resolve_by_typed(method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag):  # noqa: ANN001, ANN202
-    """Pick the kernel at compile time; an unknown method raises :class:`UnknownKind` while compiling."""
-    if not isinstance(method, types.IntegerLiteral):
-        return None
-    if method.literal_value == AUGMENTED:
-        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_augmented(
-            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
-    if method.literal_value == PRIORITY:
-        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_priority(
-            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
-    if method.literal_value == ROBUST:
-        return lambda method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag: resolve_robust(
-            J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag)
-    raise UnknownKind(f"clik: {method.literal_value} is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
+def make_work(p: ClikParams, n: int) -> ClikWork:
+    """The scratch of one run of the loop (``n`` joints)."""
+    L = p.kinds.shape[0]
+    m = int(p.starts[L])
+    return ClikWork(np.zeros(n), np.zeros(n), np.zeros((4, n)), np.zeros(3), np.zeros((3, n)), np.zeros((m, n)),
+                    np.zeros(m), np.zeros(n), np.zeros(n),
+                    np.zeros(work_shape(m, n)), np.zeros((L, N_DIAG)), np.zeros(L))
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
     """The stacked task Jacobian ``J`` (m, N) and velocity ``v`` (m,) at half-tick ``idx``; errors into ``err``."""
     n = q.shape[0]
@@ -133,25 +148,23 @@ def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
             raise UnknownKind("clik: a task kind is not a TaskKind (EE_POSITION, EE_POSE, JOINT)")
 
 
-@njit(cache=True)
-def _rhs(p, q, idx, x, Jee, J, v, qd0, g, diag, err, method):  # pragma: no cover - compiled
-    """``qd = f(t_idx, q)``: the task rows, the objectives' ``qd0`` and the resolver; ``diag``, ``err`` written."""
+@njit(**_INNER)
+def _objectives(p, q, w):  # pragma: no cover - compiled
+    """The objectives' null-space velocity ``w.qd0`` at ``q`` (a loop without objectives never compiles this)."""
     n = q.shape[0]
-    _task_rows(p, q, idx, x, Jee, J, v, err)
     for i in range(n):
-        qd0[i] = p.obj_b[i] - p.obj_a[i] * q[i]
+        w.qd0[i] = p.obj_b[i] - p.obj_a[i] * q[i]
     if p.man_gain != 0.0:
-        manipulability_grad_k(p.P, q, Jee, g)
+        manipulability_grad_k(p.P, q, w.Jee, w.g)
         for i in range(n):
-            qd0[i] += p.man_gain * g[i]
+            w.qd0[i] += p.man_gain * w.g[i]
     if p.lim_gain != 0.0:
-        limit_barrier_grad_k(q, p.qmin, p.qmax, g)
+        limit_barrier_grad_k(q, p.qmin, p.qmax, w.g)
         for i in range(n):
-            qd0[i] -= p.lim_gain * g[i]
-    return _resolve_by(literally(method), J, v, p.starts, qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag)
+            w.qd0[i] -= p.lim_gain * w.g[i]
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def _all_below(x, bound):  # pragma: no cover - compiled
     for j in range(x.shape[0]):
         if not (abs(x[j]) < bound):
@@ -159,96 +172,107 @@ def _all_below(x, bound):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def _put(out, k, x):  # pragma: no cover - compiled
     for j in range(x.shape[0]):
         out[k, j] = x[j]
 
 
-@njit(cache=True)
-def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - compiled
-    """Integrate ``qd = f(t, q)`` from ``q0`` over ``nsteps`` steps of ``dt``; returns ``(samples, status)``.
+#: RK4's stages: the state ``q + C_s h k_{s-1}`` and the half-tick offset of stage ``s``.
+_RK4_C = (0.0, 0.5, 0.5, 1.0)
+_RK4_HALF = (0, 1, 1, 2)
 
-    ``integ``: :class:`Integrator` RK4 or EULER. ``status``: :class:`Status` COMPLETED, DIVERGED (``q``
-    beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample ``samples``).
-    ``method``: the :class:`ResolveMethod`, a compile-time constant (see :func:`_resolve_by`).
+
+def _make_loop(method: int, objectives: bool):  # noqa: ANN202
+    """The compiled CLIK loop of one :class:`ResolveMethod`, with or without objectives (constants of the closure).
+
+    numba drops the branches of the other methods (and the objectives' code when there are none) before
+    typing, so a run compiles only the kernels it uses (a first run of ``peintre run ik-pinv`` never compiles
+    the priority recursions nor the objectives' gradients), and the loop calls the resolver directly: no
+    dispatch layer, whose compilation (each compiled layer re-optimises and re-emits the machine code of
+    everything it calls) was half of the first run's compile time. numba caches the loops apart (the
+    closure's constants are part of the cache key).
     """
-    if integ != _RK4 and integ != _EULER:
-        raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
-    n = q0.shape[0]
-    L = p.kinds.shape[0]
-    m = p.starts[L]
-    q = q0.copy()
-    qs = np.empty(n)
-    acc = np.empty(n)
-    x = np.empty(3)
-    Jee = np.empty((3, n))
-    J = np.zeros((m, n))
-    v = np.empty(m)
-    qd0 = np.empty(n)
-    g = np.empty(n)
-    dg = np.zeros((L, N_DIAG))
-    er = np.zeros(L)
-    h = dt
-    for k in range(nsteps + 1):
-        _put(logs.q, k, q)
-        k1 = _rhs(p, q, 2 * k, x, Jee, J, v, qd0, g, logs.diag[k], logs.err[k], literally(method))
-        _put(logs.qd, k, k1)
-        if not _all_below(k1, HUGE):
-            return k, _VEL_DIVERGED
-        if k == nsteps:
-            break
-        if integ == _EULER:
-            for i in range(n):
-                q[i] += h * k1[i]
+    if method not in _KERNEL_NAMES:
+        raise UnknownKind(f"clik: {method!r} is not a ResolveMethod ({', '.join(m.name for m in ResolveMethod)})")
+
+    @njit(cache=True)
+    def loop(p, q0, dt, nsteps, integ, logs, w):  # pragma: no cover - compiled
+        """Integrate ``qd = f(t, q)`` from ``q0`` over ``nsteps`` steps of ``dt``; returns ``(samples, status)``.
+
+        ``integ``: :class:`Integrator` RK4 or EULER. ``status``: :class:`Status` COMPLETED, DIVERGED (``q``
+        beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample
+        ``samples``). ``w``: the :class:`ClikWork` scratch. One evaluation site: stage ``s`` of step ``k``.
+        """
+        if integ != _RK4 and integ != _EULER:
+            raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
+        n = q0.shape[0]
+        q, qs, slopes = w.q, w.qs, w.slopes
+        for i in range(n):
+            q[i] = q0[i]
+        stages = 1 if integ == _EULER else 4
+        for k in range(nsteps + 1):
+            _put(logs.q, k, q)
+            for st in range(stages if k < nsteps else 1):
+                if st == 0:
+                    diag, err = logs.diag[k], logs.err[k]
+                    for i in range(n):
+                        qs[i] = q[i]
+                else:
+                    diag, err = w.diag, w.err
+                    for i in range(n):
+                        qs[i] = q[i] + _RK4_C[st] * dt * slopes[st - 1, i]
+                _task_rows(p, qs, 2 * k + _RK4_HALF[st], w.x, w.Jee, w.J, w.v, err)
+                if objectives:
+                    _objectives(p, qs, w)
+                out = slopes[st]
+                if method == AUGMENTED:
+                    resolve_augmented(w.J, w.v, p.starts, w.qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag,
+                                      w.svd, out)
+                elif method == PRIORITY:
+                    resolve_priority(w.J, w.v, p.starts, w.qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag,
+                                     w.svd, out)
+                else:
+                    resolve_robust(w.J, w.v, p.starts, w.qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag,
+                                   w.svd, out)
+                if st == 0:
+                    _put(logs.qd, k, out)
+                    if not _all_below(out, HUGE):
+                        return k, _VEL_DIVERGED
+            if k == nsteps:
+                break
+            _advance(q, slopes, dt, stages)
+            if not _all_below(q, HUGE):
+                _put(logs.q, k + 1, q)
+                return k + 1, _DIVERGED
+        return nsteps + 1, _COMPLETED
+
+    return loop
+
+
+@njit(**_INNER)
+def _advance(q, slopes, h, stages):  # pragma: no cover - compiled
+    """``q += h k1`` (Euler) or ``q += h/6 (k1 + 2 k2 + 2 k3 + k4)`` (RK4), the slopes in the rows of ``slopes``."""
+    for i in range(q.shape[0]):
+        if stages == 1:
+            q[i] += h * slopes[0, i]
         else:
-            for i in range(n):
-                qs[i] = q[i] + 0.5 * h * k1[i]
-            k2 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er, method)
-            for i in range(n):
-                qs[i] = q[i] + 0.5 * h * k2[i]
-                acc[i] = k1[i] + 2.0 * k2[i]
-            k3 = _rhs(p, qs, 2 * k + 1, x, Jee, J, v, qd0, g, dg, er, method)
-            for i in range(n):
-                qs[i] = q[i] + h * k3[i]
-                acc[i] += 2.0 * k3[i]
-            k4 = _rhs(p, qs, 2 * k + 2, x, Jee, J, v, qd0, g, dg, er, method)
-            for i in range(n):
-                q[i] += (h / 6.0) * (acc[i] + k4[i])
-        if not _all_below(q, HUGE):
-            _put(logs.q, k + 1, q)
-            return k + 1, _DIVERGED
-    return nsteps + 1, _COMPLETED
+            q[i] += (h / 6.0) * ((slopes[0, i] + 2.0 * slopes[1, i] + 2.0 * slopes[2, i]) + slopes[3, i])
 
 
-# One entry per resolver method: the method is a compile-time constant of the generic loop (numba's
-# ``literally``), so a run compiles only the method it uses (a first run of ``peintre run ik-pinv`` never
-# compiles the priority recursions: ~30 % of its compile time), and each entry is cached on disk.
-@njit(cache=True)
-def _clik_augmented(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
-    return _clik_loop(p, q0, dt, nsteps, integ, logs, AUGMENTED)
-
-
-@njit(cache=True)
-def _clik_priority(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
-    return _clik_loop(p, q0, dt, nsteps, integ, logs, PRIORITY)
-
-
-@njit(cache=True)
-def _clik_robust(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
-    return _clik_loop(p, q0, dt, nsteps, integ, logs, ROBUST)
-
-
-_ENTRIES = {ResolveMethod.AUGMENTED: _clik_augmented, ResolveMethod.PRIORITY: _clik_priority,
-            ResolveMethod.ROBUST: _clik_robust}
+_KERNEL_NAMES = {AUGMENTED: "resolve_augmented", PRIORITY: "resolve_priority", ROBUST: "resolve_robust"}
+_ENTRIES = {(m, obj): _make_loop(int(m), obj) for m in ResolveMethod for obj in (False, True)}
 
 
 def clik_loop(p: ClikParams, q0: np.ndarray, dt: float, nsteps: int, integ: int, logs: ClikLogs) -> tuple[int, int]:
-    """The compiled CLIK loop of ``p.method`` (see :func:`_clik_loop`); an unknown method raises
-    :class:`UnknownKind` by name."""
+    """Run the compiled CLIK loop of ``p.method`` (see :func:`_make_loop`); returns ``(samples, status)``.
+
+    An unknown method raises :class:`UnknownKind` by name.
+    """
+    objectives = bool(p.obj_a.any() or p.obj_b.any() or p.man_gain != 0.0 or p.lim_gain != 0.0)
     try:
-        entry = _ENTRIES[ResolveMethod(p.method)]
+        entry = _ENTRIES[ResolveMethod(p.method), objectives]
     except ValueError:
         raise UnknownKind(f"clik_loop: {p.method!r} is not a ResolveMethod "
                           f"({', '.join(m.name for m in ResolveMethod)})") from None
-    return entry(p, q0, dt, nsteps, integ, logs)
+    return entry(p, q0, dt, nsteps, integ, logs, make_work(p, q0.shape[0]))

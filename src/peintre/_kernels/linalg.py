@@ -43,65 +43,85 @@ _JACOBI_TOL = 1e-14
 _JACOBI_SWEEPS = 40
 
 
+@njit(cache=True, _nrt=False)
+def jacobi_k(A, work):  # pragma: no cover - compiled
+    """One-sided (Hestenes) Jacobi rotations of ``A`` (m, n), allocation-free, into ``work`` (m + n + 1, k).
+
+    With ``k = min(m, n)`` and ``length = max(m, n)``: rows ``0..length-1`` of ``work`` hold ``B``, the
+    rotated columns of ``A^T`` (when ``m <= n``) or of ``A``; rows ``length..length+k-1`` the rotation
+    ``W`` (k, k); row ``m + n`` the column norms of ``B``: the singular values, unsorted. Then
+    ``A = W diag(s) Bn^T`` (``m <= n``) or ``A = Bn diag(s) W^T``, ``Bn`` the columns of ``B`` over ``s``.
+    The one SVD of the package: :func:`svd_small` sorts and normalises it, :func:`resolve_augmented` uses
+    it as it is.
+    """
+    m, n = A.shape
+    trans = m <= n
+    k = m if trans else n
+    length = n if trans else m
+    for i in range(length):
+        for j in range(k):
+            work[i, j] = A[j, i] if trans else A[i, j]
+    for i in range(k):
+        for j in range(k):
+            work[length + i, j] = 1.0 if i == j else 0.0
+    for _ in range(_JACOBI_SWEEPS):
+        if not _jacobi_sweep(work, length, k):
+            break
+    for j in range(k):
+        acc = 0.0
+        for i in range(length):
+            acc += work[i, j] * work[i, j]
+        work[m + n, j] = math.sqrt(acc)
+
+
+@njit(cache=True, _nrt=False)
+def _jacobi_sweep(work, length, k):  # pragma: no cover - compiled
+    """One sweep of rotations over the column pairs of ``B = work[:length]`` (``W = work[length:]``);
+    False when no pair needed a rotation."""
+    rotated = False
+    for p in range(k - 1):
+        for r in range(p + 1, k):
+            alpha = 0.0
+            beta = 0.0
+            gamma = 0.0
+            for i in range(length):
+                bp = work[i, p]
+                br = work[i, r]
+                alpha += bp * bp
+                beta += br * br
+                gamma += bp * br
+            if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * math.sqrt(alpha * beta):
+                continue
+            rotated = True
+            zeta = (beta - alpha) / (2.0 * gamma)
+            if abs(zeta) > 1e150:
+                t = 0.5 / zeta
+            else:
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+            c = 1.0 / math.sqrt(1.0 + t * t)
+            s = c * t
+            for i in range(length + k):
+                bp = work[i, p]
+                br = work[i, r]
+                work[i, p] = c * bp - s * br
+                work[i, r] = s * bp + c * br
+    return rotated
+
+
 @njit(cache=True)
 def svd_small(A):  # pragma: no cover - compiled
-    """Thin SVD ``A = U diag(s) V^T`` of a small matrix by one-sided (Hestenes) Jacobi rotations.
+    """Thin SVD ``A = U diag(s) V^T`` of a small matrix (:func:`jacobi_k`, sorted).
 
     Returns ``U`` (m, k), ``s`` (k,) in decreasing order and ``V`` (n, k) with ``k = min(m, n)``.
     Columns of ``U`` / ``V`` that belong to a zero singular value are zero.
     """
     m, n = A.shape
     trans = m <= n
-    if trans:
-        B = A.T.copy()
-        k = m
-        length = n
-    else:
-        B = A.copy()
-        k = n
-        length = m
-    W = np.eye(k)
-    for _ in range(_JACOBI_SWEEPS):
-        rotated = False
-        for p in range(k - 1):
-            for r in range(p + 1, k):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(length):
-                    bp = B[i, p]
-                    br = B[i, r]
-                    alpha += bp * bp
-                    beta += br * br
-                    gamma += bp * br
-                if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * math.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                if abs(zeta) > 1e150:
-                    t = 0.5 / zeta
-                else:
-                    t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                s = c * t
-                for i in range(length):
-                    bp = B[i, p]
-                    br = B[i, r]
-                    B[i, p] = c * bp - s * br
-                    B[i, r] = s * bp + c * br
-                for i in range(k):
-                    wp = W[i, p]
-                    wr = W[i, r]
-                    W[i, p] = c * wp - s * wr
-                    W[i, r] = s * wp + c * wr
-        if not rotated:
-            break
-    sv = np.empty(k)
-    for j in range(k):
-        acc = 0.0
-        for i in range(length):
-            acc += B[i, j] * B[i, j]
-        sv[j] = math.sqrt(acc)
+    k = m if trans else n
+    length = n if trans else m
+    work = np.empty((m + n + 1, k))
+    jacobi_k(A, work)
+    sv = work[m + n]
     order = _order_decreasing(sv)
     s_out = np.empty(k)
     Bn = np.zeros((length, k))
@@ -110,10 +130,10 @@ def svd_small(A):  # pragma: no cover - compiled
         j = order[jj]
         s_out[jj] = sv[j]
         for i in range(k):
-            Wo[i, jj] = W[i, j]
+            Wo[i, jj] = work[length + i, j]
         if sv[j] > 0.0:
             for i in range(length):
-                Bn[i, jj] = B[i, j] / sv[j]
+                Bn[i, jj] = work[i, j] / sv[j]
     if trans:
         return Wo, s_out, Bn
     return Bn, s_out, Wo
@@ -230,17 +250,16 @@ def matmul(A, B):  # pragma: no cover - compiled
     return out
 
 
-@njit(cache=True)
-def _fill_diag(diag, k, s, r, lam, switched):  # pragma: no cover - compiled
-    smin = s[s.shape[0] - 1]
+@njit(cache=True, _nrt=False)
+def _fill_diag(diag, k, smax, smin, r, lam, switched):  # pragma: no cover - compiled
     diag[k, D_SIGMA] = smin
     diag[k, D_RANK] = r
     diag[k, D_DAMPING] = lam
-    diag[k, D_COND] = s[0] / smin if smin > 0.0 else (np.inf if s[0] > 0.0 else np.nan)
+    diag[k, D_COND] = smax / smin if smin > 0.0 else (np.inf if smax > 0.0 else np.nan)
     diag[k, D_SWITCHED] = switched
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _residuals(J, v, starts, qd, diag):  # pragma: no cover - compiled
     """``diag[k, D_RESIDUAL] = ||J_k qd - v_k||`` for every level."""
     n = J.shape[1]
@@ -254,31 +273,60 @@ def _residuals(J, v, starts, qd, diag):  # pragma: no cover - compiled
         diag[k, D_RESIDUAL] = math.sqrt(acc)
 
 
-@njit(cache=True)
-def resolve_augmented(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
-    """:attr:`ResolveMethod.AUGMENTED`: ``qd = J_A* v + P_A qd0`` (see the module docstring)."""
-    n = J.shape[1]
-    U, s, V = svd_small(J)
-    cutoff = rcond * s[0]
-    smin = s[s.shape[0] - 1]
+@njit(cache=True, _nrt=False)
+def resolve_augmented(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag, work, out):  # pragma: no cover
+    """:attr:`ResolveMethod.AUGMENTED`: ``qd = J_A* v + P_A qd0`` into ``out`` (N,) (see the module docstring).
+
+    Allocation-free: ``work`` (m + n + 1, min(m, n)) is :func:`jacobi_k`'s scratch. With ``J = U S V^T``,
+    ``qd = sum_j f(s_j) v_j (u_j . v) + qd0 - sum_{s_j > cutoff} v_j (v_j . qd0)``, ``f`` the damped inverse
+    of :func:`inverse_from_svd`; the cut-off is ``rcond * s_max``.
+    """
+    m, n = J.shape
+    trans = m <= n
+    k = m if trans else n
+    length = n if trans else m
+    jacobi_k(J, work)
+    smax = 0.0
+    smin = np.inf
+    for j in range(k):
+        sj = work[m + n, j]
+        if sj > smax:
+            smax = sj
+        if sj < smin:
+            smin = sj
+    cutoff = rcond * smax
     lk = damping_for(lam[0], eps[0], smin)
     switched = 0.0
-    cond = s[0] / smin if smin > 0.0 else np.inf
+    cond = smax / smin if smin > 0.0 else np.inf
     if lk == 0.0 and cond > switch_cond:
         lk = switch_lam
         switched = 1.0
-    X = inverse_from_svd(U, s, V, lk, cutoff)
-    r = rank_of(s, cutoff)
-    P = remove_rowspace(np.eye(n), V, r)
-    for k in range(starts.shape[0] - 1):
-        _fill_diag(diag, k, s, r, lk, switched)
-    qd = matvec(X, v) + matvec(P, qd0)
-    _residuals(J, v, starts, qd, diag)
-    return qd
+    for a in range(n):
+        out[a] = qd0[a]
+    r = 0.0  # the rank (a float: the diagnostics are)
+    for j in range(k):
+        sj = work[m + n, j]
+        if sj <= cutoff or sj == 0.0:
+            continue
+        r += 1.0
+        f = 1.0 / sj if lk == 0.0 else sj / (sj * sj + lk * lk)
+        # u_j . v and v_j . qd0, with u_j, v_j the columns of W and B / s_j (or the other way round)
+        uv = 0.0
+        for i in range(m):
+            uv += (work[length + i, j] if trans else work[i, j] / sj) * v[i]
+        vq = 0.0
+        for i in range(n):
+            vq += (work[i, j] / sj if trans else work[length + i, j]) * qd0[i]
+        for a in range(n):
+            va = work[a, j] / sj if trans else work[length + a, j]
+            out[a] += va * (f * uv - vq)
+    for lev in range(starts.shape[0] - 1):
+        _fill_diag(diag, lev, smax, smin, r, lk, switched)
+    _residuals(J, v, starts, out, diag)
 
 
 @njit(cache=True)
-def _resolve_stack(J, v, starts, qd0, robust, lam, eps, rcond, diag):  # pragma: no cover - compiled
+def _resolve_stack(J, v, starts, qd0, robust, lam, eps, rcond, diag, out):  # pragma: no cover - compiled
     """The level-by-level recursions: :attr:`ResolveMethod.PRIORITY` (``robust = False``) or ``ROBUST``."""
     n = J.shape[1]
     qd = np.zeros(n)
@@ -292,7 +340,7 @@ def _resolve_stack(J, v, starts, qd0, robust, lam, eps, rcond, diag):  # pragma:
             lk = damping_for(lam[k], eps[k], s[s.shape[0] - 1])
             X = inverse_from_svd(U, s, V, lk, cutoff)
             qd = qd + matvec(P, matvec(X, vk))
-            _fill_diag(diag, k, s, rank_of(s, cutoff), lk, 0.0)
+            _fill_diag(diag, k, s[0], s[s.shape[0] - 1], rank_of(s, cutoff), lk, 0.0)
             _, sp, Vp = svd_small(matmul(Jk, P))
             P = remove_rowspace(P, Vp, rank_of(sp, cutoff))
         else:
@@ -301,36 +349,54 @@ def _resolve_stack(J, v, starts, qd0, robust, lam, eps, rcond, diag):  # pragma:
             X = inverse_from_svd(U, s, V, lk, cutoff)
             qd = qd + matvec(X, vk - matvec(Jk, qd))
             r = rank_of(s, cutoff)
-            _fill_diag(diag, k, s, r, lk, 0.0)
+            _fill_diag(diag, k, s[0], s[s.shape[0] - 1], r, lk, 0.0)
             P = remove_rowspace(P, V, r)
     qd = qd + matvec(P, qd0)
     _residuals(J, v, starts, qd, diag)
-    return qd
+    for a in range(n):
+        out[a] = qd[a]
+
+
+# The three methods share one signature (the CLIK loop calls the one its run uses); ``work`` is
+# resolve_augmented's scratch, unused by the recursions (they allocate theirs).
+@njit(cache=True)
+def resolve_priority(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag, work, out):  # pragma: no cover
+    """:attr:`ResolveMethod.PRIORITY` (Siciliano-Slotine) into ``out`` (N,); ``switch_*``, ``work`` unused."""
+    _resolve_stack(J, v, starts, qd0, False, lam, eps, rcond, diag, out)
 
 
 @njit(cache=True)
-def resolve_priority(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
-    """:attr:`ResolveMethod.PRIORITY` (Siciliano-Slotine); ``switch_*`` unused (same signature as the others)."""
-    return _resolve_stack(J, v, starts, qd0, False, lam, eps, rcond, diag)
+def resolve_robust(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag, work, out):  # pragma: no cover
+    """:attr:`ResolveMethod.ROBUST` (Chiaverini) into ``out`` (N,); ``switch_*``, ``work`` unused."""
+    _resolve_stack(J, v, starts, qd0, True, lam, eps, rcond, diag, out)
 
 
-@njit(cache=True)
-def resolve_robust(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
-    """:attr:`ResolveMethod.ROBUST` (Chiaverini); ``switch_*`` unused (same signature as the others)."""
-    return _resolve_stack(J, v, starts, qd0, True, lam, eps, rcond, diag)
+def work_shape(m: int, n: int) -> tuple[int, int]:
+    """The shape of the ``work`` scratch of the resolver kernels for a stack ``J`` of shape (m, n).
+
+    Examples
+    --------
+    >>> work_shape(2, 4)
+    (7, 2)
+    """
+    return m + n + 1, min(m, n)
 
 
-@njit(cache=True)
-def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam, diag):  # pragma: no cover
-    """Joint velocity from a stack of levels by ``method``; see the module docstring. Writes ``diag`` (L, 6).
+def resolve(J, v, starts, qd0, method, lam, eps, rcond, switch_cond, switch_lam, diag):  # noqa: ANN001, ANN201
+    """Joint velocity (N,) from a stack of levels by ``method``; see the module docstring. Writes ``diag`` (L, 6).
 
     The compiled CLIK loop calls the method's own kernel (so a run compiles only the method it uses);
-    this dispatch serves the Python resolvers.
+    this dispatch serves the Python resolvers. An unknown method raises :class:`UnknownKind`.
     """
-    if method == AUGMENTED:
-        return resolve_augmented(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
-    if method == PRIORITY:
-        return resolve_priority(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
-    if method == ROBUST:
-        return resolve_robust(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag)
-    raise UnknownKind("resolve: the method is not a ResolveMethod (AUGMENTED, PRIORITY, ROBUST)")
+    try:
+        kernel = _METHODS[ResolveMethod(method)]
+    except ValueError:
+        raise UnknownKind(f"resolve: {method!r} is not a ResolveMethod "
+                          f"({', '.join(m.name for m in ResolveMethod)})") from None
+    out = np.empty(J.shape[1])
+    kernel(J, v, starts, qd0, lam, eps, rcond, switch_cond, switch_lam, diag, np.empty(work_shape(*J.shape)), out)
+    return out
+
+
+_METHODS = {ResolveMethod.AUGMENTED: resolve_augmented, ResolveMethod.PRIORITY: resolve_priority,
+            ResolveMethod.ROBUST: resolve_robust}
