@@ -42,8 +42,6 @@ CIRCLE = Circle((0.5, 0.5), 0.5, 0.02)
 #: Keyed by (file relative to src/peintre, enclosing function, exception).
 ALLOWED = {
     ("cli.py", "_Parser.error", "SystemExit"): "argparse's protocol: a usage error exits with code 2",
-    ("_kernels/clik.py", "_resolve_by", "NotImplementedError"):
-        "the Python stub of a numba @overload: only its compiled form is ever called",
     ("symbolic/__init__.py", "__getattr__", "AttributeError"): "the module __getattr__ protocol (lazy names)",
     ("redundancy/hqp.py", "InequalityTask.bounds", "NotImplementedError"):
         "an abstract method: each kind of inequality task defines its own bounds",

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ._kernels import FAST_MISS as _FAST_MISS
+from ._kernels import Entry
 from ._kernels import arm_params as _arm
 from ._kernels.batch import (
     bias_many,
@@ -61,6 +62,13 @@ __all__ = [
 _F64 = np.float64
 _arr = np.ascontiguousarray
 _KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
+# The single-state drivers, called without numba's dispatch (see peintre._kernels.Entry): the fast path of
+# each public function below is written out in it on purpose (one shared helper would add a Python call,
+# ~0.1 us, to calls of ~1 us), as in peintre.kinematics.
+_MASS, _CORIOLIS = Entry(mass_one, 1, -2), Entry(coriolis_one, 1, 1, -2)
+_GRAVITY, _BIAS, _FRICTION = Entry(gravity_one, 1, -1), Entry(bias_one, 1, 1, -1), Entry(friction_one, 1, -1)
+_INVERSE, _FORWARD = Entry(inverse_one, 1, 1, 1, -1), Entry(forward_one, 1, 1, 1, -2, -1)
+_ENERGY = Entry(energy_one, 1, 1, -1)
 
 
 def _slow(n: int, named: tuple[tuple[str, Any], ...]) -> tuple[list[np.ndarray], tuple[int, ...]]:
@@ -103,7 +111,7 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
         Q = _arr(q, _F64)
         if Q.ndim == 1:
             out = np.empty((n, n))
-            if mass_one(P, Q, out):
+            if _MASS.call(P, Q, out):
                 return out
     except _FAST_MISS:
         pass
@@ -147,7 +155,7 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty((n, n))
-            if coriolis_one(P, Q, QD, out):
+            if _CORIOLIS.call(P, Q, QD, out):
                 return out
     except _FAST_MISS:
         pass
@@ -188,7 +196,7 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
         Q = _arr(q, _F64)
         if Q.ndim == 1:
             out = np.empty(n)
-            if gravity_one(P, Q, out):
+            if _GRAVITY.call(P, Q, out):
                 return out
     except _FAST_MISS:
         pass
@@ -229,7 +237,7 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty(n)
-            if bias_one(P, Q, QD, out):
+            if _BIAS.call(P, Q, QD, out):
                 return out
     except _FAST_MISS:
         pass
@@ -269,7 +277,7 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
         QD = _arr(qd, _F64)
         if QD.ndim == 1:
             out = np.empty(n)
-            if friction_one(P, QD, out):
+            if _FRICTION.call(P, QD, out):
                 return out
     except _FAST_MISS:
         pass
@@ -311,7 +319,7 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
         Q, QD, QDD = _arr(q, _F64), _arr(qd, _F64), _arr(qdd, _F64)
         if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1:
             out = np.empty(n)
-            if inverse_one(P, Q, QD, QDD, out):
+            if _INVERSE.call(P, Q, QD, QDD, out):
                 return out
     except _FAST_MISS:
         pass
@@ -355,7 +363,7 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
         Q, QD, TAU = _arr(q, _F64), _arr(qd, _F64), _arr(tau, _F64)
         if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1:
             out = np.empty(n)
-            if forward_one(P, Q, QD, TAU, np.empty((n, n + 1)), out):
+            if _FORWARD.call(P, Q, QD, TAU, np.empty((n, n + 1)), out):
                 return out
     except _FAST_MISS:
         pass
@@ -372,7 +380,7 @@ def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty(2)
-            if energy_one(P, Q, QD, out):
+            if _ENERGY.call(P, Q, QD, out):
                 return out[0], out[1]
     except _FAST_MISS:
         pass

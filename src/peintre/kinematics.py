@@ -13,10 +13,16 @@ from typing import Any
 import numpy as np
 
 from ._kernels import FAST_MISS as _FAST_MISS
+from ._kernels import Entry
 from ._kernels import arm_params as _packed
 from ._kernels.batch import fk_one, jac_one, jdot_qd_one
 from ._validate import broadcast, joint_array
 from .model import PlanarArm, check_arm
+
+_F64 = np.float64
+_arr = np.ascontiguousarray
+#: The single-state drivers, called without numba's dispatch (inputs made C float64 and 1-D by the caller).
+_FK, _JAC, _JDQ = Entry(fk_one, 1, -1), Entry(jac_one, 1, -2), Entry(jdot_qd_one, 1, 1, -1)
 
 __all__ = [
     "forward_kinematics",
@@ -80,12 +86,17 @@ def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> 
     >>> forward_kinematics(PlanarArm.default(), [0, 0, 0, 0]).tolist()
     [2.0, 0.0]
     """
-    if not orientation and type(q) is np.ndarray and q.ndim == 1 and q.dtype == np.float64:
-        try:  # fast path: one state, one compiled call (about a microsecond)
+    if not orientation:
+        # fast path: one state, one compiled call (under a microsecond). The single-state fast paths of this
+        # module and of peintre.dynamics are written out in each function on purpose: a shared helper would
+        # add a Python call (~0.1 us) to calls that take ~1 us.
+        try:
             P, _ = _packed(arm)
-            out = np.empty(2)
-            if fk_one(P, np.ascontiguousarray(q), out):
-                return out
+            Q = _arr(q, _F64)
+            if Q.ndim == 1:
+                out = np.empty(2)
+                if _FK.call(P, Q, out):
+                    return out
         except _FAST_MISS:
             pass
     _, th = _angles(arm, q)
@@ -219,12 +230,14 @@ def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray
     >>> jacobian(PlanarArm.default(), [0, 0, 0, 0]).round(6).tolist()
     [[0.0, 0.0, 0.0, 0.0], [2.0, 1.2, 0.6, 0.2]]
     """
-    if not orientation and type(q) is np.ndarray and q.ndim == 1 and q.dtype == np.float64:
-        try:  # fast path: one state, one compiled call
+    if not orientation:
+        try:  # fast path: one state, one compiled call (written out on purpose: see forward_kinematics)
             P, n = _packed(arm)
-            out = np.empty((2, n))
-            if jac_one(P, np.ascontiguousarray(q), out):
-                return out
+            Q = _arr(q, _F64)
+            if Q.ndim == 1:
+                out = np.empty((2, n))
+                if _JAC.call(P, Q, out):
+                    return out
         except _FAST_MISS:
             pass
     _, th = _angles(arm, q)
@@ -294,15 +307,15 @@ def jacobian_dot_qd(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> jacobian_dot_qd(PlanarArm.default(), [0, 0, 0, 0], [1, 0, 0, 0]).round(6).tolist()
     [-2.0, 0.0]
     """
-    if type(q) is np.ndarray and type(qd) is np.ndarray and q.ndim == 1 and qd.ndim == 1 and \
-            q.dtype == np.float64 and qd.dtype == np.float64:
-        try:  # fast path: one state, one compiled call
-            P, _ = _packed(arm)
+    try:  # fast path: one state, one compiled call (written out on purpose: see forward_kinematics)
+        P, _ = _packed(arm)
+        Q, QD = _arr(q, _F64), _arr(qd, _F64)
+        if Q.ndim == 1 and QD.ndim == 1:
             out = np.empty(2)
-            if jdot_qd_one(P, np.ascontiguousarray(q), np.ascontiguousarray(qd), out):
+            if _JDQ.call(P, Q, QD, out):
                 return out
-        except _FAST_MISS:
-            pass
+    except _FAST_MISS:
+        pass
     _, th = _angles(arm, q)
     qda = joint_array(qd, arm.n, "qd")
     th, qda = broadcast(("q", th), ("qd", qda))

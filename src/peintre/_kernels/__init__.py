@@ -122,6 +122,7 @@ from .dynamics import (
 from .kinematics import fk_k, jac_k, jdot_qd_k
 
 __all__ = [
+    "Entry",
     "pack_arm",
     "packed",
     "packed_n",
@@ -218,6 +219,44 @@ def packed_n(arm) -> tuple[np.ndarray, int]:
 
 #: The exceptions that send a public call from its compiled single-state path to its validating path.
 FAST_MISS = (KeyError, AttributeError, TypeError, ValueError)
+
+
+class Entry:
+    """The compiled entry point of a single-state driver (:mod:`peintre._kernels.batch` ``*_one``) for its one
+    signature, called without numba's dispatch (which resolves the argument types on every call: ~0.5 us of a
+    ~1.5 us public call).
+
+    The signature is fixed: ``P`` (read-only float64 C 2-D), then float64 C-contiguous arrays of the given
+    dimensions (the inputs typed unaligned, so that any C-contiguous float64 array is valid). The entry point
+    does NOT check types: a caller passes only ``P`` from :func:`packed_n`, inputs made by
+    ``np.ascontiguousarray(x, np.float64)`` and checked to be 1-D, and outputs it allocated itself. It is
+    compiled (or loaded from numba's cache) on the first call.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> from peintre._kernels.batch import fk_one
+    >>> P, n = packed_n(PlanarArm.default())
+    >>> fk = Entry(fk_one, 1, -1)  # q (N,), then out (2,): a negative dimension is an output
+    >>> out = np.empty(2)
+    >>> fk.call(P, np.zeros(n), out), out.tolist()
+    (True, [2.0, 0.0])
+    """
+
+    __slots__ = ("call", "_dispatcher", "_ndims")
+
+    def __init__(self, dispatcher, *ndims: int) -> None:  # noqa: ANN001
+        self._dispatcher = dispatcher
+        self._ndims = ndims
+        self.call = self._first
+
+    def _first(self, *args):  # noqa: ANN002, ANN202
+        from numba import types
+
+        sig = (types.Array(types.float64, 2, "C", readonly=True),) + tuple(
+            types.Array(types.float64, abs(d), "C", aligned=d < 0) for d in self._ndims)
+        self.call = self._dispatcher.compile(sig)
+        return self.call(*args)
 
 
 def arm_params(arm) -> tuple[np.ndarray, int]:

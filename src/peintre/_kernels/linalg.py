@@ -64,48 +64,41 @@ def jacobi_k(A, work):  # pragma: no cover - compiled
     for i in range(k):
         for j in range(k):
             work[length + i, j] = 1.0 if i == j else 0.0
-    for _ in range(_JACOBI_SWEEPS):
-        if not _jacobi_sweep(work, length, k):
+    for _ in range(_JACOBI_SWEEPS):  # one function (not a sweep kernel): a first run compiles one layer less
+        rotated = False
+        for p in range(k - 1):
+            for r in range(p + 1, k):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(length):
+                    bp = work[i, p]
+                    br = work[i, r]
+                    alpha += bp * bp
+                    beta += br * br
+                    gamma += bp * br
+                if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                if abs(zeta) > 1e150:
+                    t = 0.5 / zeta
+                else:
+                    t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(length + k):  # the columns of B and of W
+                    bp = work[i, p]
+                    br = work[i, r]
+                    work[i, p] = c * bp - s * br
+                    work[i, r] = s * bp + c * br
+        if not rotated:
             break
     for j in range(k):
         acc = 0.0
         for i in range(length):
             acc += work[i, j] * work[i, j]
         work[m + n, j] = math.sqrt(acc)
-
-
-@njit(cache=True, _nrt=False)
-def _jacobi_sweep(work, length, k):  # pragma: no cover - compiled
-    """One sweep of rotations over the column pairs of ``B = work[:length]`` (``W = work[length:]``);
-    False when no pair needed a rotation."""
-    rotated = False
-    for p in range(k - 1):
-        for r in range(p + 1, k):
-            alpha = 0.0
-            beta = 0.0
-            gamma = 0.0
-            for i in range(length):
-                bp = work[i, p]
-                br = work[i, r]
-                alpha += bp * bp
-                beta += br * br
-                gamma += bp * br
-            if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * math.sqrt(alpha * beta):
-                continue
-            rotated = True
-            zeta = (beta - alpha) / (2.0 * gamma)
-            if abs(zeta) > 1e150:
-                t = 0.5 / zeta
-            else:
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-            c = 1.0 / math.sqrt(1.0 + t * t)
-            s = c * t
-            for i in range(length + k):
-                bp = work[i, p]
-                br = work[i, r]
-                work[i, p] = c * bp - s * br
-                work[i, r] = s * bp + c * br
-    return rotated
 
 
 @njit(cache=True)
