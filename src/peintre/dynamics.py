@@ -106,7 +106,7 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> mass_matrix(arm, [0.3]).tolist()
     [[1.0]]
     """
-    try:  # fast path: one (N,) state of a cached arm, a single compiled call
+    try:  # fast path: one (N,) state of a cached arm, a single compiled call (written out on purpose: _KEY)
         P, n = arm.__dict__[_KEY]
         Q = _arr(q, _F64)
         if Q.ndim == 1:
@@ -150,7 +150,7 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.abs(S + S.T).max() < 1e-12)
     True
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:
@@ -191,7 +191,7 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> gravity_vector(arm, [0.0]).round(6).tolist()
     [9.81]
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q = _arr(q, _F64)
         if Q.ndim == 1:
@@ -232,7 +232,7 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.allclose(bias_forces(arm, q, [0, 0, 0, 0]), gravity_vector(arm, q)))
     True
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:
@@ -272,7 +272,7 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
     >>> friction_torque(arm, [2.0, -1.0]).tolist()
     [1.1, -0.6]
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         QD = _arr(qd, _F64)
         if QD.ndim == 1:
@@ -314,7 +314,7 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     >>> inverse_dynamics(arm, [0.0], [0.0], [2.0]).tolist()  # (m l^2 / 3) qdd
     [2.0]
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD, QDD = _arr(q, _F64), _arr(qd, _F64), _arr(qdd, _F64)
         if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1:
@@ -358,7 +358,7 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     >>> forward_dynamics(arm, q, [0, 0, 0, 0], gravity_vector(arm, q)).round(12).tolist()  # held still
     [0.0, 0.0, 0.0, 0.0]
     """
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD, TAU = _arr(q, _F64), _arr(qd, _F64), _arr(tau, _F64)
         if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1:
@@ -375,7 +375,7 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
 
 
 def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
-    try:
+    try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q, _F64), _arr(qd, _F64)
         if Q.ndim == 1 and QD.ndim == 1:

@@ -205,6 +205,7 @@ def link_transforms(arm: PlanarArm, q: Any) -> np.ndarray:
     return T
 
 
+# (the arm/q entries of the docstrings recur in every public function on purpose: numpydoc, each its own)
 def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
     """Analytic Jacobian of the tip position (and orientation).
 
@@ -357,6 +358,7 @@ def com_jacobians(arm: PlanarArm, q: Any) -> np.ndarray:
     return np.stack([jx, jy], axis=-2)
 
 
+# (singular_values and manipulability document the same parameters: numpydoc, each public function its own)
 def singular_values(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
     """Singular values of the Jacobian, largest first.
 
@@ -381,6 +383,7 @@ def singular_values(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.
     return np.linalg.svd(jacobian(arm, q, orientation=orientation), compute_uv=False)
 
 
+# (manipulability and singular_values document the same parameters: numpydoc, each public function its own)
 def manipulability(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray:
     """Yoshikawa manipulability ``w = sqrt(det(J J^T))``, the product of singular values.
 

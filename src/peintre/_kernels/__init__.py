@@ -105,6 +105,7 @@ from __future__ import annotations
 
 import numpy as np
 
+# The kernels under one roof: the same names as the drivers of batch.py import (a list of names, not logic).
 from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
 from .dynamics import (
     bias_k,
@@ -209,7 +210,7 @@ def packed_n(arm) -> tuple[np.ndarray, int]:
     >>> packed_n(PlanarArm.default())[1]
     4
     """
-    try:
+    try:  # the cached look-up, again in arm_params on purpose: one call on the per-call fast paths
         return arm.__dict__[_ATTR]
     except KeyError:
         pn = (pack_arm(arm), arm.n)
@@ -268,7 +269,7 @@ def arm_params(arm) -> tuple[np.ndarray, int]:
     >>> arm_params(PlanarArm.default())[1]
     4
     """
-    try:
+    try:  # the cached look-up of packed_n, again on purpose: no nested call on the per-call fast paths
         return arm.__dict__[_ATTR]
     except (KeyError, AttributeError):
         from ..errors import ArgumentTypeError

@@ -38,14 +38,6 @@ __all__ = ["ClikParams", "ClikLogs", "ClikWork", "make_work", "clik_loop", "HUGE
 #: Joint angles or speeds beyond this magnitude stop the run (SimulationDiverged).
 HUGE = 1e10
 
-_EE_POS = int(TaskKind.EE_POSITION)
-_EE_POSE = int(TaskKind.EE_POSE)
-_JOINT = int(TaskKind.JOINT)
-_RK4 = int(Integrator.RK4)
-_EULER = int(Integrator.EULER)
-_COMPLETED = int(Status.COMPLETED)
-_DIVERGED = int(Status.DIVERGED)
-_VEL_DIVERGED = int(Status.VELOCITY_DIVERGED)
 #: The loop's inner functions are called only from compiled code: numba builds no Python wrapper for them
 #: (unboxing the three bundles, ~40 arrays, in each wrapper was a large part of the first run's compile time).
 _INNER = {"cache": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
@@ -119,7 +111,7 @@ def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
     for k in range(p.kinds.shape[0]):
         a = p.starts[k]
         kind = p.kinds[k]
-        if kind == _JOINT:
+        if kind == TaskKind.JOINT:
             i = p.jidx[k]
             e = p.targets[k] - q[i]
             for j in range(n):
@@ -127,7 +119,7 @@ def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
             J[a, i] = 1.0
             v[a] = p.gains[k] * e
             err[k] = abs(e)
-        elif kind == _EE_POS or kind == _EE_POSE:
+        elif kind == TaskKind.EE_POSITION or kind == TaskKind.EE_POSE:
             ex = p.rdes[k, idx, 0] - x[0]
             ey = p.rdes[k, idx, 1] - x[1]
             for j in range(n):
@@ -136,7 +128,7 @@ def _task_rows(p, q, idx, x, Jee, J, v, err):  # pragma: no cover - compiled
             v[a] = p.vdes[k, idx, 0] + p.gains[k] * ex
             v[a + 1] = p.vdes[k, idx, 1] + p.gains[k] * ey
             e2 = ex * ex + ey * ey
-            if kind == _EE_POSE:
+            if kind == TaskKind.EE_POSE:
                 ephi = p.targets[k] - x[2]
                 ephi = (ephi + math.pi) % (2.0 * math.pi) - math.pi
                 for j in range(n):
@@ -204,13 +196,13 @@ def _make_loop(method: int, objectives: bool):  # noqa: ANN202
         beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample
         ``samples``). ``w``: the :class:`ClikWork` scratch. One evaluation site: stage ``s`` of step ``k``.
         """
-        if integ != _RK4 and integ != _EULER:
+        if integ != Integrator.RK4 and integ != Integrator.EULER:
             raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
         n = q0.shape[0]
         q, qs, slopes = w.q, w.qs, w.slopes
         for i in range(n):
             q[i] = q0[i]
-        stages = 1 if integ == _EULER else 4
+        stages = 1 if integ == Integrator.EULER else 4
         for k in range(nsteps + 1):
             _put(logs.q, k, q)
             for st in range(stages if k < nsteps else 1):
@@ -238,14 +230,14 @@ def _make_loop(method: int, objectives: bool):  # noqa: ANN202
                 if st == 0:
                     _put(logs.qd, k, out)
                     if not _all_below(out, HUGE):
-                        return k, _VEL_DIVERGED
+                        return k, Status.VELOCITY_DIVERGED
             if k == nsteps:
                 break
             _advance(q, slopes, dt, stages)
             if not _all_below(q, HUGE):
                 _put(logs.q, k + 1, q)
-                return k + 1, _DIVERGED
-        return nsteps + 1, _COMPLETED
+                return k + 1, Status.DIVERGED
+        return nsteps + 1, Status.COMPLETED
 
     return loop
 

@@ -40,7 +40,8 @@ def jac_k(P, q, out):
         li = P[0, i]
         out[0, i] = -li * math.sin(th)
         out[1, i] = li * math.cos(th)
-    # suffix sums in registers, each column times its axis sign (1.0 on the reference arm: exact)
+    # suffix sums in registers, each column times its axis sign (1.0 on the reference arm: exact); the same
+    # backward pass stands in the articulated-body kernel on purpose (one pass in registers per kernel)
     sx = out[0, n - 1]
     sy = out[1, n - 1]
     out[0, n - 1] = P[12, n - 1] * sx
@@ -60,6 +61,7 @@ def jdot_qd_k(P, q, qd, out):
     om = 0.0
     x = 0.0
     y = 0.0
+    # the angle and speed sums recur in the dynamics kernels on purpose: each kernel makes one pass in registers
     for i in range(n):
         th += P[12, i] * q[i] + P[8, i]
         om += P[12, i] * qd[i]

@@ -22,6 +22,7 @@ from ..errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameErro
 from ..model import value_error
 from .linalg import RCOND
 
+# (peintre.redundancy re-exports these names and lists them again in its own __all__)
 __all__ = [
     "Inverse",
     "Diagnostics",
@@ -479,6 +480,7 @@ class TaskAugmentation(Resolver):
                 "fallback_damping": self.fallback_damping}
 
 
+# (TaskPriority and SingularityRobustPriority document the same parameters: numpydoc, each class its own)
 class TaskPriority(Resolver):
     """Task priority with any number of levels (Siciliano-Slotine recursion).
 
@@ -506,6 +508,7 @@ class TaskPriority(Resolver):
     _method = ResolveMethod.PRIORITY
 
 
+# (SingularityRobustPriority and TaskPriority document the same parameters: numpydoc, each class its own)
 class SingularityRobustPriority(Resolver):
     """Chiaverini's singularity-robust task priority.
 
