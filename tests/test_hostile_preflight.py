@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tracemalloc
 from pathlib import Path
 
@@ -101,7 +102,7 @@ def test_cli_max_memory_too_small_names_the_series_and_the_option(tmp_path, caps
     before = _earlier(tmp_path, "ik-pinv")
     code, text = _cli(capsys, "run", "ik-pinv", "--max-memory", "1M", "--out", str(tmp_path), *FAST)
     assert code == 2 and "exceed the memory limit of 1.00 MiB (--max-memory)" in text
-    assert "q, qd (K x N each)" in text and "record_every is available in simulate_batch only" in text
+    assert "q, qd (K x N each)" in text and re.search(r"record_every = \d+ or more", text)
     assert _kept(tmp_path, "ik-pinv", before)
 
 
@@ -214,10 +215,15 @@ def test_api_python_controller_gets_the_same_time_not_the_same_steps() -> None:
     assert "max_abs" in str(err)
 
 
-def test_api_memory_limit_names_record_every_for_simulate() -> None:
+def test_api_memory_limit_names_the_record_every_that_fits_and_it_fits() -> None:
     with P.limits(max_memory="10K"):
         err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1.0), RunTooLarge)
-    assert "records every sample" in str(err) and "exceed the memory limit of 10.00 KiB" in str(err)
+        assert "exceed the memory limit of 10.00 KiB" in str(err)
+        r = int(re.search(r"record_every = (\d+) or more", str(err)).group(1))
+        res = peintre.simulate(ARM, [0.0] * 4, None, 1.0, record_every=r)  # the hint is enough
+        with pytest.raises(RunTooLarge):
+            peintre.simulate(ARM, [0.0] * 4, None, 1.0, record_every=r - 1)  # and the smallest
+    assert res.t[0] == 0.0 and res.t[-1] == pytest.approx(1.0) and res.meta["record_every"] == r
 
 
 def test_api_batch_memory_limit_suggests_record_every_and_it_works() -> None:

@@ -171,7 +171,7 @@ def _clik_case(arm: PlanarArm, **change):  # noqa: ANN202
                         np.inf, 0.0, np.zeros(arm.n), np.zeros(arm.n), 0.0, 0.0, arm.q_min.astype(float),
                         arm.q_max.astype(float))._replace(**change)
     logs = clik.ClikLogs(np.zeros((11, arm.n)), np.zeros((11, arm.n)), np.zeros((11, 1, linalg.N_DIAG)),
-                         np.zeros((11, 1)))
+                         np.zeros((11, 1)), np.zeros(1, dtype=np.int64))
     return p, logs
 
 

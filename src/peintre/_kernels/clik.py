@@ -63,15 +63,17 @@ class ClikParams(NamedTuple):
     lim_gain: float      #: joint-limit-distance objective gain
     qmin: np.ndarray     #: (N,) joint limits (rad)
     qmax: np.ndarray     #: (N,)
+    rec: int = 1         #: record every ``rec`` steps (and the last); see :func:`_clik_loop`
 
 
 class ClikLogs(NamedTuple):
-    """What the loop writes at each of the K samples."""
+    """What the loop writes at each of the Kr recorded samples (``Kr = ceil(nsteps / rec) + 1``)."""
 
-    q: np.ndarray     #: (K, N)
-    qd: np.ndarray    #: (K, N)
-    diag: np.ndarray  #: (K, L, N_DIAG) resolver diagnostics
-    err: np.ndarray   #: (K, L) task error norms
+    q: np.ndarray     #: (Kr, N)
+    qd: np.ndarray    #: (Kr, N)
+    diag: np.ndarray  #: (Kr, L, N_DIAG) resolver diagnostics
+    err: np.ndarray   #: (Kr, L) task error norms
+    tick: np.ndarray  #: (1,) int64: the step reached, written at every step (a progress bar polls it)
 
 
 def _resolve_by(method, J, v, starts, qd0, lam, eps, rcond, sw_cond, sw_lam, diag):  # noqa: ANN001, ANN202
@@ -166,12 +168,20 @@ def _put(out, k, x):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _row(k, rec):  # pragma: no cover - compiled
+    """The log row of step ``k``: ``ceil(k / rec)`` (a step between two recorded ones is written ahead into
+    the next recorded row, which overwrites it; the last step always has its row)."""
+    return (k + rec - 1) // rec
+
+
+@njit(cache=True)
 def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - compiled
     """Integrate ``qd = f(t, q)`` from ``q0`` over ``nsteps`` steps of ``dt``; returns ``(samples, status)``.
 
     ``integ``: :class:`Integrator` RK4 or EULER. ``status``: :class:`Status` COMPLETED, DIVERGED (``q``
     beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample ``samples``).
-    ``method``: the :class:`ResolveMethod`, a compile-time constant (see :func:`_resolve_by`).
+    ``method``: the :class:`ResolveMethod`, a compile-time constant (see :func:`_resolve_by`). Logs: row
+    :func:`_row` of each step (steps ``0, rec, 2 rec, ...`` and the last; ``logs.tick[0]`` the step reached).
     """
     if integ != _RK4 and integ != _EULER:
         raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
@@ -191,9 +201,11 @@ def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - co
     er = np.zeros(L)
     h = dt
     for k in range(nsteps + 1):
-        _put(logs.q, k, q)
-        k1 = _rhs(p, q, 2 * k, x, Jee, J, v, qd0, g, logs.diag[k], logs.err[k], literally(method))
-        _put(logs.qd, k, k1)
+        row = _row(k, p.rec)
+        logs.tick[0] = k
+        _put(logs.q, row, q)
+        k1 = _rhs(p, q, 2 * k, x, Jee, J, v, qd0, g, logs.diag[row], logs.err[row], literally(method))
+        _put(logs.qd, row, k1)
         if not _all_below(k1, HUGE):
             return k, _VEL_DIVERGED
         if k == nsteps:
@@ -216,7 +228,7 @@ def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - co
             for i in range(n):
                 q[i] += (h / 6.0) * (acc[i] + k4[i])
         if not _all_below(q, HUGE):
-            _put(logs.q, k + 1, q)
+            _put(logs.q, _row(k + 1, p.rec), q)
             return k + 1, _DIVERGED
     return nsteps + 1, _COMPLETED
 
@@ -224,17 +236,17 @@ def _clik_loop(p, q0, dt, nsteps, integ, logs, method):  # pragma: no cover - co
 # One entry per resolver method: the method is a compile-time constant of the generic loop (numba's
 # ``literally``), so a run compiles only the method it uses (a first run of ``peintre run ik-pinv`` never
 # compiles the priority recursions: ~30 % of its compile time), and each entry is cached on disk.
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _clik_augmented(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     return _clik_loop(p, q0, dt, nsteps, integ, logs, AUGMENTED)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _clik_priority(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     return _clik_loop(p, q0, dt, nsteps, integ, logs, PRIORITY)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _clik_robust(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     return _clik_loop(p, q0, dt, nsteps, integ, logs, ROBUST)
 

@@ -218,7 +218,7 @@ class LoopParams(NamedTuple):
 
 
 class LoopLogs(NamedTuple):
-    """What the loop writes (rows ``k // rec``); ``info`` and ``fout`` as :func:`run_loop` says."""
+    """What the loop writes (rows as :func:`run_loop` says); ``info`` and ``fout`` likewise."""
 
     q: np.ndarray       #: (Kr, N)
     qd: np.ndarray      #: (Kr, N)
@@ -262,14 +262,18 @@ def make_work(q0, qd0):  # noqa: ANN001, ANN201
     return W, np.zeros(2)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
     """Simulate one robot with a built-in controller (:class:`LoopParams` ``p``) into :class:`LoopLogs`.
 
     ``logs.info`` (5,) int: :class:`~peintre._kernels.codes.Status` (COMPLETED or DIVERGED), tick reached
     (K when complete, else the first unhealthy tick), :class:`~peintre._kernels.codes.Variable`, joint,
-    number of applied samples with a saturated joint. Logs are written every ``p.rec`` ticks (row
-    ``k // rec``); ``p.full = 0`` writes only q, qd, tau; ``r`` (K, 4): tip ``r`` and desired tip ``r_d``.
+    number of applied samples with a saturated joint; ``info[1]`` also holds the tick reached while the loop
+    runs (it releases the GIL: another thread may poll it for a progress bar). ``p.full = 0`` writes only
+    q, qd, tau, at the ticks ``k`` multiple of ``p.rec`` (row ``k // rec``). ``p.full = 1`` writes every log at
+    every tick into row ``ceil(k / rec)``: a tick between two recorded ones is overwritten by the next recorded
+    one, so rows hold the ticks ``0, rec, 2 rec, ...`` and the last tick reached (``ceil(n_ticks / rec) + 1``
+    rows, :func:`peintre.simulation.recording.recorded_rows`). ``r`` (Kr, 4): tip ``r`` and desired tip ``r_d``.
     ``fout`` (4, N): q, qd, tcmd, qdd at the last tick reached (the offending values on divergence;
     ``fout[0, 0]`` the energy change for an energy stop).
     """
@@ -352,8 +356,9 @@ def tick_apply(p, logs, k, W, tip, fw, e0):  # noqa: ANN001, ANN201
     en = ke + pe
     if not (abs(en - e0) <= p.e_lim):
         return VAR_E, -1, en
-    if k % p.rec == 0:
-        _log(p, logs, k // p.rec, k, W, tip, en)
+    logs.info[1] = k  # the tick reached (a progress bar reads it)
+    if p.full or k % p.rec == 0:
+        _log(p, logs, (k + p.rec - 1) // p.rec, k, W, tip, en)
     return -1, -1, en
 
 
@@ -510,8 +515,9 @@ def _loop_flat(  # noqa: ANN202, PLR0913
         if not (abs(en - e0) <= e_lim):
             status, var, joint = _DIVERGED, VAR_E, -1
             break
-        if k % rec == 0:
-            row = k // rec
+        info[1] = k  # the tick reached, read by a progress bar while the loop runs (run_loop is nogil)
+        if full or k % rec == 0:
+            row = (k + rec - 1) // rec  # full logs: written ahead into the next recorded row (see run_loop)
             for i in range(n):
                 Q[row, i] = q[i]
                 QD[row, i] = qd[i]

@@ -21,6 +21,7 @@ from ..errors import ConfigError
 from ..redundancy.resolvers import Resolver
 from ..tasks.base import Objective, ObjectiveForm, Task, TaskForm
 from .integrators import _SCIPY_NAMES, ADAPTIVE, euler_step, rk4_step
+from .recording import recorded_rows
 
 __all__ = ["HUGE", "CompiledForms", "compiled_forms", "run_compiled", "run_python"]
 
@@ -65,7 +66,7 @@ def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], 
     return (None, reasons) if reasons else (CompiledForms(rform, tforms, oforms), reasons)
 
 
-def run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, integrator: Integrator):
+def run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, integrator: Integrator, rec: int = 1, tick=None):
     n = arm.n
     tasks = forms.tasks
     L = len(tasks)
@@ -92,8 +93,11 @@ def run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, integrator: Integrat
     K = t_grid.shape[0]
     params = ClikParams(packed(arm), kinds, jidx, targets, gains, starts, rdes, vdes, int(method), lam, eps,
                         float(rcond), float(sw_cond), float(sw_lam), obj_a, obj_b, float(man_gain), float(lim_gain),
-                        np.ascontiguousarray(arm.q_min, dtype=float), np.ascontiguousarray(arm.q_max, dtype=float))
-    logs = ClikLogs(np.zeros((K, n)), np.zeros((K, n)), np.zeros((K, L, N_DIAG)), np.zeros((K, L)))
+                        np.ascontiguousarray(arm.q_min, dtype=float), np.ascontiguousarray(arm.q_max, dtype=float),
+                        int(rec))
+    kr = recorded_rows(K - 1, rec)
+    logs = ClikLogs(np.zeros((kr, n)), np.zeros((kr, n)), np.zeros((kr, L, N_DIAG)), np.zeros((kr, L)),
+                    np.zeros(1, dtype=np.int64) if tick is None else tick)
     done, status = clik_loop(params, q0, float(dt), nsteps, int(integrator), logs)
     return logs.q, logs.qd, logs.diag, logs.err, int(done), Status(status)
 
@@ -139,18 +143,25 @@ def _python_rhs(arm, tasks, objectives, resolver):
     return evaluate
 
 
-def run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rtol, atol):
+def run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rtol, atol, rec=1, tick=None):
+    """The Python engine: rows and ``tick`` (1,) (the step reached) as the compiled loop writes them."""
     evaluate = _python_rhs(arm, tasks, objectives, resolver)
     K, n, L = t_grid.shape[0], arm.n, len(tasks)
-    out_q, out_qd = np.zeros((K, n)), np.zeros((K, n))
-    out_diag, out_err = np.zeros((K, L, N_DIAG)), np.zeros((K, L))
+    kr = recorded_rows(K - 1, rec)
+    out_q, out_qd = np.zeros((kr, n)), np.zeros((kr, n))
+    out_diag, out_err = np.zeros((kr, L, N_DIAG)), np.zeros((kr, L))
+    tick = np.zeros(1, dtype=np.int64) if tick is None else tick
+
+    def row(k: int) -> int:
+        return (k + rec - 1) // rec
 
     def f(t: float, q: np.ndarray) -> np.ndarray:
         return evaluate(t, q, False)[0]
 
     def sample(k: int, q: np.ndarray) -> np.ndarray:
         qd, diag, errs = evaluate(float(t_grid[k]), q)
-        out_q[k], out_qd[k], out_diag[k], out_err[k] = q, qd, diag, errs
+        out_q[row(k)], out_qd[row(k)], out_diag[row(k)], out_err[row(k)] = q, qd, diag, errs
+        tick[0] = k
         return qd
 
     message = ""
@@ -167,7 +178,7 @@ def run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rto
             if not np.all(np.abs(qd) < HUGE):
                 return out_q, out_qd, out_diag, out_err, k, Status.VELOCITY_DIVERGED, message
         if sol.status == 1:  # the state grew beyond HUGE (a terminal event)
-            out_q[min(done, K - 1)] = sol.y_events[0][0]
+            out_q[row(min(done, K - 1))] = sol.y_events[0][0]
             return out_q, out_qd, out_diag, out_err, min(done, K - 1), Status.DIVERGED, message
         if not sol.success:
             message = f"{integrator} failed: {sol.message}"
@@ -183,7 +194,7 @@ def run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rto
             break
         q = step(f, float(t_grid[k]), q, dt)
         if not np.all(np.abs(q) < HUGE):
-            out_q[k + 1] = q
+            out_q[row(k + 1)] = q
             return out_q, out_qd, out_diag, out_err, k + 1, Status.DIVERGED, message
     return out_q, out_qd, out_diag, out_err, K, Status.COMPLETED, message
 

@@ -39,6 +39,7 @@ from .._kernels.loop import (
 )
 from ..control.state import ControlState
 from .integrators import ADAPTIVE
+from .recording import recorded_rows
 
 __all__ = ["Logs", "Stop", "ControllerRaised", "SCIPY_METHODS", "run_python", "run_adaptive_constant",
            "reference_rk4"]
@@ -69,15 +70,15 @@ class ControllerRaised(Exception):
         super().__init__(what)
 
 
-def _log_tip(P: np.ndarray, logs: Logs, k: int, q: np.ndarray, qr: np.ndarray, spec: ControlSpec | None,
-             tip: np.ndarray) -> None:
+def _log_tip(P: np.ndarray, logs: Logs, row: int, k: int, q: np.ndarray, qr: np.ndarray,
+             spec: ControlSpec | None, tip: np.ndarray) -> None:
     fk_k(P, q, tip)
-    logs.r[k, :2] = tip
+    logs.r[row, :2] = tip
     if spec is not None and spec.tref.shape[0] > 1:
-        logs.r[k, 2:] = spec.tref[2 * k, 0]
+        logs.r[row, 2:] = spec.tref[2 * k, 0]
     else:
         fk_k(P, qr, tip)
-        logs.r[k, 2:] = tip
+        logs.r[row, 2:] = tip
 
 
 def _neutral_spec(P: np.ndarray, n: int, tau_lim: np.ndarray) -> ControlSpec:
@@ -146,22 +147,23 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
                tau_lim: np.ndarray, state: ControlState | None = None,
-               ref_acc: Callable | None = None) -> tuple[Logs, Stop | None]:
+               ref_acc: Callable | None = None, rec: int = 1) -> tuple[Logs, Stop | None]:
     """The ticks of ``run_loop`` driven from Python: for a callable ``fn`` and/or an adaptive integrator.
 
     With ``spec`` and ``fn`` both given, ``fn`` is a controller's Python law in place of the compiled one
     and ``state`` (a :class:`~peintre.control.ControlState`) is filled with this tick's reference and
     integral before each call. ``ref_acc(q, qd, j)``, if given, is the two-layer scheme's resolved
     acceleration at half-tick row ``j`` in Python: the joint reference is then integrated by
-    :func:`reference_rk4` (the same RK4 at the control rate as the compiled generator).
+    :func:`reference_rk4` (the same RK4 at the control rate as the compiled generator). ``rec``: the rows
+    of :mod:`peintre.simulation.recording` (``logs.info[1]``: the tick reached, for a progress bar).
     """
     n = q0.shape[0]
     k_total = times.shape[0]
     adaptive = integrator in ADAPTIVE
     integ = Integrator.RK4 if adaptive else Integrator.from_label(integrator)
     base = spec if spec is not None else _neutral_spec(P, n, tau_lim)
-    p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim)._replace(tau_lim=tau_lim)
-    logs = make_logs(k_total, n)
+    p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim, rec)._replace(tau_lim=tau_lim)
+    logs = make_logs(recorded_rows(k_total - 1, rec), n)
     W, tip = make_work(q0, qd0)
     scratch, stages = make_scratch(n), make_stages(n)
     e0 = tick_start(p, W, scratch)
@@ -206,10 +208,11 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
 
 def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0: np.ndarray, times: np.ndarray,
                           integrator: str, max_abs: float, e_lim: float, rtol: float,
-                          atol: float) -> tuple[Logs, Stop | None]:
-    """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks."""
+                          atol: float, rec: int = 1) -> tuple[Logs, Stop | None]:
+    """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks (rows
+    as :func:`run_python` writes them)."""
     n = q0.shape[0]
-    logs = make_logs(times.shape[0], n)
+    logs = make_logs(recorded_rows(times.shape[0] - 1, rec), n)
     tau = np.zeros(n)
     tcmd = spec.tau_c.copy() if spec.kind == ControlKind.CONST else np.zeros(n)
     mask = saturate(tcmd, spec.tau_lim, tau)
@@ -245,9 +248,11 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
         if not abs(ke + pe - e0) <= e_lim:
             logs.fout[0, 0] = ke + pe - e0
             return logs, Stop("diverged", k, "", "energy", None)
-        logs.q[k], logs.qd[k], logs.qdd[k], logs.tau[k], logs.tcmd[k] = q, qd, qdd, tau, tcmd
-        logs.energy[k] = ke + pe
-        _log_tip(P, logs, k, q, dummy, None, tip)
+        row = (k + rec - 1) // rec
+        logs.q[row], logs.qd[row], logs.qdd[row], logs.tau[row], logs.tcmd[row] = q, qd, qdd, tau, tcmd
+        logs.energy[row] = ke + pe
+        logs.info[1] = k
+        _log_tip(P, logs, row, k, q, dummy, None, tip)
         if mask and k < len(times) - 1:
             logs.info[4] += 1
             logs.sat += np.array([(mask >> i) & 1 for i in range(n)], dtype=np.int64)

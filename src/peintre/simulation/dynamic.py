@@ -34,6 +34,7 @@ from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, 
 from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
 from .plan import preflight_dynamic
+from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
 __all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec", "as_controller"]
 
@@ -170,11 +171,12 @@ def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.
 
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
-                  n_ticks: int, nsub: int, dt: float, integrator: str, max_abs: float, e_lim: float) -> Logs:
+                  n_ticks: int, nsub: int, dt: float, integrator: str, max_abs: float, e_lim: float,
+                  rec: int = 1) -> Logs:
     n = q0.shape[0]
-    logs = make_logs(n_ticks + 1, n)
-    run_loop(loop_params(P, spec, noise, n_ticks, nsub, dt, Integrator.from_label(integrator), max_abs, e_lim), q0,
-             qd0, logs)
+    logs = make_logs(recorded_rows(n_ticks, rec), n)
+    run_loop(loop_params(P, spec, noise, n_ticks, nsub, dt, Integrator.from_label(integrator), max_abs, e_lim,
+                         rec), q0, qd0, logs)
     return logs
 
 
@@ -196,6 +198,7 @@ def simulate(
     max_abs: float = MAX_ABS,
     energy_ratio: float = ENERGY_RATIO,
     engine: str = "auto",
+    record_every: int = 1,
 ) -> Result:
     """Simulate the arm under a controller held at the control rate (zero-order hold).
 
@@ -239,11 +242,24 @@ def simulate(
         overrides ``torque`` runs its own law there). ``python``: the controller's Python law
         ``torque(t, q, qd, state)`` (same numbers). ``compiled`` refuses, naming the class and the method,
         what has no compiled form.
+    record_every : int, optional
+        Record one control tick in ``record_every`` (and always the first and the last): the ticks
+        ``0, r, 2r, ...`` and ``T / control_dt``, ``ceil(K' / r) + 1`` samples with ``K' = T / control_dt``.
+        The run itself is the same (the rows are exactly those of ``record_every = 1``, in both engines);
+        only the memory of the recorded series shrinks (the reference and noise tables stay per tick).
+        Exact whatever ``r``: the divergence guard and ``status``, which check every tick, and
+        ``saturated_fraction``, counted every tick. Computed from the recorded samples, so approximate
+        (a peak between two of them is missed): the joint-limit and singularity warnings,
+        ``sigma_min_min`` and every metric computed later from the Result (errors, peaks, settling).
+        ``energy_drift_rel`` needs the torque of every period: with ``r > 1`` it is given only for a
+        zero or constant torque (its work telescopes), and left out otherwise. A run that stops early
+        (divergence, a failing controller) keeps its samples up to the last healthy tick. Default 1.
 
     Returns
     -------
     Result
-        ``t`` (K,) on the control grid ``t_k = k control_dt``, K = T / control_dt + 1; ``q, qd, qdd, tau``
+        ``t`` (K,) on the control grid ``t_k = k control_dt``, K = T / control_dt + 1 (with
+        ``record_every``: the recorded ticks); ``q, qd, qdd, tau``
         (K, N), ``tau`` the torque applied over ``[t_k, t_k+1)`` and ``qdd`` the acceleration just after
         ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m); with a reference ``q_d, qd_d, qdd_d``
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
@@ -298,8 +314,10 @@ def simulate(
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
+    rec = check_record_every(record_every)
     pre = preflight_dynamic(arm, controller, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise,
-                            compiled=integrator not in ADAPTIVE)  # refuses before anything is allocated
+                            compiled=integrator not in ADAPTIVE, record_every=rec)  # refuses before allocating
+    pre += thinning_warning(n_ticks, rec, "control ticks")
     times = np.arange(n_ticks + 1) * h
     noise = _noise(sensor_noise, seed, n_ticks + 1, n)
     P = packed(arm)
@@ -313,19 +331,20 @@ def simulate(
     stop: Stop | None = None
     try:
         if choice.compiled:
-            logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim)
+            logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim, rec)
             info = logs.info
             if info[0]:
                 stop = Stop("diverged", int(info[1]), "", VARIABLES[int(info[2])],
                              int(info[3]) if info[3] >= 0 else None)
         elif adaptive and fn is None and _constant(spec):
-            logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol)
+            logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol,
+                                               rec)
         else:
             logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim, plan.state, plan.ref_acc)
+                                     rtol, atol, tau_lim, plan.state, plan.ref_acc, rec)
     except ControllerRaised as err:
         partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
-                          False, f"controller failed at t = {err.t:g} s", noise)
+                          False, f"controller failed at t = {err.t:g} s", noise, rec=rec)
         cause = f"{type(err.exc).__name__}: {err.exc}" if err.exc is not None else err.what
         raise ControllerFailed(
             f"the controller {label!r} failed at t = {err.t:.6g} s (sample {err.k}): {cause}",
@@ -347,7 +366,8 @@ def simulate(
     elif stop is not None:
         message = stop.message
     res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, choice, t_start,
-                  stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None)
+                  stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None,
+                  rec=rec, held=fn is None and _constant(spec))
     res.meta["warnings"].extend(pre)
     if stop is not None and not ignore_errors:
         if stop.kind == "diverged":
@@ -360,8 +380,14 @@ def simulate(
 def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: ControlSpec | None, label: str,
             integrator: str, dt: float, h: float, nsub: int, engine: EngineChoice, t_start: RunClock, success: bool,
             message: str, noise: np.ndarray, *, rtol: float | None = None,
-            atol: float | None = None) -> Result:
-    """Assemble the Result of the first ``k`` samples (one Result, no copies of copies)."""
+            atol: float | None = None, rec: int = 1, held: bool = False) -> Result:
+    """Assemble the Result of the first ``k`` ticks, recorded every ``rec`` (one Result, no copies of copies).
+
+    ``held``: the torque is known constant over the run (the energy balance holds between recorded samples).
+    """
+    ticks = recorded_ticks(k - 1, rec)
+    k_ticks, k = k, ticks.shape[0]  # ticks reached, rows recorded
+    t_rec = times[ticks]
     q = logs.q[:k]
     r = logs.r[:k, :2]
     series: dict[str, np.ndarray] = {"energy": logs.energy[:k], "r": r}
@@ -385,19 +411,20 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         "success": success,
         "message": message,
         "sensor_noise": bool(noise.shape[0]),
+        "record_every": rec,
         "warnings": warnings,
     }
     if rtol is not None:
         meta["rtol"], meta["atol"] = rtol, atol
     if np.any(np.isfinite(spec.tau_lim if spec is not None else arm.tau_max)):
         series["tau_cmd"] = logs.tcmd[:k]
-        applied = max(k - 1, 1)
+        applied = max(k_ticks - 1, 1)
         meta["saturated_fraction"] = float(logs.info[4]) / applied
         meta["saturated_fraction_joint"] = (logs.sat / applied).tolist()
         if logs.info[4]:
             warnings.append(f"torque saturated in {100.0 * logs.info[4] / applied:.1f}% of the control periods")
     frictionless = not (np.any(arm.viscous) or np.any(arm.coulomb))
-    if k > 1 and frictionless:
+    if k > 1 and frictionless and (rec == 1 or held):  # the work needs every period's torque
         # E(t) - E(0) - sum tau_j^T (q_{j+1} - q_j): exact balance under a torque held over each control period
         # (zero-order hold, any controller), so what remains is integration error (metrics.energy_drift_rel)
         e = logs.energy[:k]
@@ -409,12 +436,12 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         smin = singular_values(arm, logs.ref[:k, 0] if two_layer else q)[:, -1]
         meta["sigma_min_min"] = float(smin.min())
         if smin.min() < SINGULAR_SIGMA:
-            when, share = times[int(np.argmin(smin))], 100 * np.mean(smin < SINGULAR_SIGMA)
+            when, share = t_rec[int(np.argmin(smin))], 100 * np.mean(smin < SINGULAR_SIGMA)
             warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {when:g} s "
                             f"(below {SINGULAR_SIGMA:g} on {share:.1f} % of the samples)")
-    warnings += limit_warnings(arm.q_min, arm.q_max, times[:k], q)
+    warnings += limit_warnings(arm.q_min, arm.q_max, t_rec, q)
     meta.update(t_start.meta())  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
-    return Result(t=times[:k], q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
+    return Result(t=t_rec, q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)
 
 

@@ -31,6 +31,7 @@ from ._clik import HUGE, compiled_forms, run_compiled, run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_kinematic
+from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
 
@@ -85,6 +86,7 @@ def simulate_kinematic(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     engine: str = "auto",
+    record_every: int = 1,
 ) -> Result:
     """Integrate closed-loop inverse kinematics over a trajectory.
 
@@ -114,6 +116,16 @@ def simulate_kinematic(
         every objective declare a compiled form (:mod:`peintre.engine`: a subclass that overrides
         ``velocity``, ``level``, ``gradient``... has none), else the Python loop; both engines give the same
         numbers. ``compiled`` refuses, naming the class and the method, what has no compiled form.
+    record_every : int, optional
+        Record one step in ``record_every`` (and always the first and the last): the steps ``0, r, 2r, ...``
+        and ``T / dt``. The run is the same (the rows are exactly those of ``record_every = 1``, in both
+        engines); only the memory of the records shrinks (the desired path on the half steps stays). The
+        divergence check and ``status`` stay exact (every step is checked). Computed from the recorded
+        samples, so approximate (what happens between two of them is missed): ``sigma_min_min``,
+        ``cond_max``, the singularity, joint-limit and speed-limit warnings, the "unreliable integration"
+        check (it compares the motion between two samples with the speeds at both ends) and every metric
+        computed later from the Result. A run that diverges keeps the samples recorded before the step
+        ``r`` that contains the divergence. Default 1.
 
     Returns
     -------
@@ -208,7 +220,9 @@ def simulate_kinematic(
             f"the discrete loop (error ratio 1 - K dt per Euler step) is unstable; use K < {MAX_GAIN_STEP / dt:g} "
             "1/s or a smaller dt", key="gain", value=max(gains))
     # before any allocation (the engine is chosen below: the plan assumes the compiled loop for a fixed step)
-    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, compiled=fixed and engine != "python")
+    rec = check_record_every(record_every)
+    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, compiled=fixed and engine != "python",
+                              record_every=rec) + thinning_warning(nsteps, rec, "steps")
     t_grid = np.arange(nsteps + 1) * dt
     forms, reasons = (None, []) if engine == "python" else compiled_forms(
         arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
@@ -217,19 +231,20 @@ def simulate_kinematic(
     choice = choose_engine(engine, reasons, what="this kinematic run")
     message = ""
     if choice.compiled:
-        out = run_compiled(arm, forms, qa, t_grid, dt, Integrator.from_label(integrator))
+        out = run_compiled(arm, forms, qa, t_grid, dt, Integrator.from_label(integrator), rec)
         out_q, out_qd, out_diag, out_err, done, status = out
     else:
         out_q, out_qd, out_diag, out_err, done, status, message = run_python(
-            arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol)
+            arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol, rec)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
-                       integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0)
+                       integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0, rec=rec)
     result.meta["warnings"].extend(pre)
     if status is Status.INTEGRATION_FAILED:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if status in (Status.DIVERGED, Status.VELOCITY_DIVERGED):
         var = "q" if status is Status.DIVERGED else "qd"
-        arr = out_q[done] if status is Status.DIVERGED else out_qd[done]
+        row = recorded_rows(done, rec) - 1  # the row the diverging step was written into
+        arr = out_q[row] if status is Status.DIVERGED else out_qd[row]
         j = int(np.argmax(~(np.abs(arr) < HUGE)))
         when = float(t_grid[done])
         msg = (f"kinematic run diverged at t = {when:g} s: {var}[{j}] = {arr[j]:.3g} (non-finite or beyond "
@@ -241,9 +256,13 @@ def simulate_kinematic(
 
 
 def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag, out_err, done, *, integrator,
-              dt, engine, rtol, atol, wall0) -> Result:
+              dt, engine, rtol, atol, wall0, rec=1) -> Result:
     k = max(done, 1) if done else 0
-    t, q, qd = t_grid[:k], out_q[:k], out_qd[:k]
+    # a complete run: every recorded row; one stopped early: the rows no later step wrote into
+    last = k - 1 if done == t_grid.shape[0] else (k - 1) // rec * rec
+    ticks = recorded_ticks(last, rec)
+    k = ticks.shape[0]
+    t, q, qd = t_grid[ticks], out_q[:k], out_qd[:k]
     diag, err = out_diag[:k], out_err[:k]
     L = len(tasks)
     series: dict[str, np.ndarray] = {"r": forward_kinematics(arm, q)}
@@ -289,13 +308,14 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
                     f"{100 * over.mean():.1f} % of the samples (first at t = {_first_time(t, over):g} s, "
                     f"max {cond.max():.3g}); {what}")
         if k > 1:
-            step = np.abs(np.diff(q, axis=0)) / dt
+            step = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
             sampled = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
             jump = step > 10.0 * sampled + 1.0
             if jump.any():
                 i, j = np.unravel_index(int(np.argmax(np.where(jump, step, 0.0))), step.shape)
                 warnings.append(
-                    f"unreliable integration: q{j + 1} moved {step[i, j] * dt:.3g} rad in one step at t = {t[i]:g} s "
+                    f"unreliable integration: q{j + 1} moved {step[i, j] * (t[i + 1] - t[i]):.3g} rad in one "
+                    f"{'step' if rec == 1 else 'recorded interval'} at t = {t[i]:g} s "
                     f"(a speed of {step[i, j]:.3g} rad/s, while the sampled speed was {sampled[i, j]:.3g} rad/s) "
                     f"on {int(jump.any(axis=1).sum())} steps: a singularity was crossed; use damped least squares "
                     "or a smaller dt")
@@ -317,6 +337,7 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "engine": engine.engine,
         "engine_reason": engine.reason,
         "duration": float(t_grid[-1]),
+        "record_every": rec,
         "warnings": warnings,
         "sigma_min_min": float(sigma.min()) if k else math.nan,
         "cond_max": float(cond.max()) if k else math.nan,

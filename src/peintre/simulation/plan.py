@@ -32,6 +32,7 @@ from ..dynamics import gravity_vector, mass_matrix
 from ..errors import ConfigError, Infeasible, RunTooLarge
 from ..ik import workspace_radii
 from ..model import PlanarArm
+from .recording import recorded_rows
 
 __all__ = [
     "DEFAULT_MAX_MEMORY",
@@ -274,6 +275,10 @@ class RunPlan:
         A key of :data:`RATES` (for the wall-time estimate).
     record_every : int or None
         The recording stride, or None where the entry point records every sample.
+    ticks : int
+        Ticks (or steps) of the recorded grid, ``thinned``: the bytes that ``record_every`` thins (the
+        others, such as the reference tables, are per tick whatever it is); they give the smallest
+        ``record_every`` that fits the memory limit (0: unknown).
     """
 
     what: str
@@ -285,6 +290,8 @@ class RunPlan:
     series: tuple[tuple[str, int], ...]
     engine: str
     record_every: int | None = None
+    ticks: int = 0
+    thinned: int = 0
 
     @property
     def bytes(self) -> int:
@@ -321,7 +328,7 @@ class RunPlan:
         if self.bytes > lim.max_memory:
             raise RunTooLarge(
                 f"refused before allocating: {self.describe()}; {format_bytes(self.bytes)} exceed the memory limit of "
-                f"{format_bytes(lim.max_memory)} ({lim.memory_source}). Change: {self._record_hint()}a shorter "
+                f"{format_bytes(lim.max_memory)} ({lim.memory_source}). Change: {self._record_hint(lim)}a shorter "
                 "duration, a larger dt or control_dt, or raise the limit with --max-memory (Python: "
                 "peintre.simulation.plan.limits(max_memory=...))",
                 plan=self)
@@ -336,11 +343,34 @@ class RunPlan:
     def _fewer_ticks(self) -> str:
         return "" if self.what == "simulate_kinematic" else " (dt up to control_dt)"
 
-    def _record_hint(self) -> str:
+    def _record_hint(self, lim: Limits) -> str:
         if self.record_every is None:
-            return (f"{self.what} records every sample (record_every is available in simulate_batch only), so "
-                    "choose ")
-        return f"record_every > {self.record_every} (it thins the recorded series only), "
+            return f"{self.what} records every sample, so choose "
+        fits = self.record_every_within(lim.max_memory)
+        if fits is None:
+            return f"record_every > {self.record_every} (it thins the recorded series only), "
+        if fits == 0:
+            return (f"record_every cannot help (the tables kept per tick, {format_bytes(self.bytes - self.thinned)}, "
+                    "are over the limit alone), so choose ")
+        return f"record_every = {fits} or more (it thins the recorded series, not the tables per tick), "
+
+    def record_every_within(self, max_memory: int) -> int | None:
+        """The smallest ``record_every`` whose plan fits ``max_memory`` bytes (0: none; None: unknown).
+
+        Examples
+        --------
+        >>> p = plan_dynamic(PlanarArm.default(), 100.0, 1e-3, 1e-3, 1, 100_000)
+        >>> r = p.record_every_within(10 * 2**20)
+        >>> plan_dynamic(PlanarArm.default(), 100.0, 1e-3, 1e-3, 1, 100_000, record_every=r).bytes <= 10 * 2**20
+        True
+        """
+        if not self.ticks or not self.thinned or self.record_every is None:
+            return None
+        per_row = self.thinned / self.samples
+        rows = int((max_memory - (self.bytes - self.thinned)) // per_row)
+        if rows < 2:
+            return 0
+        return max(self.record_every, -(-self.ticks // (rows - 1)))
 
 
 def _duration(s: float) -> str:
@@ -369,28 +399,33 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
     """
     n, k = arm.n, n_ticks + 1
     d = 8  # bytes per double
+    rec = int(record_every or 1)
     series: list[tuple[str, int]] = [("t (K)", d * k)]
     if what == "simulate_batch":
-        kr = n_ticks // int(record_every or 1) + 1
+        kr = n_ticks // rec + 1
         series.append((f"q, qd, tau ({n_robots} x {kr} x {n} each)", 3 * d * n_robots * kr * n))
-    else:
-        series += [("q, qd, qdd, tau, tau_cmd, integral (K x N each)", 6 * d * k * n),
-                   ("reference q_d, qd_d, qdd_d (K x 3 x N)", 3 * d * k * n),
-                   ("energy, r, r_d, task_error (K x 6)", 6 * d * k),
-                   ("working copies (K x 9N)", 9 * d * k * n)]
+    else:  # the recorded rows (peintre.simulation.recording): K, or ceil((K - 1) / record_every) + 1
+        kr, x = recorded_rows(n_ticks, rec), "K" if rec == 1 else "Kr"
+        series += [(f"q, qd, qdd, tau, tau_cmd, integral ({x} x N each)", 6 * d * kr * n),
+                   (f"reference q_d, qd_d, qdd_d ({x} x 3 x N)", 3 * d * kr * n),
+                   (f"energy, r, r_d, task_error ({x} x 6)", 6 * d * kr),
+                   (f"working copies ({x} x 9N)", 9 * d * kr * n)]
     if noise:
         series.append(("sensor noise (K x 2N)", 2 * d * k * n))
     if reference == "joint":
         series.append(("joint reference table (K x 3 x N)", 3 * d * k * n))
     elif reference == "task":
         series.append(("task reference table (2K x 3 x 2)", 12 * d * k))
-    return RunPlan(what, float(duration), float(dt), float(h), int(n_ticks) * int(nsub) * n_robots, k,
-                   tuple(series), "compiled-dynamic" if compiled else "python",
-                   int(record_every) if what == "simulate_batch" else None)
+    single = what != "simulate_batch"
+    return RunPlan(what, float(duration), float(dt), float(h), int(n_ticks) * int(nsub) * n_robots,
+                   recorded_rows(n_ticks, rec) if single else k, tuple(series),
+                   "compiled-dynamic" if compiled else "python", rec, int(n_ticks) if single else 0,
+                   sum(b for _, b in series[1:5]) if single else 0)
 
 
-def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, compiled: bool = True) -> RunPlan:
-    """The plan of a kinematic (CLIK) run of ``n_levels`` task levels.
+def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, compiled: bool = True,
+                   record_every: int = 1) -> RunPlan:
+    """The plan of a kinematic (CLIK) run of ``n_levels`` task levels (recorded every ``record_every`` steps).
 
     Examples
     --------
@@ -399,16 +434,18 @@ def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, com
     (10001, 424)
     """
     n, k, d, lv = arm.n, nsteps + 1, 8, n_levels
+    kr, x = recorded_rows(nsteps, record_every), "K" if record_every == 1 else "Kr"
     series = (
         ("t (K)", d * k),
-        ("q, qd (K x N each)", 2 * d * k * n),
-        (f"diagnostics ({lv} level(s) x K x 7)", 7 * d * k * lv),
+        (f"q, qd ({x} x N each)", 2 * d * kr * n),
+        (f"diagnostics ({lv} level(s) x {x} x 7)", 7 * d * kr * lv),
         (f"desired path r_d, rd_d on the half steps ({lv} x 2K x 2 each)", 8 * d * k * lv),
-        ("r, r_d, task_error, sigma_min, cond, damping, manipulability (K x 9)", 9 * d * k),
-        ("working copies (K x 5N)", 5 * d * k * n),
+        (f"r, r_d, task_error, sigma_min, cond, damping, manipulability ({x} x 9)", 9 * d * kr),
+        (f"working copies ({x} x 5N)", 5 * d * kr * n),
     )
-    return RunPlan("simulate_kinematic", float(nsteps * dt), float(dt), float(dt), int(nsteps), k, series,
-                   "compiled-kinematic" if compiled else "python")
+    return RunPlan("simulate_kinematic", float(nsteps * dt), float(dt), float(dt), int(nsteps), kr, series,
+                   "compiled-kinematic" if compiled else "python", int(record_every), int(nsteps),
+                   sum(b for i, (_, b) in enumerate(series) if i in (1, 2, 4, 5)))
 
 
 # -- feasibility ------------------------------------------------------------------------------------------
@@ -676,12 +713,12 @@ def callable_only(controller: Any) -> bool:
 
 
 def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: int, dt: float, *,
-                        compiled: bool = True) -> list[str]:
+                        compiled: bool = True, record_every: int = 1) -> list[str]:
     """Plan and check a kinematic run before it allocates; return the warnings it carries."""
     from ..tasks.end_effector import EndEffectorTask
     from ..tasks.joint import JointTask
 
-    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled).check()
+    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled, record_every=record_every).check()
     duration = nsteps * dt
     found: list[Finding] = []
     for k, task in enumerate(tasks):
