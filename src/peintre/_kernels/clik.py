@@ -66,15 +66,17 @@ class ClikParams(NamedTuple):
     lim_gain: float      #: joint-limit-distance objective gain
     qmin: np.ndarray     #: (N,) joint limits (rad)
     qmax: np.ndarray     #: (N,)
+    rec: int = 1         #: record every ``rec`` steps (and the last); see :func:`_make_loop`
 
 
 class ClikLogs(NamedTuple):
-    """What the loop writes at each of the K samples."""
+    """What the loop writes at each of the Kr recorded samples (``Kr = ceil(nsteps / rec) + 1``)."""
 
-    q: np.ndarray     #: (K, N)
-    qd: np.ndarray    #: (K, N)
-    diag: np.ndarray  #: (K, L, N_DIAG) resolver diagnostics
-    err: np.ndarray   #: (K, L) task error norms
+    q: np.ndarray     #: (Kr, N)
+    qd: np.ndarray    #: (Kr, N)
+    diag: np.ndarray  #: (Kr, L, N_DIAG) resolver diagnostics
+    err: np.ndarray   #: (Kr, L) task error norms
+    tick: np.ndarray  #: (1,) int64: the step reached, written at every step (a progress bar polls it)
 
 
 class ClikWork(NamedTuple):
@@ -170,6 +172,13 @@ def _put(out, k, x):  # pragma: no cover - compiled
         out[k, j] = x[j]
 
 
+@njit(**_INNER)
+def _row(k, rec):  # pragma: no cover - compiled
+    """The log row of step ``k``: ``ceil(k / rec)`` (a step between two recorded ones is written ahead into
+    the next recorded row, which overwrites it; the last step always has its row)."""
+    return (k + rec - 1) // rec
+
+
 #: RK4's stages: the state ``q + C_s h k_{s-1}`` and the half-tick offset of stage ``s``.
 _RK4_C = (0.0, 0.5, 0.5, 1.0)
 _RK4_HALF = (0, 1, 1, 2)
@@ -188,13 +197,15 @@ def _make_loop(method: int, objectives: bool):  # noqa: ANN202
     if method not in _KERNEL_NAMES:
         raise UnknownKind(f"clik: {method!r} is not a ResolveMethod ({', '.join(m.name for m in ResolveMethod)})")
 
-    @njit(cache=True)
+    @njit(cache=True, nogil=True)
     def loop(p, q0, dt, nsteps, integ, logs, w):  # pragma: no cover - compiled
         """Integrate ``qd = f(t, q)`` from ``q0`` over ``nsteps`` steps of ``dt``; returns ``(samples, status)``.
 
         ``integ``: :class:`Integrator` RK4 or EULER. ``status``: :class:`Status` COMPLETED, DIVERGED (``q``
         beyond :data:`HUGE` at sample ``samples - 1``, logged) or VELOCITY_DIVERGED (``qd`` at sample
         ``samples``). ``w``: the :class:`ClikWork` scratch. One evaluation site: stage ``s`` of step ``k``.
+        Logs: row :func:`_row` of each step (steps ``0, rec, 2 rec, ...`` and the last; ``logs.tick[0]`` the
+        step reached).
         """
         if integ != Integrator.RK4 and integ != Integrator.EULER:
             raise UnknownKind("clik_loop: the integrator is not an Integrator with a compiled CLIK form (RK4, EULER)")
@@ -204,10 +215,12 @@ def _make_loop(method: int, objectives: bool):  # noqa: ANN202
             q[i] = q0[i]
         stages = 1 if integ == Integrator.EULER else 4
         for k in range(nsteps + 1):
-            _put(logs.q, k, q)
+            row = _row(k, p.rec)
+            logs.tick[0] = k
+            _put(logs.q, row, q)
             for st in range(stages if k < nsteps else 1):
                 if st == 0:
-                    diag, err = logs.diag[k], logs.err[k]
+                    diag, err = logs.diag[row], logs.err[row]
                     for i in range(n):
                         qs[i] = q[i]
                 else:
@@ -228,14 +241,14 @@ def _make_loop(method: int, objectives: bool):  # noqa: ANN202
                     resolve_robust(w.J, w.v, p.starts, w.qd0, p.lam, p.eps, p.rcond, p.sw_cond, p.sw_lam, diag,
                                    w.svd, out)
                 if st == 0:
-                    _put(logs.qd, k, out)
+                    _put(logs.qd, row, out)
                     if not _all_below(out, HUGE):
                         return k, Status.VELOCITY_DIVERGED
             if k == nsteps:
                 break
             _advance(q, slopes, dt, stages)
             if not _all_below(q, HUGE):
-                _put(logs.q, k + 1, q)
+                _put(logs.q, _row(k + 1, p.rec), q)
                 return k + 1, Status.DIVERGED
         return nsteps + 1, Status.COMPLETED
 
