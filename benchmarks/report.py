@@ -115,6 +115,17 @@ def render_table(out: dict) -> str:
             "second run does not compile",
             warm["first_call"] < 0.25 * cold["first_call"],
         )
+    cc = out.get("cold_cli")
+    if cc:
+        row(
+            "first `peintre run ik-pinv --no-video` in a fresh environment (empty JIT cache), median of 3",
+            f"{cc['cpu_s']:.1f} s CPU, {cc['wall_s']:.1f} s wall (compile {cc['compile_time_s']:.1f} s, "
+            f"run {cc['run_wall_time_s']:.2f} s; load {cc['load'][0] if cc.get('load') else '?'})",
+            {},
+            "—",
+            "<= 5 s CPU",
+            cc["cpu_s"] <= 5.0,
+        )
     pc = out.get("per_call")
     if pc:
         for key, title in CALL_TITLES.items():
@@ -131,8 +142,8 @@ def render_table(out: dict) -> str:
                 pcell,
                 {lib: _lib_cell(out, lib, pc.get(lib, {}).get(key)) for lib in LIBS},
                 _ratio(p, fastest) + (f" (vs Pinocchio {_ratio(p, pin)})" if pin and pin != fastest else ""),
-                "<= 1.5 x Pinocchio",
-                None if p is None or pin is None else p <= 1.5 * pin,
+                "<= 1.3 x Pinocchio",
+                None if p is None or pin is None else p <= 1.3 * pin,
             )
     bt = out.get("batch")
     if bt:

@@ -41,6 +41,7 @@ ROWS = (
     "agreement",
     "closed_loop",
     "cold_warm",
+    "cold_cli",
     "per_call",
     "batch",
     "symbolic",
@@ -194,6 +195,32 @@ def row_cold_warm(out: dict) -> None:
         cold = timing.in_subprocess(_COLD_CODE, env=env)
         warm = timing.in_subprocess(_COLD_CODE, env=env)
     out["cold_warm"] = {"cold": cold, "warm": warm}
+
+
+_COLD_CLI_CODE = """
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+proc = subprocess.run([sys.executable, "-m", "peintre", "run", "ik-pinv", "--no-video", "--out", sys.argv[1]],
+                      capture_output=True, text=True, check=True)
+wall = time.perf_counter() - t0
+ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+meta = json.load(open(sys.argv[1] + "/ik-pinv/metrics.json"))["meta"]
+print(json.dumps({"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "compile_time_s": meta["compile_time_s"],
+                  "run_wall_time_s": meta["wall_time_s"]}))
+"""
+
+
+def row_cold_cli(out: dict) -> None:
+    """``peintre run ik-pinv --no-video`` in a fresh environment (empty JIT and symbolic caches), median of 3:
+    CPU and wall time of the command, and the compile and run times it writes to metrics.json."""
+    runs = []
+    for _ in range(3):
+        with tempfile.TemporaryDirectory(prefix="peintre-cold-") as tmp:
+            env = {"NUMBA_CACHE_DIR": f"{tmp}/numba", "PEINTRE_CACHE_DIR": f"{tmp}/peintre",
+                   "XDG_CACHE_HOME": f"{tmp}/xdg"}
+            code = _COLD_CLI_CODE.replace("sys.argv[1]", repr(f"{tmp}/out"))
+            runs.append(timing.in_subprocess(code, env=env))
+    out["cold_cli"] = {key: sorted(r[key] for r in runs)[1] for key in runs[0]} | {"load": _loadavg()}
 
 
 def row_per_call(arm, refs: dict, quick: bool, out: dict) -> None:  # noqa: ANN001
@@ -386,6 +413,8 @@ def main(argv: list[str] | None = None) -> int:
         step("closed loop", row_closed_loop, arm, trusted, spec, args.quick, out)
     if "cold_warm" in rows:
         step("cold / warm JIT", row_cold_warm, out)
+    if "cold_cli" in rows:
+        step("cold first run of peintre run ik-pinv (x3)", row_cold_cli, out)
     if "per_call" in rows:
         step("per call", row_per_call, arm, trusted, args.quick, out)
     if "batch" in rows:
