@@ -1,15 +1,18 @@
 """The compiled closed-loop inverse kinematics (CLIK) loop: built-in tasks and objectives, fixed-step RK4
 or explicit Euler (internal; :func:`peintre.simulation.kinematic.simulate_kinematic` validates).
 
-The loop takes three named bundles: :class:`ClikParams` (what is simulated), the start and grid, and
-:class:`ClikLogs` (what it writes). Each evaluation of ``qd = f(t, q)`` stacks the task rows with the one
-tip-pose kernel (:func:`~peintre._kernels.objectives.pose_jac_k`, built on ``fk_k``/``jac_k``), adds the
-objectives' null-space velocity and resolves with the one resolver kernel
-(:func:`~peintre._kernels.linalg.resolve`) that the public resolvers run.
+The loop takes four named bundles: :class:`ClikParams` (what is simulated), the start and grid,
+:class:`ClikLogs` (what it writes) and :class:`ClikWork` (its scratch). Each evaluation of ``qd = f(t, q)``
+stacks the task rows with the one tip-pose kernel (:func:`~peintre._kernels.objectives.pose_jac_k`, built on
+``fk_k``/``jac_k``), adds the objectives' null-space velocity and resolves with the method's resolver kernel
+(``resolve_augmented``, ``resolve_priority``, ``resolve_robust`` of :mod:`peintre._kernels.linalg`), the
+ones the public resolvers run.
 
-Compile time: the loop and its right-hand side are written with explicit index loops into buffers
-allocated once (no array expressions, no slicing copies), which keeps numba's compilation of the first
-run of ``peintre run ik-pinv`` in a fresh environment to a few seconds.
+Compile time (the first run in a fresh environment compiles this whole tree): the loop allocates nothing
+and is written with explicit index loops; it is built per resolver method and per "with objectives or
+not" (:func:`_make_loop`), so a run compiles only the kernels it uses, with no dispatch layer between the
+loop and the resolver (each compiled layer re-optimises and re-emits the machine code of all it calls);
+its inner functions have no Python wrappers.
 """
 
 from __future__ import annotations
