@@ -25,12 +25,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from .errors import ConfigError
+from .model import LINK_FIELDS, PlanarArm
 
-__all__ = ["Body", "MovingJoint", "Plane", "reduce_chain", "rpy_matrix", "transform"]
+__all__ = [
+    "Body",
+    "ImportedRobot",
+    "MovingJoint",
+    "Plane",
+    "build_arm",
+    "inertia_floor",
+    "plane_gravity",
+    "reduce_chain",
+    "rpy_matrix",
+    "transform",
+]
 
 _PARALLEL_TOL = 1e-9  # |a_i x n| above which two axes are not parallel
 
@@ -261,17 +274,82 @@ def _planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy,
     return fields
 
 
-_FIELD_DEFAULT = {
-    "q_min": -math.inf,
-    "q_max": math.inf,
-    "qd_max": math.inf,
-    "tau_max": math.inf,
-    "viscous": 0.0,
-    "coulomb": 0.0,
-    "rotor_inertia": 0.0,
-    "width": 0.05,
-}
+#: A joint field an importer did not read takes PlanarArm's default (no limit, no friction, ...).
+_FIELD_DEFAULT = {k: d for k, (_, d) in LINK_FIELDS.items() if d is not None}
 
 
 def _fmt(v: np.ndarray) -> str:
     return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
+
+
+# -- what both importers (URDF and MJCF) do after the reduction ----------------------------------------
+@dataclass(frozen=True)
+class ImportedRobot:
+    """What an importer read: the arm, the plane it moves in, the tip frame, the joints and notes.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        The planar arm; ``arm.source`` names the file.
+    plane : Plane
+        The plane of motion in the file's base frame: in-plane unit axes ``e1``, ``e2`` and the
+        normal (the joints' axis), each shape (3,). A point ``p`` of the file is at
+        ``plane.project(p)`` in the arm's plane.
+    tip : str
+        The link, frame, site or body taken as the tip.
+    joints : tuple of str
+        The file's names of the arm's joints, base first.
+    notes : tuple of str
+        What the importer reinterpreted or left out (also given as warnings by ``from_urdf``).
+    """
+
+    arm: PlanarArm
+    plane: Plane
+    tip: str
+    joints: tuple[str, ...]
+    notes: tuple[str, ...]
+
+
+def plane_gravity(gravity: Any, source: str, frame: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A user's ``gravity=``: ``(g in the base frame, None)`` for 3 numbers, ``(None, g in the plane)`` for 2.
+
+    ``frame`` names the base frame in the message (``"the world frame"``, ``"the file's base frame"``).
+    """
+    try:
+        g = np.array(gravity, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        g = np.array([math.nan])
+    if g.shape == (2,):
+        return None, g
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise ConfigError(
+            f"expected 3 finite numbers (in {frame}) or 2 (in the plane), in m/s^2, got {gravity!r}",
+            source=source,
+            key="gravity",
+            value=gravity,
+        )
+    return g, None
+
+
+def inertia_floor(fields: dict[str, Any], joints: list[MovingJoint], notes: list[str]) -> None:
+    """A link with no inertia about the axis gets 1e-12 kg m^2 (M stays definite), with a note."""
+    inertia = fields["inertia"]
+    for i, v in enumerate(inertia):
+        if not v > 0:
+            if v < -1e-12:
+                raise ConfigError(
+                    f"inertia about the joint axis {v!r} kg m^2 < 0: expected a physical inertia tensor",
+                    key=f"link {joints[i].link!r}",
+                )
+            inertia[i] = 1e-12
+            notes.append(f"link {joints[i].link!r} has no inertia about the joint axis: 1e-12 kg m^2 used")
+
+
+def build_arm(name: str, source: str, fields: dict[str, Any], *, from_text: str) -> PlanarArm:
+    """The PlanarArm of the reduced fields; ``arm.source`` is ``source`` unless it is ``from_text``
+    (the label of text given inline). An error keeps PlanarArm's message and gains the source."""
+    try:
+        return PlanarArm(name=name, source="" if source == from_text else source, **fields)
+    except ConfigError as exc:  # e.g. a bad gravity argument: keep the message, add the source
+        msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
+        raise ConfigError(msg, source=source, key=exc.key, value=exc.value) from exc

@@ -15,7 +15,6 @@ branch and is refused.
 
 from __future__ import annotations
 
-import math
 import os
 import warnings
 from pathlib import Path
@@ -23,12 +22,24 @@ from typing import Any
 
 import numpy as np
 
-from ._chain3d import Body, MovingJoint, _compose, reduce_chain, transform
+from ._chain3d import (
+    Body,
+    ImportedRobot,
+    MovingJoint,
+    _compose,
+    build_arm,
+    inertia_floor,
+    plane_gravity,
+    reduce_chain,
+    transform,
+)
 from .errors import ArgumentTypeError, ConfigError
 from .model import PlanarArm
-from .urdf import ImportedRobot
 
 __all__ = ["MjcfWarning", "from_mjcf", "read_mjcf"]
+
+
+MJCF_STRING = "<mjcf string>"  #: the source named for MJCF given as text
 
 
 class MjcfWarning(UserWarning):
@@ -49,7 +60,7 @@ def _mujoco(source: str) -> Any:
 
 def _load(path_or_xml: str | os.PathLike[str]) -> tuple[Any, str, Any]:
     if isinstance(path_or_xml, str) and path_or_xml.lstrip().startswith("<"):
-        source = "<mjcf string>"
+        source = MJCF_STRING
         mj = _mujoco(source)
         loader = lambda: mj.MjModel.from_xml_string(path_or_xml)  # noqa: E731
     elif isinstance(path_or_xml, (str, os.PathLike)):
@@ -179,6 +190,8 @@ def _path(t: _Mj, b: int) -> list[int]:
     return out[::-1]
 
 
+# Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
 def read_mjcf(
     path_or_xml: str | os.PathLike[str],
     *,
@@ -234,19 +247,9 @@ def read_mjcf(
     red.fields["offsets"] = red.fields["offsets"] - refs  # type: ignore[operator]
     if refs.any():
         notes.append("joint ref (qpos0) values moved into the zero offsets: q = 0 is MuJoCo's qpos = 0")
-    from .urdf import _inertia_floor
-
-    _inertia_floor(red.fields, joints, notes)
+    inertia_floor(red.fields, joints, notes)
     model_name = str(getattr(model, "names", b"")[:].split(b"\x00", 1)[0].decode() or "arm")
-    try:
-        arm = PlanarArm(
-            name=model_name if name is None else name,
-            source="" if source == "<mjcf string>" else source,
-            **red.fields,
-        )
-    except ConfigError as exc:
-        msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
-        raise ConfigError(msg, source=source, key=exc.key, value=exc.value) from exc
+    arm = build_arm(model_name if name is None else name, source, red.fields, from_text=MJCF_STRING)
     return ImportedRobot(arm, red.plane, tip_name, tuple(j.name for j in joints), tuple(notes))
 
 
@@ -316,22 +319,11 @@ def _note_left_out(t: _Mj, path: list[int], first: int, notes: list[str]) -> Non
 def _gravity(source: str, model: Any, gravity: Any) -> tuple[np.ndarray | None, np.ndarray | None]:
     if gravity is None:
         return np.array(model.opt.gravity, dtype=float), None
-    try:
-        g = np.array(gravity, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        g = np.array([math.nan])
-    if g.shape == (2,):
-        return None, g
-    if g.shape != (3,) or not np.all(np.isfinite(g)):
-        raise ConfigError(
-            f"expected 3 finite numbers (in the world frame) or 2 (in the plane), in m/s^2, got {gravity!r}",
-            source=source,
-            key="gravity",
-            value=gravity,
-        )
-    return g, None
+    return plane_gravity(gravity, source, "the world frame")
 
 
+# Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
 def from_mjcf(
     path_or_xml: str | os.PathLike[str],
     *,
@@ -381,5 +373,5 @@ def from_mjcf(
     """
     robot = read_mjcf(path_or_xml, tip=tip, gravity=gravity, name=name)
     for note in robot.notes:
-        warnings.warn(f"{robot.arm.source or '<mjcf string>'}: {note}", MjcfWarning, stacklevel=2)
+        warnings.warn(f"{robot.arm.source or MJCF_STRING}: {note}", MjcfWarning, stacklevel=2)
     return robot.arm

@@ -309,6 +309,8 @@ def _parse_base(data: dict[str, Any], ctx: _Ctx) -> dict[str, Any]:
     return out
 
 
+# Alike on purpose: robot_from_toml and load_robot share the numpydoc Returns/Raises sections (one error
+# contract for text and files), not code.
 def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -> PlanarArm:
     """Parse a robot file's text.
 
@@ -370,6 +372,7 @@ def shipped_robots() -> dict[str, Path]:
     return {p.stem: p for p in sorted(ROBOTS_DIR.glob("*.toml"))}
 
 
+# Alike on purpose: the numpydoc Returns/Raises sections of robot_from_toml (text and files, one contract).
 def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
     """Load a robot file (TOML, URDF or MJCF, told apart by content), or a shipped robot by name.
 
