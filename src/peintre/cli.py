@@ -7,6 +7,7 @@ usage or configuration (a run refused before it started: too large, or it cannot
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -311,13 +312,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     tex = symbolic.derive_latex(args.n)
     dt = time.perf_counter() - t0
-    if args.latex:
-        from .io import atomic_write_text
-
-        atomic_write_text(args.latex, tex)
-        print(f"M, C, G of the {args.n}-link arm ({dt:.2f} s) written to {args.latex}")
-    else:
-        print(tex)
+    _write_or_print(tex, args.latex, f"M, C, G of the {args.n}-link arm ({dt:.2f} s)")
     return EXIT_OK
 
 
@@ -335,16 +330,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigError(f"not a peintre result file: {exc}", source=str(path)) from None
     if result.arm is None:
-        result = type(result)(
-            t=result.t,
-            q=result.q,
-            qd=result.qd,
-            qdd=result.qdd,
-            tau=result.tau,
-            series=result.series,
-            meta=result.meta,
-            arm=_arm(args.robot),
-        )
+        result = dataclasses.replace(result, arm=_arm(args.robot))
     out = Path(args.out) if args.out else path.with_name("animation.gif")
     p = viz.animate(result, out, fps=args.fps)
     print(f"animation written to {p}")
@@ -365,14 +351,19 @@ def cmd_robot(args: argparse.Namespace) -> int:
         from .urdf import to_urdf
 
         text, what = to_urdf(arm), "URDF"
-    if args.out:
+    _write_or_print(text, args.out, what)
+    return EXIT_OK
+
+
+def _write_or_print(text: str, out: str | None, what: str) -> None:
+    """Write ``text`` to the file ``out`` (atomically, saying so) or print it when no file is given."""
+    if out:
         from .io import atomic_write_text
 
-        atomic_write_text(args.out, text)
-        print(f"{what} written to {args.out}")
+        atomic_write_text(out, text)
+        print(f"{what} written to {out}")
     else:
         print(text)
-    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

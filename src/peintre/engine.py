@@ -68,6 +68,8 @@ def overridden(cls: type, maths: Iterable[str], declared: str = "compiled_form")
     return None
 
 
+# Alike on purpose: this doctest and overridden()'s define the same Base/Mine classes, so that each
+# example reads and runs alone.
 def python_reason(obj: object, maths: Iterable[str], declared: str = "compiled_form") -> str | None:
     """``"<Class> overrides <method>()"`` when ``obj`` loses its inherited compiled form, else None.
 

@@ -252,34 +252,27 @@ class PlanarArm:
                 key=f"q_min[{i}]",
                 value=float(self.q_min[i]),
             )
-        g = self.gravity if self.gravity is not None else (0.0, -9.81)
-        try:
-            garr = np.array(g, dtype=float).reshape(-1)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(f"expected 2 numbers, got {g!r}", key="gravity", value=g) from exc
-        if garr.shape != (2,) or not np.all(np.isfinite(garr)):
-            raise ConfigError(
-                f"expected 2 finite numbers (gx, gy) in m/s^2, got {g!r}", key="gravity", value=g
-            )
-        garr.setflags(write=False)
-        object.__setattr__(self, "gravity", garr)
+        self._set_pair("gravity", (0.0, -9.81), "(gx, gy) in m/s^2")
         self._check_base()
         for key in ("name", "source"):
             if not isinstance(getattr(self, key), str):
                 raise ConfigError(f"expected a string, got {getattr(self, key)!r}", key=key, value=getattr(self, key))
 
-    def _check_base(self) -> None:
-        b = self.base_position if self.base_position is not None else (0.0, 0.0)
+    def _set_pair(self, key: str, default: tuple[float, float], what: str) -> None:
+        """Check the 2-vector field ``key`` (``default`` when None) and freeze it as an array."""
+        v = getattr(self, key)
+        v = default if v is None else v
         try:
-            barr = np.array(b, dtype=float).reshape(-1)
+            arr = np.array(v, dtype=float).reshape(-1)
         except (TypeError, ValueError) as exc:
-            raise ConfigError(f"expected 2 numbers, got {b!r}", key="base_position", value=b) from exc
-        if barr.shape != (2,) or not np.all(np.isfinite(barr)):
-            raise ConfigError(
-                f"expected 2 finite numbers (x, y) in m, got {b!r}", key="base_position", value=b
-            )
-        barr.setflags(write=False)
-        object.__setattr__(self, "base_position", barr)
+            raise ConfigError(f"expected 2 numbers, got {v!r}", key=key, value=v) from exc
+        if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+            raise ConfigError(f"expected 2 finite numbers {what}, got {v!r}", key=key, value=v)
+        arr.setflags(write=False)
+        object.__setattr__(self, key, arr)
+
+    def _check_base(self) -> None:
+        self._set_pair("base_position", (0.0, 0.0), "(x, y) in m")
         msg = check_value(self.base_angle, "finite")
         if msg:
             raise ConfigError(msg + " (rad)", key="base_angle", value=self.base_angle)

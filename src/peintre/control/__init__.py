@@ -29,6 +29,8 @@ from .joint_space import (
 from .state import ControlState
 from .task_space import TaskSpaceOneLayer, TaskSpaceTwoLayer, task_table
 
+# Alike on purpose: a package's __all__ repeats the names of its modules' __all__ (ruff checks re-exports
+# against a literal list; one public surface read in one place).
 __all__ = [
     "DEFAULT_OMEGA",
     "PRESETS",

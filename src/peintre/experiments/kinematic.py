@@ -22,7 +22,7 @@ from ..errors import ConfigError, ExperimentFailed, OutOfRangeError, UnknownName
 from ..ik import solve_ik
 from ..metrics.kinematic import MET_TOL, band_metric_name, kinematic_metrics
 from ..model import PlanarArm
-from ..redundancy import (
+from ..redundancy import (  # alike on purpose: redundancy/__init__'s import list (each resolver is used)
     Inverse,
     NullSpaceProjection,
     PseudoInverse,
@@ -120,6 +120,11 @@ def _outcome(result: Result, notes: list[str], band: tuple[list[int], float]) ->
 def _tracking_note(m: dict[str, float]) -> str:
     return (f"task error {m['task_error_max']:.3g} m at most, {m['task_error_max_tracking']:.3g} m over the second "
             f"half; joint speed up to {m['joint_speed_max']:.3g} rad/s")
+
+
+# The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
+# parameter list (the registry reads them; `peintre list --json` and the study files use them), so each one
+# is spelt out where a reader looks for it (the HQP experiments' too); the shared logic is in _run / _outcome.
 
 
 @experiment("ik-pinv", part="redundancy", title="Pseudo-inverse CLIK on the circle",

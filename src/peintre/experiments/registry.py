@@ -41,6 +41,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
 )
 
 
+# Alike in shape only (numpydoc Parameters of a frozen dataclass, as redundancy.resolvers.Inverse's).
 @dataclass(frozen=True)
 class Outcome:
     """What an experiment yields: its Result, scalar metrics and short notes.

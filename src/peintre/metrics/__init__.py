@@ -23,6 +23,8 @@ from .kinematic import (
     task_error_rms,
 )
 
+# Alike on purpose: a package's __all__ repeats the names of its modules' __all__ (ruff checks re-exports
+# against a literal list; one public surface read in one place).
 __all__ = [
     "task_error_max",
     "task_error_rms",

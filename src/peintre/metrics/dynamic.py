@@ -192,6 +192,8 @@ def torque_rms(result: Result) -> float:
     return float(np.sqrt(np.mean(_tau(result) ** 2)))
 
 
+# Alike on purpose: each metric is one documented function with a doctest on a small Result; the frame
+# repeats, the measure does not.
 def joint_error_max(result: Result, q_d: Any = None, *, after: float = 0.0) -> float:
     """Largest joint error ``max_{t >= after, i} |q_d,i - q_i|`` (rad).
 

@@ -154,6 +154,8 @@ def band_metric_name(joints: Sequence[int]) -> str:
     return "band_fraction_" + "_".join(f"q{int(j) + 1}" for j in joints)
 
 
+# Alike on purpose: each metric is one documented function with a doctest on a small Result; the frame
+# repeats, the measure does not.
 def manipulability_min(result: Result) -> float:
     """Smallest manipulability ``sqrt(det(J J^T))`` met (m^2).
 

@@ -29,6 +29,8 @@ from .resolvers import (
     make_resolver,
 )
 
+# Alike on purpose: a package's __all__ repeats the names of its modules' __all__ (ruff checks re-exports
+# against a literal list; one public surface read in one place).
 __all__ = [
     "pinv",
     "dls",

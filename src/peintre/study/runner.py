@@ -15,7 +15,7 @@ import shutil
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -177,16 +177,7 @@ def run_experiment(
         t1 = time.perf_counter()
         if result is not None and result.n_samples > 0:
             if result.arm is None:
-                result = Result(
-                    t=result.t,
-                    q=result.q,
-                    qd=result.qd,
-                    qdd=result.qdd,
-                    tau=result.tau,
-                    series=result.series,
-                    meta=result.meta,
-                    arm=arm,
-                )
+                result = replace(result, arm=arm)
             result = result.with_meta(experiment=spec.id)
             pio.save_result(result, staging / "data.npz")
             data = f"{spec.id}/data.npz"

@@ -39,6 +39,8 @@ from .codegen import (
 if TYPE_CHECKING:
     from .derivation import SymbolicDynamics
 
+# Alike on purpose: a package's __all__ repeats the names of its modules' __all__ (ruff checks re-exports
+# against a literal list; one public surface read in one place).
 __all__ = [
     "SymbolicDynamics",
     "derive",

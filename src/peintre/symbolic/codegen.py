@@ -218,6 +218,8 @@ def _arm_n(arm: Any) -> int:
         raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm) from None
 
 
+# Alike on purpose: symbolic_mass_matrix / _coriolis_matrix / _gravity_vector are one-line delegations to
+# numeric_functions with the same numpydoc frame (arm, q, disk_cache); each documents its own quantity.
 def symbolic_mass_matrix(arm: Any, q: Any, *, disk_cache: bool = True) -> np.ndarray:
     """Mass matrix from the generated symbolic code.
 

@@ -24,6 +24,7 @@ from ._params import GENERAL_KEYS, PARAM_KEYS, check_n, param_arrays
 __all__ = ["SymbolicDynamics", "derive", "symbolic_dynamics", "fold"]
 
 
+# Alike in shape only: a frozen dataclass of tuple fields, as redundancy.resolvers.Diagnostics.
 @dataclass(frozen=True)
 class SymbolicDynamics:
     """The Lagrange equations ``M(q) qdd + C(q, qd) qd + G(q) = tau`` of an N-link planar arm.

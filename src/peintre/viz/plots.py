@@ -228,6 +228,8 @@ def plot_joints(result: Result) -> Figure:
     return _finish(fig, result, "joints", axes)
 
 
+# Alike on purpose: every plot_* has the same numpydoc frame (the Result and the series it needs, the
+# Figure) and a doctest; the drawing differs.
 def plot_torques(result: Result) -> Figure:
     """Joint torques over time (held over each control period), with the torque limits when finite.
 

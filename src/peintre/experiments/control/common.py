@@ -16,6 +16,7 @@ from ...errors import ConfigError
 from ...model import PlanarArm
 from ...results import Result
 from ...simulation.dynamic import simulate
+from ..registry import Outcome
 
 #: The forms of the joint gains and of the task gains: a user sets keys of one form of each only.
 JOINT_GAIN_FORMS = (("omega", "zeta"), ("kp", "kd", "ki"), ("gains",))
@@ -82,3 +83,8 @@ def _ran_with(g: Gains) -> dict[str, Any]:
     """The gains a controller ran with, for :attr:`Outcome.params`."""
     return {"kp": g.kp.tolist(), "kd": g.kd.tolist(), "ki": g.ki.tolist()}
 
+
+def _outcome(res: Result, metrics: dict[str, Any], notes: list[str], p: dict[str, Any],
+             ran: dict[str, Any]) -> Outcome:
+    """The Outcome of a control run: its notes followed by the robustness variants' and the run's warnings."""
+    return Outcome(res, metrics, tuple(notes + _robust_notes(p) + _warnings(res)), ran)

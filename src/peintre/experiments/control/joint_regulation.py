@@ -15,7 +15,7 @@ from ...metrics.dynamic import regulation_metrics
 from ...model import PlanarArm
 from ..dynamics import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
-from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _plant, _ran_with, _robust_notes, _run, _warnings
+from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
 __all__ = ["REG_Q_D", "reg_pd", "reg_pid", "reg_pd_gravity"]
 
@@ -47,8 +47,7 @@ def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: dict[s
     else:
         notes.append(f"final error {metrics['steady_state_error']:.2g} rad, settled (2 % band) after "
                      f"{metrics['settling_time']:.3g} s, overshoot {100 * metrics['overshoot']:.1f} %")
-    notes += _robust_notes(p) + _warnings(res)
-    return Outcome(res, metrics, tuple(notes), _ran_with(g))
+    return _outcome(res, metrics, notes, p, _ran_with(g))
 
 
 _REG_DOC = ("Regulation from ``q0`` to ``q_d`` (rad) at rest; the gains from ``omega`` (rad/s) and ``zeta`` at "

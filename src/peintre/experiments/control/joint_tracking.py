@@ -13,7 +13,7 @@ from ...model import PlanarArm
 from ...trajectory import JointSpline
 from ..dynamics import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
-from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _plant, _ran_with, _robust_notes, _run, _warnings
+from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
 __all__ = [
     "TRACK_Q_END",
@@ -52,8 +52,7 @@ def _tracking(name: str, cls: type[JointController], arm: PlanarArm, p: dict[str
         metrics["degradation"] = metrics["joint_error_max"] / max(metrics["joint_error_max_exact_model"], 1e-300)
         notes.append(f"with the exact model the error is {metrics['joint_error_max_exact_model']:.3g} rad: the "
                      f"unknown payload multiplies it by {metrics['degradation']:.3g}")
-    notes += _robust_notes(p) + _warnings(res)
-    return Outcome(res, metrics, tuple(notes), _ran_with(g))
+    return _outcome(res, metrics, notes, p, _ran_with(g))
 
 
 _TRACK_DOC = ("Track the spline ``q_start -> q_end`` (rad) in ``spline_duration`` s (q1 sweeps a quarter turn, "

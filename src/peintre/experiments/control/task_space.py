@@ -20,7 +20,7 @@ from ...trajectory import Circle
 from ..dynamics import joint_vector
 from ..kinematic import _from_base
 from ..registry import Outcome, experiment
-from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _plant, _ran_with, _robust_notes, _run, _warnings
+from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
 __all__ = ["TASK_Q_GUESS", "INNER", "TASK_GAIN_FORMS", "task_space_two_layer", "task_space_one_layer"]
 
@@ -111,8 +111,7 @@ def _task_space(name: str, arm: PlanarArm, p: dict[str, Any]) -> Outcome:
              f"(RMS {metrics['task_error_rms']:.3g} m)"]
     if not two_layer:
         notes.append("joint_error_rms compares q with the joint reference of the two-layer scheme (same start)")
-    notes += _robust_notes(p) + _warnings(res)
-    return Outcome(res, metrics, tuple(notes), ran)
+    return _outcome(res, metrics, notes, p, ran)
 
 
 _TASK_DOC = ("The circle (``center``, ``radius`` m, one turn in ``duration`` s, ``timing`` rest to rest by default "
