@@ -388,10 +388,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"peintre {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
+    _add_list(sub)
+    _add_run(sub)
+    _add_study(sub)
+
+    s = sub.add_parser("sweep", help="run a control experiment over a design of parameters (Dask)")
+    s.add_argument("spec", help="sweep TOML file (experiment, design, metrics, [factors])")
+    s.add_argument("--out", default="sweep-output", metavar="DIR", help="output folder (default sweep-output)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a LocalCluster; "
+                   "'inline': this process)")
+    s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(fn=cmd_sweep)
+
+    _add_derive(sub)
+    _add_animate(sub)
+    _add_robot(sub)
+    return p
+
+
+def _add_list(sub: Any) -> None:
+    """``peintre list``: the experiments."""
     s = sub.add_parser("list", help="list the experiments")
     s.add_argument("--json", action="store_true", help="print JSON (names, parts, parameters)")
     s.set_defaults(fn=cmd_list)
 
+
+def _add_run(sub: Any) -> None:
+    """``peintre run NAME``: one experiment."""
     s = sub.add_parser("run", help="run one experiment")
     s.add_argument("name", help="experiment name (see `peintre list`)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (TOML value)")
@@ -405,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     _preflight_options(s)
     s.set_defaults(fn=cmd_run)
 
+
+def _add_study(sub: Any) -> None:
+    """``peintre study``: the whole study and its report."""
     s = sub.add_parser("study", help="run the whole study and write DIR/report.html")
     s.add_argument("--out", default="study-output", metavar="DIR", help="output folder (default study-output)")
     s.add_argument(
@@ -419,20 +446,17 @@ def build_parser() -> argparse.ArgumentParser:
     _preflight_options(s)
     s.set_defaults(fn=cmd_study)
 
-    s = sub.add_parser("sweep", help="run a control experiment over a design of parameters (Dask)")
-    s.add_argument("spec", help="sweep TOML file (experiment, design, metrics, [factors])")
-    s.add_argument("--out", default="sweep-output", metavar="DIR", help="output folder (default sweep-output)")
-    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a LocalCluster; "
-                   "'inline': this process)")
-    s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(fn=cmd_sweep)
 
+def _add_derive(sub: Any) -> None:
+    """``peintre derive``: M, C, G symbolically, as LaTeX."""
     s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")
     s.add_argument("--n", type=int, default=4, help="number of links (default 4)")
     s.add_argument("--latex", metavar="FILE", help="write the LaTeX to FILE")
     s.set_defaults(fn=cmd_derive)
 
+
+def _add_animate(sub: Any) -> None:
+    """``peintre animate``: a saved result as an animation."""
     s = sub.add_parser("animate", help="animate a saved result (data.npz or its folder)")
     s.add_argument("result", help="data.npz written by `peintre run` / `peintre study`, or its folder")
     s.add_argument("--out", metavar="FILE", help="animation file (.gif or .mp4; default beside the data)")
@@ -440,6 +464,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--robot", metavar="FILE", help="robot file, if the result does not carry its arm")
     s.set_defaults(fn=cmd_animate)
 
+
+def _add_robot(sub: Any) -> None:
+    """``peintre robot``: show or export a robot file."""
     s = sub.add_parser("robot", help="show a robot file (TOML, URDF or MJCF) or export it as URDF or TOML")
     s.add_argument("action", choices=("show", "urdf", "toml"))
     s.add_argument(
@@ -449,7 +476,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tip", metavar="NAME", help="URDF link or MJCF site/body taken as the tip")
     s.add_argument("--out", metavar="FILE", help="file to write (default: print)")
     s.set_defaults(fn=cmd_robot)
-    return p
 
 
 def _preflight_options(s: argparse.ArgumentParser) -> None:

@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from ._chain3d import build_arm
 from .errors import ArgumentTypeError, ConfigError, UnknownNameError
 from .io import atomic_write_text
 from .model import PlanarArm, bar_inertia, check_value, value_error
@@ -230,18 +231,29 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error(f"expected a string, got {name!r} ({type(name).__name__})", "name", name)
-
-    gravity = None
-    if "gravity" in data:
-        g = data["gravity"]
-        if not isinstance(g, list) or len(g) != 2:
-            raise ctx.error(f"expected 2 numbers [gx, gy] in m/s^2, got {g!r}", "gravity", g)
-        gravity = [_number(ctx, v, "finite", f"gravity[{k}]", "m/s^2", None) for k, v in enumerate(g)]
-        norm = math.hypot(*gravity)
-        if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL + 1e-12:  # 1e-12: 9.7 is inside
-            ctx.warn(f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity")
-
+    gravity = _parse_gravity(data, ctx)
     base = _parse_base(data, ctx)
+    parsed = _parse_links(data, ctx)
+    fields = _link_fields(parsed, ctx)
+    return build_arm(name, ctx.source, {"gravity": gravity, **base, **fields}, from_text="<string>")
+
+
+def _parse_gravity(data: dict[str, Any], ctx: _Ctx) -> list[float] | None:
+    """``gravity = [gx, gy]`` (m/s^2), with a warning when its norm is neither 0 nor Earth's."""
+    if "gravity" not in data:
+        return None
+    g = data["gravity"]
+    if not isinstance(g, list) or len(g) != 2:
+        raise ctx.error(f"expected 2 numbers [gx, gy] in m/s^2, got {g!r}", "gravity", g)
+    gravity = [_number(ctx, v, "finite", f"gravity[{k}]", "m/s^2", None) for k, v in enumerate(g)]
+    norm = math.hypot(*gravity)
+    if norm != 0.0 and abs(norm - _G_EARTH) > _G_TOL + 1e-12:  # 1e-12: 9.7 is inside
+        ctx.warn(f"|g| = {norm:g} m/s^2 is neither 0 nor Earth's (9.8 +- 0.1); check the units", "gravity")
+    return gravity
+
+
+def _parse_links(data: dict[str, Any], ctx: _Ctx) -> list[dict[str, float]]:
+    """The ``[[link]]`` tables, each checked (see :func:`_parse_link`)."""
     links = data.get("link")
     if links is None:
         raise ctx.error("no links: expected at least one [[link]] table", "link")
@@ -251,8 +263,11 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         raise ctx.error(f"expected an array of [[link]] tables, got {links!r}", "link", links)
     if not links:
         raise ctx.error("no links: expected at least one [[link]] table", "link", links)
-    parsed = [_parse_link(ctx, i, t) for i, t in enumerate(links)]
+    return [_parse_link(ctx, i, t) for i, t in enumerate(links)]
 
+
+def _link_fields(parsed: list[dict[str, float]], ctx: _Ctx) -> dict[str, Any]:
+    """PlanarArm's per-link arrays, a missing value filled with its default (a CoM off its link warned)."""
     n = len(parsed)
     lengths = np.array([p["length"] for p in parsed])
     masses = np.array([p["mass"] for p in parsed])
@@ -275,7 +290,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
         "rotor_inertia": 0.0,
         "axis_sign": 1.0,
     }
-    fields: dict[str, Any] = {}
+    fields: dict[str, Any] = {"lengths": lengths, "masses": masses, "width": width}
     for key, default in fill.items():
         d = np.broadcast_to(default, (n,))
         values = [p[key] if key in p else float(d[i]) for i, p in enumerate(parsed)]
@@ -287,14 +302,7 @@ def _parse(data: dict[str, Any], ctx: _Ctx, default_name: str) -> PlanarArm:
                 f"link[{i}].com",
                 link=i,
             )
-    try:
-        return PlanarArm(
-            lengths=lengths, masses=masses, width=width, gravity=gravity, name=name,
-            source="" if ctx.source == "<string>" else ctx.source, **base, **fields,
-        )
-    except ConfigError as exc:  # should not happen after the checks above; keep the file name
-        msg = str(exc).removeprefix(f"{exc.key}: ") if exc.key else str(exc)
-        raise ConfigError(msg, source=ctx.source, key=exc.key, value=exc.value) from exc
+    return fields
 
 
 def _parse_base(data: dict[str, Any], ctx: _Ctx) -> dict[str, Any]:

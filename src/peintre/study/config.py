@@ -121,53 +121,59 @@ def parse_study(data: dict[str, Any], *, source: str = "<study>", base: Path | N
     specs: list[ExperimentSpec] = []
     seen: set[str] = set()
     for i, e in enumerate(exps):
-        where = f"experiment[{i}]"
-        if not isinstance(e, dict):
-            raise ConfigError(f"expected a table, got {e!r}", source=source, key=where, value=e)
-        for k in e:
-            if k not in _EXP_KEYS:
-                raise _unknown(k, _EXP_KEYS, f"{where}.{k}", source)
-        name = e.get("name")
-        if not isinstance(name, str):
-            raise ConfigError(
-                f"expected an experiment name (string), got {name!r}", source=source, key=f"{where}.name", value=name
-            )
-        if name not in reg:
-            close = difflib.get_close_matches(name, list(reg), n=3)
-            hint = f"; did you mean {', '.join(close)}?" if close else ""
-            raise UnknownNameError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name",
-                                   value=name)
-        eid = e.get("id", name)
-        if not isinstance(eid, str) or not _ID.match(eid):
-            raise ConfigError(
-                f"expected a folder-safe id (letters, digits, . _ -), got {eid!r}",
-                source=source,
-                key=f"{where}.id",
-                value=eid,
-            )
-        if eid in seen:
-            raise ConfigError(
-                f"id {eid!r} is used twice: give each experiment a unique id",
-                source=source,
-                key=f"{where}.id",
-                value=eid,
-            )
-        seen.add(eid)
-        params = e.get("params", {})
-        if not isinstance(params, dict):
-            raise ConfigError(f"expected a table, got {params!r}", source=source, key=f"{where}.params")
-        known = reg[name].defaults
-        for k, v in params.items():
-            if k not in known:
-                raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
-            _check_param_value(v, source, f"{where}.params.{k}")
-        registry.check_forms(reg[name].forms, params, source=source, where=f"{where}.params.")
-        t = e.get("title")
-        if t is not None and not isinstance(t, str):
-            raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)
-        specs.append(ExperimentSpec(name=name, id=eid, params=dict(params), title=t))
+        specs.append(_experiment_spec(e, f"experiment[{i}]", reg, source, seen))
     desc = data.get("description", "")
     return StudySpec(title=title, experiments=tuple(specs), robot=robot_path, source=source, description=str(desc))
+
+
+def _experiment_spec(e: Any, where: str, reg: dict[str, registry.Experiment], source: str,
+                     seen: set[str]) -> ExperimentSpec:
+    """One ``[[experiment]]`` table checked: its keys, the name (with "did you mean"), the id (unique among
+    ``seen``, to which it is added), the params and the title."""
+    if not isinstance(e, dict):
+        raise ConfigError(f"expected a table, got {e!r}", source=source, key=where, value=e)
+    for k in e:
+        if k not in _EXP_KEYS:
+            raise _unknown(k, _EXP_KEYS, f"{where}.{k}", source)
+    name = e.get("name")
+    if not isinstance(name, str):
+        raise ConfigError(
+            f"expected an experiment name (string), got {name!r}", source=source, key=f"{where}.name", value=name
+        )
+    if name not in reg:
+        close = difflib.get_close_matches(name, list(reg), n=3)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        raise UnknownNameError(f"no experiment named {name!r}{hint}", source=source, key=f"{where}.name",
+                               value=name)
+    eid = e.get("id", name)
+    if not isinstance(eid, str) or not _ID.match(eid):
+        raise ConfigError(
+            f"expected a folder-safe id (letters, digits, . _ -), got {eid!r}",
+            source=source,
+            key=f"{where}.id",
+            value=eid,
+        )
+    if eid in seen:
+        raise ConfigError(
+            f"id {eid!r} is used twice: give each experiment a unique id",
+            source=source,
+            key=f"{where}.id",
+            value=eid,
+        )
+    seen.add(eid)
+    params = e.get("params", {})
+    if not isinstance(params, dict):
+        raise ConfigError(f"expected a table, got {params!r}", source=source, key=f"{where}.params")
+    known = reg[name].defaults
+    for k, v in params.items():
+        if k not in known:
+            raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
+        _check_param_value(v, source, f"{where}.params.{k}")
+    registry.check_forms(reg[name].forms, params, source=source, where=f"{where}.params.")
+    t = e.get("title")
+    if t is not None and not isinstance(t, str):
+        raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)
+    return ExperimentSpec(name=name, id=eid, params=dict(params), title=t)
 
 
 def load_study(path: str | Path | None = None) -> StudySpec:

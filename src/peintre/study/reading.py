@@ -120,6 +120,11 @@ def _same_start(reports: Sequence[ExperimentReport], starts: dict[str, tuple] | 
 
 
 def _redundancy(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -> list[str]:
+    return _plan(rs, starts) + _projection(rs, starts) + _augmentation(rs, starts) + _priority(rs, starts)
+
+
+def _plan(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -> list[str]:
+    """The plan's drift (RK4, explicit Euler, the course report's discrete update)."""
     out = []
     plan, plan_e = _m(rs, "ik-plan", "drift_max"), _m(rs, "ik-plan", "drift_max_check")
     if plan is not None:
@@ -130,6 +135,12 @@ def _redundancy(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None)
         if disc is not None:
             txt += f"; the course report's discrete update every second misses the circle by up to {disc:.2g} m"
         out.append(txt + ".")
+    return out
+
+
+def _projection(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -> list[str]:
+    """The pseudo-inverse and the null-space projection: tracking and the time in the joint band."""
+    out = []
     pinv_band, ns_band = _band(rs, "ik-pinv"), _band(rs, "ik-nullspace")
     pinv_err = _m(rs, "ik-pinv", "task_error_max_tracking")
     if pinv_err is not None:
@@ -145,6 +156,12 @@ def _redundancy(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None)
                    f"{100 * ns_band:.0f} % of the samples{cmp}"
                    + (f" and {word_hold(ns_err)} ({ns_err:.2g} m over the second half)." if ns_err is not None
                       else "."))
+    return out
+
+
+def _augmentation(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -> list[str]:
+    """Task augmentation, with compatible then conflicting targets."""
+    out = []
     aug = _m(rs, "ik-augmented", "task_error_max_tracking")
     if aug is not None:
         out.append(f"Augmentation with the report's compatible targets (q4 = π/2, q1 = π/3) {word_hold(aug)} "
@@ -162,6 +179,12 @@ def _redundancy(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None)
             txt += (f"; the run warned{when} that its integration is unreliable, so its other numbers (condition "
                     "number, joint speed) depend on the step and are not quoted here")
         out.append(txt + ".")
+    return out
+
+
+def _priority(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -> list[str]:
+    """Task priority with the conflicting targets, and damped least squares."""
+    out = []
     pr = _m(rs, "ik-priority", "task_error_max_tracking")
     if pr is not None:
         f2, f3 = _m(rs, "ik-priority", "level2_fraction_met"), _m(rs, "ik-priority", "level3_fraction_met")

@@ -156,82 +156,110 @@ def run_experiment(
     staging.mkdir()
     try:
         t0 = time.perf_counter()
-        result: Result | None = None
-        status, error, error_type, metrics, notes = "ok", "", "", {}, ()
-        try:
-            outcome = exp.run(arm, **spec.params)
-            result, metrics, notes = outcome.result, dict(outcome.metrics), tuple(outcome.notes)
-            parameters = dict(outcome.params)
-        except Exception as exc:  # a failing experiment is reported, the others still run
-            status, error, error_type = "failed", _describe(exc), type(exc).__name__
-            partial = getattr(exc, "result", None)
-            result = partial if isinstance(partial, Result) else None
-            parameters = _parameters_of_failed(exp, arm, spec.params)
+        run = _compute(exp, arm, spec.params)
         compute_s = time.perf_counter() - t0
-        meta = {k: result.meta[k] for k in _META_KEYS if result is not None and k in result.meta}
-        if status == "ok" and meta.get("warnings"):
-            status = "warning"  # it ran, but a warning says the numbers may not mean what they seem
-        fig_files: list[str] = []
-        anim_files: list[str] = []
-        data = ""
+        meta = {k: run.result.meta[k] for k in _META_KEYS if run.result is not None and k in run.result.meta}
+        if run.status == "ok" and meta.get("warnings"):
+            run.status = "warning"  # it ran, but a warning says the numbers may not mean what they seem
         t1 = time.perf_counter()
-        if result is not None and result.n_samples > 0:
-            if result.arm is None:
-                result = replace(result, arm=arm)
-            result = result.with_meta(experiment=spec.id)
-            pio.save_result(result, staging / "data.npz")
-            data = f"{spec.id}/data.npz"
-            try:
-                from .. import viz  # plotting only here, above the computation
-
-                if figures:
-                    for p in viz.save_figures(result, staging):
-                        fig_files.append(f"{spec.id}/{p.name}")
-                for fmt in video:
-                    p = viz.animate(result, staging / f"animation.{fmt}", fps=fps)
-                    anim_files.append(f"{spec.id}/{p.name}")
-            except Exception as exc:
-                if status != "failed":
-                    status, error = "failed", "rendering failed: " + _describe(exc)
-                    error_type = type(exc).__name__
+        _render(run, spec.id, arm, staging, video=video, figures=figures, fps=fps)
         render_s = time.perf_counter() - t1
         report = ExperimentReport(
             **base,
-            status=status,
-            metrics=pio.to_jsonable(metrics),
-            notes=notes,
+            status=run.status,
+            metrics=pio.to_jsonable(run.metrics),
+            notes=run.notes,
             meta=pio.to_jsonable(meta),
-            error=error,
-            error_type=error_type,
-            figures=tuple(fig_files),
-            animations=tuple(anim_files),
-            data=data,
+            error=run.error,
+            error_type=run.error_type,
+            figures=tuple(run.figures),
+            animations=tuple(run.animations),
+            data=run.data,
             compute_s=compute_s,
             render_s=render_s,
-            parameters=pio.to_jsonable(parameters),
+            parameters=pio.to_jsonable(run.parameters),
         )
-        pio.save_json(
-            staging / "metrics.json",
-            {
-                "experiment": spec.name,
-                "id": spec.id,
-                "status": status,
-                "warnings": list(meta.get("warnings", [])),
-                "error": error,
-                "params": params,
-                "parameters": parameters,
-                "metrics": metrics,
-                "notes": list(notes),
-                "meta": meta,
-                "robot": arm.name,
-            },
-        )
+        _save_metrics(staging / "metrics.json", spec, arm, params, run, meta)
         if not (report.refused and (out / spec.id).exists()):  # a refused run keeps what an earlier run wrote
             _swap_into_place(staging, out / spec.id)
         return report
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
+
+
+@dataclass
+class _Run:
+    """What one experiment's computation and rendering left (filled in by :func:`_compute`, :func:`_render`)."""
+
+    result: Result | None
+    parameters: dict[str, Any]
+    status: str = "ok"
+    error: str = ""
+    error_type: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    figures: list[str] = field(default_factory=list)  # paths relative to the study folder
+    animations: list[str] = field(default_factory=list)
+    data: str = ""
+
+
+def _save_metrics(path: Path, spec: ExperimentSpec, arm: PlanarArm, params: dict[str, Any], run: _Run,
+                  meta: dict[str, Any]) -> None:
+    """The run's ``metrics.json``: what was asked (``params``), what ran (``parameters``), what it measured."""
+    pio.save_json(
+        path,
+        {
+            "experiment": spec.name,
+            "id": spec.id,
+            "status": run.status,
+            "warnings": list(meta.get("warnings", [])),
+            "error": run.error,
+            "params": params,
+            "parameters": run.parameters,
+            "metrics": run.metrics,
+            "notes": list(run.notes),
+            "meta": meta,
+            "robot": arm.name,
+        },
+    )
+
+
+def _compute(exp: registry.Experiment, arm: PlanarArm, given: dict[str, Any]) -> _Run:
+    """Run the experiment; a failure is recorded (with the partial result it carries), never raised."""
+    try:
+        outcome = exp.run(arm, **given)
+    except Exception as exc:  # a failing experiment is reported, the others still run
+        partial = getattr(exc, "result", None)
+        return _Run(partial if isinstance(partial, Result) else None, _parameters_of_failed(exp, arm, given),
+                    status="failed", error=_describe(exc), error_type=type(exc).__name__)
+    return _Run(outcome.result, dict(outcome.params), metrics=dict(outcome.metrics), notes=tuple(outcome.notes))
+
+
+def _render(run: _Run, run_id: str, arm: PlanarArm, staging: Path, *, video: Sequence[str], figures: bool,
+            fps: int) -> None:
+    """Save the run's data, figures and animations into ``staging``; a rendering error fails the run."""
+    result = run.result
+    if result is None or result.n_samples == 0:
+        return
+    if result.arm is None:
+        result = replace(result, arm=arm)
+    result = result.with_meta(experiment=run_id)
+    pio.save_result(result, staging / "data.npz")
+    run.data = f"{run_id}/data.npz"
+    try:
+        from .. import viz  # plotting only here, above the computation
+
+        if figures:
+            for p in viz.save_figures(result, staging):
+                run.figures.append(f"{run_id}/{p.name}")
+        for fmt in video:
+            p = viz.animate(result, staging / f"animation.{fmt}", fps=fps)
+            run.animations.append(f"{run_id}/{p.name}")
+    except Exception as exc:
+        if run.status != "failed":
+            run.status, run.error = "failed", "rendering failed: " + _describe(exc)
+            run.error_type = type(exc).__name__
 
 
 def _parameters_of_failed(exp: registry.Experiment, arm: PlanarArm, given: dict[str, Any]) -> dict[str, Any]:

@@ -121,6 +121,18 @@ class ArmAnimator:
         self._fig = fig
         band = self._band
         main_rect = [0.13, 0.27, 0.83, 0.65] if band else [0.13, 0.09, 0.83, 0.83]
+        ax = self._build_scene(fig, main_rect)
+        anim = self._build_arm(ax, dpi)
+        self._gauge_marks: list[Any] = []
+        if band:
+            anim += self._build_gauge(fig, dpi)
+        self._animated = anim
+        self._canvas.draw()
+        self._background = self._canvas.copy_from_bbox(fig.bbox)
+        self._build_readout(ax, dpi)
+
+    def _build_scene(self, fig: Figure, main_rect: list[float]) -> Any:
+        """The still part of the main axes: title, limits (equal aspect), workspace, desired path, base."""
         ax = fig.add_axes(main_rect)
         self._ax = ax
         fig.text(0.5, 0.975, experiment_name(self.result), ha="center", va="top",
@@ -142,6 +154,10 @@ class ArmAnimator:
             i = decimate(len(self._rd_path), 2000)
             ax.plot(self._rd_path[i, 0], self._rd_path[i, 1], color=COLORS["desired"], ls="--", lw=1.2)
         ax.plot(0.0, 0.0, marker="^", ms=11, color=COLORS["base"], ls="none", zorder=2)
+        return ax
+
+    def _build_arm(self, ax: Any, dpi: float) -> list[Any]:
+        """The animated artists of the arm: the tip's trail, the target, the links, joints and tip."""
         lw = 6.0 * dpi / 80.0
         anim: list[Any] = []
         if self.trail:
@@ -159,12 +175,10 @@ class ArmAnimator:
         (self._tip,) = ax.plot([], [], ls="none", marker="o", ms=lw * 0.8, color=COLORS["tip"], zorder=7,
                                animated=True)
         anim += [self._links, self._joints, self._tip]
-        self._gauge_marks: list[Any] = []
-        if band:
-            anim += self._build_gauge(fig, dpi)
-        self._animated = anim
-        self._canvas.draw()
-        self._background = self._canvas.copy_from_bbox(fig.bbox)
+        return anim
+
+    def _build_readout(self, ax: Any, dpi: float) -> None:
+        """The frame size and the text readout (its lines for every frame and its pixel box)."""
         w, h = self._canvas.get_width_height()
         self.width, self.height = int(w), int(h)
         self._glyphs = GlyphText(8.0, dpi)
