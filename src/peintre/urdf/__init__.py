@@ -21,6 +21,7 @@ URDF: peintre writes it in its own element; for other files :func:`from_urdf` ta
 
 Import (:func:`from_urdf`, :func:`read_urdf`) accepts planar serial chains of revolute/continuous
 joints with parallel axes, from any tool, and refuses anything else with an error naming the joints.
+
 The package has one module per job: :mod:`peintre.urdf.export` writes the text, :mod:`peintre.urdf.parse`
 reads the document (numbers, links, joints, limits), :mod:`peintre.urdf.chain` finds the chain to the tip
 and reduces it to a :class:`~peintre.model.PlanarArm` (through :mod:`peintre._chain3d`, shared with MJCF).

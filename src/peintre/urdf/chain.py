@@ -36,7 +36,6 @@ class UrdfWarning(UserWarning):
     """A URDF value that peintre reinterprets (an ``effort`` or ``velocity`` of 0 read as no limit)."""
 
 
-
 def _choose_tip(doc: _Urdf, tip: str | None, notes: list[str], quiet: bool) -> str:
     """The tip link: ``tip``, else the end of the moving chain's fixed descendants (with a note)."""
     if tip is not None:
@@ -65,7 +64,6 @@ def _choose_tip(doc: _Urdf, tip: str | None, notes: list[str], quiet: bool) -> s
         others = f" (also fixed to it: {', '.join(repr(x) for x in leaves[1:])})" if len(leaves) > 1 else ""
         notes.append(f"no tip= given: took link {chosen!r} as the tip{others}")
     return chosen
-
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
@@ -190,7 +188,6 @@ def _chain_body(doc: _Urdf, path: list[ET.Element], k: int, nxt: ET.Element | No
         T = _compose(T, doc.origin(step, f"joint {step.get('name')!r}"))
         link = doc.child(step)
         m += 1
-
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,

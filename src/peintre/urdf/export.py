@@ -126,7 +126,6 @@ def save_urdf(arm: PlanarArm, path: str | os.PathLike[str], *, mujoco: bool = Fa
     return atomic_write_text(path, to_urdf(arm, mujoco=mujoco))
 
 
-
 def _add_link(robot: ET.Element, arm: PlanarArm, i: int) -> None:
     """``<link name="link{i+1}">``: the bar's inertial (a square-section bar about its CoM) and a box."""
     l, m, w = float(arm.lengths[i]), float(arm.masses[i]), float(arm.width[i])

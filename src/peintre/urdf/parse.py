@@ -273,7 +273,6 @@ def _gravity(rd: _Reader, gravity: Any, own: ET.Element | None) -> tuple[np.ndar
     return plane_gravity(gravity, rd.source, "the file's base frame")
 
 
-
 def _joint_limits(
     rd: _Reader, j: ET.Element, where: str, fields: dict[str, list[float]], notes: list[str], own: bool
 ) -> None:

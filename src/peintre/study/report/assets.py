@@ -46,8 +46,6 @@ def _data_key(folder: Path, rep: ExperimentReport) -> tuple[str, int] | None:
     return (str(p), p.stat().st_mtime_ns) if p is not None and p.exists() else None
 
 
-
-
 @functools.lru_cache(maxsize=128)
 def _run_data(key: tuple[str, int], run_id: str, part: str) -> tuple[tuple[float, ...], dict[str, Any] | None]:
     """One run's start and player data, loaded once per file version (the page is rewritten after each run).

@@ -142,8 +142,6 @@ def robot_table(arm: PlanarArm, robot_file: str | None = None) -> str:
             + (f"<ul class='small'>{''.join(extra)}</ul>" if extra else ""))
 
 
-
-
 @functools.lru_cache(maxsize=4)
 def math_section(n: int) -> str:
     """Transforms, FK, Jacobian, M, C, G of the ``n``-joint arm as MathML (cached: the page is rewritten often)."""
