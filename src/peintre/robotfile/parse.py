@@ -1,36 +1,6 @@
-"""Robot files: a :class:`~peintre.model.PlanarArm` written as TOML, validated at load time.
-
-A robot file holds a ``name``, an optional ``gravity`` and one ``[[link]]`` table per link, base
-first::
-
-    name = "peintre-4r"
-    gravity = [0.0, -9.81]   # m/s^2, optional (default: a vertical plane, g along -y)
-    base = [0.0, 0.0]        # m, optional: position of the first joint in the plane
-    base_angle = 0.0         # rad, optional: angle of the base frame's x axis
-
-    [[link]]
-    length = 0.8             # m, required
-    mass = 4.0               # kg, required
-    width = 0.05             # m, optional (default 0.05)
-    com = 0.4                # m from the joint along the link, optional (default length / 2)
-    inertia = 0.2141666      # kg m^2 about the CoM, optional (default mass (length^2 + width^2) / 12)
-    q_min = -3.0             # rad, optional; or q_min_deg = -170 (never both)
-    q_max = 3.0              # rad, optional; or q_max_deg
-    qd_max = 2.0             # rad/s, optional; or qd_max_deg (deg/s)
-    tau_max = 50.0           # N m, optional
-    viscous = 0.1            # N m s/rad, optional (default 0)
-    coulomb = 0.05           # N m, optional (default 0)
-    offset = 0.0             # rad, optional: joint zero offset (or offset_deg); default 0
-    com_across = 0.0         # m, optional: CoM across the link (left of it); default 0
-    rotor_inertia = 0.0      # kg m^2, optional: reflected motor inertia added to M_ii; default 0
-    axis_sign = 1            # optional: -1 if the joint turns about -z (link i by -q_i); default 1
-
-Link i points at ``base_angle + sum_{j <= i} (axis_sign_j q_j + offset_j)``. Omitted limits mean "no limit" (``inf``
-is accepted too). Every error is a
-:class:`~peintre.errors.ConfigError` naming the file, the key path (``link[2].mass``, links
-counted from 0), the bad value and what was expected; a suspicious value (a CoM outside the link,
-a gravity that is neither 0 nor Earth's) gives a :class:`RobotFileWarning`.
-"""
+"""Reading a TOML robot file: every key checked against :data:`LINK_KEYS` and the rules of
+:func:`peintre.model.check_value`, every error naming the file, the key path, its line and the value;
+a legal but suspicious value gives a :class:`RobotFileWarning` (see :mod:`peintre.robotfile`)."""
 
 from __future__ import annotations
 
@@ -41,32 +11,17 @@ import re
 import sys
 import tomllib
 import warnings
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._chain3d import build_arm
-from .errors import ArgumentTypeError, ConfigError, UnknownNameError
-from .io import atomic_write_text
-from .model import PlanarArm, bar_inertia, check_value, value_error
+from .._chain3d import build_arm
+from ..errors import ArgumentTypeError, ConfigError, UnknownNameError
+from ..model import PlanarArm, bar_inertia, check_value, value_error
 
-__all__ = [
-    "RobotFileWarning",
-    "REFERENCE_ROBOT",
-    "ROBOTS_DIR",
-    "shipped_robots",
-    "load_robot",
-    "save_robot",
-    "robot_to_toml",
-    "robot_from_toml",
-]
+__all__ = ["RobotFileWarning", "robot_from_toml", "TOP_KEYS", "LINK_KEYS", "DEGREE_KEYS"]
 
-#: Folder of the robot files shipped with peintre.
-ROBOTS_DIR = Path(__file__).parent / "robots"
-
-#: The reference arm of the study as a robot file: ``load_robot(REFERENCE_ROBOT) == PlanarArm.default()``.
-REFERENCE_ROBOT = ROBOTS_DIR / "reference.toml"
+_HERE = os.path.dirname(__file__)
 
 
 class RobotFileWarning(UserWarning):
@@ -125,9 +80,9 @@ def _key_line(text: str, key: str, link: int | None) -> int | None:
 
 
 def _caller_stacklevel() -> int:
-    """The ``stacklevel`` that points a warning at the first frame outside this module."""
+    """The ``stacklevel`` that points a warning at the first frame outside this package."""
     frame, level = sys._getframe(1), 1
-    while frame is not None and frame.f_code.co_filename == __file__:
+    while frame is not None and os.path.dirname(frame.f_code.co_filename) == _HERE:
         frame, level = frame.f_back, level + 1
     return level
 
@@ -367,240 +322,3 @@ def robot_from_toml(text: str, *, source: str = "<string>", name: str = "arm") -
                 shown = f"\n    {k} | {lines[k - 1]}"
         raise ConfigError(f"malformed TOML: {msg}{shown}", source=source) from exc
     return _parse(data, ctx, name)
-
-
-def shipped_robots() -> dict[str, Path]:
-    """The robot files shipped with peintre, by name (the file stem).
-
-    Examples
-    --------
-    >>> "reference" in shipped_robots()
-    True
-    """
-    return {p.stem: p for p in sorted(ROBOTS_DIR.glob("*.toml"))}
-
-
-# Alike on purpose: the numpydoc Returns/Raises sections of robot_from_toml (text and files, one contract).
-def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
-    """Load a robot file (TOML, URDF or MJCF, told apart by content), or a shipped robot by name.
-
-    Parameters
-    ----------
-    path : str or path-like
-        A TOML robot file, a URDF (``<robot>``) or MJCF (``<mujoco>``) file whatever its suffix, or
-        the name of a shipped robot (``"reference"``, see :func:`shipped_robots`) when no such file
-        exists.
-    **kwargs
-        Options of :func:`peintre.urdf.from_urdf` / :func:`peintre.mjcf.from_mjcf` (``tip=``,
-        ``gravity=``) for an XML file.
-
-    Returns
-    -------
-    PlanarArm
-
-    Raises
-    ------
-    ConfigError
-        The file does not exist or cannot be read, or is not a valid robot file; the message names
-        the file, the key path and line, the bad value and what was expected.
-
-    Notes
-    -----
-    Defaults follow :meth:`PlanarArm.from_bars`: ``com = l / 2``, ``I = m (l^2 + w^2) / 12``.
-
-    Examples
-    --------
-    >>> load_robot(REFERENCE_ROBOT) == PlanarArm.default()
-    True
-    >>> load_robot("reference").name
-    'peintre-4r'
-    """
-    if not isinstance(path, (str, os.PathLike)):
-        raise ArgumentTypeError(f"expected a robot file path or a shipped robot name, got {type(path).__name__}",
-                                key="path", value=path)
-    p = Path(path)
-    if not p.is_file():
-        shipped = shipped_robots()
-        if isinstance(path, str) and path in shipped:
-            p = shipped[path]
-        else:
-            what = "is a directory" if p.is_dir() else "no such file"
-            raise ConfigError(
-                f"{what}; expected a TOML robot file or a shipped robot name ({', '.join(shipped)})",
-                source=str(path),
-            )
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"not UTF-8 text: {exc}", source=str(p)) from exc
-    except OSError as exc:
-        raise ConfigError(f"cannot read: {exc.strerror or exc}", source=str(p)) from exc
-    kind = robot_file_kind(text)
-    if kind == "urdf":
-        from .urdf import from_urdf
-
-        return from_urdf(p, **kwargs)
-    if kind == "mjcf":
-        from .mjcf import from_mjcf
-
-        return from_mjcf(p, **kwargs)
-    if kind == "xml":
-        root = _XML_ROOT.match(text[text.find("<", text.find("?>") + 1 if "?>" in text else 0):])
-        raise ConfigError(
-            f"XML with root <{root.group(1) if root else '?'}>: expected <robot> (URDF) or <mujoco> (MJCF)",
-            source=str(p),
-        )
-    if kwargs:
-        raise ConfigError(
-            f"options {', '.join(sorted(kwargs))} apply to URDF/MJCF imports only, not to a TOML robot file",
-            source=str(p),
-        )
-    return robot_from_toml(text, source=str(p), name=p.stem)
-
-
-_XML_ROOT = re.compile(r"<\s*([A-Za-z_][\w.-]*)")
-
-
-def robot_file_kind(text: str) -> str:
-    """``"urdf"``, ``"mjcf"`` or ``"toml"``: what a robot file's text is, from its content.
-
-    XML (after an optional BOM, ``<?xml ...?>`` declaration and comments) with a ``<robot>`` root is
-    URDF, with a ``<mujoco>`` root MJCF; anything else is read as a TOML robot file.
-
-    Examples
-    --------
-    >>> robot_file_kind('<?xml version="1.0"?>\\n<!-- x -->\\n<robot name="a"/>')
-    'urdf'
-    >>> robot_file_kind("<mujoco model='m'/>"), robot_file_kind("name = 'a'")
-    ('mjcf', 'toml')
-    """
-    body = text.lstrip("\ufeff \t\r\n")
-    while True:
-        if body.startswith("<?"):
-            end = body.find("?>")
-        elif body.startswith("<!--"):
-            end = body.find("-->")
-        elif body.startswith("<!DOCTYPE"):
-            end = body.find(">")
-        else:
-            break
-        if end < 0:
-            break
-        body = body[end + 2 :].lstrip(">").lstrip()
-    m = _XML_ROOT.match(body)
-    if m is None:
-        return "toml"
-    return {"robot": "urdf", "mujoco": "mjcf"}.get(m.group(1), "xml")
-
-
-# -- writing ---------------------------------------------------------------------------------
-def _toml_string(s: str) -> str:
-    out = []
-    for ch in s:
-        if ch in '"\\':
-            out.append("\\" + ch)
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_float(v: float) -> str:
-    return repr(float(v))  # shortest repr: exact round trip; 'inf' and '-inf' are TOML too
-
-
-def robot_to_toml(arm: PlanarArm) -> str:
-    """The robot file text of an arm (floats written exactly, with ``repr``).
-
-    Parameters
-    ----------
-    arm : PlanarArm
-
-    Returns
-    -------
-    str
-        TOML text; ``robot_from_toml(robot_to_toml(arm)) == arm`` bitwise. ``com`` and ``inertia``
-        are written only when they differ from the uniform-bar defaults (they are then recomputed
-        bitwise-identically), as are limits only when finite and friction only when non-zero.
-
-    Examples
-    --------
-    >>> text = robot_to_toml(PlanarArm.default())
-    >>> print(text.splitlines()[2])
-    name = "peintre-4r"
-    >>> robot_from_toml(text) == PlanarArm.default()
-    True
-    """
-    if not isinstance(arm, PlanarArm):
-        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
-    com_default = arm.lengths / 2
-    inertia_default = bar_inertia(arm.masses, arm.lengths, arm.width)
-    inertia_default = np.where(inertia_default > 0, inertia_default, 1e-12)
-    lines = [
-        "# peintre robot file: SI units, radians (see peintre.robotfile).",
-        *([f"# imported from {arm.source}"] if arm.source and "\n" not in arm.source else []),
-        "",
-        f"name = {_toml_string(arm.name)}",
-        f"gravity = [{_toml_float(arm.gravity[0])}, {_toml_float(arm.gravity[1])}]  # m/s^2",
-    ]
-    if arm.base_position.any():
-        bx, by = (_toml_float(v) for v in arm.base_position)
-        lines.append(f"base = [{bx}, {by}]  # m, the first joint in the plane")
-    if arm.base_angle != 0.0:
-        lines.append(f"base_angle = {_toml_float(arm.base_angle)}  # rad")
-    for i in range(arm.n):
-        lines += ["", "[[link]]"]
-        lines.append(f"length = {_toml_float(arm.lengths[i])}  # m")
-        lines.append(f"mass = {_toml_float(arm.masses[i])}  # kg")
-        lines.append(f"width = {_toml_float(arm.width[i])}  # m")
-        for key, default, what in (
-            ("com", com_default, "m from the joint (default length / 2)"),
-            ("inertia", inertia_default, "kg m^2 about the CoM (default m (l^2 + w^2) / 12)"),
-        ):
-            v = float(getattr(arm, key)[i])
-            if v == float(default[i]):
-                lines.append(f"# {key} = {_toml_float(v)}  # {what}")
-            else:
-                lines.append(f"{key} = {_toml_float(v)}  # {what}")
-        for key, skip, unit in (
-            ("q_min", -math.inf, "rad"),
-            ("q_max", math.inf, "rad"),
-            ("qd_max", math.inf, "rad/s"),
-            ("tau_max", math.inf, "N m"),
-            ("viscous", 0.0, "N m s/rad"),
-            ("coulomb", 0.0, "N m"),
-            ("offset", 0.0, "rad, joint zero offset"),
-            ("com_across", 0.0, "m, CoM across the link"),
-            ("rotor_inertia", 0.0, "kg m^2, reflected rotor inertia"),
-            ("axis_sign", 1.0, "the joint turns about -z"),
-        ):
-            v = float(getattr(arm, LINK_KEYS[key][0])[i])
-            if v != skip:
-                lines.append(f"{key} = {_toml_float(v)}  # {unit}")
-    return "\n".join(lines) + "\n"
-
-
-def save_robot(arm: PlanarArm, path: str | os.PathLike[str]) -> Path:
-    """Write an arm as a robot file, atomically (no half-written file is ever left).
-
-    Parameters
-    ----------
-    arm : PlanarArm
-    path : str or path-like
-        Destination (parent folders are created).
-
-    Returns
-    -------
-    Path
-        The path written; ``load_robot(path) == arm`` bitwise.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     p = save_robot(PlanarArm.default(), pathlib.Path(d) / "arm.toml")
-    ...     load_robot(p) == PlanarArm.default()
-    True
-    """
-    return atomic_write_text(path, robot_to_toml(arm))
