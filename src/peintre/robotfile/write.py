@@ -104,6 +104,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
     return "\n".join(lines) + "\n"
 
 
+# Alike on purpose: save_robot and save_urdf share their numpydoc frame (the arm, a path, an atomic write).
 def save_robot(arm: PlanarArm, path: str | os.PathLike[str]) -> Path:
     """Write an arm as a robot file, atomically (no half-written file is ever left).
 

@@ -99,6 +99,7 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     return head + ET.tostring(robot, encoding="unicode") + "\n"
 
 
+# Alike on purpose: save_robot and save_urdf share their numpydoc frame (the arm, a path, an atomic write).
 def save_urdf(arm: PlanarArm, path: str | os.PathLike[str], *, mujoco: bool = False) -> Path:
     """Write :func:`to_urdf` of an arm to a file, atomically.
 
