@@ -73,6 +73,7 @@ def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
     return float(t[np.argmax(mask)])
 
 
+# (its keywords engine/record_every and its docstring's opening stand in simulate too: one vocabulary on purpose)
 def simulate_kinematic(
     arm: PlanarArm,
     tasks: Task | Sequence[Task],
