@@ -155,9 +155,19 @@ def test_an_infeasible_inequality_level_minimises_its_violation():
     assert res.slack_norms[0] == pytest.approx(math.sqrt(0.5), abs=1e-9)
 
 
-@pytest.mark.parametrize("solver", ["daqp", "proxqp"])
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(hierarchies)
+def test_the_compiled_cascade_equals_the_quadprog_cascade(levels):
+    a, b = solve_hierarchy(levels), solve_hierarchy(levels, solver="quadprog")
+    sa, sb = np.asarray(a.slack_norms), np.asarray(b.slack_norms)
+    assert np.all(np.abs(sa - sb) <= 1e-9 * (1.0 + np.abs(sb)))
+    # x is unique (the least-norm point of a convex set)
+    assert np.max(np.abs(a.x - b.x)) <= 1e-9 * (1.0 + np.max(np.abs(b.x)))
+
+
+@pytest.mark.parametrize("solver", ["daqp", "proxqp", "quadprog"])
 def test_the_other_solvers_agree_on_a_hierarchy(solver):
-    pytest.importorskip({"daqp": "daqp", "proxqp": "proxsuite"}[solver])
+    pytest.importorskip({"daqp": "daqp", "proxqp": "proxsuite", "quadprog": "quadprog"}[solver])
     levels = random_levels(3, 6, 4, feasible=False)
     a, b = solve_hierarchy(levels), solve_hierarchy(levels, solver=solver)
     assert np.max(np.abs(a.x - b.x)) <= 1e-6
@@ -186,27 +196,71 @@ def test_bad_levels_are_refused_by_name():
 
 
 # -- the velocity-level resolver -----------------------------------------------------------------------------
-def test_the_damper_keeps_euler_steps_inside_the_limits():
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_the_damper_keeps_euler_steps_inside_the_limits(engine):
     arm = peintre.PlanarArm.default().replace(q_min=[-0.5] * 4, q_max=[0.5] * 4, qd_max=[2.0] * 4)
     circle = peintre.Circle((0.5, 0.5), 0.5, 1.0)
     tasks = [JointLimits.from_arm(arm, gain=100.0), peintre.EndEffectorTask(circle, gain=50.0)]
     res = peintre.simulate_kinematic(arm, tasks, [0.4, 0.4, 0.4, 0.4], resolver=HierarchicalQP(), dt=1e-3,
-                                     duration=0.3, integrator="euler")
-    assert res.meta["engine"] == "python"
+                                     duration=0.3, integrator="euler", engine=engine)
+    assert res.meta["engine"] == engine
     assert np.all(res.q <= 0.5 + 1e-9) and np.all(res.q >= -0.5 - 1e-9)
     assert np.all(np.abs(res.qd) <= 2.0 + 1e-9)
 
 
-def test_hqp_resolver_has_no_compiled_form():
+def _limits_stack():
+    arm = peintre.PlanarArm.default().replace(q_min=[-math.inf] + [-2.6] * 3, q_max=[math.inf] + [2.6] * 3,
+                                              qd_max=[3.0] * 4)
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0)
+    return arm, [JointLimits.from_arm(arm), peintre.EndEffectorTask(circle, gain=1000.0),
+                 peintre.JointTask(3, math.pi / 2, gain=10.0), peintre.JointTask(0, 0.0, gain=10.0)]
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_the_compiled_loop_equals_the_python_loop_over_quadprog(integrator):
+    # the study's 4-level stack from 1.5 m off the circle: the limits bind, the circle gives way
+    arm, tasks = _limits_stack()
+    q0 = [math.pi / 6] * 4
+    fast, ref = HierarchicalQP(), HierarchicalQP(solver="quadprog")
+    a = peintre.simulate_kinematic(arm, tasks, q0, resolver=fast, duration=0.05, integrator=integrator)
+    b = peintre.simulate_kinematic(arm, tasks, q0, resolver=ref, duration=0.05, integrator=integrator)
+    assert (a.meta["engine"], b.meta["engine"]) == ("compiled", "python")
+    assert np.max(np.abs(a.q - b.q)) <= 1e-9 and np.max(np.abs(a.qd - b.qd)) <= 1e-9
+    solves = a.n_samples if integrator == "euler" else None
+    if solves:
+        assert len(fast.session.slacks) == len(ref.session.slacks) == solves
+        assert np.max(np.abs(np.array(fast.session.slacks) - np.array(ref.session.slacks))) <= 1e-9
+        assert max(np.array(fast.session.slacks)[:, 1]) > 1e-3  # the circle did give way: the cascade was tested
+    for key in ("task_error", "sigma_min", "cond"):
+        assert np.allclose(a[key], b[key], rtol=1e-9, atol=1e-12)
+    assert fast.timing()["solves"] == a.n_samples and fast.timing()["solve_wall_time_median_us"] > 0
+
+
+def test_the_engine_rule_for_the_hqp_resolver():
     arm = peintre.PlanarArm.default()
     task = peintre.EndEffectorTask(peintre.Circle(), gain=10.0)
-    with pytest.raises(ConfigError, match="no compiled form"):
-        peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=HierarchicalQP(), duration=0.01,
-                                   engine="compiled")
-    # equality-only: the same velocities as task priority
+    with pytest.raises(ConfigError, match="quadprog.*Python"):
+        peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=HierarchicalQP(solver="quadprog"),
+                                   duration=0.01, engine="compiled")
+
+    class Frozen(HierarchicalQP):
+        def velocity(self, levels, *, qd0=None):
+            return np.zeros(4), np.zeros((len(levels), 6))
+
+    res = peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=Frozen(), duration=0.01)
+    assert res.meta["engine"] == "python" and "Frozen overrides velocity()" in res.meta["engine_reason"]
+    assert np.all(res.q == 0.5)
+
+    class Wider(JointBand):
+        def level(self, arm, t, q):
+            return super().level(arm, t, q)
+
+    res = peintre.simulate_kinematic(arm, [task, Wider([0])], [0.5] * 4, resolver=HierarchicalQP(), duration=0.01)
+    assert res.meta["engine"] == "python" and "Wider overrides level()" in res.meta["engine_reason"]
+    # equality-only: the same velocities as task priority, compiled
     res = peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=HierarchicalQP(), duration=0.05)
     ref = peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=TaskPriority(), duration=0.05)
-    assert res.meta["engine"] == "python"
+    assert res.meta["engine"] == "compiled"
     assert np.max(np.abs(res.q - ref.q)) <= 1e-9
 
 

@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels import hqp as KH
+from .._kernels.hqp import ACTIVE_TOL, PROX_MAX, PROX_MU, PROX_TOL, RELAX_TOL, CascadeStatus
 from ..errors import ConfigError, PeintreError, ShapeError
 from .linalg import RCOND
 
@@ -38,15 +40,6 @@ __all__ = ["Level", "HierarchyResult", "HierarchySession", "QPSolver", "QPFailed
 
 #: Largest finite bound passed to the solvers (DAQP treats |bound| >= 1e30 as absent).
 BIG = 1e30
-#: Proximal weight relative to the level's Hessian scale, and the stopping test of the iterations.
-PROX_MU = 1e-6
-PROX_TOL = 1e-10
-PROX_MAX = 60
-#: A bound within this of the solution counts as active (relative to 1 + |bound|).
-ACTIVE_TOL = 1e-9
-#: A level's relaxed bounds are widened by this (relative to 1 + |C x|) so that rounding never makes
-#: the levels below infeasible; far below the 1e-9 to which the slacks are reported.
-RELAX_TOL = 1e-12
 
 
 class QPFailed(PeintreError, RuntimeError):
@@ -58,9 +51,15 @@ class QPInfeasible(QPFailed):
 
 
 class QPSolver(Enum):
-    """The QP solver of the cascade: quadprog (default: the only one of the three that solved every
-    random hierarchy of the tests and the benchmark), DAQP or ProxQP (see benchmarks/hqp.py)."""
+    """The QP solver of the cascade.
 
+    ``COMPILED`` (default): the whole cascade in one compiled kernel, its QPs solved by a
+    Goldfarb-Idnani dual active set (:mod:`peintre._kernels.hqp`); ``QUADPROG``: the same cascade in
+    Python over quadprog (the independent reference); ``DAQP``, ``PROXQP``: over DAQP or ProxQP
+    (see benchmarks/hqp.py for the measurements that chose the default).
+    """
+
+    COMPILED = "compiled"
     DAQP = "daqp"
     QUADPROG = "quadprog"
     PROXQP = "proxqp"
@@ -429,7 +428,49 @@ def _as_solver(solver: QPSolver | str) -> QPSolver:
                           key="solver", value=solver) from exc
 
 
-def solve_hierarchy(levels: Sequence[Level], *, solver: QPSolver | str = QPSolver.QUADPROG, rcond: float = RCOND,
+def _pack(levels: list[Level], n: int) -> tuple:
+    """The levels as the compiled cascade's packed arrays (see :mod:`peintre._kernels.hqp`)."""
+    empty = np.zeros((0, n))
+    A = [lev.A for lev in levels if lev.A is not None]
+    C = [lev.C for lev in levels if lev.C is not None]
+    ka = np.concatenate([[0], np.cumsum([lev.m_eq for lev in levels])]).astype(np.int64)
+    kc = np.concatenate([[0], np.cumsum([lev.m_ineq for lev in levels])]).astype(np.int64)
+    Am = np.ascontiguousarray(np.vstack(A)) if A else empty
+    Cm = np.ascontiguousarray(np.vstack(C)) if C else empty
+    b = np.concatenate([lev.b for lev in levels if lev.A is not None]) if A else np.zeros(0)
+    lo = np.concatenate([lev.lower for lev in levels if lev.C is not None]) if C else np.zeros(0)
+    up = np.concatenate([lev.upper for lev in levels if lev.C is not None]) if C else np.zeros(0)
+    has_a = np.array([lev.A is not None for lev in levels])
+    has_c = np.array([lev.C is not None for lev in levels])
+    return Am, b, ka, has_a, Cm, lo, up, kc, has_c
+
+
+def _solve_compiled(levels: list[Level], n: int, rcond: float, centers: list) -> tuple:
+    """The whole cascade in one compiled call: ``(x, slacks, active, residuals, violations, qp, saved)``."""
+    A, b, ka, has_a, C, lo, up, kc, has_c = _pack(levels, n)
+    L = len(levels)
+    cen = np.zeros((L, n))
+    use = np.zeros(L, dtype=bool)
+    for k in range(min(L, len(centers))):
+        if centers[k].shape == (n,):
+            cen[k], use[k] = centers[k], True
+    x, saved, slack = np.empty(n), np.zeros((L, n)), np.empty(L)
+    res, vio, act = np.empty(A.shape[0]), np.empty(C.shape[0]), np.zeros(C.shape[0], dtype=bool)
+    status, nqp = KH.cascade(A, b, ka, has_a, C, lo, up, kc, has_c, cen, use, float(rcond), x, saved, slack, res,
+                             vio, act)
+    status = CascadeStatus(status)
+    if status is CascadeStatus.INFEASIBLE:
+        raise QPInfeasible("compiled cascade: a level's hard rows are infeasible")
+    if status is not CascadeStatus.SOLVED:
+        raise QPFailed(f"compiled cascade failed on a level of the hierarchy ({status.name})")
+    none_i = np.zeros(0, dtype=np.int64)
+    active = tuple(np.nonzero(act[kc[k]:kc[k + 1]])[0] if has_c[k] else none_i for k in range(L))
+    residuals = tuple(res[ka[k]:ka[k + 1]] for k in range(L))
+    violations = tuple(vio[kc[k]:kc[k + 1]] for k in range(L))
+    return x, tuple(float(v) for v in slack), active, residuals, violations, int(nqp), list(saved)
+
+
+def solve_hierarchy(levels: Sequence[Level], *, solver: QPSolver | str = QPSolver.COMPILED, rcond: float = RCOND,
                     warm_start: dict | None = None) -> HierarchyResult:
     """Solve a strict hierarchy of equalities and inequalities (lexicographic least squares).
 
@@ -437,8 +478,9 @@ def solve_hierarchy(levels: Sequence[Level], *, solver: QPSolver | str = QPSolve
     ----------
     levels : sequence of Level
         Highest priority first.
-    solver : QPSolver or {"quadprog", "daqp", "proxqp"}, optional
-        The QP solver of the cascade. Default quadprog.
+    solver : QPSolver or {"compiled", "quadprog", "daqp", "proxqp"}, optional
+        ``"compiled"`` (default): the cascade in one compiled kernel (Goldfarb-Idnani QPs);
+        ``"quadprog"``: the same cascade in Python over quadprog (the reference); DAQP, ProxQP.
     rcond : float, optional
         Relative rank cut-off of the equality elimination.
     warm_start : dict, optional
@@ -468,6 +510,10 @@ def solve_hierarchy(levels: Sequence[Level], *, solver: QPSolver | str = QPSolve
     n = _check_levels(levels)
     solver = _as_solver(solver)
     centers = (warm_start or {}).get("levels", [])
+    if solver is QPSolver.COMPILED:
+        x, slack, active, res, vio, nqp, saved = _solve_compiled(levels, n, rcond, centers)
+        return HierarchyResult(x=x, slack_norms=slack, active=active, residuals=res, violations=vio,
+                               solve_time_s=time.perf_counter() - t0, qp_solves=nqp, warm={"levels": saved})
     cas = _Cascade(n, solver, rcond)
     saved = []
     for k, lev in enumerate(levels):
@@ -488,7 +534,7 @@ class HierarchySession:
     Parameters
     ----------
     solver : QPSolver or str, optional
-        Default quadprog.
+        Default ``"compiled"``.
     warm_start : bool, optional
         Start each solve from the previous one. Default True.
 
@@ -499,7 +545,7 @@ class HierarchySession:
     ([1.0, 1.0], 1)
     """
 
-    def __init__(self, solver: QPSolver | str = QPSolver.QUADPROG, *, warm_start: bool = True) -> None:
+    def __init__(self, solver: QPSolver | str = QPSolver.COMPILED, *, warm_start: bool = True) -> None:
         self.solver = _as_solver(solver)
         self.warm_start = bool(warm_start)
         self.reset()
@@ -520,6 +566,12 @@ class HierarchySession:
         self.slacks.append(res.slack_norms)
         self._warm, self.last = res.warm, res
         return res
+
+    def record(self, times: np.ndarray, qp_solves: np.ndarray, slacks: np.ndarray) -> None:
+        """Append the solves of a compiled run (per-solve times in s, QP counts, slack norms (K, L))."""
+        self.solve_times.extend(float(t) for t in times)
+        self.qp_solves.extend(int(c) for c in qp_solves)
+        self.slacks.extend(tuple(float(v) for v in row) for row in slacks)
 
     def timing(self) -> dict[str, float]:
         """Per-solve wall times so far (us): mean, median, p99, max; solves; QPs per solve.

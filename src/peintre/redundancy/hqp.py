@@ -16,20 +16,26 @@ limits at every sample whenever the limit level is feasible: ``q+ - q_max <= (1 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._kernels import hqp as KH
 from .._kernels import linalg as K
+from .._kernels import packed
+from .._kernels.codes import Integrator, Status, TaskKind
+from ..engine import python_reason
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..tasks.base import Task, check_gain
 from ..tasks.objectives import TEN_DEGREES, JointRange
-from .hierarchy import HierarchySession, Level, QPSolver
+from .hierarchy import CascadeStatus, HierarchySession, Level, QPFailed, QPInfeasible, QPSolver
 from .resolvers import Diagnostics, Resolver
 
-__all__ = ["JointLimits", "JointBand", "HierarchicalQP", "InequalityTask", "TIGHTEN"]
+__all__ = ["JointLimits", "JointBand", "HierarchicalQP", "InequalityTask", "TIGHTEN", "BoundsForm", "HQPForm",
+           "HQPRun", "hqp_run_form"]
 
 #: Hard bounds that must hold at every sample (speed, torque) are tightened by this relative amount, far
 #: above the solver's rounding (~1e-12 relative) and far below any physical meaning.
@@ -43,13 +49,50 @@ def _per_joint(value: Any, n: int, key: str) -> np.ndarray:
     return a.astype(float)
 
 
+class BoundsForm(NamedTuple):
+    """What the compiled HQP loop runs for an inequality task (see :meth:`InequalityTask.bounds_form`).
+
+    Per chosen joint: the damper's position bounds ``lower, upper`` (rad, +-inf: none) with the gain
+    (1/s), the speed limit ``speed`` (rad/s, already tightened; inf: none) and the bounds ``error_lower,
+    error_upper`` the task's error is measured from (rad).
+    """
+
+    joints: np.ndarray
+    gain: float
+    lower: np.ndarray
+    upper: np.ndarray
+    speed: np.ndarray
+    error_lower: np.ndarray
+    error_upper: np.ndarray
+
+
 class InequalityTask(Task):
     """A task whose level is a set of inequalities on the joint velocity (a :class:`Level`).
 
-    Its ``error`` is the violation of the position bounds (rad): 0 inside them.
+    Its ``error`` is the violation of the position bounds (rad): 0 inside them. A subclass runs in the
+    compiled HQP loop only through :meth:`bounds_form`, which the built-in ones declare; one that
+    overrides :attr:`BOUNDS_MATHS` without declaring its own runs in Python (:mod:`peintre.engine`).
     """
 
     joints: tuple[int, ...] = ()
+    #: The methods the compiled form stands for.
+    BOUNDS_MATHS = ("level", "value", "jacobian", "error", "bounds", "speed")
+
+    def bounds_form(self) -> BoundsForm | None:
+        """The parameters of the compiled HQP loop, or None (this class declares none)."""
+        return None
+
+    def bounds_reason(self) -> str | None:
+        """Why this task has no compiled form (e.g. ``"Mine overrides level()"``), or None."""
+        return python_reason(self, self.BOUNDS_MATHS, declared="bounds_form")
+
+    def _form(self, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray) -> BoundsForm | None:
+        if self.bounds_reason():
+            return None
+        elo, ehi = self.bounds()
+        return BoundsForm(np.asarray(self.joints, dtype=np.int64), float(self.gain), np.asarray(lower, float),
+                          np.asarray(upper, float), np.asarray(speed, float), np.asarray(elo, float),
+                          np.asarray(ehi, float))
 
     @property
     def dim(self) -> int:
@@ -152,6 +195,10 @@ class JointLimits(InequalityTask):
     def speed(self) -> np.ndarray:
         return self.qd_max
 
+    def bounds_form(self) -> BoundsForm | None:
+        """The limits, the damper and the tightened speed limits, for the compiled HQP loop."""
+        return self._form(self.q_min, self.q_max, self.qd_max * (1.0 - TIGHTEN))
+
     def __repr__(self) -> str:
         return (f"JointLimits(q_min={self.q_min.tolist()}, q_max={self.q_max.tolist()}, "
                 f"qd_max={self.qd_max.tolist()}, gain={self.gain:g})")
@@ -210,6 +257,11 @@ class JointBand(InequalityTask):
         x = self.value(arm, q)
         return np.maximum(0.0, np.abs(x - self.center) - self.half_width)
 
+    def bounds_form(self) -> BoundsForm | None:
+        """The band narrowed by the margin (the damper's aim), for the compiled HQP loop."""
+        h = self.half_width - self.margin
+        return self._form(self.center - h, self.center + h, np.full(len(self.joints), math.inf))
+
     def level(self, arm: PlanarArm, t: float, q: Any) -> Level:  # type: ignore[override]
         x = np.asarray(q, dtype=float)[list(self.joints)]
         h = self.half_width - self.margin
@@ -234,13 +286,110 @@ def _as_level(lev: Any, k: int) -> Level:
     return Level(A=J, b=v)
 
 
+class HQPForm(NamedTuple):
+    """The compiled form of :class:`HierarchicalQP`: the cut-off, the warm start, and where a compiled run
+    records its slacks, per-solve times and QP counts (the resolver's session)."""
+
+    rcond: float
+    warm: bool
+    session: HierarchySession
+
+
+class HQPRun(NamedTuple):
+    """One kinematic run of the compiled HQP loop (:func:`hqp_run_form`): its parameters and its sink."""
+
+    params: KH.HQPParams
+    session: HierarchySession
+
+    def run(self, arm: PlanarArm, q0: np.ndarray, t_grid: np.ndarray, dt: float,
+            integrator: Integrator) -> tuple:
+        """Run :func:`peintre._kernels.hqp.hqp_loop`; the outputs of the CLIK engines
+        ``(q, qd, diag, err, samples, status)``; the session gets the slacks and per-solve times."""
+        K_, n, L = t_grid.shape[0], arm.n, self.params.eq_of.shape[0]
+        logs = KH.HQPLogs(np.zeros((K_, n)), np.zeros((K_, n)), np.zeros((K_, L, K.N_DIAG)), np.zeros((K_, L)),
+                          np.zeros((K_, L)), np.zeros(K_, dtype=np.int64), np.zeros(K_, dtype=np.int64))
+        c0, t0 = KH.cycles_now(), time.perf_counter()
+        done, status, cstat = KH.hqp_loop(self.params, np.ascontiguousarray(q0, dtype=float), float(dt), K_ - 1,
+                                          int(integrator), logs)
+        c1, t1 = KH.cycles_now(), time.perf_counter()
+        per_cycle = (t1 - t0) / max(c1 - c0, 1)
+        k = min(int(done), K_ - 1)
+        self.session.record(logs.cycles[:done] * per_cycle, logs.qps[:done], logs.slack[:done])
+        cstat = CascadeStatus(cstat)
+        if cstat is not CascadeStatus.SOLVED:
+            exc = QPInfeasible if cstat is CascadeStatus.INFEASIBLE else QPFailed
+            raise exc(f"compiled HQP loop: the cascade failed at t = {float(t_grid[k]):g} s ({cstat.name})")
+        return logs.q, logs.qd, logs.diag, logs.err, int(done), Status(status)
+
+
+#: The CLIK loop's code of each equality task kind.
+_TASK_KINDS = {"ee-position": TaskKind.EE_POSITION, "ee-pose": TaskKind.EE_POSE, "joint": TaskKind.JOINT}
+
+
+def _level_kind(task: Task, half: np.ndarray) -> tuple[Any, str | None]:
+    """A task's compiled form for the HQP loop: a BoundsForm, a TaskForm, or None and why."""
+    if isinstance(task, InequalityTask):
+        form = task.bounds_form()
+        return (None, task.bounds_reason() or f"{type(task).__name__} declares no compiled form") if form is None \
+            else (form, None)
+    form = task.compiled_form(half)
+    if form is None:
+        return None, task.engine_reason() or f"{type(task).__name__} has no compiled form"
+    if form.kind not in _TASK_KINDS:
+        return None, f"the compiled HQP loop does not know the task kind {form.kind!r}"
+    return form, None
+
+
+def hqp_run_form(arm: PlanarArm, tasks: Sequence[Task], objectives: Sequence[Any], form: HQPForm,
+                 half: np.ndarray) -> tuple[HQPRun | None, list[str]]:
+    """The compiled HQP loop's parameters for one kinematic run (references on the half-step grid
+    ``half``), or None and the reasons it cannot run (then :func:`peintre.simulate_kinematic` runs Python)."""
+    reasons = ["HierarchicalQP's compiled loop takes no null-space objectives"] if len(objectives) else []
+    forms = []
+    for task in tasks:
+        f, why = _level_kind(task, half)
+        forms.append(f)
+        if why:
+            reasons.append(why)
+    if reasons:
+        return None, reasons
+    eq = [f for f in forms if not isinstance(f, BoundsForm)]
+    bounds = [f for f in forms if isinstance(f, BoundsForm)]
+    E, H = len(eq), half.shape[0]
+    rdes, vdes = np.zeros((E, H, 2)), np.zeros((E, H, 2))
+    for e, f in enumerate(eq):
+        if f.r is not None:
+            rdes[e], vdes[e] = f.r, f.rd
+    rows = {"ee-position": 2, "ee-pose": 3, "joint": 1}
+    starts = np.concatenate([[0], np.cumsum([rows[f.kind] for f in eq])]).astype(np.int64)
+    eq_rows = KH.EqRows(packed(arm), np.array([_TASK_KINDS[f.kind] for f in eq], dtype=np.int64),
+                        np.array([f.joint for f in eq], dtype=np.int64), np.array([f.target for f in eq], float),
+                        np.array([f.gain for f in eq], float), starts, rdes, vdes)
+    is_eq = [not isinstance(f, BoundsForm) for f in forms]
+    eq_of = np.where(is_eq, np.cumsum(is_eq) - 1, -1).astype(np.int64)
+    ka = np.concatenate([[0], np.cumsum([rows[f.kind] if e else 0 for f, e in zip(forms, is_eq, strict=True)])])
+    kc = np.concatenate([[0], np.cumsum([0 if e else f.joints.shape[0] for f, e in zip(forms, is_eq, strict=True)])])
+    gains = np.array([0.0 if e else f.gain for f, e in zip(forms, is_eq, strict=True)])
+
+    def cat(key: str, dtype: type = float) -> np.ndarray:
+        return np.concatenate([np.asarray(getattr(f, key), dtype) for f in bounds]) if bounds else np.zeros(0, dtype)
+
+    params = KH.HQPParams(eq_rows, eq_of, ka.astype(np.int64), kc.astype(np.int64), gains, cat("joints", np.int64),
+                          cat("lower"), cat("upper"), cat("speed"), cat("error_lower"), cat("error_upper"),
+                          float(form.rcond), bool(form.warm))
+    return HQPRun(params, form.session), []
+
+
 class HierarchicalQP(Resolver):
     """Strict hierarchy with inequalities at any level (HQP), solved by a cascade of QPs.
 
     Parameters
     ----------
     solver : QPSolver or str, optional
-        The cascade's QP solver (default quadprog).
+        ``"compiled"`` (default): the cascade in compiled code, and :func:`peintre.simulate_kinematic`
+        runs the whole tick compiled (task rows, Jacobians, velocity-damper bounds, cascade) when every
+        task has a compiled form; ``"quadprog"``, ``"daqp"``, ``"proxqp"``: the cascade in Python over
+        that QP solver (the Python loop).
     warm_start : bool, optional
         Start each solve from the previous one (the previous control tick). Default True.
 
@@ -250,7 +399,8 @@ class HierarchicalQP(Resolver):
     (inequalities) over the optimal set of the levels above; ``qd`` is the least-norm optimum. A
     null-space velocity ``qd0`` (objectives) becomes the lowest level ``qd = qd0``.
 
-    There is no compiled form: :func:`peintre.simulate_kinematic` runs it in its Python loop.
+    The compiled form (:class:`HQPForm`) is declared for ``solver="compiled"``; a subclass that overrides
+    ``velocity`` or ``resolve`` without declaring its own runs in the Python loop (:mod:`peintre.engine`).
 
     Examples
     --------
@@ -263,7 +413,7 @@ class HierarchicalQP(Resolver):
     name = "hqp"
     compiled = False
 
-    def __init__(self, *, solver: QPSolver | str = QPSolver.QUADPROG, warm_start: bool = True):
+    def __init__(self, *, solver: QPSolver | str = QPSolver.COMPILED, warm_start: bool = True):
         super().__init__()
         self.session = HierarchySession(solver, warm_start=warm_start)
         self._last: tuple[list[bytes], np.ndarray, np.ndarray] | None = None
@@ -283,16 +433,21 @@ class HierarchicalQP(Resolver):
         return self.session.timing()
 
     def kernel_params(self, n_levels: int) -> tuple[int, np.ndarray, np.ndarray, float, float, float]:
-        raise ConfigError("the hqp resolver has no compiled form: run simulate_kinematic with engine='python'",
+        raise ConfigError("the hqp resolver runs its own compiled loop (HQPForm), not the CLIK resolver kernels",
                           key="engine", value="compiled")
 
-    def compiled_form(self, n_levels: int) -> None:
-        """Declared: none (a cascade of QPs solved in Python); see :mod:`peintre.engine`."""
+    def compiled_form(self, n_levels: int) -> HQPForm | None:
+        """The compiled HQP loop's form for ``solver="compiled"``, else None (a Python cascade)."""
         del n_levels
+        if self.engine_reason():
+            return None
+        return HQPForm(float(self.rcond), self.session.warm_start, self.session)
 
     def engine_reason(self) -> str:
-        """Why this resolver runs in Python."""
-        return "HierarchicalQP has no compiled form (a cascade of QPs solved in Python)"
+        """Why this resolver runs in Python ("" when it has its compiled form)."""
+        if self.solver is not QPSolver.COMPILED:
+            return f"HierarchicalQP(solver={self.solver.value!r}) is a cascade of QPs solved in Python"
+        return python_reason(self, self.MATHS) or ""
 
     def _key(self, levels: list[Level], qd0: np.ndarray | None) -> list[bytes]:
         parts = []

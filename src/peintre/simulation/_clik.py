@@ -18,6 +18,7 @@ from .._kernels.codes import Integrator, Status, TaskKind
 from .._kernels.linalg import N_DIAG
 from ..engine import overridden
 from ..errors import ConfigError
+from ..redundancy.hqp import HQPForm, HQPRun, hqp_run_form
 from ..redundancy.resolvers import Resolver
 from ..tasks.base import Objective, ObjectiveForm, Task, TaskForm
 from .integrators import _SCIPY_NAMES, ADAPTIVE, euler_step, rk4_step
@@ -45,6 +46,8 @@ def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], 
     """The compiled forms (references on the half-step grid ``half``), or None and why not."""
     reasons: list[str] = []
     rform = resolver.compiled_form(len(tasks))
+    if isinstance(rform, HQPForm):  # a strict hierarchy: its own compiled loop (peintre._kernels.hqp)
+        return hqp_run_form(arm, tasks, objectives, rform, half)
     if rform is None:
         reasons.append(resolver.engine_reason() or f"{type(resolver).__name__} has no compiled form")
     tforms = []
@@ -65,7 +68,9 @@ def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], 
     return (None, reasons) if reasons else (CompiledForms(rform, tforms, oforms), reasons)
 
 
-def run_compiled(arm, forms: CompiledForms, q0, t_grid, dt, integrator: Integrator):
+def run_compiled(arm, forms: CompiledForms | HQPRun, q0, t_grid, dt, integrator: Integrator):
+    if isinstance(forms, HQPRun):
+        return forms.run(arm, q0, t_grid, dt, integrator)
     n = arm.n
     tasks = forms.tasks
     L = len(tasks)
