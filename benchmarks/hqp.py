@@ -5,10 +5,16 @@
 * **Solvers on the real problems.** The hierarchies that ``ik-hqp-limits`` (4 levels, N = 4: joint
   and speed limits, the circle, q4 = pi/2, q1 = 0), ``ik-hqp-band`` (2 levels) and
   ``task-space-hqp-torque`` (3 levels on qdd) solve at every tick are recorded, then solved again by
-  each candidate: peintre's cascade over quadprog (cold and warm-started), over DAQP and over ProxQP,
-  and DAQP's own hierarchical mode (one call with break points). Per solve: median and mean time,
-  failures, and the largest difference of ``x`` from the quadprog cascade; for DAQP's hierarchical
-  mode also how often its slacks are lexicographically worse (> 1e-6 at the first differing level).
+  each candidate, interleaved (problem by problem, every candidate in turn, in the same process):
+  peintre's compiled cascade (the kernel alone on packed arrays, and through ``solve_hierarchy``, cold
+  and warm-started), the same cascade in Python over quadprog (cold and warm), over DAQP and over
+  ProxQP, and DAQP's own hierarchical mode (one call with break points). Per solve: median and mean
+  time, failures, and the largest difference of ``x`` and of the slacks from the quadprog cascade; for
+  DAQP's hierarchical mode also how often its slacks are lexicographically worse (> 1e-6 at the first
+  differing level).
+* **Whole runs.** The 10 s circle at 1 kHz of ``ik-hqp-limits`` and ``ik-hqp-band``: the compiled loop
+  (``simulate_kinematic``, ``HierarchicalQP()``) against the Python loop over quadprog (1 s, times 10),
+  interleaved; wall time and per-solve median.
 * **Peers** (``pin-pink``, ``mink``: one weighted QP per tick with hard limits, both built from
   peintre's URDF, ``peintre.to_urdf``): the ``ik-hqp-limits`` problem (limits +-150 deg on q2..q4 and
   3 rad/s as hard limits, the circle as a frame task, the joint targets as a low-weight posture task)
@@ -24,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -35,10 +42,11 @@ if str(ROOT / "src") not in sys.path:
     sys.path.insert(0, str(ROOT / "src"))
 
 import peintre  # noqa: E402
+from peintre._kernels import hqp as KH  # noqa: E402
 from peintre.control import HQPTaskSpace  # noqa: E402
 from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle  # noqa: E402
 from peintre.redundancy import HierarchicalQP, JointBand, JointLimits, Level, solve_hierarchy  # noqa: E402
-from peintre.redundancy.hierarchy import HierarchySession, level_violation  # noqa: E402
+from peintre.redundancy.hierarchy import HierarchySession, _pack, level_violation  # noqa: E402
 from peintre.tasks import EndEffectorTask, JointTask  # noqa: E402
 
 LIMIT = math.radians(150.0)
@@ -65,20 +73,14 @@ class _Recorder(HierarchySession):
 def record(duration: float) -> dict[str, list[list[Level]]]:
     """The hierarchies of the three experiments' first ``duration`` seconds (of the 10 s circle)."""
     out = {}
-    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0)
-    arm = limited_arm()
     q0 = np.array([math.pi / 6] * 4)
-    stacks = {
-        "ik-hqp-limits (4 levels)": (arm, [JointLimits.from_arm(arm), EndEffectorTask(circle, gain=100.0),
-                                           JointTask(3, math.pi / 2, gain=10.0), JointTask(0, 0.0, gain=10.0)]),
-        "ik-hqp-band (2 levels)": (peintre.PlanarArm.default(), [EndEffectorTask(circle, gain=300.0),
-                                                                JointBand([0, 3], gain=50.0, margin=1e-8)]),
-    }
+    stacks = {f"{k} ({len(v[1])} levels)": v for k, v in _stacks().items()}
     for name, (a, tasks) in stacks.items():
         res = HierarchicalQP()
         rec = _Recorder()
         res.session = rec
-        peintre.simulate_kinematic(a, tasks, q0, resolver=res, duration=duration, integrator="euler")
+        peintre.simulate_kinematic(a, tasks, q0, resolver=res, duration=duration, integrator="euler",
+                                   engine="python")  # the Python loop calls the session at every tick
         out[name] = rec.problems
     arm = peintre.PlanarArm.default()
     path = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
@@ -117,36 +119,97 @@ def _slacks(levels: list[Level], x: np.ndarray) -> np.ndarray:
     return np.array([np.linalg.norm(np.concatenate(level_violation(lev, x))) for lev in levels])
 
 
+#: The candidate whose arrays are packed before the clock starts: only the compiled call is timed.
+KERNEL_ALONE = "compiled cascade, kernel alone (cold)"
+
+
+def _packed_call(levels: list[Level]) -> tuple:
+    n = levels[0].n
+    A, b, ka, has_a, C, lo, up, kc, has_c = _pack(levels, n)
+    L = len(levels)
+    out = (np.empty(n), np.zeros((L, n)), np.empty(L), np.empty(A.shape[0]), np.empty(C.shape[0]),
+           np.zeros(C.shape[0], dtype=bool))
+    return (A, b, ka, has_a, C, lo, up, kc, has_c, np.zeros((L, n)), np.zeros(L, dtype=bool), 1e-10) + out
+
+
 def solver_table(problems: dict[str, list[list[Level]]]) -> list[dict]:
+    """Every candidate on every recorded problem, interleaved: per solve median/mean (us), failures, agreement."""
     rows = []
     for name, probs in problems.items():
-        ref = [solve_hierarchy(p) for p in probs]
+        ref = [solve_hierarchy(p, solver="quadprog") for p in probs]
+        warm_c, warm_q = HierarchySession("compiled"), HierarchySession("quadprog")
         cands = {
-            "cascade + quadprog (cold)": lambda p: solve_hierarchy(p).x,
+            KERNEL_ALONE: None,
+            "compiled cascade via solve_hierarchy (cold)": lambda p: solve_hierarchy(p, solver="compiled").x,
+            "compiled cascade (warm, as in the runs)": lambda p, s=warm_c: s.solve(p).x,
+            "cascade + quadprog (cold)": lambda p: solve_hierarchy(p, solver="quadprog").x,
+            "cascade + quadprog (warm)": lambda p, s=warm_q: s.solve(p).x,
             "cascade + DAQP": lambda p: solve_hierarchy(p, solver="daqp").x,
             "cascade + ProxQP": lambda p: solve_hierarchy(p, solver="proxqp").x,
             "DAQP hierarchical mode": daqp_hierarchical,
         }
-        warm = HierarchySession()
-        cands["cascade + quadprog (warm, as in the runs)"] = lambda p, s=warm: s.solve(p).x
-        for cname, fn in cands.items():
-            times, fails, dev, worse = [], 0, 0.0, 0
-            for p, r in zip(probs, ref, strict=True):
-                t0 = time.perf_counter()
+        stats = {c: {"times": [], "fails": 0, "dx": 0.0, "ds": 0.0, "worse": 0} for c in cands}
+        names = list(cands)
+        for i, (p, r) in enumerate(zip(probs, ref, strict=True)):
+            for cname in names[i % len(names):] + names[:i % len(names)]:  # a rotating order
+                st = stats[cname]
+                fn = cands[cname]
                 try:
-                    x = fn(p)
+                    if fn is None:
+                        args = _packed_call(p)
+                        t0 = time.perf_counter()
+                        status, _ = KH.cascade(*args)
+                        st["times"].append(time.perf_counter() - t0)
+                        if status != 0:
+                            raise RuntimeError(f"status {status}")
+                        x = args[12]
+                    else:
+                        t0 = time.perf_counter()
+                        x = fn(p)
+                        st["times"].append(time.perf_counter() - t0)
                 except Exception:  # noqa: BLE001 - a candidate's failure is counted, not fatal
-                    fails += 1
+                    st["fails"] += 1
                     continue
-                times.append(time.perf_counter() - t0)
-                dev = max(dev, float(np.max(np.abs(x - r.x))))
+                st["dx"] = max(st["dx"], float(np.max(np.abs(x - r.x))))
                 d = _slacks(p, x) - np.asarray(r.slack_norms)
+                st["ds"] = max(st["ds"], float(np.max(np.abs(d) / (1.0 + np.asarray(r.slack_norms)))))
                 k = np.nonzero(np.abs(d) > 1e-6)[0]
-                worse += int(k.size > 0 and d[k[0]] > 0)
-            us = 1e6 * np.asarray(times) if times else np.array([math.nan])
+                st["worse"] += int(k.size > 0 and d[k[0]] > 0)
+        for cname, st in stats.items():
+            us = 1e6 * np.asarray(st["times"]) if st["times"] else np.array([math.nan])
             rows.append({"problem": name, "solver": cname, "solves": len(probs), "median_us": float(np.median(us)),
-                         "mean_us": float(np.mean(us)), "failures": fails, "max_dx": dev,
-                         "lex_worse": worse})
+                         "mean_us": float(np.mean(us)), "failures": st["fails"], "max_dx": st["dx"],
+                         "max_dslack_rel": st["ds"], "lex_worse": st["worse"]})
+    return rows
+
+
+def _stacks() -> dict[str, tuple[peintre.PlanarArm, list]]:
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0)
+    arm = limited_arm()
+    return {"ik-hqp-limits": (arm, [JointLimits.from_arm(arm), EndEffectorTask(circle, gain=1000.0),
+                                    JointTask(3, math.pi / 2, gain=10.0), JointTask(0, 0.0, gain=10.0)]),
+            "ik-hqp-band": (peintre.PlanarArm.default(), [EndEffectorTask(circle, gain=300.0),
+                                                          JointBand([0, 3], gain=50.0, margin=1e-8)])}
+
+
+def run_table(repeats: int) -> list[dict]:
+    """The 10 s runs: the compiled loop (``repeats`` times) and the Python loop over quadprog (1 s, x 10)."""
+    q0 = np.array([math.pi / 6] * 4)
+    rows = []
+    for name, (arm, tasks) in _stacks().items():
+        walls = {"compiled loop (solver='compiled'), 10 s": [], "Python loop over quadprog, 1 s x 10": []}
+        meds = {k: [] for k in walls}
+        for _ in range(repeats):
+            for label, solver, dur, scale in (("compiled loop (solver='compiled'), 10 s", "compiled", 10.0, 1.0),
+                                              ("Python loop over quadprog, 1 s x 10", "quadprog", 1.0, 10.0)):
+                res = HierarchicalQP(solver=solver)
+                out = peintre.simulate_kinematic(arm, tasks, q0, resolver=res, duration=dur, integrator="euler")
+                walls[label].append(scale * out.meta["wall_time_s"])
+                meds[label].append(res.timing()["solve_wall_time_median_us"])
+        for label in walls:
+            rows.append({"problem": name, "run": label, "wall_s_median": float(np.median(walls[label])),
+                         "wall_s_min": float(np.min(walls[label])),
+                         "per_solve_median_us": float(np.median(meds[label]))})
     return rows
 
 
@@ -292,13 +355,17 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     problems = record(0.5 if args.quick else 2.0)
     solvers = solver_table(problems)
+    print(f"load average before: {os.getloadavg()}")
     print(_table(solvers, ["problem", "solver", "solves", "median_us", "mean_us", "failures", "max_dx",
-                           "lex_worse"]))
+                           "max_dslack_rel", "lex_worse"]))
+    runs = run_table(1 if args.quick else 3)
+    print(_table(runs, ["problem", "run", "wall_s_median", "wall_s_min", "per_solve_median_us"]))
     peers = peer_table(2.0 if args.quick else 10.0)
     print(_table(peers, ["problem", "library", "per_solve_us", "circle_error_max_2nd_half", "circle_error_rms",
                          "band_fraction", "limit_violation_max", "whole_run_s"]))
     if args.json:
-        args.json.write_text(json.dumps({"solvers": solvers, "peers": peers}, indent=1))
+        args.json.write_text(json.dumps({"solvers": solvers, "runs": runs, "peers": peers}, indent=1))
+    print(f"load average after: {os.getloadavg()}")
     return 0
 
 

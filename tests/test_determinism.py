@@ -105,10 +105,10 @@ def test_simulate_kinematic_twice_is_bit_identical(name):
     assert_identical(*runs)
 
 
-#: Experiments whose loop runs in Python (a QP cascade per tick): twice over 1 s instead of 10 s keeps the
-#: check (every tick solves the same hierarchies) at a tenth of the time.
-SHORTENED = {"ik-hqp-band": {"duration": 1.0}, "ik-hqp-limits": {"duration": 1.0},
-             "task-space-hqp-torque": {"duration": 1.0}}
+#: Experiments whose loop runs in Python (a Python controller around the compiled QP cascade per tick): twice
+#: over 1 s instead of 10 s keeps the check (every tick solves the same hierarchies) at a tenth of the time.
+#: ik-hqp-band and ik-hqp-limits run compiled (the whole tick) and are checked at full length.
+SHORTENED = {"task-space-hqp-torque": {"duration": 1.0}}
 
 
 def test_every_experiment_twice_gives_identical_metrics_notes_and_data():

@@ -1,4 +1,5 @@
-"""The HQP experiments meet the issue's goals on short runs (the study runs them at full length)."""
+"""The HQP experiments meet the issue's goals: the two kinematic ones at full length (their whole tick is
+compiled), the torque one on a short run (a Python controller around the compiled cascade)."""
 
 from __future__ import annotations
 
@@ -17,9 +18,11 @@ def reg():
 
 
 def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
-    out = reg["ik-hqp-band"].run(peintre.PlanarArm.default(), duration=1.0)
+    out = reg["ik-hqp-band"].run(peintre.PlanarArm.default())  # the study's 10 s circle at 1 kHz
     m = out.metrics
+    assert out.result.meta["engine"] == "compiled"
     assert m["band_fraction_after_entry"] == 1.0
+    assert m["task_error_max_tracking"] <= 1e-6
     assert m["band_excess_after_entry_max"] <= 1e-9
     assert m["slack_level1_max"] <= 1e-9  # the circle never gives way to the band
     assert m["band_fraction"] > m["nullspace_band_fraction"]
@@ -30,8 +33,9 @@ def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
 
 
 def test_ik_hqp_limits_never_exceeds_a_limit(reg):
-    out = reg["ik-hqp-limits"].run(peintre.PlanarArm.default(), duration=3.0)
+    out = reg["ik-hqp-limits"].run(peintre.PlanarArm.default())
     m = out.metrics
+    assert out.result.meta["engine"] == "compiled"
     assert m["limit_violation_max"] <= 1e-9
     assert m["slack_level1_max"] <= 1e-9
     # from the study's start 1.5 m off the circle the 3 rad/s limit makes the circle give way, then recover

@@ -55,6 +55,8 @@ class CascadeStatus(IntEnum):
     MAX_ITER = 3     #: the active-set iterations did not end (cycling on round-off)
 
 
+#: Machine epsilon (numpy's least-squares cut-off is ``eps max(m, n) s_max``).
+_EPS = 2.220446049250313e-16
 _SOLVED = int(CascadeStatus.SOLVED)
 _INFEASIBLE = int(CascadeStatus.INFEASIBLE)
 _NOT_CONVEX = int(CascadeStatus.NOT_CONVEX)
@@ -105,6 +107,38 @@ def _mtv(A, x):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _lin(a, alpha, b):  # pragma: no cover - compiled
+    """``a + alpha b`` (a new vector; loops, not array expressions: they cost compile time)."""
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        out[i] = a[i] + alpha * b[i]
+    return out
+
+
+@njit(cache=True)
+def _cat(a, b):  # pragma: no cover - compiled
+    out = np.empty(a.shape[0] + b.shape[0])
+    for i in range(a.shape[0]):
+        out[i] = a[i]
+    for i in range(b.shape[0]):
+        out[a.shape[0] + i] = b[i]
+    return out
+
+
+@njit(cache=True)
+def _rows(A, B):  # pragma: no cover - compiled
+    """``A`` over ``B`` (same number of columns)."""
+    out = np.empty((A.shape[0] + B.shape[0], A.shape[1]))
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[i, j] = A[i, j]
+    for i in range(B.shape[0]):
+        for j in range(A.shape[1]):
+            out[A.shape[0] + i, j] = B[i, j]
+    return out
+
+
+@njit(cache=True)
 def _norm(x):  # pragma: no cover - compiled
     s = 0.0
     for i in range(x.shape[0]):
@@ -128,7 +162,7 @@ def _lstsq(U, s, V, r):  # pragma: no cover - compiled
     y = np.zeros(p)
     if s.shape[0] == 0:
         return y
-    tol = np.finfo(np.float64).eps * max(m, p) * s[0]
+    tol = _EPS * max(m, p) * s[0]
     for k in range(s.shape[0]):
         if s[k] > tol:
             c = 0.0
@@ -430,30 +464,40 @@ def _finite_rows(G, lo, up):  # pragma: no cover - compiled
     keep = np.zeros(G.shape[0], dtype=np.bool_)
     for i in range(G.shape[0]):
         keep[i] = math.isfinite(lo[i]) or math.isfinite(up[i])
-    idx = np.nonzero(keep)[0]
-    return G[idx].copy(), lo[idx].copy(), up[idx].copy()
+    m = 0
+    for i in range(G.shape[0]):
+        m += keep[i]
+    Gk, lk, uk = np.empty((m, G.shape[1])), np.empty(m), np.empty(m)
+    r = 0
+    for i in range(G.shape[0]):
+        if keep[i]:
+            for j in range(G.shape[1]):
+                Gk[r, j] = G[i, j]
+            lk[r], uk[r] = lo[i], up[i]
+            r += 1
+    return Gk, lk, uk
 
 
 @njit(cache=True)
 def _reduced(Gh, hlo, hup, nh, xp, Z):  # pragma: no cover - compiled
     Gz = _mm(Gh[:nh], Z)
     shift = _mv(Gh[:nh], xp)
-    return Gz, hlo[:nh] - shift, hup[:nh] - shift
+    return Gz, _lin(hlo[:nh], -1.0, shift), _lin(hup[:nh], -1.0, shift)
 
 
 @njit(cache=True)
 def _project(Gz, glo, gup, Cz, clo, cup, yc, count):  # pragma: no cover - compiled
     """An inequality-only level: the point nearest ``yc`` meeting it exactly; ``(y, ok, status)``."""
-    G = np.concatenate((Gz, Cz))
-    lo = np.concatenate((glo, clo))
-    up = np.concatenate((gup, cup))
+    G = _rows(Gz, Cz)
+    lo = _cat(glo, clo)
+    up = _cat(gup, cup)
     G, lo, up = _finite_rows(G, lo, up)
     if _inside(G, lo, up, yc):
         return yc, True, _SOLVED
     count[0] += 1
     p = yc.shape[0]
     y = np.empty(p)
-    st = _qp_scaled(np.eye(p), -yc, G, lo, up, y)
+    st = _qp_scaled(np.eye(p), _lin(np.zeros(p), -1.0, yc), G, lo, up, y)
     if st == _INFEASIBLE:
         return yc, False, _SOLVED
     return y, st == _SOLVED, st
@@ -473,8 +517,8 @@ def _level_qp(Ar, sv, rr, Gz, glo, gup, Cz, clo, cup, yc, rcond, count):  # prag
         for j in range(p):
             G[nh + i, j] = Cz[i, j]
         G[nh + i, p + i] = -1.0
-    lo = np.concatenate((glo, clo))
-    up = np.concatenate((gup, cup))
+    lo = _cat(glo, clo)
+    up = _cat(gup, cup)
     G, lo, up = _finite_rows(G, lo, up)
     AtA = _mm(Ar.T.copy(), Ar)
     full = False
@@ -482,7 +526,11 @@ def _level_qp(Ar, sv, rr, Gz, glo, gup, Cz, clo, cup, yc, rcond, count):  # prag
         full = sv[p - 1] > rcond * max(1.0, sv[0])
     mu = 0.0
     if not full:
-        mu = PROX_MU * max(1.0, np.max(np.abs(AtA)) if p else 0.0)
+        big = 0.0
+        for i in range(p):
+            for j in range(p):
+                big = max(big, abs(AtA[i, j]))
+        mu = PROX_MU * max(1.0, big)
     H = np.zeros((p + mi, p + mi))
     for i in range(p):
         for j in range(p):
@@ -516,7 +564,7 @@ def _restrict(s, V, Z, Gh, hlo, hup, nh, rcond):  # pragma: no cover - compiled
     """``Z <- Z N`` (N: the null space of ``Ar = U diag(s) V'``); drop the hard rows now constant over the
     remaining set; returns ``(Z, nh)``."""
     tol = rcond * max(1.0, s[0]) if s.shape[0] else 0.0
-    rank = 0
+    rank = np.int64(0)
     for k in range(s.shape[0]):
         if s[k] > tol:
             rank += 1
@@ -524,7 +572,7 @@ def _restrict(s, V, Z, Gh, hlo, hup, nh, rcond):  # pragma: no cover - compiled
     if nh == 0:
         return Zn, nh
     GZ = _mm(Gh[:nh], Zn)
-    live = 0
+    live = np.int64(0)
     for i in range(nh):
         if _norm(GZ[i]) > rcond * max(1.0, _norm(Gh[i])):
             if live != i:
@@ -547,10 +595,10 @@ def _level(k, A, b, ka, has_a, C, clo_all, cup_all, kc, has_c, center, use_cente
     C_k = C[kc[k]:kc[k + 1]]
     mi = C_k.shape[0]
     Ar = _mm(A_k, Z)
-    rr = b[ka[k]:ka[k + 1]] - _mv(A_k, xp)
+    rr = _lin(b[ka[k]:ka[k + 1]], -1.0, _mv(A_k, xp))
     Gz, glo, gup = _reduced(Gh, hlo, hup, nh, xp, Z)
     U, sv, V = _svd(Ar)
-    yc = _mtv(Z, center - xp) if use_center else np.zeros(p)
+    yc = _mtv(Z, _lin(center, -1.0, xp)) if use_center else np.zeros(p)
     w = np.zeros(mi)
     st = _SOLVED
     done = False
@@ -560,18 +608,18 @@ def _level(k, A, b, ka, has_a, C, clo_all, cup_all, kc, has_c, center, use_cente
         done = True
     if not done and not has_a[k]:
         ci = _mv(C_k, xp)
-        y, ok, st = _project(Gz, glo, gup, _mm(C_k, Z), clo_all[kc[k]:kc[k + 1]] - ci,
-                             cup_all[kc[k]:kc[k + 1]] - ci, yc, count)
+        y, ok, st = _project(Gz, glo, gup, _mm(C_k, Z), _lin(clo_all[kc[k]:kc[k + 1]], -1.0, ci),
+                             _lin(cup_all[kc[k]:kc[k + 1]], -1.0, ci), yc, count)
         if st != _SOLVED:
             return Z, nh, st
         done = ok
     if not done and not has_c[k]:
-        y = yc + _lstsq(U, sv, V, rr - _mv(Ar, yc))
+        y = _lin(yc, 1.0, _lstsq(U, sv, V, _lin(rr, -1.0, _mv(Ar, yc))))
         done = _inside(Gz, glo, gup, y)
     if not done:
         ci = _mv(C_k, xp)
-        y, w, st = _level_qp(Ar, sv, rr, Gz, glo, gup, _mm(C_k, Z), clo_all[kc[k]:kc[k + 1]] - ci,
-                             cup_all[kc[k]:kc[k + 1]] - ci, yc, rcond, count)
+        y, w, st = _level_qp(Ar, sv, rr, Gz, glo, gup, _mm(C_k, Z), _lin(clo_all[kc[k]:kc[k + 1]], -1.0, ci),
+                             _lin(cup_all[kc[k]:kc[k + 1]], -1.0, ci), yc, rcond, count)
         if st != _SOLVED:
             return Z, nh, st
     dx = _mv(Z, y)
@@ -600,7 +648,7 @@ def _least_norm(xp, Z, Gh, hlo, hup, nh, count):  # pragma: no cover - compiled
         return xp.copy(), _SOLVED
     Gz, glo, gup = _reduced(Gh, hlo, hup, nh, xp, Z)
     zx = _mtv(Z, xp)
-    y = -zx
+    y = _lin(np.zeros(p), -1.0, zx)
     if not _inside(Gz, glo, gup, y):
         y = np.empty(p)
         G, lo, up = _finite_rows(Gz, glo, gup)
@@ -608,7 +656,7 @@ def _least_norm(xp, Z, Gh, hlo, hup, nh, count):  # pragma: no cover - compiled
         count[0] += 1
         if st != _SOLVED:
             return xp.copy(), st
-    return xp + _mv(Z, y), _SOLVED
+    return _lin(xp, 1.0, _mv(Z, y)), _SOLVED
 
 
 @njit(cache=True)
@@ -651,7 +699,7 @@ def cascade(A, b, ka, has_a, C, clo, cup, kc, has_c, centers, use_center, rcond,
     Gh = np.zeros((mc, n))
     hlo = np.zeros(mc)
     hup = np.zeros(mc)
-    nh = 0
+    nh = np.int64(0)  # not the literal 0: numba would compile a second variant of every callee for it
     count = np.zeros(1, dtype=np.int64)
     for k in range(L):
         Z, nh, st = _level(k, A, b, ka, has_a, C, clo, cup, kc, has_c, centers[k], use_center[k], xp, Z, Gh, hlo,

@@ -61,7 +61,7 @@ class HQPTaskSpace:
     qdd_max : float or array_like (N,), optional
         Acceleration bounds (rad/s^2). Default inf.
     solver : QPSolver or str, optional
-        Default quadprog.
+        Default "compiled".
 
     Notes
     -----
@@ -87,7 +87,7 @@ class HQPTaskSpace:
     k_null: float = 10.0
     tau_max: Any = None
     qdd_max: Any = math.inf
-    solver: QPSolver | str = QPSolver.QUADPROG
+    solver: QPSolver | str = QPSolver.COMPILED
     session: HierarchySession = field(init=False, repr=False)
     slacks: list = field(init=False, repr=False)
 
@@ -121,11 +121,12 @@ class HQPTaskSpace:
         n = q.shape[0]
         # the solver's rounding in M qdd (relative to |tau| + |h|) never reaches the limit itself
         margin = TORQUE_MARGIN * (1.0 + self._tau + np.abs(hb))
-        limits = Level(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-self._tau + margin - hb, lo]),
-                       upper=np.concatenate([self._tau - margin - hb, up]))
+        # built from the model's own finite arrays: no validation needed (a NaN bound cannot arise: see joint_bounds)
+        limits = Level.trusted(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-self._tau + margin - hb, lo]),
+                               upper=np.concatenate([self._tau - margin - hb, up]))
         J, jdqd, ref = self._task.acceleration_level(self.model, t, q, qd, kp=self.kp, kd=self.kd)
-        task = Level(A=J, b=np.asarray(ref, float) - np.asarray(jdqd, float))
-        null = Level(A=np.eye(n), b=-self.k_null * qd)
+        task = Level.trusted(A=np.asarray(J, float), b=np.asarray(ref, float) - np.asarray(jdqd, float))
+        null = Level.trusted(A=np.eye(n), b=-self.k_null * qd)
         return [limits, task, null], M, hb
 
     def __call__(self, t: float, q: Any, qd: Any) -> np.ndarray:

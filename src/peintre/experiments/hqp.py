@@ -119,9 +119,9 @@ def limit_metrics(q: np.ndarray, qd: np.ndarray, q_min: np.ndarray, q_max: np.nd
 def _hqp_run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, *, dt: float, duration: float,
              solver: str) -> tuple[Result, HierarchicalQP]:
     resolver = HierarchicalQP(solver=solver)
-    res = simulate_kinematic(arm, tasks, q0, resolver=resolver, dt=dt, duration=duration, integrator="euler",
-                             engine="python")
-    # Euler: one solve per sample (the step re-evaluates the sample's state, answered from the resolver's cache)
+    # compiled (the whole tick: levels, dampers, cascade) with solver="compiled", else the Python loop
+    res = simulate_kinematic(arm, tasks, q0, resolver=resolver, dt=dt, duration=duration, integrator="euler")
+    # Euler: one solve per sample (the Python loop's step re-evaluates the sample's state from the resolver's cache)
     slacks = np.asarray(resolver.session.slacks, dtype=float)
     if slacks.shape[0] != res.n_samples:
         raise ExperimentFailed(f"{name}: {slacks.shape[0]} solves for {res.n_samples} samples")
@@ -134,10 +134,11 @@ def _timing_metrics(timing: dict[str, float]) -> dict[str, float]:
                                                       "solve_wall_time_p99_us", "qp_per_solve_mean")}
 
 
-def _timing_note(timing: dict[str, float]) -> str:
-    return (f"solver: {timing['solves']:.0f} hierarchies solved, {timing['solve_wall_time_median_us']:.0f} us median "
-            f"per solve ({timing['solve_wall_time_mean_us']:.0f} us mean, {timing['qp_per_solve_mean']:.2f} QPs each; "
-            "Python cascade over quadprog, wall time on a shared machine)")
+def _timing_note(timing: dict[str, float], solver: str, wall_time_s: float) -> str:
+    how = {"compiled": "compiled cascade"}.get(solver, f"Python cascade over {solver}")
+    return (f"solver: {timing['solves']:.0f} hierarchies solved, {timing['solve_wall_time_median_us']:.1f} us median "
+            f"per solve ({timing['solve_wall_time_mean_us']:.1f} us mean, {timing['qp_per_solve_mean']:.2f} QPs each; "
+            f"{how}); the whole run {wall_time_s:.3g} s (wall time on a shared machine)")
 
 
 @experiment("ik-hqp-band", part="redundancy",
@@ -149,7 +150,7 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
                 start: str = "initial-error", q0: Sequence[float] = STUDY_Q0, band_deg: float = 10.0,
                 band_joints: Sequence[int] = [0, 3], band_gain: float = 50.0, band_margin: float = 1e-8,
                 compare: bool = True,
-                objective_gain: float = 1.0, solver: str = "quadprog") -> Outcome:
+                objective_gain: float = 1.0, solver: str = "compiled") -> Outcome:
     """The band as the second level of a strict hierarchy (velocity damper ``band_gain``, 1/s, aiming
     ``band_margin`` rad inside the edges so that the joints enter the band in finite time).
 
@@ -175,7 +176,7 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
              f"Euler, 1 kHz, K = {gain:g} 1/s; {metrics['task_error_max_after_entry']:.3g} m from the band entry, "
              f"still in the circle's own transient); the band level gave way on "
              f"{100 * metrics['slack_level2_fraction']:.1f} % of the samples (its approach from outside)",
-             _timing_note(resolver.timing())]
+             _timing_note(resolver.timing(), solver, res.meta["wall_time_s"])]
     if compare:
         ns = simulate_kinematic(arm, [EndEffectorTask(circle, gain=10.0)], qs, resolver=NullSpaceProjection(),
                                 objectives=[JointRange(list(band_joints), half_width=half, gain=objective_gain)],
@@ -201,7 +202,7 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
                   limit_deg: Sequence[float] = [math.inf, 150.0, 150.0, 150.0], speed_limit: float = 3.0,
                   limit_gain: float = 50.0, target_joints: Sequence[int] = [3, 0],
                   targets: Sequence[float] = [math.pi / 2, 0.0], joint_gain: float = 10.0,
-                  solver: str = "quadprog") -> Outcome:
+                  solver: str = "compiled") -> Outcome:
     """Limits ``+-limit_deg`` per joint (inf: none) and ``|qd| <= speed_limit`` (rad/s) as the top level.
 
     The circle's gain ``K = 1 / dt`` makes its Euler step dead-beat (the speed limit bounds the motion).
@@ -243,7 +244,7 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     for k, task in enumerate(tasks[2:], start=3):
         notes.append(f"level {k} (q{task.joint + 1} = {task.target:.4g} rad): gave way on "
                      f"{100 * metrics[f'slack_level{k}_fraction']:.1f} % of the samples (the circle needs it)")
-    notes.append(_timing_note(resolver.timing()))
+    notes.append(_timing_note(resolver.timing(), solver, res.meta["wall_time_s"]))
     notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
     return Outcome(res, metrics, tuple(notes))
 
@@ -261,7 +262,7 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
                           duration: float = 10.0, timing: str = "quintic",
                           q_guess: Sequence[float] = TASK_Q_GUESS, kp_task: float = 100.0, kd_task: float = 20.0,
                           k_null: float = 10.0, torque_fraction: float = 0.6, dt: float = 1e-3,
-                          control_dt: float = 1e-3, solver: str = "quadprog") -> Outcome:
+                          control_dt: float = 1e-3, solver: str = "compiled") -> Outcome:
     """The one-layer law's run sets the peak torque per joint; limits are ``torque_fraction`` of it."""
     frac = _check_positive(torque_fraction, "torque_fraction")
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
@@ -308,6 +309,6 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
              f"along the unconstrained run gravity alone exceeds these limits on "
              f"{100 * metrics['gravity_over_limit_fraction']:.0f} % of the ticks, so at {100 * frac:g} % no "
              "controller can hold that path (a fraction near 1 leaves the circle feasible)",
-             _timing_note(ctrl.session.timing())]
+             _timing_note(ctrl.session.timing(), solver, res.meta["wall_time_s"])]
     notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
     return Outcome(res, metrics, tuple(notes))
