@@ -196,7 +196,14 @@ class JointLimits(InequalityTask):
         return self.qd_max
 
     def bounds_form(self) -> BoundsForm | None:
-        """The limits, the damper and the tightened speed limits, for the compiled HQP loop."""
+        """The limits, the damper and the tightened speed limits, for the compiled HQP loop.
+
+        Examples
+        --------
+        >>> f = JointLimits(-1.0, 1.0, qd_max=3.0, n=2).bounds_form()
+        >>> f.upper.tolist(), bool(f.speed[0] < 3.0), f.gain
+        ([1.0, 1.0], True, 50.0)
+        """
         return self._form(self.q_min, self.q_max, self.qd_max * (1.0 - TIGHTEN))
 
     def __repr__(self) -> str:
@@ -258,7 +265,14 @@ class JointBand(InequalityTask):
         return np.maximum(0.0, np.abs(x - self.center) - self.half_width)
 
     def bounds_form(self) -> BoundsForm | None:
-        """The band narrowed by the margin (the damper's aim), for the compiled HQP loop."""
+        """The band narrowed by the margin (the damper's aim), for the compiled HQP loop.
+
+        Examples
+        --------
+        >>> f = JointBand([0, 3], half_width=0.2, margin=0.05).bounds_form()
+        >>> f.joints.tolist(), f.lower.round(12).tolist(), f.error_upper.round(12).tolist()
+        ([0, 3], [-0.15, -0.15], [0.2, 0.2])
+        """
         h = self.half_width - self.margin
         return self._form(self.center - h, self.center + h, np.full(len(self.joints), math.inf))
 
@@ -343,7 +357,20 @@ def _level_kind(task: Task, half: np.ndarray) -> tuple[Any, str | None]:
 def hqp_run_form(arm: PlanarArm, tasks: Sequence[Task], objectives: Sequence[Any], form: HQPForm,
                  half: np.ndarray) -> tuple[HQPRun | None, list[str]]:
     """The compiled HQP loop's parameters for one kinematic run (references on the half-step grid
-    ``half``), or None and the reasons it cannot run (then :func:`peintre.simulate_kinematic` runs Python)."""
+    ``half``, s), or None and the reasons it cannot run (then :func:`peintre.simulate_kinematic` runs Python).
+
+    Examples
+    --------
+    >>> from peintre import Circle, PlanarArm
+    >>> from peintre.tasks import EndEffectorTask
+    >>> arm, hqp = PlanarArm.default(), HierarchicalQP()
+    >>> tasks = [JointLimits.from_arm(arm), EndEffectorTask(Circle(), gain=10.0)]
+    >>> run, why = hqp_run_form(arm, tasks, [], hqp.compiled_form(2), np.linspace(0.0, 1.0, 3))
+    >>> run.params.ka.tolist(), run.params.kc.tolist(), why
+    ([0, 0, 2], [0, 4, 4], [])
+    >>> hqp_run_form(arm, tasks, [object()], hqp.compiled_form(2), np.zeros(1))[1]
+    ["HierarchicalQP's compiled loop takes no null-space objectives"]
+    """
     reasons = ["HierarchicalQP's compiled loop takes no null-space objectives"] if len(objectives) else []
     forms = []
     for task in tasks:
@@ -411,7 +438,6 @@ class HierarchicalQP(Resolver):
     """
 
     name = "hqp"
-    compiled = False
 
     def __init__(self, *, solver: QPSolver | str = QPSolver.COMPILED, warm_start: bool = True):
         super().__init__()
