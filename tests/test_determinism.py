@@ -105,10 +105,10 @@ def test_simulate_kinematic_twice_is_bit_identical(name):
     assert_identical(*runs)
 
 
-#: Experiments whose loop runs in Python (a Python controller around the compiled QP cascade per tick): twice
-#: over 1 s instead of 10 s keeps the check (every tick solves the same hierarchies) at a tenth of the time.
-#: ik-hqp-band and ik-hqp-limits run compiled (the whole tick) and are checked at full length.
-SHORTENED = {"task-space-hqp-torque": {"duration": 1.0}}
+#: Experiments run with other parameters than the study's to keep this test short: none since the HQP
+#: experiments run compiled (ik-hqp-band, ik-hqp-limits: the whole tick; task-space-hqp-torque: one compiled
+#: call per tick, 10 s in ~1.5 s); they used to run over 1 s here.
+SHORTENED: dict[str, dict] = {}
 
 
 def test_every_experiment_twice_gives_identical_metrics_notes_and_data():

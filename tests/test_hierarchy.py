@@ -289,3 +289,30 @@ def test_hqp_task_space_keeps_the_torque_limits():
     res = peintre.simulate(arm, q0, None, 0.1, controller=ctrl)
     assert np.all(np.abs(res.tau) <= lim + 1e-9)
     assert len(ctrl.slacks) == res.n_samples
+
+
+def test_the_compiled_torque_tick_equals_the_python_levels_over_quadprog():
+    arm = peintre.PlanarArm.default()
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
+    from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle
+
+    q0 = _start_on_circle(arm, circle, TASK_Q_GUESS)
+    lim = np.array([47.6, 15.4, 4.62, 0.566])  # the experiment's 60 %: every level binds
+
+    class PythonLevels(peintre.control.HQPTaskSpace):
+        def levels(self, t, q, qd):
+            return super().levels(t, q, qd)
+
+    runs = {}
+    for name, cls, solver in (("tick", peintre.control.HQPTaskSpace, "compiled"), ("levels", PythonLevels, "compiled"),
+                              ("quadprog", peintre.control.HQPTaskSpace, "quadprog")):
+        ctrl = cls(circle, model=arm, dt=1e-3, tau_max=lim, solver=solver)
+        runs[name] = (peintre.simulate(arm, q0, None, 0.05, controller=ctrl), ctrl)
+    assert runs["tick"][1].compiled_tick() and not runs["levels"][1].compiled_tick()
+    tick = runs["tick"][0]
+    for name in ("levels", "quadprog"):
+        other = runs[name][0]
+        assert np.all(np.abs(tick.tau - other.tau) <= 1e-9 * (1.0 + np.abs(other.tau)))
+        assert np.allclose(np.array(runs["tick"][1].slacks), np.array(runs[name][1].slacks), rtol=1e-9, atol=1e-9)
+    assert np.all(np.abs(tick.tau) <= lim)
+    assert np.max(np.abs(tick.tau) / lim) > 0.999  # a torque limit did bind: the cascade was tested

@@ -25,10 +25,12 @@ from numba.extending import intrinsic
 
 from .clik import HUGE, _all_below, _task_rows
 from .codes import Integrator, Status
+from .dynamics import bias_k, friction_k, mass_k
+from .kinematics import fk_k, jac_k, jdot_qd_k
 from .linalg import svd_small
 
 __all__ = ["CascadeStatus", "EqRows", "HQPParams", "HQPLogs", "cascade", "qp_gi", "hqp_loop", "cycles_now",
-           "PROX_MU", "PROX_TOL", "PROX_MAX", "ACTIVE_TOL", "RELAX_TOL"]
+           "torque_tick", "PROX_MU", "PROX_TOL", "PROX_MAX", "ACTIVE_TOL", "RELAX_TOL"]
 
 #: Proximal weight relative to the level's Hessian scale, and the stopping test of the iterations.
 PROX_MU = 1e-6
@@ -918,3 +920,81 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
             return k + 1, _DIVERGED, _SOLVED
     return nsteps + 1, _COMPLETED, _SOLVED
 
+
+
+# -- one control tick of the acceleration-level hierarchy (peintre.control.HQPTaskSpace) ---------------------
+@njit(cache=True)
+def _qdd_bounds(q, qd, qdd_max, qd_max, q_min, q_max, h, lo, up):  # pragma: no cover - compiled
+    """Bounds on ``qdd``: acceleration, ``|qd + h qdd| <= qd_max``, ``q_min <= q + h qd + h^2/2 qdd <= q_max``."""
+    for i in range(q.shape[0]):
+        a = max(max(-qdd_max[i], (-qd_max[i] - qd[i]) / h), 2.0 * (q_min[i] - q[i] - h * qd[i]) / h**2)
+        b = min(min(qdd_max[i], (qd_max[i] - qd[i]) / h), 2.0 * (q_max[i] - q[i] - h * qd[i]) / h**2)
+        lo[i] = -math.inf if math.isnan(a) else a
+        up[i] = math.inf if math.isnan(b) else b
+
+
+@njit(cache=True)
+def torque_tick(P, q, qd, r, rd, rdd, gains, lim, margin_rel, rcond, warm, tau, slack):  # pragma: no cover
+    """One tick of the torque-level hierarchy on ``qdd``; writes ``tau`` (N,) and ``slack`` (3,).
+
+    Level 0 ``tau_min - h <= M qdd <= tau_max - h`` (tightened by ``margin_rel (1 + tau_max + |h|)``) and
+    the joint bounds of :func:`_qdd_bounds`; level 1 ``J qdd = rdd + kd (rd - J qd) + kp (r - f(q)) - Jdot qd``;
+    level 2 ``qdd = -k_null qd``; ``tau = M qdd + h`` with ``h = C qd + G + tau_f``. ``gains`` = (kp, kd,
+    k_null, h); ``lim`` (5, N) = tau_max, qdd_max, qd_max, q_min, q_max; ``warm`` = (centers (3, N), use
+    (3,), saved (3, N)) carried between ticks. Returns ``(status, qp_solves)``.
+    """
+    n = q.shape[0]
+    kp, kd, kn, h = gains[0], gains[1], gains[2], gains[3]
+    centers, use, saved = warm
+    M = np.empty((n, n))
+    mass_k(P, q, M)
+    hb = np.empty(n)
+    fr = np.empty(n)
+    bias_k(P, q, qd, hb)
+    friction_k(P, qd, fr)
+    lo = np.empty(2 * n)
+    up = np.empty(2 * n)
+    _qdd_bounds(q, qd, lim[1], lim[2], lim[3], lim[4], h, lo[n:], up[n:])
+    C = np.zeros((2 * n, n))
+    for i in range(n):
+        hb[i] += fr[i]
+        margin = margin_rel * (1.0 + lim[0, i] + abs(hb[i]))
+        lo[i] = -lim[0, i] + margin - hb[i]
+        up[i] = lim[0, i] - margin - hb[i]
+        for j in range(n):
+            C[i, j] = M[i, j]
+        C[n + i, i] = 1.0
+    A = np.zeros((2 + n, n))
+    b = np.empty(2 + n)
+    x = np.empty(2)
+    J = np.empty((2, n))
+    jd = np.empty(2)
+    fk_k(P, q, x)
+    jac_k(P, q, J)
+    jdot_qd_k(P, q, qd, jd)
+    for a in range(2):
+        jq = 0.0
+        for j in range(n):
+            A[a, j] = J[a, j]
+            jq += J[a, j] * qd[j]
+        b[a] = rdd[a] + kd * (rd[a] - jq) + kp * (r[a] - x[a]) - jd[a]
+    for i in range(n):
+        A[2 + i, i] = 1.0
+        b[2 + i] = -kn * qd[i]
+    ka = np.array([0, 0, 2, 2 + n], dtype=np.int64)
+    kc = np.array([0, 2 * n, 2 * n, 2 * n], dtype=np.int64)
+    has_a = np.array([False, True, True])
+    has_c = np.array([True, False, False])
+    qdd = np.empty(n)
+    st, nqp = cascade(A, b, ka, has_a, C, lo, up, kc, has_c, centers, use, rcond, qdd, saved, slack,
+                      np.empty(2 + n), np.empty(2 * n), np.zeros(2 * n, dtype=np.bool_))
+    for k in range(3):
+        use[k] = True
+        for j in range(n):
+            centers[k, j] = saved[k, j]
+    for i in range(n):
+        s = hb[i]
+        for j in range(n):
+            s += M[i, j] * qdd[j]
+        tau[i] = s
+    return st, nqp

@@ -16,15 +16,21 @@ clipping its torque afterwards (which breaks the task ordering).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from .._kernels import hqp as KH
+from .._kernels import packed
+from .._kernels.clock import compile_seconds
 from ..dynamics import bias_forces, friction_torque, mass_matrix
+from ..engine import python_reason
 from ..errors import ConfigError
 from ..model import PlanarArm
-from ..redundancy.hierarchy import HierarchySession, Level, QPSolver
+from ..redundancy.hierarchy import CascadeStatus, HierarchySession, Level, QPFailed, QPSolver
+from ..redundancy.linalg import RCOND
 from ..tasks.end_effector import EndEffectorTask
 
 __all__ = ["HQPTaskSpace", "TORQUE_MARGIN"]
@@ -32,6 +38,8 @@ __all__ = ["HQPTaskSpace", "TORQUE_MARGIN"]
 #: The torque rows are tightened by this times ``1 + tau_max + |h|`` (N m): above the rounding of
 #: ``M qdd + h`` in the cascade (~1e-11 of those magnitudes), far below any physical meaning.
 TORQUE_MARGIN = 1e-9
+#: The compiled tick evaluates the path on blocks of this many control ticks (one call to ``evaluate``).
+REFERENCE_BLOCK = 1024
 
 
 def _limit(value: Any, n: int, key: str) -> np.ndarray:
@@ -65,6 +73,9 @@ class HQPTaskSpace:
 
     Notes
     -----
+    With ``solver="compiled"`` each tick is one compiled call (``M``, ``h``, the task terms, the bounds
+    and the cascade; the path is evaluated on blocks of the control grid); a subclass that overrides
+    ``levels`` or ``joint_bounds`` runs them in Python around the compiled cascade (:mod:`peintre.engine`).
     The solve times of the run are kept in :attr:`session` (``session.timing()``); the slack norm of
     each level at every tick in :attr:`slacks`. One controller object per run (it warm-starts from
     its previous tick).
@@ -92,6 +103,8 @@ class HQPTaskSpace:
     slacks: list = field(init=False, repr=False)
 
     name = "task-hqp"
+    #: The methods the compiled tick stands for: a subclass overriding one of them runs them in Python.
+    MATHS = ("levels", "joint_bounds")
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, PlanarArm):
@@ -104,6 +117,11 @@ class HQPTaskSpace:
         self._task = EndEffectorTask(self.path, gain=0.0)
         self.session = HierarchySession(self.solver)
         self.slacks = []
+        m = self.model
+        self._gains = np.array([self.kp, self.kd, self.k_null, self.dt], dtype=float)
+        self._lims = np.ascontiguousarray(np.vstack([self._tau, self._qdd, m.qd_max, m.q_min, m.q_max]), dtype=float)
+        self._warm = (np.zeros((3, n)), np.zeros(3, dtype=bool), np.zeros((3, n)))
+        self._block: tuple | None = None
 
     def joint_bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on ``qdd`` (rad/s^2) from the acceleration, velocity and position limits."""
@@ -129,8 +147,46 @@ class HQPTaskSpace:
         null = Level.trusted(A=np.eye(n), b=-self.k_null * qd)
         return [limits, task, null], M, hb
 
+    def compiled_tick(self) -> bool:
+        """Whether a tick runs as one compiled call (:func:`peintre._kernels.hqp.torque_tick`): with
+        ``solver="compiled"`` and no override of :attr:`MATHS` (see :mod:`peintre.engine`)."""
+        return self.session.solver is QPSolver.COMPILED and python_reason(self, self.MATHS, "compiled_tick") is None
+
+    def _references(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``r, rd, rdd`` at ``t``: from a block evaluated on the control grid ``k dt`` when ``t`` is on it."""
+        i = int(round(t / self.dt))
+        blk = self._block
+        if blk is None or not (blk[0] <= i < blk[0] + blk[1].shape[0]) or blk[1][i - blk[0]] != t:
+            grid = np.arange(i, i + REFERENCE_BLOCK) * self.dt
+            if grid[0] != t:  # off the grid: this time alone
+                grid = np.array([t])
+            r, rd, rdd = (np.ascontiguousarray(np.asarray(a, float).reshape(-1, 2)) for a in self.path.evaluate(grid))
+            if r.shape != (grid.shape[0], 2):
+                raise ConfigError(f"path.evaluate(t) on {grid.shape[0]} times returned positions of shape "
+                                  f"{r.shape}, expected ({grid.shape[0]}, 2)", key="path")
+            blk = self._block = (i, grid, r, rd, rdd)
+        j = i - blk[0]
+        return blk[2][j], blk[3][j], blk[4][j]
+
+    def _tick(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        r, rd, rdd = self._references(t)
+        tau, slack = np.empty(q.shape[0]), np.empty(3)
+        c0, t0 = compile_seconds(), time.perf_counter()
+        status, nqp = KH.torque_tick(packed(self.model), q, qd, r, rd, rdd, self._gains, self._lims,
+                                     TORQUE_MARGIN, float(RCOND), self._warm, tau, slack)
+        # the tick's own time: a first call's compilation (or load from numba's cache) is not counted
+        self.session.record([time.perf_counter() - t0 - (compile_seconds() - c0)], [nqp], [slack])
+        status = CascadeStatus(status)
+        if status is not CascadeStatus.SOLVED:
+            raise QPFailed(f"HQPTaskSpace: the compiled cascade failed at t = {t:g} s ({status.name})")
+        self.slacks.append(self.session.slacks[-1])
+        return tau
+
     def __call__(self, t: float, q: Any, qd: Any) -> np.ndarray:
-        qa, qda = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        qa = np.ascontiguousarray(q, dtype=float)
+        qda = np.ascontiguousarray(qd, dtype=float)
+        if self.compiled_tick():
+            return self._tick(float(t), qa, qda)
         levels, M, hb = self.levels(float(t), qa, qda)
         res = self.session.solve(levels)
         self.slacks.append(res.slack_norms)
