@@ -316,3 +316,18 @@ def test_the_compiled_torque_tick_equals_the_python_levels_over_quadprog():
         assert np.allclose(np.array(runs["tick"][1].slacks), np.array(runs[name][1].slacks), rtol=1e-9, atol=1e-9)
     assert np.all(np.abs(tick.tau) <= lim)
     assert np.max(np.abs(tick.tau) / lim) > 0.999  # a torque limit did bind: the cascade was tested
+
+
+def test_the_compiled_hqp_loop_records_every_rth_step_as_the_clik_loop():
+    arm, tasks = _limits_stack()
+    full = peintre.simulate_kinematic(arm, tasks, [math.pi / 6] * 4, resolver=HierarchicalQP(), duration=0.02,
+                                      integrator="euler")
+    thin = peintre.simulate_kinematic(arm, tasks, [math.pi / 6] * 4, resolver=HierarchicalQP(), duration=0.02,
+                                      integrator="euler", record_every=3)
+    py = peintre.simulate_kinematic(arm, tasks, [math.pi / 6] * 4, resolver=HierarchicalQP(), duration=0.02,
+                                    integrator="euler", record_every=3, engine="python")
+    ticks = [0, 3, 6, 9, 12, 15, 18, 20]
+    assert thin.meta["engine"] == "compiled" and np.array_equal(thin.t, full.t[ticks])
+    assert np.array_equal(thin.q, full.q[ticks]) and np.array_equal(thin.qd, full.qd[ticks])
+    assert np.array_equal(thin["task_error"], full["task_error"][ticks])
+    assert np.array_equal(py.q, thin.q)

@@ -760,6 +760,7 @@ class HQPLogs(NamedTuple):
     slack: np.ndarray   #: (K, L) slack norms
     cycles: np.ndarray  #: (K,) int64 processor cycles of the sample's cascade solve
     qps: np.ndarray     #: (K,) int64 QPs of the sample's solve
+    tick: np.ndarray    #: (1,) int64 the step reached (for a progress display)
 
 
 @intrinsic
@@ -883,6 +884,7 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     acc = np.empty(n)
     h = dt
     for k in range(nsteps + 1):
+        logs.tick[0] = k
         for j in range(n):
             logs.q[k, j] = q[j]
         k1, st = _hqp_solve(p, q, 2 * k, ws, k, logs)

@@ -315,25 +315,31 @@ class HQPRun(NamedTuple):
     params: KH.HQPParams
     session: HierarchySession
 
-    def run(self, arm: PlanarArm, q0: np.ndarray, t_grid: np.ndarray, dt: float,
-            integrator: Integrator) -> tuple:
+    def run(self, arm: PlanarArm, q0: np.ndarray, t_grid: np.ndarray, dt: float, integrator: Integrator,
+            rec: int = 1, tick: np.ndarray | None = None) -> tuple:
         """Run :func:`peintre._kernels.hqp.hqp_loop`; the outputs of the CLIK engines
-        ``(q, qd, diag, err, samples, status)``; the session gets the slacks and per-solve times."""
+        ``(q, qd, diag, err, samples, status)`` with one row per recorded step (every ``rec`` steps and the
+        last, as the CLIK loop writes them; ``tick[0]``, if given, the step reached); the session gets the
+        slacks and per-solve times of every step."""
         K_, n, L = t_grid.shape[0], arm.n, self.params.eq_of.shape[0]
         logs = KH.HQPLogs(np.zeros((K_, n)), np.zeros((K_, n)), np.zeros((K_, L, K.N_DIAG)), np.zeros((K_, L)),
-                          np.zeros((K_, L)), np.zeros(K_, dtype=np.int64), np.zeros(K_, dtype=np.int64))
+                          np.zeros((K_, L)), np.zeros(K_, dtype=np.int64), np.zeros(K_, dtype=np.int64),
+                          np.zeros(1, dtype=np.int64) if tick is None else tick)
         c0, t0 = KH.cycles_now(), time.perf_counter()
         done, status, cstat = KH.hqp_loop(self.params, np.ascontiguousarray(q0, dtype=float), float(dt), K_ - 1,
                                           int(integrator), logs)
         c1, t1 = KH.cycles_now(), time.perf_counter()
         per_cycle = (t1 - t0) / max(c1 - c0, 1)
-        k = min(int(done), K_ - 1)
         self.session.record(logs.cycles[:done] * per_cycle, logs.qps[:done], logs.slack[:done])
         cstat = CascadeStatus(cstat)
         if cstat is not CascadeStatus.SOLVED:
             exc = QPInfeasible if cstat is CascadeStatus.INFEASIBLE else QPFailed
-            raise exc(f"compiled HQP loop: the cascade failed at t = {float(t_grid[k]):g} s ({cstat.name})")
-        return logs.q, logs.qd, logs.diag, logs.err, int(done), Status(status)
+            at = float(t_grid[min(int(done), K_ - 1)])
+            raise exc(f"compiled HQP loop: the cascade failed at t = {at:g} s ({cstat.name})")
+        # row r holds step min(r rec, the last step written), as the CLIK loop's rows do
+        n_rows = -(-(K_ - 1) // rec) + 1  # ceil(steps / rec) + 1
+        rows = np.minimum(np.arange(n_rows) * rec, min(int(done), K_ - 1))
+        return logs.q[rows], logs.qd[rows], logs.diag[rows], logs.err[rows], int(done), Status(status)
 
 
 #: The CLIK loop's code of each equality task kind.
