@@ -152,20 +152,15 @@ def test_observers_see_the_runs_that_start_only() -> None:
     assert len(seen) == 1 and seen[0].steps == 10 and seen[0].what == "simulate"
 
 
-def test_long_runs_are_announced_with_a_bar_that_stops_with_the_run(capsys) -> None:
+def test_long_runs_are_announced_with_the_estimate(capsys) -> None:
     from dataclasses import replace
 
     from peintre import cli
 
     short = P.plan_dynamic(ARM, 1.0, 1e-3, 1e-3, 1, 1000)
-    long = replace(short, steps=int(60 * P.RATES["compiled-dynamic"]))
-    with cli._LongRuns(bar=True) as runs:
-        runs(short)
-        assert runs.child is None
-        runs(long)
-        child = runs.child
-        assert child is not None and child.poll() is None
-    assert child.poll() is not None and runs.child is None  # the bar ends with the block
+    cli._announce(short)
+    assert capsys.readouterr().err == ""
+    cli._announce(replace(short, steps=int(60 * P.RATES["compiled-dynamic"])))
     err = capsys.readouterr().err
     assert "a long run: simulate" in err and "about 1 min" in err
 

@@ -66,55 +66,15 @@ def _guarded(args: argparse.Namespace):
     return stack
 
 
-#: Runs estimated to take longer than this (s) are announced, with a progress bar on a terminal.
+#: Runs estimated to take longer than this (s) are announced (the bar comes from the loop's real progress).
 LONG_RUN_S = 5.0
-_BAR = r"""
-import sys, time
-total, label, t0 = float(sys.argv[1]), sys.argv[2], time.monotonic()
-while True:
-    e = time.monotonic() - t0
-    f = min(e / total, 0.99)
-    n = int(30 * f)
-    left = f"about {total - e:.0f} s left" if e < total else "longer than estimated"
-    sys.stderr.write(f"\r{label} [{'#' * n}{'.' * (30 - n)}] {100 * f:3.0f} % {left} (estimated)   ")
-    sys.stderr.flush()
-    time.sleep(0.5)
-"""
 
 
-class _LongRuns:
-    """Announce each long run; on a terminal draw a bar with the time left, from the plan's estimate.
-
-    The bar is drawn by a child process: the compiled loop holds the interpreter for its whole run, so
-    nothing in this process could redraw it (the loop does not report its progress).
-    """
-
-    def __init__(self, bar: bool | None = None) -> None:
-        self.bar = sys.stderr.isatty() if bar is None else bar
-        self.child = None
-
-    def __call__(self, plan) -> None:  # noqa: ANN001
-        self.stop()
-        if plan.seconds < LONG_RUN_S:
-            return
+def _announce(plan) -> None:  # noqa: ANN001
+    """Announce a long run with the plan's estimate (on a terminal, :mod:`peintre.simulation.progress` then
+    draws the loop's own progress: steps done, rate and time left, read from the running loop)."""
+    if plan.seconds >= LONG_RUN_S:
         print(f"peintre: a long run: {plan.describe()}", file=sys.stderr, flush=True)
-        if self.bar:
-            import subprocess
-
-            self.child = subprocess.Popen([sys.executable, "-c", _BAR, f"{plan.seconds:.6g}", plan.what])
-
-    def stop(self) -> None:
-        if self.child is not None:
-            self.child.terminate()
-            self.child.wait()
-            self.child = None
-            print("\r\033[K", end="", file=sys.stderr, flush=True)
-
-    def __enter__(self) -> _LongRuns:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
 
 
 def _print_warnings(con, reports: list) -> None:  # noqa: ANN001
@@ -202,9 +162,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     video = () if args.no_video else ("gif",)
     from .simulation.plan import observe
+    from .simulation.progress import reporting
 
     had = (out / args.name / "metrics.json").exists()
-    with _guarded(args), _LongRuns() as long_runs, observe(long_runs):
+    with _guarded(args), observe(_announce), reporting():
         rep = run_experiment(ExperimentSpec(name=args.name, id=args.name, params=params), arm, out, video=video,
                              figures=not args.no_figures)
     if args.json:

@@ -147,7 +147,8 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
                q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, nsub: int, dt: float, integrator: str,
                max_abs: float, e_lim: float, rtol: float, atol: float,
                tau_lim: np.ndarray, state: ControlState | None = None,
-               ref_acc: Callable | None = None, rec: int = 1) -> tuple[Logs, Stop | None]:
+               ref_acc: Callable | None = None, rec: int = 1,
+               attach: Callable[[Logs], None] | None = None) -> tuple[Logs, Stop | None]:
     """The ticks of ``run_loop`` driven from Python: for a callable ``fn`` and/or an adaptive integrator.
 
     With ``spec`` and ``fn`` both given, ``fn`` is a controller's Python law in place of the compiled one
@@ -155,7 +156,8 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     integral before each call. ``ref_acc(q, qd, j)``, if given, is the two-layer scheme's resolved
     acceleration at half-tick row ``j`` in Python: the joint reference is then integrated by
     :func:`reference_rk4` (the same RK4 at the control rate as the compiled generator). ``rec``: the rows
-    of :mod:`peintre.simulation.recording` (``logs.info[1]``: the tick reached, for a progress bar).
+    of :mod:`peintre.simulation.recording` (``logs.info[1]``: the tick reached, for a progress bar);
+    ``attach(logs)`` is called once the logs exist (:class:`peintre.simulation.progress.Watch`).
     """
     n = q0.shape[0]
     k_total = times.shape[0]
@@ -164,6 +166,8 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     base = spec if spec is not None else _neutral_spec(P, n, tau_lim)
     p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim, rec)._replace(tau_lim=tau_lim)
     logs = make_logs(recorded_rows(k_total - 1, rec), n)
+    if attach is not None:
+        attach(logs)
     W, tip = make_work(q0, qd0)
     scratch, stages = make_scratch(n), make_stages(n)
     e0 = tick_start(p, W, scratch)
@@ -208,11 +212,14 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
 
 def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0: np.ndarray, times: np.ndarray,
                           integrator: str, max_abs: float, e_lim: float, rtol: float,
-                          atol: float, rec: int = 1) -> tuple[Logs, Stop | None]:
+                          atol: float, rec: int = 1,
+                          attach: Callable[[Logs], None] | None = None) -> tuple[Logs, Stop | None]:
     """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks (rows
     as :func:`run_python` writes them)."""
     n = q0.shape[0]
     logs = make_logs(recorded_rows(times.shape[0] - 1, rec), n)
+    if attach is not None:
+        attach(logs)
     tau = np.zeros(n)
     tcmd = spec.tau_c.copy() if spec.kind == ControlKind.CONST else np.zeros(n)
     mask = saturate(tcmd, spec.tau_lim, tau)

@@ -34,6 +34,7 @@ from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, 
 from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
 from .plan import preflight_dynamic
+from .progress import watch
 from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
 __all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec", "as_controller"]
@@ -172,9 +173,11 @@ def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.
 
 def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.ndarray, qd0: np.ndarray,
                   n_ticks: int, nsub: int, dt: float, integrator: str, max_abs: float, e_lim: float,
-                  rec: int = 1) -> Logs:
+                  rec: int = 1, attach: Any = None) -> Logs:
     n = q0.shape[0]
     logs = make_logs(recorded_rows(n_ticks, rec), n)
+    if attach is not None:
+        attach(logs)
     run_loop(loop_params(P, spec, noise, n_ticks, nsub, dt, Integrator.from_label(integrator), max_abs, e_lim,
                          rec), q0, qd0, logs)
     return logs
@@ -329,19 +332,26 @@ def simulate(
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
     adaptive = integrator in ADAPTIVE
     stop: Stop | None = None
+    bar = watch("simulate", n_ticks)
+
+    def attach(lg: Logs) -> None:
+        bar.attach(lambda: lg.info[1])  # the tick the loop reached (it writes it at every tick)
+
     try:
-        if choice.compiled:
-            logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim, rec)
-            info = logs.info
-            if info[0]:
-                stop = Stop("diverged", int(info[1]), "", VARIABLES[int(info[2])],
-                             int(info[3]) if info[3] >= 0 else None)
-        elif adaptive and fn is None and _constant(spec):
-            logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol, atol,
-                                               rec)
-        else:
-            logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs, e_lim,
-                                     rtol, atol, tau_lim, plan.state, plan.ref_acc, rec)
+        with bar:
+            if choice.compiled:
+                logs = _run_compiled(P, spec, noise, q0a, qd0a, n_ticks, nsub, dt, integrator, max_abs, e_lim, rec,
+                                     attach)
+                info = logs.info
+                if info[0]:
+                    stop = Stop("diverged", int(info[1]), "", VARIABLES[int(info[2])],
+                                 int(info[3]) if info[3] >= 0 else None)
+            elif adaptive and fn is None and _constant(spec):
+                logs, stop = run_adaptive_constant(P, spec, q0a, qd0a, times, integrator, max_abs, e_lim, rtol,
+                                                   atol, rec, attach)
+            else:
+                logs, stop = run_python(P, spec, fn, noise, q0a, qd0a, times, nsub, dt, integrator, max_abs,
+                                         e_lim, rtol, atol, tau_lim, plan.state, plan.ref_acc, rec, attach)
     except ControllerRaised as err:
         partial = _result(arm, err.logs, err.k, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                           False, f"controller failed at t = {err.t:g} s", noise, rec=rec)

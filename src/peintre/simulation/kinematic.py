@@ -31,6 +31,7 @@ from ._clik import HUGE, compiled_forms, run_compiled, run_python
 from .guard import limit_warnings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_kinematic
+from .progress import watch
 from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
 __all__ = ["simulate_kinematic", "KINEMATIC_INTEGRATORS", "ENGINES"]
@@ -230,12 +231,15 @@ def simulate_kinematic(
         reasons.insert(0, f"the adaptive integrator {integrator!r} runs in Python")
     choice = choose_engine(engine, reasons, what="this kinematic run")
     message = ""
-    if choice.compiled:
-        out = run_compiled(arm, forms, qa, t_grid, dt, Integrator.from_label(integrator), rec)
-        out_q, out_qd, out_diag, out_err, done, status = out
-    else:
-        out_q, out_qd, out_diag, out_err, done, status, message = run_python(
-            arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol, rec)
+    tick = np.zeros(1, dtype=np.int64)  # the step reached, written by the loop at every step
+    with watch("simulate_kinematic", nsteps, "steps") as bar:
+        bar.attach(lambda: tick[0])
+        if choice.compiled:
+            out = run_compiled(arm, forms, qa, t_grid, dt, Integrator.from_label(integrator), rec, tick)
+            out_q, out_qd, out_diag, out_err, done, status = out
+        else:
+            out_q, out_qd, out_diag, out_err, done, status, message = run_python(
+                arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol, rec, tick)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
                        integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0, rec=rec)
     result.meta["warnings"].extend(pre)
