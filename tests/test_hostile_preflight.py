@@ -102,7 +102,8 @@ def test_cli_max_memory_too_small_names_the_series_and_the_option(tmp_path, caps
     before = _earlier(tmp_path, "ik-pinv")
     code, text = _cli(capsys, "run", "ik-pinv", "--max-memory", "1M", "--out", str(tmp_path), *FAST)
     assert code == 2 and "exceed the memory limit of 1.00 MiB (--max-memory)" in text
-    assert "q, qd (K x N each)" in text and re.search(r"record_every = \d+ or more", text)
+    # the half-step path of a 10 s circle (2.75 MiB while it is built) is over 1 MiB alone
+    assert "q, qd (K x N each)" in text and "record_every cannot help" in text
     assert _kept(tmp_path, "ik-pinv", before)
 
 
@@ -216,9 +217,9 @@ def test_api_python_controller_gets_the_same_time_not_the_same_steps() -> None:
 
 
 def test_api_memory_limit_names_the_record_every_that_fits_and_it_fits() -> None:
-    with P.limits(max_memory="10K"):
+    with P.limits(max_memory="20K"):
         err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1.0), RunTooLarge)
-        assert "exceed the memory limit of 10.00 KiB" in str(err)
+        assert "exceed the memory limit of 20.00 KiB" in str(err)
         r = int(re.search(r"record_every = (\d+) or more", str(err)).group(1))
         res = peintre.simulate(ARM, [0.0] * 4, None, 1.0, record_every=r)  # the hint is enough
         with pytest.raises(RunTooLarge):
@@ -327,3 +328,125 @@ def test_task_space_experiments_refuse_a_circle_out_of_reach_before_their_ik(nam
 
     with pytest.raises(Infeasible, match=r"out of reach .* 100\.0 % of the run"):
         registry.get(name).run(peintre.PlanarArm.default(), radius=5.0)
+
+
+# -- record_every and the progress bar ---------------------------------------------------------------------------
+@pytest.mark.parametrize(("value", "shown"), [("0", "got 0"), ("-5", "got -5"), ("2.5", "got 2.5"),
+                                              ('"ten"', "got 'ten'"), ("true", "got True")])
+def test_cli_record_every_that_is_not_a_whole_positive_number_exits_2(tmp_path, capsys, value: str,
+                                                                       shown: str) -> None:
+    code, text = _cli(capsys, "run", "free-fall", "--set", f"record_every={value}", "--set", "duration=0.1",
+                      "--out", str(tmp_path), *FAST)
+    assert code == 2 and "record_every" in text and "whole number of samples >= 1" in text and shown in text
+    saved = json.loads((tmp_path / "free-fall" / "metrics.json").read_text())  # the failure is on record
+    assert saved["status"] == "failed" and "record_every" in saved["error"]
+    assert not (tmp_path / "free-fall" / "data.npz").exists()  # and no results pretend it ran
+
+
+@pytest.mark.parametrize("value", [0, -1, 1.5, math.nan, True, "7", None])
+def test_api_bad_record_every_is_refused_by_name_before_allocating(value) -> None:  # noqa: ANN001
+    calls: list[float] = []
+
+    def fn(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        calls.append(t)
+        return np.zeros(4)
+
+    err = _no_alloc(lambda: peintre.simulate(ARM, [0.0] * 4, None, 1e4, controller=fn, record_every=value,
+                                             engine="python"), ConfigError)
+    assert "record_every" in str(err) and isinstance(err, ValueError) and calls == []  # the loop never started
+    circle = peintre.Circle((0.5, 0.5), 0.5, 1e4)
+    err = _no_alloc(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(circle), [0.5] * 4, record_every=value),
+                    ConfigError)
+    assert "whole number of samples" in str(err)
+
+
+def test_cli_record_every_larger_than_the_run_warns_and_keeps_the_first_and_last(tmp_path, capsys) -> None:
+    args = ("run", "free-fall", "--set", "duration=0.05", "--set", "record_every=1000000", "--out", str(tmp_path),
+            *FAST)
+    code, text = _cli(capsys, *args)
+    assert code == 0 and "exceeds the run (50 control ticks)" in text and "first and the last" in text
+    saved = json.loads((tmp_path / "free-fall" / "metrics.json").read_text())
+    assert saved["status"] == "warning" and any("record_every" in w for w in saved["warnings"])
+    with np.load(tmp_path / "free-fall" / "data.npz") as data:
+        assert data["t"].tolist() == [0.0, 0.05]
+    code, _ = _cli(capsys, *args, "--strict")
+    assert code == 1 and (tmp_path / "free-fall" / "data.npz").exists()
+
+
+def test_cli_refused_for_memory_then_allowed_with_the_record_every_it_names(tmp_path, capsys) -> None:
+    before = _earlier(tmp_path, "free-fall")
+    base = ("run", "free-fall", "--set", "duration=200", "--max-memory", "16M", "--out", str(tmp_path), *FAST)
+    code, text = _cli(capsys, *base)
+    assert code == 2 and "exceed the memory limit of 16.00 MiB" in text
+    every = int(re.search(r"record_every = (\d+) or more", text).group(1))
+    assert 2 <= every <= 20 and _kept(tmp_path, "free-fall", before)
+    code, text = _cli(capsys, *base, "--set", f"record_every={every}")
+    assert code == 0, text
+    with np.load(tmp_path / "free-fall" / "data.npz") as data:
+        t = data["t"]
+    assert t[0] == 0.0 and t[-1] == pytest.approx(200.0) and t.shape[0] == -(-200_000 // every) + 1
+    saved = json.loads((tmp_path / "free-fall" / "metrics.json").read_text())
+    # zero torque: the balance over the recorded samples is max |E - E(0)|, exact at those samples
+    assert saved["parameters"]["record_every"] == every and 0 < saved["metrics"]["energy_drift_rel"] < 1e-3
+
+
+def test_api_kinematic_refused_for_memory_then_allowed_with_record_every() -> None:
+    circle = peintre.Circle((0.5, 0.5), 0.5, 2.0)
+    q0 = [0.5] * 4
+    run = lambda **kw: peintre.simulate_kinematic(ARM, EndEffectorTask(circle), q0, engine="python", **kw)  # noqa: E731
+    with P.limits(max_memory="256K"):
+        err = _no_alloc(run, RunTooLarge)
+        every = int(re.search(r"record_every = (\d+) or more", str(err)).group(1))
+        res = run(record_every=every)
+        with pytest.raises(RunTooLarge):
+            run(record_every=every - 1)
+    assert 2 <= every <= 8 and res.meta["record_every"] == every and res.t[-1] == pytest.approx(2.0)
+    # the compiled loop's half-step path table (2K, kept per step) is over that limit whatever record_every
+    with P.limits(max_memory="256K"):
+        err = _no_alloc(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(circle), q0, record_every=every),
+                        RunTooLarge)
+    assert "record_every cannot help" in str(err) and "desired path's evaluation" in str(err)
+
+
+def test_python_engine_with_record_every_matches_the_compiled_rows_and_is_planned_as_python() -> None:
+    ctrl = peintre.PD([0.2, -0.1, 0.1, 0.0], gains=(50.0, 10.0))
+    seen: list = []
+    with P.observe(seen.append), P.allow("gains"):
+        a = peintre.simulate(ARM, [0.0] * 4, None, 0.1, controller=ctrl, record_every=3, engine="python")
+        b = peintre.simulate(ARM, [0.0] * 4, None, 0.1, controller=ctrl, record_every=3)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.n_samples == 35 and seen[0].samples == 35 and seen[0].record_every == 3
+
+
+def test_cli_progress_is_not_drawn_when_stderr_is_not_a_terminal(tmp_path, capsys, monkeypatch) -> None:
+    from peintre.simulation import progress
+
+    monkeypatch.setattr(progress, "DELAY", 0.0)  # a bar at once, for any run ...
+    monkeypatch.setattr(progress, "MIN_LEFT", 0.0)
+    monkeypatch.setattr(progress, "INTERVAL", 0.001)
+    code, text = _cli(capsys, "run", "free-fall", "--set", "duration=2", "--set", "dt=1e-5", "--out", str(tmp_path),
+                      *FAST)
+    assert code == 0 and "ticks/s" not in text and "\r" not in capsys.readouterr().err  # ... but not on a pipe
+    assert json.loads((tmp_path / "free-fall" / "metrics.json").read_text())["status"] == "ok"
+
+
+def test_cli_progress_on_a_terminal_ends_at_the_last_tick_and_the_results_are_written(tmp_path, capsys,
+                                                                                     monkeypatch) -> None:
+    import io
+    import sys
+
+    from peintre.simulation import progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    term = Terminal()
+    monkeypatch.setattr(progress, "DELAY", 0.0)
+    monkeypatch.setattr(progress, "MIN_LEFT", 0.0)
+    monkeypatch.setattr(progress, "INTERVAL", 0.001)
+    monkeypatch.setattr(sys, "stderr", term)
+    code = main(["run", "free-fall", "--set", "duration=2", "--set", "dt=1e-5", "--out", str(tmp_path), *FAST])
+    frames = [f for f in term.getvalue().split("\r") if "ticks" in f]
+    assert code == 0 and frames and "2000/2000 ticks" in frames[-1] and "ticks/s" in frames[-1]
+    assert (tmp_path / "free-fall" / "data.npz").exists()

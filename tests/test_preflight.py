@@ -57,21 +57,23 @@ def _peak(fn) -> int:  # noqa: ANN001
         tracemalloc.stop()
 
 
-def test_dynamic_plan_bounds_what_the_run_really_allocates() -> None:
+@pytest.mark.parametrize("every", [1, 10, 100])
+def test_dynamic_plan_bounds_what_the_run_really_allocates(every: int) -> None:
     """The estimate against the peak traced by tracemalloc (an independent count of the allocations)."""
     ctrl = peintre.PDGravity([0.5, -0.5, 0.5, 0.5])
     peintre.simulate(ARM, [0.0] * 4, None, 0.01, controller=ctrl)  # compile outside the measure
-    peak = _peak(lambda: peintre.simulate(ARM, [0.0] * 4, None, 5.0, controller=ctrl))
-    est = P.plan_dynamic(ARM, 5.0, 1e-3, 1e-3, 1, 5000).bytes
+    peak = _peak(lambda: peintre.simulate(ARM, [0.0] * 4, None, 5.0, controller=ctrl, record_every=every))
+    est = P.plan_dynamic(ARM, 5.0, 1e-3, 1e-3, 1, 5000, record_every=every).bytes
     assert 0.7 * peak < est < 1.5 * peak
 
 
-def test_kinematic_plan_bounds_what_the_run_really_allocates() -> None:
+@pytest.mark.parametrize("every", [1, 10, 100])
+def test_kinematic_plan_bounds_what_the_run_really_allocates(every: int) -> None:
     c = peintre.Circle((0.5, 0.5), 0.5, 5.0)
     q0 = solve_ik(ARM, c.evaluate(0.0)[0], [0.5] * 4).q
     peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-2)
-    peak = _peak(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-3))
-    est = P.plan_kinematic(ARM, 1, 5000, 1e-3).bytes
+    peak = _peak(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-3, record_every=every))
+    est = P.plan_kinematic(ARM, 1, 5000, 1e-3, record_every=every).bytes
     assert 0.7 * peak < est < 1.5 * peak
 
 

@@ -6,8 +6,6 @@ compiled and the Python CLIK), including the last sample, a partial run and the 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -145,8 +143,13 @@ def test_plan_memory_follows_record_every() -> None:
     full = plan.plan_dynamic(ARM, 100.0, 1e-3, 1e-3, 1, 100_000)
     thin = plan.plan_dynamic(ARM, 100.0, 1e-3, 1e-3, 1, 100_000, record_every=100)
     assert thin.samples == 1001 and full.samples == 100_001
-    # the grid t (K) stays per tick; the recorded series shrink 100 times
-    assert thin.bytes == pytest.approx(8 * 100_001 + (full.bytes - 8 * 100_001) / 100, rel=1e-3)
-    kin_full = plan.plan_kinematic(ARM, 1, 100_000, 1e-3)
-    kin_thin = plan.plan_kinematic(ARM, 1, 100_000, 1e-3, record_every=100)
-    assert kin_thin.bytes < kin_full.bytes / 4 and math.isclose(kin_thin.samples, 1001)
+    # the grid t (K, and its integer index) stays per tick; the recorded series shrink 100 times
+    assert thin.bytes == pytest.approx(16 * 100_001 + (full.bytes - 16 * 100_001) / 100, rel=1e-3)
+    # the Python CLIK: only the grid stays; the compiled CLIK also keeps its half-step path table, whose
+    # evaluation (a transient) then dominates
+    kin_full = plan.plan_kinematic(ARM, 1, 100_000, 1e-3, compiled=False)
+    kin_thin = plan.plan_kinematic(ARM, 1, 100_000, 1e-3, compiled=False, record_every=100)
+    assert kin_thin.bytes == pytest.approx(16 * 100_001 + (kin_full.bytes - 16 * 100_001) / 100, rel=1e-3)
+    compiled = plan.plan_kinematic(ARM, 1, 100_000, 1e-3, record_every=100)
+    assert compiled.bytes == 16 * 100_001 + 64 * 100_001 + compiled.transient[1] and compiled.samples == 1001
+    assert "transient" in compiled.describe()

@@ -66,10 +66,14 @@ def free_fall(
     duration: float = 10.0,
     dt: float = 1e-3,
     integrator: str = "rk4",
+    record_every: int = 1,
 ) -> Outcome:
-    """Release the arm at rest at ``q0`` (default: stretched horizontally) with no torque."""
+    """Release the arm at rest at ``q0`` (default: stretched horizontally) with no torque.
+
+    ``record_every`` thins the records of a long run (the energy balance stays exact: no torque works).
+    """
     q = joint_vector(arm, q0, "q0")
-    res = simulate(arm, q, None, duration, dt=dt, integrator=integrator)
+    res = simulate(arm, q, None, duration, dt=dt, integrator=integrator, record_every=record_every)
     drift = energy_drift_rel(res)
     tip = res["r"]
     metrics = {

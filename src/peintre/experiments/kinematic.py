@@ -104,9 +104,10 @@ def _band_words(joints: Sequence[int]) -> str:
 
 
 def _run(name: str, arm: PlanarArm, tasks: list, q0: np.ndarray, resolver: Resolver, *, start: str, dt: float,
-         integrator: str, band: tuple[list[int], float], objectives: Sequence = (), **meta: Any) -> Result:
+         integrator: str, band: tuple[list[int], float], objectives: Sequence = (), record_every: int = 1,
+         **meta: Any) -> Result:
     res = simulate_kinematic(arm, tasks, q0, resolver=resolver, objectives=objectives, dt=dt,
-                             integrator=integrator)
+                             integrator=integrator, record_every=record_every)
     return res.with_meta(experiment=name, start=start, q0=[float(x) for x in q0], band_deg=band[1],
                          band_joints=list(band[0]), **meta)
 
@@ -127,13 +128,16 @@ def _tracking_note(m: dict[str, float]) -> str:
 def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
             center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
             start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
-            band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
-    """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion."""
+            band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0, record_every: int = 1) -> Outcome:
+    """The minimum-norm solution: it tracks the circle, but nothing governs the self-motion.
+
+    ``record_every`` thins the records of a long run (the metrics then come from the recorded samples).
+    """
     circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
-               integrator=integrator, band=band)
+               integrator=integrator, band=band, record_every=record_every)
     out = _outcome(res, [], band)
     m = out.metrics
     notes = [_tracking_note(m),

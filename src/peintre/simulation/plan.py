@@ -279,6 +279,9 @@ class RunPlan:
         Ticks (or steps) of the recorded grid, ``thinned``: the bytes that ``record_every`` thins (the
         others, such as the reference tables, are per tick whatever it is); they give the smallest
         ``record_every`` that fits the memory limit (0: unknown).
+    transient : (str, int) or None
+        A table built and freed before the records are allocated (the desired path's evaluation): the
+        peak holds the larger of it and the thinned series, so it counts by its excess over them.
     """
 
     what: str
@@ -292,11 +295,15 @@ class RunPlan:
     record_every: int | None = None
     ticks: int = 0
     thinned: int = 0
+    transient: tuple[str, int] | None = None
 
     @property
     def bytes(self) -> int:
-        """Total bytes of the series."""
-        return int(sum(b for _, b in self.series))
+        """The peak: the series, and a transient table's excess over the thinned series."""
+        return int(sum(b for _, b in self.series)) + self._excess()
+
+    def _excess(self) -> int:
+        return max(0, self.transient[1] - self.thinned) if self.transient is not None else 0
 
     @property
     def seconds(self) -> float:
@@ -305,7 +312,8 @@ class RunPlan:
 
     def describe(self) -> str:
         """One line: steps, samples, memory by series, estimated time."""
-        big = sorted(self.series, key=lambda s: -s[1])
+        extra = ((f"{self.transient[0]} (transient)", self.transient[1]),) if self._excess() else ()
+        big = sorted(self.series + extra, key=lambda s: -s[1])
         parts = ", ".join(f"{name} {format_bytes(b)}" for name, b in big[:6])
         more = f" and {len(big) - 6} more" if len(big) > 6 else ""
         return (f"{self.what}: duration = {self.duration:g} s, dt = {self.dt:g} s, control_dt = {self.control_dt:g} s "
@@ -367,7 +375,10 @@ class RunPlan:
         if not self.ticks or not self.thinned or self.record_every is None:
             return None
         per_row = self.thinned / self.samples
-        rows = int((max_memory - (self.bytes - self.thinned)) // per_row)
+        fixed = self.bytes - self._excess() - self.thinned
+        if self.transient is not None and fixed + self.transient[1] > max_memory:
+            return 0
+        rows = int((max_memory - fixed) // per_row)
         if rows < 2:
             return 0
         return max(self.record_every, -(-self.ticks // (rows - 1)))
@@ -395,12 +406,12 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
     --------
     >>> p = plan_dynamic(PlanarArm.default(), 10.0, 1e-3, 1e-3, 1, 10_000)
     >>> p.steps, p.samples, p.bytes // 10_001
-    (10000, 10001, 632)
+    (10000, 10001, 640)
     """
     n, k = arm.n, n_ticks + 1
     d = 8  # bytes per double
     rec = int(record_every or 1)
-    series: list[tuple[str, int]] = [("t (K)", d * k)]
+    series: list[tuple[str, int]] = [("t (K, and its integer index)", 2 * d * k)]
     if what == "simulate_batch":
         kr = n_ticks // rec + 1
         series.append((f"q, qd, tau ({n_robots} x {kr} x {n} each)", 3 * d * n_robots * kr * n))
@@ -431,21 +442,25 @@ def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, com
     --------
     >>> p = plan_kinematic(PlanarArm.default(), 1, 10_000, 1e-3)
     >>> p.samples, p.bytes // 10_001
-    (10001, 424)
+    (10001, 432)
     """
     n, k, d, lv = arm.n, nsteps + 1, 8, n_levels
     kr, x = recorded_rows(nsteps, record_every), "K" if record_every == 1 else "Kr"
+    # the compiled loop's tables: the half-step grid (2K, and its index) and the path's evaluation on it (16
+    # doubles per half step beyond the r_d, rd_d it keeps; measured with tracemalloc on the circle) exist
+    # before the records do; the Python loop evaluates the path at each step instead
+    transient = ("the half-step grid and the desired path's evaluation", 4 * d * k + 32 * d * k * lv)
     series = (
-        ("t (K)", d * k),
+        ("t (K, and its integer index)", 2 * d * k),
         (f"q, qd ({x} x N each)", 2 * d * kr * n),
         (f"diagnostics ({lv} level(s) x {x} x 7)", 7 * d * kr * lv),
-        (f"desired path r_d, rd_d on the half steps ({lv} x 2K x 2 each)", 8 * d * k * lv),
+        (f"desired path r_d, rd_d on the half steps ({lv} x 2K x 2 each)", 8 * d * k * lv if compiled else 0),
         (f"r, r_d, task_error, sigma_min, cond, damping, manipulability ({x} x 9)", 9 * d * kr),
         (f"working copies ({x} x 5N)", 5 * d * kr * n),
     )
     return RunPlan("simulate_kinematic", float(nsteps * dt), float(dt), float(dt), int(nsteps), kr, series,
                    "compiled-kinematic" if compiled else "python", int(record_every), int(nsteps),
-                   sum(b for i, (_, b) in enumerate(series) if i in (1, 2, 4, 5)))
+                   sum(b for i, (_, b) in enumerate(series) if i in (1, 2, 4, 5)), transient if compiled else None)
 
 
 # -- feasibility ------------------------------------------------------------------------------------------

@@ -103,12 +103,13 @@ def active() -> Reporter | None:
 
 
 @contextlib.contextmanager
-def reporting(stream: IO[str] | None = None, *, tty: bool | None = None, interval: float = INTERVAL,
-              delay: float = DELAY, min_left: float = MIN_LEFT) -> Iterator[Reporter]:
+def reporting(stream: IO[str] | None = None, *, tty: bool | None = None, interval: float | None = None,
+              delay: float | None = None, min_left: float | None = None) -> Iterator[Reporter]:
     """Draw the bars of the long runs started inside the block on ``stream`` (default ``sys.stderr``).
 
     ``tty`` None: only if ``stream.isatty()`` (a log file or a captured stream gets nothing). ``delay``,
-    ``min_left``: a run is drawn once it has run ``delay`` s and its measured rate leaves ``min_left`` s.
+    ``min_left``: a run is drawn once it has run ``delay`` s and its measured rate leaves ``min_left`` s;
+    ``interval``: seconds between two reads (None: :data:`DELAY`, :data:`MIN_LEFT`, :data:`INTERVAL`).
 
     Examples
     --------
@@ -121,7 +122,8 @@ def reporting(stream: IO[str] | None = None, *, tty: bool | None = None, interva
 
     out = sys.stderr if stream is None else stream
     draw = bool(getattr(out, "isatty", lambda: False)()) if tty is None else bool(tty)
-    rep = Reporter(out, draw, interval, delay, min_left)
+    rep = Reporter(out, draw, INTERVAL if interval is None else interval, DELAY if delay is None else delay,
+                   MIN_LEFT if min_left is None else min_left)
     _ACTIVE.append(rep)
     try:
         yield rep
