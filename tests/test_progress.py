@@ -73,14 +73,20 @@ def test_a_python_controller_is_read_too_and_the_rate_is_the_loops() -> None:
     assert "200/200 ticks" in frames[-1]
 
 
-def test_the_kinematic_loop_counts_its_steps() -> None:
-    circle = peintre.Circle((0.5, 0.5), 0.5, 0.2)
+@pytest.mark.parametrize(("engine", "duration"), [("compiled", 10.0), ("python", 0.5)])
+def test_the_kinematic_loop_counts_its_steps(engine: str, duration: float) -> None:
+    circle = peintre.Circle((0.5, 0.5), 0.5, duration)
     q0 = solve_ik(ARM, circle.evaluate(0.0)[0], [0.5] * 4).q
+    peintre.simulate_kinematic(ARM, EndEffectorTask(circle, gain=10.0), q0, dt=0.1)  # compiled before the run
     out = FakeTerminal()
     with progress.reporting(out, tty=True, interval=1e-3, delay=0.0, min_left=0.0):
-        res = peintre.simulate_kinematic(ARM, EndEffectorTask(circle, gain=10.0), q0, dt=1e-3, engine="python")
+        res = peintre.simulate_kinematic(ARM, EndEffectorTask(circle, gain=10.0), q0, dt=1e-3, engine=engine,
+                                         record_every=10)
     frames = _frames(out)
-    assert res.meta["success"] and frames and "200/200 steps" in frames[-1] and "steps/s" in frames[-1]
+    n = int(round(duration / 1e-3))
+    assert res.meta["success"] and res.meta["engine"] == engine and len(frames) >= 2
+    assert f"{n}/{n} steps" in frames[-1] and "steps/s" in frames[-1]
+    assert any(f"/{n} steps" in f and " left" in f for f in frames[:-1])  # read while the loop ran
 
 
 def test_nothing_is_drawn_on_a_stream_that_is_not_a_terminal(capsys) -> None:

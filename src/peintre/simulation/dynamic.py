@@ -268,7 +268,7 @@ def simulate(
         (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
         compiled, engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g. ``"MyPD
-        overrides torque()"``), ``wall_time_s, compile_time_s, success, message, warnings``,
+        overrides torque()"``), ``wall_time_s, compile_time_s, success, message, warnings, record_every``,
         ``saturated_fraction`` (with limits),
         ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
         exactly known work of the held torques, so it measures the integration error; see

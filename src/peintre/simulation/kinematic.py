@@ -137,7 +137,8 @@ def simulate_kinematic(
         matrix per level (priority) ``sigma_min_level1``, ``cond_level1``, ... (that level's matrix);
         meta ``integrator``, ``dt``, ``K``, ``method``, ``engine`` (``"compiled"`` or ``"python"``),
         ``engine_reason`` (why Python, e.g. ``"FreezeJoint overrides velocity()"``; empty when compiled),
-        ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``wall_time_s`` (the run),
+        ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``record_every``,
+        ``wall_time_s`` (the run),
         ``compile_time_s`` (kernels compiled/loaded).
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).

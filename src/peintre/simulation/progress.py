@@ -142,7 +142,7 @@ class Watch:
         self.read: Callable[[], int] | None = None
         self.frames: list[str] = []
         self.t0 = time.monotonic()
-        self._stop = threading.Event()
+        self._stop: threading.Event | None = None  # made only when a bar may be drawn
         self._thread: threading.Thread | None = None
 
     def attach(self, read: Callable[[], Any]) -> None:
@@ -181,6 +181,7 @@ class Watch:
                     self.rep = None
                     return self
                 rep.busy = True
+            self._stop = threading.Event()
             self._thread = threading.Thread(target=self._poll, name=f"peintre-progress-{self.what}", daemon=True)
             self._thread.start()
         else:
