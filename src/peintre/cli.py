@@ -7,6 +7,7 @@ usage or configuration (a run refused before it started: too large, or it cannot
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -272,13 +273,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     tex = symbolic.derive_latex(args.n)
     dt = time.perf_counter() - t0
-    if args.latex:
-        from .io import atomic_write_text
-
-        atomic_write_text(args.latex, tex)
-        print(f"M, C, G of the {args.n}-link arm ({dt:.2f} s) written to {args.latex}")
-    else:
-        print(tex)
+    _write_or_print(tex, args.latex, f"M, C, G of the {args.n}-link arm ({dt:.2f} s)")
     return EXIT_OK
 
 
@@ -296,16 +291,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigError(f"not a peintre result file: {exc}", source=str(path)) from None
     if result.arm is None:
-        result = type(result)(
-            t=result.t,
-            q=result.q,
-            qd=result.qd,
-            qdd=result.qdd,
-            tau=result.tau,
-            series=result.series,
-            meta=result.meta,
-            arm=_arm(args.robot),
-        )
+        result = dataclasses.replace(result, arm=_arm(args.robot))
     out = Path(args.out) if args.out else path.with_name("animation.gif")
     p = viz.animate(result, out, fps=args.fps)
     print(f"animation written to {p}")
@@ -326,14 +312,19 @@ def cmd_robot(args: argparse.Namespace) -> int:
         from .urdf import to_urdf
 
         text, what = to_urdf(arm), "URDF"
-    if args.out:
+    _write_or_print(text, args.out, what)
+    return EXIT_OK
+
+
+def _write_or_print(text: str, out: str | None, what: str) -> None:
+    """Write ``text`` to the file ``out`` (atomically, saying so) or print it when no file is given."""
+    if out:
         from .io import atomic_write_text
 
-        atomic_write_text(args.out, text)
-        print(f"{what} written to {args.out}")
+        atomic_write_text(out, text)
+        print(f"{what} written to {out}")
     else:
         print(text)
-    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -358,10 +349,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"peintre {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
+    _add_list(sub)
+    _add_run(sub)
+    _add_study(sub)
+
+    s = sub.add_parser("sweep", help="run a control experiment over a design of parameters (Dask)")
+    s.add_argument("spec", help="sweep TOML file (experiment, design, metrics, [factors])")
+    s.add_argument("--out", default="sweep-output", metavar="DIR", help="output folder (default sweep-output)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a LocalCluster; "
+                   "'inline': this process)")
+    s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(fn=cmd_sweep)
+
+    _add_derive(sub)
+    _add_animate(sub)
+    _add_robot(sub)
+    return p
+
+
+def _add_list(sub: Any) -> None:
+    """``peintre list``: the experiments."""
     s = sub.add_parser("list", help="list the experiments")
     s.add_argument("--json", action="store_true", help="print JSON (names, parts, parameters)")
     s.set_defaults(fn=cmd_list)
 
+
+def _add_run(sub: Any) -> None:
+    """``peintre run NAME``: one experiment."""
     s = sub.add_parser("run", help="run one experiment")
     s.add_argument("name", help="experiment name (see `peintre list`)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (TOML value)")
@@ -375,6 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
     _preflight_options(s)
     s.set_defaults(fn=cmd_run)
 
+
+def _add_study(sub: Any) -> None:
+    """``peintre study``: the whole study and its report."""
     s = sub.add_parser("study", help="run the whole study and write DIR/report.html")
     s.add_argument("--out", default="study-output", metavar="DIR", help="output folder (default study-output)")
     s.add_argument(
@@ -389,20 +407,17 @@ def build_parser() -> argparse.ArgumentParser:
     _preflight_options(s)
     s.set_defaults(fn=cmd_study)
 
-    s = sub.add_parser("sweep", help="run a control experiment over a design of parameters (Dask)")
-    s.add_argument("spec", help="sweep TOML file (experiment, design, metrics, [factors])")
-    s.add_argument("--out", default="sweep-output", metavar="DIR", help="output folder (default sweep-output)")
-    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a LocalCluster; "
-                   "'inline': this process)")
-    s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(fn=cmd_sweep)
 
+def _add_derive(sub: Any) -> None:
+    """``peintre derive``: M, C, G symbolically, as LaTeX."""
     s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")
     s.add_argument("--n", type=int, default=4, help="number of links (default 4)")
     s.add_argument("--latex", metavar="FILE", help="write the LaTeX to FILE")
     s.set_defaults(fn=cmd_derive)
 
+
+def _add_animate(sub: Any) -> None:
+    """``peintre animate``: a saved result as an animation."""
     s = sub.add_parser("animate", help="animate a saved result (data.npz or its folder)")
     s.add_argument("result", help="data.npz written by `peintre run` / `peintre study`, or its folder")
     s.add_argument("--out", metavar="FILE", help="animation file (.gif or .mp4; default beside the data)")
@@ -410,6 +425,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--robot", metavar="FILE", help="robot file, if the result does not carry its arm")
     s.set_defaults(fn=cmd_animate)
 
+
+def _add_robot(sub: Any) -> None:
+    """``peintre robot``: show or export a robot file."""
     s = sub.add_parser("robot", help="show a robot file (TOML, URDF or MJCF) or export it as URDF or TOML")
     s.add_argument("action", choices=("show", "urdf", "toml"))
     s.add_argument(
@@ -419,7 +437,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tip", metavar="NAME", help="URDF link or MJCF site/body taken as the tip")
     s.add_argument("--out", metavar="FILE", help="file to write (default: print)")
     s.set_defaults(fn=cmd_robot)
-    return p
 
 
 def _preflight_options(s: argparse.ArgumentParser) -> None:
