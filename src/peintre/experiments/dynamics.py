@@ -70,7 +70,8 @@ def free_fall(
 ) -> Outcome:
     """Release the arm at rest at ``q0`` (default: stretched horizontally) with no torque.
 
-    ``record_every`` thins the records of a long run (the energy balance stays exact: no torque works).
+    ``record_every`` thins the records of a long run (the energy balance is then taken over the recorded
+    samples: with no torque it needs no other).
     """
     q = joint_vector(arm, q0, "q0")
     res = simulate(arm, q, None, duration, dt=dt, integrator=integrator, record_every=record_every)
