@@ -343,6 +343,15 @@ def test_cli_record_every_that_is_not_a_whole_positive_number_exits_2(tmp_path, 
     assert not (tmp_path / "free-fall" / "data.npz").exists()  # and no results pretend it ran
 
 
+@pytest.mark.parametrize(("setting", "said"), [("record_every=0", "are kept"), ('duration="abc"', "are kept"),
+                                               ("dt=-1e-3", "are kept"), ("no_such_parameter=1", "known: dt")])
+def test_cli_a_bad_value_keeps_an_earlier_runs_results(tmp_path, capsys, setting: str, said: str) -> None:
+    before = _earlier(tmp_path, "free-fall")
+    code, text = _cli(capsys, "run", "free-fall", "--set", setting, "--out", str(tmp_path), *FAST)
+    assert code == 2 and setting.split("=")[0] in text and said in text  # an unknown name: refused by the parser
+    assert _kept(tmp_path, "free-fall", before)  # a typo does not cost the results already written
+
+
 @pytest.mark.parametrize("value", [0, -1, 1.5, math.nan, True, "7", None])
 def test_api_bad_record_every_is_refused_by_name_before_allocating(value) -> None:  # noqa: ANN001
     calls: list[float] = []

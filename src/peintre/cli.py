@@ -18,8 +18,6 @@ from typing import Any
 from .errors import ArgumentTypeError, ConfigError, PeintreError, UnknownNameError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-#: Errors that mean a bad input (exit 2), by the name a failed experiment's report records.
-_USAGE_ERRORS = ("ConfigError", "ShapeError", "UnknownNameError", "OutOfRangeError", "ArgumentTypeError")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -95,10 +93,7 @@ def _exit_code(reports: list, strict: bool) -> int:
 
 
 def _usage(rep) -> bool:  # noqa: ANN001
-    from . import errors
-
-    cls = getattr(errors, rep.error_type, None)
-    return rep.error_type in _USAGE_ERRORS or (isinstance(cls, type) and issubclass(cls, ConfigError))
+    return rep.bad_input
 
 
 def _status(rep) -> str:  # noqa: ANN001
@@ -197,6 +192,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             con.print(f"nothing was run (the refusal is recorded in {out / args.name}/metrics.json)")
         elif rep.refused:
             con.print(f"nothing was run; the earlier results in {out / args.name}/ are kept")
+        elif rep.bad_input and had:
+            con.print(f"the earlier results in {out / args.name}/ are kept (a bad input does not replace them)")
         else:
             con.print(f"written to {out / args.name}/")
     return _exit_code([rep], args.strict)

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from .. import errors
 from .. import io as pio
 from ..errors import Infeasible, PeintreError, RunTooLarge, UnknownNameError
 from ..experiments import registry
@@ -85,6 +86,15 @@ class ExperimentReport:
     def refused(self) -> bool:
         """Refused before it started (too large, or it cannot succeed): nothing ran, nothing was replaced."""
         return self.error_type in (RunTooLarge.__name__, Infeasible.__name__)
+
+    @property
+    def bad_input(self) -> bool:
+        """It failed on a bad input (a :class:`~peintre.errors.ConfigError` or an ArgumentTypeError; exit 2).
+
+        Refusals are bad inputs too. Such a failure never replaces what an earlier run wrote.
+        """
+        cls = getattr(errors, self.error_type, None) if self.error_type else None
+        return isinstance(cls, type) and issubclass(cls, (errors.ConfigError, errors.ArgumentTypeError))
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -180,7 +190,7 @@ def run_experiment(
             parameters=pio.to_jsonable(run.parameters),
         )
         _save_metrics(staging / "metrics.json", spec, arm, params, run, meta)
-        if not (report.refused and (out / spec.id).exists()):  # a refused run keeps what an earlier run wrote
+        if not (report.bad_input and (out / spec.id).exists()):  # a bad input keeps what an earlier run wrote
             _swap_into_place(staging, out / spec.id)
         return report
     finally:
