@@ -34,7 +34,9 @@ import math
 
 from numba import njit
 
-__all__ = ["forward_dynamics_aba_k", "forward_dynamics_energy_k"]
+from .dynamics import friction_of
+
+__all__ = ["forward_dynamics_aba_k", "forward_dynamics_energy_k", "tick_angles_k", "aba_from_angles_k"]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -68,11 +70,7 @@ def _aba_solve(P, qd, tau, work, out, c, s, om):
     g = 0.0
     for i in range(n - 1, -1, -1):
         v = qd[i]
-        f = P[4, i] * v
-        if v > 0.0:
-            f += P[5, i]
-        elif v < 0.0:
-            f -= P[5, i]
+        f = friction_of(P, i, v)
         u = P[12, i] * tau[i] - P[12, i] * f - p0  # in the chain's coordinates s q
         ir = P[10, i]
         dd = jj + ir
@@ -180,23 +178,24 @@ def forward_dynamics_aba_k(P, q, qd, tau, work, out):
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
-def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
-    """:func:`forward_dynamics_aba_k` into ``out``, and the energy and tip from the same sines/cosines.
+def tick_angles_k(P, q, qd, work, tip):
+    """The angle pass of a loop's tick: ``cos, sin theta_i`` into ``work[i, 0], work[i, 1]`` (every link),
+    the tip of :func:`fk_k <peintre._kernels.fk_k>` into ``tip`` (2,); returns ``(T, U, omega_N)``.
 
-    What a simulation loop needs at each control tick: returns ``(T, U)`` with the arithmetic of
-    :func:`energy_k` and writes the tip position of :func:`fk_k <peintre._kernels.fk_k>` into ``tip``
-    (2,), both bit for bit; ``out`` as :func:`forward_dynamics_aba_k` (bit for bit).
+    ``(T, U)`` with the arithmetic of :func:`energy_k <peintre._kernels.energy_k>`, bit for bit; ``omega_N``
+    the absolute angular velocity of the last link. What :func:`aba_from_angles_k` and
+    :func:`inverse_dynamics_angles_k <peintre._kernels.dynamics.inverse_dynamics_angles_k>` read, so that the
+    control law and the plant of one tick share one ``cos``/``sin`` per link.
 
     The angle pass repeats those of :func:`forward_dynamics_aba_k` and :func:`energy_k` on purpose
-    (reported by ``duplicates``): fused, the loop's tick computes one cos/sin per link instead of three.
+    (reported by ``duplicates``): fused, the tick computes one cos/sin per link instead of three
+    (tests/test_aba.py checks the three bit for bit).
     """
     n = q.shape[0]
     gx = P[7, 0]
     gy = P[7, 1]
     th = 0.0
     om = 0.0
-    c = 1.0
-    s = 0.0
     px = P[11, 0]
     py = P[11, 1]
     vx = 0.0
@@ -208,9 +207,8 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
         om += P[12, i] * qd[i]
         c = math.cos(th)
         s = math.sin(th)
-        if i < n - 1:
-            work[i, 0] = c
-            work[i, 1] = s
+        work[i, 0] = c
+        work[i, 1] = s
         ci = P[2, i]
         di = P[9, i]
         mi = P[1, i]
@@ -227,5 +225,26 @@ def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
         vy += li * om * c
     tip[0] = px
     tip[1] = py
-    _aba_solve(P, qd, tau, work, out, c, s, om)
+    return kin, pot, om
+
+
+@njit(cache=True, fastmath=False, _nrt=False)
+def aba_from_angles_k(P, qd, tau, work, out, om):
+    """:func:`forward_dynamics_aba_k` after :func:`tick_angles_k` (same ``q``, its ``work`` and ``omega_N``):
+    the same ``qdd`` into ``out``, bit for bit, without the angle pass."""
+    n = qd.shape[0]
+    _aba_solve(P, qd, tau, work, out, work[n - 1, 0], work[n - 1, 1], om)
+
+
+@njit(cache=True, fastmath=False, _nrt=False)
+def forward_dynamics_energy_k(P, q, qd, tau, work, out, tip):
+    """:func:`forward_dynamics_aba_k` into ``out``, and the energy and tip from the same sines/cosines.
+
+    What a simulation loop needs at each control tick: returns ``(T, U)`` with the arithmetic of
+    :func:`energy_k` and writes the tip position of :func:`fk_k <peintre._kernels.fk_k>` into ``tip``
+    (2,), both bit for bit; ``out`` as :func:`forward_dynamics_aba_k` (bit for bit):
+    :func:`tick_angles_k` then :func:`aba_from_angles_k`.
+    """
+    kin, pot, om = tick_angles_k(P, q, qd, work, tip)
+    aba_from_angles_k(P, qd, tau, work, out, om)
     return kin, pot

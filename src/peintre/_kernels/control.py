@@ -34,6 +34,7 @@ __all__ = [
     "ControlSpec",
     "make_scratch",
     "control_law",
+    "ct_acceleration_k",
     "resolve_acc_k",
     "reference_step",
     "generate_reference",
@@ -145,6 +146,13 @@ def reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J,
 
 
 @njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
+def ct_acceleration_k(gains, qr, vr, ar, q, qd, v):  # noqa: ANN001, ANN201
+    """The computed-torque law's acceleration ``v = qdd_d + Kp (q_d - q) + Kd (qd_d - qd)`` into ``v`` (N,)."""
+    for i in range(q.shape[0]):
+        v[i] = ar[i] + gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
+
+
+@njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
 def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau, v, g, J, r, jdq):  # noqa: ANN001, ANN201, PLR0913
     """Torque of a built-in controller into ``tau`` (N,), before saturation.
 
@@ -178,8 +186,7 @@ def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau
             tau[i] += gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
         return
     if kind == _CT:
-        for i in range(n):
-            v[i] = ar[i] + gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
+        ct_acceleration_k(gains, qr, vr, ar, q, qd, v)
     elif kind == _TASK1:  # computed torque on the resolved acceleration
         resolve_acc_k(Pm, q, qd, tref, 2 * k, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, v)
     else:

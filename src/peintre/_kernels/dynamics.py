@@ -31,6 +31,8 @@ __all__ = [
     "friction_k",
     "forward_dynamics_k",
     "inverse_dynamics_k",
+    "inverse_dynamics_angles_k",
+    "friction_of",
     "energy_k",
     "mass_upper_k",
     "rnea_k",
@@ -277,32 +279,78 @@ def bias_k(P, q, qd, out):
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
+def friction_of(P, i, v):
+    """Friction torque of joint i at the speed ``v``: ``viscous_i v + coulomb_i sign(v)`` (``sign(0) = 0``)."""
+    f = P[4, i] * v
+    if v > 0.0:
+        f += P[5, i]
+    elif v < 0.0:
+        f -= P[5, i]
+    return f
+
+
+@njit(cache=True, fastmath=False, _nrt=False)
 def friction_k(P, qd, out):
     """Friction torque ``viscous qd + coulomb sign(qd)`` into ``out`` (N,) (``sign(0) = 0``)."""
-    n = qd.shape[0]
-    for i in range(n):
-        v = qd[i]
-        f = P[4, i] * v
-        if v > 0.0:
-            f += P[5, i]
-        elif v < 0.0:
-            f -= P[5, i]
-        out[i] = f
+    for i in range(qd.shape[0]):
+        out[i] = friction_of(P, i, qd[i])
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def inverse_dynamics_k(P, q, qd, qdd, out):
     """Joint torque ``M qdd + C qd + G + tau_f`` into ``out`` (N,) (Newton-Euler, O(N))."""
     rnea_k(P, q, qd, qdd, True, out)
-    n = q.shape[0]
+    for i in range(q.shape[0]):
+        out[i] += friction_of(P, i, qd[i])
+
+
+@njit(cache=True, fastmath=False, _nrt=False)
+def inverse_dynamics_angles_k(P, work, qd, qdd, out):
+    """:func:`inverse_dynamics_k` at the ``q`` whose ``cos, sin theta_i`` are in ``work[i, 0], work[i, 1]``
+    (as :func:`~peintre._kernels.articulated.tick_angles_k` leaves them): the same torque, bit for bit, with
+    no ``cos``/``sin`` (``P`` may be another model of the arm with the same offsets and axis signs, rows 8, 12).
+
+    The recursion of :func:`rnea_k`, repeated on purpose (reported by ``duplicates``): reading the tick's
+    angles, a computed-torque law and the plant share one cos/sin per link (rnea_k takes two);
+    tests/test_aba.py checks both bit for bit.
+    """
+    n = qd.shape[0]
+    ax = -P[7, 0]
+    ay = -P[7, 1]
+    om = 0.0
+    al = 0.0
     for i in range(n):
-        v = qd[i]
-        f = P[4, i] * v
-        if v > 0.0:
-            f += P[5, i]
-        elif v < 0.0:
-            f -= P[5, i]
-        out[i] += f
+        om += P[12, i] * qd[i]
+        al += P[12, i] * qdd[i]
+        c = work[i, 0]
+        s = work[i, 1]
+        o2 = om * om
+        li = P[0, i]
+        ax += li * (-al * s - o2 * c)
+        ay += li * (al * c - o2 * s)
+    fx = 0.0
+    fy = 0.0
+    nz = 0.0
+    for i in range(n - 1, -1, -1):
+        c = work[i, 0]
+        s = work[i, 1]
+        o2 = om * om
+        ex = -al * s - o2 * c
+        ey = al * c - o2 * s
+        li = P[0, i]
+        ci = P[2, i]
+        di = P[9, i]
+        mi = P[1, i]
+        ax -= li * ex
+        ay -= li * ey
+        gx = mi * (ax + ci * ex + di * (-al * c + o2 * s))
+        gy = mi * (ay + ci * ey + di * (-al * s - o2 * c))
+        nz += li * (c * fy - s * fx) + ci * (c * gy - s * gx) + di * (-s * gy - c * gx) + P[3, i] * al
+        fx += gx
+        fy += gy
+        out[i] = P[12, i] * nz + P[10, i] * qdd[i] + friction_of(P, i, qd[i])
+        om -= P[12, i] * qd[i]
+        al -= P[12, i] * qdd[i]
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
@@ -401,11 +449,7 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
         fx += gx
         fy += gy
         v = qd[k]
-        f = P[4, k] * v
-        if v > 0.0:
-            f += P[5, k]
-        elif v < 0.0:
-            f -= P[5, k]
+        f = friction_of(P, k, v)
         sk = P[12, k]
         work[k, n] = sk * tau[k] - nz - sk * f  # in the chain's coordinates s q
         om -= sk * v

@@ -32,10 +32,10 @@ import numpy as np
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
+from .articulated import aba_from_angles_k, forward_dynamics_aba_k, forward_dynamics_energy_k, tick_angles_k
 from .codes import ControlKind, Integrator, Status, UnknownKind, Variable
-from .control import control_law, make_scratch, reference_step, resolve_acc_k
-from .dynamics import energy_k
+from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_k
+from .dynamics import energy_k, inverse_dynamics_angles_k
 from .kinematics import fk_k
 
 __all__ = [
@@ -46,6 +46,10 @@ __all__ = [
     "rhs",
     "saturate",
     "integral_mask",
+    "shares_angles",
+    "same_dynamics",
+    "TickAngles",
+    "NO_ANGLES",
     "LoopParams",
     "LoopLogs",
     "make_logs",
@@ -69,6 +73,7 @@ _RK4 = int(Integrator.RK4)
 _SIE = int(Integrator.SEMI_IMPLICIT_EULER)
 _EULER = int(Integrator.EULER)
 _PID = int(ControlKind.PID)
+_CT = int(ControlKind.CT)
 _COMPLETED = int(Status.COMPLETED)
 _DIVERGED = int(Status.DIVERGED)
 #: Options of the functions that never allocate (see the module docstring).
@@ -191,6 +196,48 @@ def integral_mask(qr, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
             e = qr[i] - qm[i]
             if (tcmd[i] > tau_lim[i] and e > 0.0) or (tcmd[i] < -tau_lim[i] and e < 0.0):
                 zmask[i] = 0.0
+
+
+@njit(**_NO_RT)
+def shares_angles(kind, P, Pm, noise):  # noqa: ANN001, ANN201
+    """True when the built-in law and the plant can share the tick's angle pass (one cos/sin per link).
+
+    Computed torque only (its inverse dynamics runs at the tick's state, as the plant's first RK4 stage),
+    without measurement noise (the law sees the plant's ``q``) and with a model whose joint offsets and
+    axis signs (``P`` rows 8, 12: all the angles depend on) equal the plant's. The shared pass gives the
+    same numbers bit for bit (tests/test_fused_tick.py).
+    """
+    if kind != _CT or noise.shape[0] > 0:
+        return False
+    for j in range(P.shape[1]):
+        if Pm[8, j] != P[8, j] or Pm[12, j] != P[12, j]:
+            return False
+    return True
+
+
+@njit(**_NO_RT)
+def same_dynamics(P, Pm):  # noqa: ANN001, ANN201
+    """True when the model ``Pm`` has the plant's dynamics: every row of ``P`` the dynamics read (all but
+    the torque limits, row 6, and the base position, row 11) equal."""
+    for r in (0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 12):
+        for j in range(P.shape[1]):
+            if Pm[r, j] != P[r, j]:
+                return False
+    return True
+
+
+class TickAngles(NamedTuple):
+    """What :func:`tick_control` hands :func:`tick_apply` when the law and the plant share the angle pass."""
+
+    shared: bool  #: the angles of ``q`` are in ``fw[:, :2]`` (:func:`shares_angles`)
+    exact: bool   #: and the law's model is the plant (:func:`same_dynamics`): ``qdd`` holds the law's ``v``
+    kin: float    #: kinetic energy at the tick (J)
+    pot: float    #: potential energy at the tick (J)
+    om: float     #: absolute angular velocity of the last link (rad/s)
+
+
+#: No shared angle pass (a Python controller, or a law that does not share).
+NO_ANGLES = TickAngles(False, False, 0.0, 0.0, 0.0)
 
 
 class LoopParams(NamedTuple):
@@ -323,18 +370,26 @@ def tick_sense(p, k, W):  # noqa: ANN001, ANN201
 
 
 @njit(**_NO_RT)
-def tick_control(p, k, W, scratch):  # noqa: ANN001, ANN201
+def tick_control(p, k, W, scratch, fw, tip):  # noqa: ANN001, ANN201
     """The built-in control law of tick k: ``tcmd`` from the measured state (the Python loop may call
-    its own controller instead)."""
+    its own controller instead). Returns the :class:`TickAngles` for :func:`tick_apply` (when
+    :func:`shares_angles`: the angle pass into ``fw``, the tip into ``tip``)."""
     v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
+    if shares_angles(p.kind, p.P, p.Pm, p.noise):
+        kin, pot, om = tick_angles_k(p.P, W[0], W[1], fw, tip)
+        ct_acceleration_k(p.gains, W[10], W[11], W[12], W[5], W[6], W[9])  # v, in qdd's row (see tick_apply)
+        inverse_dynamics_angles_k(p.Pm, fw, W[6], W[9], W[7])
+        return TickAngles(True, same_dynamics(p.P, p.Pm), kin, pot, om)
     control_law(p.kind, p.gains, p.Pm, W[10], W[11], W[12], p.tref, p.fpar, p.tau_c, k, W[5], W[6], W[2], W[7],
                 v, g, J, r2, jdq)
+    return NO_ANGLES
 
 
 @njit(**_NO_RT)
-def tick_apply(p, logs, k, W, tip, fw, e0):  # noqa: ANN001, ANN201
-    """After ``tcmd``: guard, saturate, count, ``qdd`` and the energy (one forward-dynamics kernel), guard,
-    log. Returns ``(variable, joint, energy)``, ``variable = -1`` if healthy."""
+def tick_apply(p, logs, k, W, tip, fw, e0, angles):  # noqa: ANN001, ANN201
+    """After ``tcmd``: guard, saturate, count, ``qdd`` and the energy (one forward-dynamics kernel, or its
+    solve alone after the shared angle pass of :class:`TickAngles` ``angles``), guard, log. Returns
+    ``(variable, joint, energy)``, ``variable = -1`` if healthy."""
     n = W.shape[1]
     b = first_bad(W[7], p.max_abs)
     if b >= 0:
@@ -345,7 +400,12 @@ def tick_apply(p, logs, k, W, tip, fw, e0):  # noqa: ANN001, ANN201
         for i in range(n):
             if mask & (1 << i):
                 logs.sat[i] += 1
-    ke, pe = forward_dynamics_energy_k(p.P, W[0], W[1], W[8], fw, W[9], tip)  # one cos/sin per link
+    if angles.shared:
+        if not (angles.exact and mask == 0):  # else qdd = M^-1 (M v + h - h) = v, already in W[9]
+            aba_from_angles_k(p.P, W[1], W[8], fw, W[9], angles.om)
+        ke, pe = angles.kin, angles.pot
+    else:
+        ke, pe = forward_dynamics_energy_k(p.P, W[0], W[1], W[8], fw, W[9], tip)  # one cos/sin per link
     b = first_bad(W[9], p.max_abs)
     if b >= 0:
         return VAR_QDD, b, 0.0
@@ -455,6 +515,11 @@ def _loop_flat(  # noqa: ANN202, PLR0913
     has_noise = noise.shape[0] > 0
     kj = jref.shape[0]
     h = nsub * dt
+    share = shares_angles(kind, P, Pm, noise)
+    exact = share and same_dynamics(P, Pm)
+    kin = 0.0
+    pot = 0.0
+    om = 0.0
     if two_layer:
         for i in range(n):
             qr[i] = q[i]
@@ -490,7 +555,12 @@ def _loop_flat(  # noqa: ANN202, PLR0913
             else:
                 qm[i] = q[i]
                 qdm[i] = qd[i]
-        control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, qm, qdm, z, tcmd, v, g, J, r2, jdq)
+        if share:  # the law's inverse dynamics and the plant's first stage: one angle pass (see tick_control)
+            kin, pot, om = tick_angles_k(P, q, qd, fw, tip)
+            ct_acceleration_k(gains, qr, vr, ar, qm, qdm, qdd)  # v, in qdd (see below)
+            inverse_dynamics_angles_k(Pm, fw, qdm, qdd, tcmd)
+        else:
+            control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, qm, qdm, z, tcmd, v, g, J, r2, jdq)
         b = first_bad(tcmd, max_abs)
         if b >= 0:
             status, var, joint = _DIVERGED, VAR_TAU, b
@@ -501,7 +571,12 @@ def _loop_flat(  # noqa: ANN202, PLR0913
             for i in range(n):
                 if mask & (1 << i):
                     SAT[i] += 1
-        ke, pe = forward_dynamics_energy_k(P, q, qd, tau, fw, qdd, tip)  # qdd, energy, tip: one cos/sin per link
+        if share:
+            if not (exact and mask == 0):  # else the plant's first stage is qdd = M^-1 (M v + h - h) = v, in qdd
+                aba_from_angles_k(P, qd, tau, fw, qdd, om)
+            ke, pe = kin, pot
+        else:
+            ke, pe = forward_dynamics_energy_k(P, q, qd, tau, fw, qdd, tip)  # qdd, energy, tip: one cos/sin per link
         b = first_bad(qdd, max_abs)
         if b >= 0:
             status, var, joint = _DIVERGED, VAR_QDD, b

@@ -20,6 +20,7 @@ from .._kernels import energy_k, fk_k, forward_dynamics_aba_k
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec, make_scratch
 from .._kernels.loop import (
+    NO_ANGLES,
     VARIABLES,
     LoopLogs,
     LoopParams,
@@ -175,12 +176,13 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
         if var >= 0:
             break
         if fn is None:
-            tick_control(p, k, W, scratch)
+            angles = tick_control(p, k, W, scratch, stages[9], tip)
         else:
             if state is not None:
                 state.at(k, W[10], W[11], W[12], W[2])
             W[7] = _call(fn, k, t, W[5].copy(), W[6].copy(), n, logs)
-        var, joint, en = tick_apply(p, logs, k, W, tip, stages[9], e0)
+            angles = NO_ANGLES
+        var, joint, en = tick_apply(p, logs, k, W, tip, stages[9], e0, angles)
         if var >= 0:
             break
         if k == k_total - 1:
