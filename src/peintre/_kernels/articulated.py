@@ -166,6 +166,8 @@ def forward_dynamics_aba_k(P, q, qd, tau, work, out):
     om = 0.0
     c = 1.0
     s = 0.0
+    # the angle pass of tick_angles_k without the energy and tip (the RK4 stages need neither); repeated on
+    # purpose, tests/test_fused_tick.py checks the two bit for bit
     for i in range(n):
         th += P[12, i] * q[i] + P[8, i]
         om += P[12, i] * qd[i]

@@ -41,6 +41,23 @@ __all__ = [
 
 
 @njit(cache=True, fastmath=False, _nrt=False)
+def _angles_into(P, q, qd, out):
+    """The angle pass of the O(N^2) kernels: ``cos, sin theta_m`` into ``out[0, m], out[m, m]`` for ``m >= 1``
+    (the part of their ``out`` written last); returns ``(cos theta_0, sin theta_0, omega_N)``."""
+    n = q.shape[0]
+    th = P[12, 0] * q[0] + P[8, 0]
+    c0 = math.cos(th)
+    s0 = math.sin(th)
+    om = P[12, 0] * qd[0]
+    for m in range(1, n):
+        th += P[12, m] * q[m] + P[8, m]
+        om += P[12, m] * qd[m]
+        out[0, m] = math.cos(th)
+        out[m, m] = math.sin(th)
+    return c0, s0, om
+
+
+@njit(cache=True, fastmath=False, _nrt=False)
 def mass_upper_k(P, q, M):
     """Upper triangle (``j <= k``) of ``M(q)`` into ``M[:N, :N]`` (composite rigid bodies, O(N^2)).
 
@@ -51,17 +68,13 @@ def mass_upper_k(P, q, M):
     moment ``h_k = sum_{i >= k} m_i (pc_i - p_k)``: ``M_jk = Ic_k + (p_k - p_j) . h_k`` for ``j <= k``.
     """
     n = q.shape[0]
-    th = P[12, 0] * q[0] + P[8, 0]
-    c0 = math.cos(th)
-    s0 = math.sin(th)
-    for m in range(1, n):
-        th += P[12, m] * q[m] + P[8, m]
-        M[0, m] = math.cos(th)
-        M[m, m] = math.sin(th)
+    c0, s0, _ = _angles_into(P, q, q, M)  # no speeds here: omega (from q) unused
     s_mass = 0.0  # mass of links k+1..N
     hx = 0.0  # first moment of links > k, about p_{k+1}, then about p_k
     hy = 0.0
     ic = 0.0  # inertia of links > k about p_{k+1}, then about p_k
+    # the composite-rigid-body recursion, repeated in forward_dynamics_k on purpose (fused there with the
+    # Newton-Euler pass: one cos/sin per link); tests/test_kernels.py checks both against M qdd + C qd + G
     for k in range(n - 1, -1, -1):
         if k == 0:
             c = c0
@@ -121,15 +134,7 @@ def coriolis_k(P, q, qd, out):
     ``C_iL = X_L + (p_L - p_i).V_L`` and ``C_Li = X_L + h_L.(v_L - v_i)`` for ``i < L``.
     """
     n = q.shape[0]
-    th = P[12, 0] * q[0] + P[8, 0]
-    c0 = math.cos(th)
-    s0 = math.sin(th)
-    om = P[12, 0] * qd[0]
-    for m in range(1, n):
-        th += P[12, m] * q[m] + P[8, m]
-        om += P[12, m] * qd[m]
-        out[0, m] = math.cos(th)
-        out[m, m] = math.sin(th)
+    c0, s0, om = _angles_into(P, q, qd, out)
     s_mass = 0.0
     hx = 0.0
     hy = 0.0
@@ -223,6 +228,9 @@ def rnea_k(P, q, qd, qdd, with_qdd, out):
     No friction. Gravity enters as an upward base acceleration ``-g``. The backward pass recomputes the
     joint accelerations by undoing the forward recursion ``a_{i+1} = a_i + l_i e_i`` (so it needs no
     storage), with ``e_i = alpha_i z x u_i - omega_i^2 u_i``.
+
+    Repeated on purpose in :func:`inverse_dynamics_angles_k` (which reads the tick's cos/sin instead of
+    computing them twice); tests/test_fused_tick.py checks both bit for bit.
     """
     n = q.shape[0]
     ax = -P[7, 0]
@@ -454,7 +462,8 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
         work[k, n] = sk * tau[k] - nz - sk * f  # in the chain's coordinates s q
         om -= sk * v
         # composite rigid body: column k of M (upper part). The recursion of mass_upper_k, repeated on purpose
-        # (reported by `duplicates`): fused with the Newton-Euler pass it reuses each link's cos/sin.
+        # (reported by `duplicates`): fused with the Newton-Euler pass it reuses each link's cos/sin
+        # (tests/test_kernels.py checks both against M qdd + C qd + G).
         rx = lk * c
         ry = lk * s
         ic += 2.0 * (rx * hx + ry * hy) + s_mass * lk * lk
@@ -484,7 +493,11 @@ def forward_dynamics_k(P, q, qd, tau, work, out):
 
 @njit(cache=True, fastmath=False, _nrt=False)
 def energy_k(P, q, qd):
-    """``(T, U)``: kinetic ``sum 1/2 m |vc|^2 + 1/2 I omega^2 + 1/2 I_r qd^2``, potential ``-sum m g . pc`` (J)."""
+    """``(T, U)``: kinetic ``sum 1/2 m |vc|^2 + 1/2 I omega^2 + 1/2 I_r qd^2``, potential ``-sum m g . pc`` (J).
+
+    Repeated on purpose in :func:`~peintre._kernels.articulated.tick_angles_k` (fused there with the
+    plant's angle pass and the tip); tests/test_aba.py and tests/test_fused_tick.py check it bit for bit.
+    """
     n = q.shape[0]
     gx = P[7, 0]
     gy = P[7, 1]

@@ -282,9 +282,11 @@ class LoopLogs(NamedTuple):
 
 
 def make_logs(k: int, n: int) -> LoopLogs:
-    """Zeroed :class:`LoopLogs` for ``k`` samples of ``n`` joints (every log)."""
-    return LoopLogs(np.zeros((k, n)), np.zeros((k, n)), np.zeros((k, n)), np.zeros((k, n)), np.zeros((k, n)),
-                    np.zeros(k), np.zeros((k, 3, n)), np.zeros((k, n)), np.zeros((k, 4)),
+    """:class:`LoopLogs` for ``k`` samples of ``n`` joints (every log): ``sat``, ``info``, ``fout`` zeroed, the
+    per-sample logs uninitialised (the loops write every row up to the last tick reached, and the Result
+    reads no other; zeroing ~1.6 MB for a 5 s run at 1 kHz cost ~5 % of the closed loop)."""
+    return LoopLogs(np.empty((k, n)), np.empty((k, n)), np.empty((k, n)), np.empty((k, n)), np.empty((k, n)),
+                    np.empty(k), np.empty((k, 3, n)), np.empty((k, n)), np.empty((k, 4)),
                     np.zeros(n, dtype=np.int64), np.zeros(5, dtype=np.int64), np.zeros((4, n)))
 
 
