@@ -26,6 +26,8 @@ from peintre._kernels import (
     objectives,
     pack_arm,
     packed,
+    plant,
+    tick,
 )
 from peintre._kernels.codes import ControlKind, Integrator, ResolveMethod, Status, UnknownKind
 from peintre.errors import PeintreError
@@ -50,7 +52,8 @@ def arm() -> PlanarArm:
         (control, "jac_k", kinematics),
         (control, "jdot_qd_k", kinematics),
         (loop, "fk_k", kinematics),
-        (loop, "forward_dynamics_aba_k", articulated),
+        (plant, "forward_dynamics_aba_k", articulated),
+        (tick, "forward_dynamics_energy_k", articulated),
         (loop, "forward_dynamics_energy_k", articulated),
         (clik, "pose_jac_k", objectives),
         (clik, "resolve_augmented", linalg),

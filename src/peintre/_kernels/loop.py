@@ -1,27 +1,32 @@
-"""The compiled closed loop (numba): plant integrator, divergence guard and built-in controllers.
+"""The compiled closed loop (numba): one robot's run (:func:`run_loop`) and many in parallel (:func:`run_batch`).
 
-One call of :func:`run_loop` simulates one robot over the whole run; :func:`run_batch` runs many in
-parallel (one worker per thread, each taking the next robot). Both share :func:`plant_advance` (the
-fixed-step integrators over one control period), which the Python-controller path also calls, so every
-path does the same arithmetic.
+The pieces live by job: the plant over one control period in :mod:`~peintre._kernels.plant`, the steps of
+one tick (which the Python loop calls around a user's controller) in :mod:`~peintre._kernels.tick`, the
+bundles (:class:`LoopParams`, :class:`LoopLogs`) and the loops here, which re-export the names of both
+(``from peintre._kernels.loop import ...``). :func:`run_batch` runs one worker per thread, each taking the
+next robot.
 
 Conventions: K = n_ticks + 1 samples at ``t_k = k h`` (h: control period = nsub dt). At each tick the
 state is checked, the controller computes a torque (``tcmd``), it is saturated and held over
 ``[t_k, t_k + h)`` while the plant takes ``nsub`` steps of ``dt``.
 
-Performance (N = 4, RK4, computed torque: ~0.87 us per control tick, against ~1.26 us with the Cholesky
-forward dynamics and the numba runtime in the loop; ~0.2 us of the rest is the runtime's reference
-counting at the entry and exit of ``control_law``, which allocates nothing and could be ``_nrt=False``
-too):
+Performance (N = 4, RK4, computed torque: ~0.6 us per control tick, ~0.5 us of it the plant's four
+forward dynamics, against ~0.76 us before the fused tick and ~1.26 us with the Cholesky forward dynamics
+and the numba runtime in the loop):
 
 * the plant's forward dynamics is the O(N) articulated-body kernel (``forward_dynamics_aba_k``), faster
-  than M + Cholesky at every N; at each tick one kernel gives ``qdd``, the energy of the guard and the
-  logged tip from one cos/sin per link (``forward_dynamics_energy_k``);
-* everything called in the hot loop that this module owns is compiled with ``_nrt=False`` (no numba
-  runtime): :func:`run_loop` only allocates the work arrays and hands them to ``_loop_flat``, which
-  cannot allocate (numba refuses to compile an allocation there) and pays no reference counting on its
-  array arguments and views (each costs a pair of atomic updates per call otherwise: ~180 ns per tick
-  for :func:`plant_advance` alone, more on arrays shared by the threads of a batch).
+  than M + Cholesky at every N; at each tick one angle pass (one cos/sin per link) gives the energy of
+  the guard, the logged tip and the plant's first stage (``forward_dynamics_energy_k``);
+* the fused tick of computed torque (:func:`~peintre._kernels.tick.shares_angles`): the law's inverse
+  dynamics ``M v + h`` runs at the tick's state, the plant's first RK4 stage too, so both read that one
+  angle pass; with the plant's own model and no joint saturated the first stage is the identity
+  ``qdd = M^-1 (M v + h - h) = v`` and no solve runs (tests/test_fused_tick.py: the shared pass is bit for
+  bit the separate kernels, the identity within 1e-12 of the solve);
+* everything called in the hot loop is compiled with ``_nrt=False`` (no numba runtime): :func:`run_loop`
+  only allocates the work arrays and hands them to ``_loop_flat``, which cannot allocate (numba refuses
+  to compile an allocation there) and pays no reference counting on its array arguments and views (each
+  costs a pair of atomic updates per call otherwise: ~180 ns per tick for ``plant_advance`` alone, more on
+  arrays shared by the threads of a batch).
 """
 
 from __future__ import annotations
@@ -32,11 +37,35 @@ import numpy as np
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-from .articulated import aba_from_angles_k, forward_dynamics_aba_k, forward_dynamics_energy_k, tick_angles_k
-from .codes import ControlKind, Integrator, Status, UnknownKind, Variable
+from .articulated import aba_from_angles_k, forward_dynamics_energy_k, tick_angles_k
+from .codes import ControlKind, Integrator, Status
 from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_k
 from .dynamics import energy_k, inverse_dynamics_angles_k
 from .kinematics import fk_k
+from .plant import NO_RT, make_stages, plant_advance, rhs
+from .tick import (
+    NO_ANGLES,
+    NROWS,
+    VAR_E,
+    VAR_Q,
+    VAR_QD,
+    VAR_QDD,
+    VAR_TAU,
+    VARIABLES,
+    TickAngles,
+    first_bad,
+    integral_mask,
+    make_work,
+    same_dynamics,
+    saturate,
+    shares_angles,
+    tick_advance,
+    tick_apply,
+    tick_control,
+    tick_finish,
+    tick_sense,
+    tick_start,
+)
 
 __all__ = [
     "VARIABLES",
@@ -64,180 +93,14 @@ __all__ = [
     "run_loop",
     "run_batch",
     "batch_logs",
+    "Integrator",
+    "Status",
 ]
 
-#: Names of the guarded variables, by :class:`~peintre._kernels.codes.Variable`.
-VARIABLES = tuple(v.name.lower() for v in Variable)
-VAR_Q, VAR_QD, VAR_QDD, VAR_TAU, VAR_E = (int(v) for v in Variable)
-_RK4 = int(Integrator.RK4)
-_SIE = int(Integrator.SEMI_IMPLICIT_EULER)
-_EULER = int(Integrator.EULER)
 _PID = int(ControlKind.PID)
-_CT = int(ControlKind.CT)
 _COMPLETED = int(Status.COMPLETED)
 _DIVERGED = int(Status.DIVERGED)
-#: Options of the functions that never allocate (see the module docstring).
-_NO_RT = {"cache": True, "_nrt": False}
-#: Rows of the per-run work array of :func:`run_loop` (one vector of N each).
-_ROWS = ("q", "qd", "z", "zmask", "zq", "qm", "qdm", "tcmd", "tau", "qdd", "qr", "vr", "ar")
-_NROWS = len(_ROWS)
-
-
-@njit(cache=True)
-def first_bad(x, max_abs):  # noqa: ANN001, ANN201
-    """Index of the first entry of ``x`` that is NaN, infinite or above ``max_abs`` in magnitude, else -1."""
-    for i in range(x.shape[0]):
-        if not (abs(x[i]) <= max_abs):
-            return i
-    return -1
-
-
-@njit(cache=True)
-def make_stages(n):  # noqa: ANN001, ANN201
-    """Stage arrays of :func:`plant_advance`: ``a1, qs, v2, a2, v3, a3, v4, a4, zs`` (N,) and ``fw`` (N, N+1).
-
-    ``fw`` is the forward dynamics' scratch (the articulated-body and the Cholesky kernels take the same).
-    """
-    return (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-            np.zeros(n), np.zeros(n), np.zeros((n, n + 1)))
-
-
-@njit(**_NO_RT)
-def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd0,  # noqa: ANN001, ANN201
-                  a1, qs, v2, a2, v3, a3, v4, a4, zs, fw):  # noqa: ANN001
-    """Advance ``q, qd`` (and the PID integral ``z``) in place by ``nsub`` steps of ``dt``, ``tau`` held.
-
-    ``z' = zmask (zq - q)``. ``qdd0``: the acceleration at the entry state (the caller has it). Stage
-    arrays from :func:`make_stages`. ``integ``: :class:`~peintre._kernels.codes.Integrator` RK4,
-    SEMI_IMPLICIT_EULER (``qd += h qdd; q += h qd``) or EULER; another value raises
-    :class:`~peintre._kernels.codes.UnknownKind`. Forward dynamics: the articulated-body kernel.
-    """
-    n = q.shape[0]
-    h = dt
-    if integ != _RK4 and integ != _SIE and integ != _EULER:
-        raise UnknownKind("plant_advance: integ is not an Integrator (RK4, SEMI_IMPLICIT_EULER, EULER)")
-    for step in range(nsub):
-        if step == 0:
-            for i in range(n):
-                a1[i] = qdd0[i]
-        else:
-            forward_dynamics_aba_k(P, q, qd, tau, fw, a1)
-        if integ == _RK4:
-            for i in range(n):
-                zs[i] = zq[i] - q[i]
-                qs[i] = q[i] + 0.5 * h * qd[i]
-                v2[i] = qd[i] + 0.5 * h * a1[i]
-            forward_dynamics_aba_k(P, qs, v2, tau, fw, a2)
-            for i in range(n):
-                zs[i] += 2.0 * (zq[i] - qs[i])
-                qs[i] = q[i] + 0.5 * h * v2[i]
-                v3[i] = qd[i] + 0.5 * h * a2[i]
-            forward_dynamics_aba_k(P, qs, v3, tau, fw, a3)
-            for i in range(n):
-                zs[i] += 2.0 * (zq[i] - qs[i])
-                qs[i] = q[i] + h * v3[i]
-                v4[i] = qd[i] + h * a3[i]
-            forward_dynamics_aba_k(P, qs, v4, tau, fw, a4)
-            for i in range(n):
-                zs[i] += zq[i] - qs[i]
-                q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-                qd[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-                if has_z:
-                    z[i] += h / 6.0 * zmask[i] * zs[i]
-        else:
-            for i in range(n):
-                if has_z:
-                    z[i] += h * zmask[i] * (zq[i] - q[i])
-                if integ == _SIE:
-                    qd[i] += h * a1[i]
-                    q[i] += h * qd[i]
-                else:
-                    q[i] += h * qd[i]
-                    qd[i] += h * a1[i]
-
-
-@njit(cache=True)
-def rhs(P, x, tau, zq, zmask, has_z, fw, out):  # noqa: ANN001, ANN201
-    """``dx/dt`` of the state ``x = (q, qd[, z])`` with ``tau`` held (for the adaptive solvers)."""
-    n = tau.shape[0]
-    q = x[:n]
-    qd = x[n : 2 * n]
-    forward_dynamics_aba_k(P, q, qd, tau, fw, out[n : 2 * n])
-    for i in range(n):
-        out[i] = qd[i]
-        if has_z:
-            out[2 * n + i] = zmask[i] * (zq[i] - q[i])
-
-
-@njit(**_NO_RT)
-def saturate(tcmd, tau_lim, tau):  # noqa: ANN001, ANN201
-    """``tau = clip(tcmd, -tau_lim, tau_lim)``; returns a bit mask of the saturated joints (0: none)."""
-    mask = 0
-    for i in range(tcmd.shape[0]):
-        lim = tau_lim[i]
-        v = tcmd[i]
-        if v > lim:
-            tau[i] = lim
-            mask |= 1 << i
-        elif v < -lim:
-            tau[i] = -lim
-            mask |= 1 << i
-        else:
-            tau[i] = v
-    return mask
-
-
-@njit(**_NO_RT)
-def integral_mask(qr, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
-    """Conditional integration: freeze joint i's integral while saturated and pushed further out."""
-    for i in range(qm.shape[0]):
-        zmask[i] = 1.0
-        if aw:
-            e = qr[i] - qm[i]
-            if (tcmd[i] > tau_lim[i] and e > 0.0) or (tcmd[i] < -tau_lim[i] and e < 0.0):
-                zmask[i] = 0.0
-
-
-@njit(**_NO_RT)
-def shares_angles(kind, P, Pm, noise):  # noqa: ANN001, ANN201
-    """True when the built-in law and the plant can share the tick's angle pass (one cos/sin per link).
-
-    Computed torque only (its inverse dynamics runs at the tick's state, as the plant's first RK4 stage),
-    without measurement noise (the law sees the plant's ``q``) and with a model whose joint offsets and
-    axis signs (``P`` rows 8, 12: all the angles depend on) equal the plant's. The shared pass gives the
-    same numbers bit for bit (tests/test_fused_tick.py).
-    """
-    if kind != _CT or noise.shape[0] > 0:
-        return False
-    for j in range(P.shape[1]):
-        if Pm[8, j] != P[8, j] or Pm[12, j] != P[12, j]:
-            return False
-    return True
-
-
-@njit(**_NO_RT)
-def same_dynamics(P, Pm):  # noqa: ANN001, ANN201
-    """True when the model ``Pm`` has the plant's dynamics: every row of ``P`` the dynamics read (all but
-    the torque limits, row 6, and the base position, row 11) equal."""
-    for r in (0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 12):
-        for j in range(P.shape[1]):
-            if Pm[r, j] != P[r, j]:
-                return False
-    return True
-
-
-class TickAngles(NamedTuple):
-    """What :func:`tick_control` hands :func:`tick_apply` when the law and the plant share the angle pass."""
-
-    shared: bool  #: the angles of ``q`` are in ``fw[:, :2]`` (:func:`shares_angles`)
-    exact: bool   #: and the law's model is the plant (:func:`same_dynamics`): ``qdd`` holds the law's ``v``
-    kin: float    #: kinetic energy at the tick (J)
-    pot: float    #: potential energy at the tick (J)
-    om: float     #: absolute angular velocity of the last link (rad/s)
-
-
-#: No shared angle pass (a Python controller, or a law that does not share).
-NO_ANGLES = TickAngles(False, False, 0.0, 0.0, 0.0)
+_NROWS = NROWS  # the sweep batch (peintre._kernels.sweep) sizes its work arrays with it
 
 
 class LoopParams(NamedTuple):
@@ -263,7 +126,6 @@ class LoopParams(NamedTuple):
     rec: int              #: log every ``rec`` ticks
     full: int             #: 1: every log; 0: only q, qd, tau (the batch)
 
-
 class LoopLogs(NamedTuple):
     """What the loop writes (rows as :func:`run_loop` says); ``info`` and ``fout`` likewise."""
 
@@ -280,7 +142,6 @@ class LoopLogs(NamedTuple):
     info: np.ndarray    #: (5,) int64
     fout: np.ndarray    #: (4, N)
 
-
 def make_logs(k: int, n: int) -> LoopLogs:
     """:class:`LoopLogs` for ``k`` samples of ``n`` joints (every log): ``sat``, ``info``, ``fout`` zeroed, the
     per-sample logs uninitialised (the loops write every row up to the last tick reached, and the Result
@@ -289,7 +150,6 @@ def make_logs(k: int, n: int) -> LoopLogs:
                     np.empty(k), np.empty((k, 3, n)), np.empty((k, n)), np.empty((k, 4)),
                     np.zeros(n, dtype=np.int64), np.zeros(5, dtype=np.int64), np.zeros((4, n)))
 
-
 def loop_params(P: np.ndarray, spec, noise: np.ndarray, n_ticks: int, nsub: int, dt: float,  # noqa: ANN001
                 integ: Integrator, max_abs: float, e_lim: float, rec: int = 1, full: bool = True) -> LoopParams:
     """The :class:`LoopParams` of a :class:`~peintre._kernels.control.ControlSpec` (scalars cast once, so
@@ -297,19 +157,6 @@ def loop_params(P: np.ndarray, spec, noise: np.ndarray, n_ticks: int, nsub: int,
     return LoopParams(P, int(spec.kind), spec.gains, spec.Pm, spec.jref, spec.tref, spec.fpar, spec.tau_c,
                       spec.tau_lim, spec.flags, noise, int(n_ticks), int(nsub), float(dt), int(integ),
                       float(max_abs), float(e_lim), int(rec), int(full))
-
-
-@njit(cache=True)
-def make_work(q0, qd0):  # noqa: ANN001, ANN201
-    """The per-run work array ``W`` (13, N) (rows ``_ROWS``: q, qd from the start, zmask = 1) and ``tip`` (2,)."""
-    n = q0.shape[0]
-    W = np.zeros((_NROWS, n))
-    for i in range(n):
-        W[0, i] = q0[i]
-        W[1, i] = qd0[i]
-        W[3, i] = 1.0  # zmask
-    return W, np.zeros(2)
-
 
 @njit(cache=True, nogil=True)
 def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
@@ -332,172 +179,15 @@ def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
                logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat, logs.info, logs.fout, W, tip,
                make_scratch(q0.shape[0]), make_stages(q0.shape[0]))
 
-
-@njit(**_NO_RT)
-def tick_start(p, W, scratch):  # noqa: ANN001, ANN201
-    """Before tick 0: the two-layer reference's start (``qr, vr = q, qd``; ``ar`` resolved); returns ``E(0)``."""
-    n = W.shape[1]
-    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
-    if p.flags[1]:
-        for i in range(n):
-            W[10, i] = W[0, i]
-            W[11, i] = W[1, i]
-        resolve_acc_k(p.Pm, W[10], W[11], p.tref, 0, p.fpar[0], p.fpar[1], p.fpar[2], p.fpar[3], J, r2, jdq, W[12])
-    ke, pe = energy_k(p.P, W[0], W[1])
-    return ke + pe
-
-
-@njit(**_NO_RT)
-def tick_sense(p, k, W):  # noqa: ANN001, ANN201
-    """Start of tick k: the joint reference into ``qr, vr, ar`` (unless two-layer), the guard on ``q, qd``
-    and the measured ``qm, qdm`` (with noise). Returns ``(variable, joint)``, ``variable = -1`` if healthy."""
-    n = W.shape[1]
-    if not p.flags[1]:
-        kk = min(k, p.jref.shape[0] - 1)
-        for i in range(n):
-            W[10, i] = p.jref[kk, 0, i]
-            W[11, i] = p.jref[kk, 1, i]
-            W[12, i] = p.jref[kk, 2, i]
-    b = first_bad(W[0], p.max_abs)
-    if b >= 0:
-        return VAR_Q, b
-    b = first_bad(W[1], p.max_abs)
-    if b >= 0:
-        return VAR_QD, b
-    has_noise = p.noise.shape[0] > 0
-    for i in range(n):
-        if has_noise:
-            W[5, i] = W[0, i] + p.noise[k, i]
-            W[6, i] = W[1, i] + p.noise[k, n + i]
-        else:
-            W[5, i] = W[0, i]
-            W[6, i] = W[1, i]
-    return -1, -1
-
-
-@njit(**_NO_RT)
-def tick_control(p, k, W, scratch, fw, tip):  # noqa: ANN001, ANN201
-    """The built-in control law of tick k: ``tcmd`` from the measured state (the Python loop may call
-    its own controller instead). Returns the :class:`TickAngles` for :func:`tick_apply` (when
-    :func:`shares_angles`: the angle pass into ``fw``, the tip into ``tip``)."""
-    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
-    if shares_angles(p.kind, p.P, p.Pm, p.noise):
-        kin, pot, om = tick_angles_k(p.P, W[0], W[1], fw, tip)
-        ct_acceleration_k(p.gains, W[10], W[11], W[12], W[5], W[6], W[9])  # v, in qdd's row (see tick_apply)
-        inverse_dynamics_angles_k(p.Pm, fw, W[6], W[9], W[7])
-        return TickAngles(True, same_dynamics(p.P, p.Pm), kin, pot, om)
-    control_law(p.kind, p.gains, p.Pm, W[10], W[11], W[12], p.tref, p.fpar, p.tau_c, k, W[5], W[6], W[2], W[7],
-                v, g, J, r2, jdq)
-    return NO_ANGLES
-
-
-@njit(**_NO_RT)
-def tick_apply(p, logs, k, W, tip, fw, e0, angles):  # noqa: ANN001, ANN201
-    """After ``tcmd``: guard, saturate, count, ``qdd`` and the energy (one forward-dynamics kernel, or its
-    solve alone after the shared angle pass of :class:`TickAngles` ``angles``), guard, log. Returns
-    ``(variable, joint, energy)``, ``variable = -1`` if healthy."""
-    n = W.shape[1]
-    b = first_bad(W[7], p.max_abs)
-    if b >= 0:
-        return VAR_TAU, b, 0.0
-    mask = saturate(W[7], p.tau_lim, W[8])
-    if mask != 0 and k < p.n_ticks:
-        logs.info[4] += 1
-        for i in range(n):
-            if mask & (1 << i):
-                logs.sat[i] += 1
-    if angles.shared:
-        if not (angles.exact and mask == 0):  # else qdd = M^-1 (M v + h - h) = v, already in W[9]
-            aba_from_angles_k(p.P, W[1], W[8], fw, W[9], angles.om)
-        ke, pe = angles.kin, angles.pot
-    else:
-        ke, pe = forward_dynamics_energy_k(p.P, W[0], W[1], W[8], fw, W[9], tip)  # one cos/sin per link
-    b = first_bad(W[9], p.max_abs)
-    if b >= 0:
-        return VAR_QDD, b, 0.0
-    en = ke + pe
-    if not (abs(en - e0) <= p.e_lim):
-        return VAR_E, -1, en
-    logs.info[1] = k  # the tick reached (a progress bar reads it)
-    if p.full or k % p.rec == 0:
-        _log(p, logs, (k + p.rec - 1) // p.rec, k, W, tip, en)
-    return -1, -1, en
-
-
-@njit(**_NO_RT)
-def _log(p, logs, row, k, W, tip, en):  # noqa: ANN001, ANN202
-    n = W.shape[1]
-    for i in range(n):
-        logs.q[row, i] = W[0, i]
-        logs.qd[row, i] = W[1, i]
-        logs.tau[row, i] = W[8, i]
-    if not p.full:
-        return
-    logs.energy[row] = en
-    for i in range(n):
-        logs.qdd[row, i] = W[9, i]
-        logs.tcmd[row, i] = W[7, i]
-        logs.z[row, i] = W[2, i]
-        logs.ref[row, 0, i] = W[10, i]
-        logs.ref[row, 1, i] = W[11, i]
-        logs.ref[row, 2, i] = W[12, i]
-    logs.r[row, 0] = tip[0]
-    logs.r[row, 1] = tip[1]
-    if p.tref.shape[0] > 1:
-        logs.r[row, 2] = p.tref[2 * k, 0, 0]
-        logs.r[row, 3] = p.tref[2 * k, 0, 1]
-    else:
-        fk_k(p.P, W[10], tip)
-        logs.r[row, 2] = tip[0]
-        logs.r[row, 3] = tip[1]
-
-
-@njit(**_NO_RT)
-def tick_advance(p, k, W, scratch, stages, plant):  # noqa: ANN001, ANN201
-    """End of tick k: the PID integral's mask and target, the plant over one period (``plant = False``:
-    the caller integrates it, as the adaptive solvers do) and the two-layer reference step."""
-    n = W.shape[1]
-    v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
-    a1, qs, v2, a2, v3, a3, v4, a4, zs, fw = stages
-    has_z = p.kind == _PID
-    if has_z:
-        integral_mask(W[10], W[5], W[7], p.tau_lim, p.flags[0], W[3])
-        for i in range(n):
-            W[4, i] = W[10, i] - (W[5, i] - W[0, i])
-    if plant:
-        plant_advance(p.P, W[0], W[1], W[2], W[8], W[4], W[3], has_z, p.nsub, p.dt, p.integ, W[9], a1, qs, v2, a2,
-                      v3, a3, v4, a4, zs, fw)
-    if p.flags[1]:
-        reference_step(p.Pm, p.tref, k, p.fpar, W[10], W[11], W[12], p.nsub * p.dt, rs, vs, k2, k3, k4, acc, J, r2,
-                       jdq)
-
-
-@njit(**_NO_RT)
-def tick_finish(logs, W, k, var, joint, en, e0):  # noqa: ANN001, ANN201
-    """``logs.info`` and ``logs.fout`` after the last tick reached (``var = -1``: completed)."""
-    n = W.shape[1]
-    for i in range(n):
-        logs.fout[0, i] = W[0, i]
-        logs.fout[1, i] = W[1, i]
-        logs.fout[2, i] = W[7, i]
-        logs.fout[3, i] = W[9, i]
-    if var == VAR_E:
-        logs.fout[0, 0] = en - e0
-    logs.info[0] = _COMPLETED if var < 0 else _DIVERGED
-    logs.info[1] = k
-    logs.info[2] = var
-    logs.info[3] = joint
-
-
-@njit(**_NO_RT)
+@njit(**NO_RT)
 def _loop_flat(  # noqa: ANN202, PLR0913
     P, kind, gains, Pm, jref, tref, fpar, tau_c, tau_lim, flags, noise,  # noqa: ANN001
     n_ticks, nsub, dt, integ, max_abs, e_lim, rec, full,  # noqa: ANN001
     Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, info, fout, W, tip, scratch, stages,  # noqa: ANN001
 ):
-    """The loop of :func:`run_loop`: the ticks of this module written out in one function, on the unpacked
-    bundles (measured: calling the tick functions, each taking the bundles by value, made the closed loop
-    ~25 % slower). The Python loop calls the tick functions themselves; tests/test_kernel_roof.py checks
+    """The loop of :func:`run_loop`: the ticks of :mod:`~peintre._kernels.tick` written out in one function, on
+    the unpacked bundles (measured: calling the tick functions, each taking the bundles by value, made the
+    closed loop ~25 % slower; the sweep batch calls this function too). The Python loop calls the tick functions themselves; tests/test_kernel_roof.py checks
     that both give the same Result bit for bit. Allocation-free."""
     n = W.shape[1]
     v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
@@ -643,6 +333,7 @@ def _loop_flat(  # noqa: ANN202, PLR0913
     info[4] = nsat
 
 
+
 @intrinsic
 def _fetch_add(typingctx, counter, value):  # noqa: ANN001, ANN202, ARG001
     """``old = counter[0]; counter[0] += value`` atomically (int64 array, int64); returns ``old``."""
@@ -655,7 +346,6 @@ def _fetch_add(typingctx, counter, value):  # noqa: ANN001, ANN202, ARG001
 
     return types.int64(counter, types.int64), codegen
 
-
 @njit(cache=True)
 def batch_logs(nb, kr, n):  # noqa: ANN001, ANN201
     """Uninitialised logs ``Q, QD, TAU`` (B, Kr, N) for :func:`run_batch`, which writes every row.
@@ -666,7 +356,6 @@ def batch_logs(nb, kr, n):  # noqa: ANN001, ANN201
     plain pages, spread over the workers that first touch them.
     """
     return np.empty((nb, kr, n)), np.empty((nb, kr, n)), np.empty((nb, kr, n))
-
 
 @njit(cache=True, parallel=True)
 def run_batch(p, q0s, qd0s, Qb, QDb, TAUb, SATb, infos, n_workers):  # noqa: ANN001, ANN201
