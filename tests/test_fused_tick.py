@@ -150,3 +150,17 @@ def test_noise_runs_the_separate_tick(spline: JointSpline) -> None:
     fused, separate = _both(arm, arm, spline, sensor_noise=1e-4)
     for key in ("q", "qd", "qdd", "tau"):
         assert np.array_equal(fused[key], separate[key]), key
+
+
+def test_energy_balance_kernel_is_numpy_bit_for_bit() -> None:
+    from peintre._kernels.loop import energy_balance_k
+
+    rng = np.random.default_rng(5)
+    for n, k in ((1, 2), (4, 300), (7, 1000)):
+        E, TAU = rng.normal(0, 50, k + 3), rng.normal(0, 30, (k + 3, n))
+        Q = np.cumsum(rng.normal(0, 1e-2, (k + 3, n)), axis=0)
+        e, q = E[:k], Q[:k]
+        work = np.concatenate([[0.0], np.cumsum(np.sum(TAU[: k - 1] * np.diff(q, axis=0), axis=1))])
+        assert energy_balance_k(E, TAU, Q, k) == float(np.max(np.abs(e - e[0] - work)))
+    E[1] = np.nan
+    assert np.isnan(energy_balance_k(E, TAU, Q, 5))

@@ -43,6 +43,8 @@ from .control import control_law, ct_acceleration_k, make_scratch, reference_ste
 from .dynamics import energy_k, inverse_dynamics_angles_k
 from .kinematics import fk_k
 from .plant import NO_RT, make_stages, plant_advance, rhs
+
+# the steps of one tick, re-exported (``from peintre._kernels.loop import ...`` as before the split)
 from .tick import (
     NO_ANGLES,
     NROWS,
@@ -93,6 +95,7 @@ __all__ = [
     "run_loop",
     "run_batch",
     "batch_logs",
+    "energy_balance_k",
     "Integrator",
     "Status",
 ]
@@ -187,8 +190,9 @@ def _loop_flat(  # noqa: ANN202, PLR0913
 ):
     """The loop of :func:`run_loop`: the ticks of :mod:`~peintre._kernels.tick` written out in one function, on
     the unpacked bundles (measured: calling the tick functions, each taking the bundles by value, made the
-    closed loop ~25 % slower; the sweep batch calls this function too). The Python loop calls the tick functions themselves; tests/test_kernel_roof.py checks
-    that both give the same Result bit for bit. Allocation-free."""
+    closed loop ~25 % slower; the sweep batch calls this function too). The Python loop calls the tick
+    functions themselves; tests/test_kernel_roof.py checks that both give the same Result bit for bit.
+    Allocation-free."""
     n = W.shape[1]
     v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
     a1, qs, v2, a2, v3, a3, v4, a4, zs, fw = stages
@@ -332,6 +336,30 @@ def _loop_flat(  # noqa: ANN202, PLR0913
     info[3] = joint
     info[4] = nsat
 
+
+
+@njit(**NO_RT)
+def energy_balance_k(E, TAU, Q, k):  # noqa: ANN001, ANN201
+    """``max_j |E_j - E_0 - W_j|`` over the first ``k`` rows of the logs, ``W_j = sum_{i < j} tau_i . (q_{i+1} -
+    q_i)`` the work of the torques held over each period (J).
+
+    The arithmetic of numpy's ``cumsum(sum(tau[:-1] * diff(q), axis=1))`` (sums in order), so the same bits
+    (tests/test_fused_tick.py), without its five (K, N) temporaries. NaN propagates.
+    """
+    n = Q.shape[1]
+    w = 0.0
+    worst = 0.0
+    e0 = E[0]
+    for j in range(k):
+        if j > 0:
+            s = TAU[j - 1, 0] * (Q[j, 0] - Q[j - 1, 0])
+            for i in range(1, n):
+                s += TAU[j - 1, i] * (Q[j, i] - Q[j - 1, i])
+            w += s
+        d = abs((E[j] - e0) - w)
+        if d > worst or d != d:  # a NaN stays (as numpy's max)
+            worst = d
+    return worst
 
 
 @intrinsic

@@ -19,7 +19,7 @@ from .._kernels import packed
 from .._kernels.clock import RunClock, run_clock
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec
-from .._kernels.loop import VARIABLES, loop_params, make_logs, run_loop
+from .._kernels.loop import VARIABLES, energy_balance_k, loop_params, make_logs, run_loop
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
 from ..control.state import ControlState
@@ -427,9 +427,8 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     if k > 1 and frictionless and (rec == 1 or held):  # the work needs every period's torque
         # E(t) - E(0) - sum tau_j^T (q_{j+1} - q_j): exact balance under a torque held over each control period
         # (zero-order hold, any controller), so what remains is integration error (metrics.energy_drift_rel)
-        e = logs.energy[:k]
-        work = np.concatenate([[0.0], np.cumsum(np.sum(logs.tau[: k - 1] * np.diff(q, axis=0), axis=1))])
-        meta["energy_drift_rel"] = float(np.max(np.abs(e - e[0] - work)) / energy_scale(arm, e))
+        balance = energy_balance_k(logs.energy, logs.tau, logs.q, k)  # max |E - E(0) - W|, compiled
+        meta["energy_drift_rel"] = float(balance / energy_scale(arm, logs.energy[:k]))
     two_layer = spec is not None and bool(spec.flags[1])
     if k and spec is not None and (spec.kind == ControlKind.TASK1 or two_layer):
         # the Jacobian the task-space law inverts: at the reference q_d (two layers) or the measured q (one layer)
