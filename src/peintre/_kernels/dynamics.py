@@ -286,9 +286,13 @@ def bias_k(P, q, qd, out):
     rnea_k(P, q, qd, qd, False, out)
 
 
-@njit(cache=True, fastmath=False, _nrt=False)
+@njit(inline="always", fastmath=False, _nrt=False)
 def friction_of(P, i, v):
-    """Friction torque of joint i at the speed ``v``: ``viscous_i v + coulomb_i sign(v)`` (``sign(0) = 0``)."""
+    """Friction torque of joint i at the speed ``v``: ``viscous_i v + coulomb_i sign(v)`` (``sign(0) = 0``).
+
+    Inlined into its callers by numba (``inline="always"``): called per link in the forward and inverse
+    dynamics, a compiled call measured ~25 % of the articulated-body solve.
+    """
     f = P[4, i] * v
     if v > 0.0:
         f += P[5, i]
