@@ -69,6 +69,7 @@ from .tick import (
     tick_start,
 )
 
+# this module's names and those of plant.py and tick.py it re-exports (their own __all__ lists them again)
 __all__ = [
     "VARIABLES",
     "first_bad",
