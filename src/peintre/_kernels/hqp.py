@@ -84,6 +84,7 @@ def _mm(A, B):  # pragma: no cover - compiled
     return out
 
 
+# _mv (A x) and _mtv (A' x) are alike in shape only: two loops over A in the two orders.
 @njit(cache=True)
 def _mv(A, x):  # pragma: no cover - compiled
     m, k = A.shape
@@ -883,6 +884,9 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     qs = np.empty(n)
     acc = np.empty(n)
     h = dt
+    # The Euler / RK4 step below repeats the CLIK loop's (_kernels/clik.py) on purpose: the right-hand side
+    # here returns a solver status, which the CLIK's does not; tests/test_hierarchy.py checks the two loops
+    # give the same trajectory on an equality-only hierarchy.
     for k in range(nsteps + 1):
         logs.tick[0] = k
         for j in range(n):

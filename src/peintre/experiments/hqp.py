@@ -141,6 +141,8 @@ def _timing_note(timing: dict[str, float], solver: str, wall_time_s: float) -> s
             f"{how}); the whole run {wall_time_s:.3g} s (wall time on a shared machine)")
 
 
+# The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
+# parameter list (the registry reads them for --set, the study TOML and metrics.json).
 @experiment("ik-hqp-band", part="redundancy",
             title="Strict hierarchy (HQP): the circle, then q1 and q4 in +-10 deg as a hard inequality",
             equation="lex min (||J qd - (rd_d + K e)||, ||viol(K (-h - q_i) <= qd_i <= K (h - q_i))||), "

@@ -183,6 +183,8 @@ def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.nd
     return logs
 
 
+# Alike on purpose: simulate, simulate_kinematic and Gains.from_frequency end their signatures with the same
+# keyword-only run options (integrator, tolerances, engine, record_every): one vocabulary across the loops.
 def simulate(
     arm: PlanarArm,
     q0: Any,
