@@ -40,7 +40,8 @@ __all__ = [
     "generate_reference",
 ]
 
-# the kinds as plain integers inside the compiled code (numba freezes module globals as constants)
+# the kinds as plain integers inside the compiled code (numba freezes module globals as constants); alike in
+# shape only with loop.py's __all__ and constants
 _ZERO = int(ControlKind.ZERO)
 _CONST = int(ControlKind.CONST)
 _PD = int(ControlKind.PD)

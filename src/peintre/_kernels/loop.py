@@ -69,7 +69,8 @@ from .tick import (
     tick_start,
 )
 
-# this module's names and those of plant.py and tick.py it re-exports (their own __all__ lists them again)
+# alike on purpose: this module's names and those of plant.py and tick.py it re-exports (their own __all__
+# lists them again; ruff checks a re-export against a literal list)
 __all__ = [
     "VARIABLES",
     "first_bad",

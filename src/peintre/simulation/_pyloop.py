@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 from .._kernels import energy_k, fk_k, forward_dynamics_aba_k
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec, make_scratch
-from .._kernels.loop import (
+from .._kernels.loop import (  # alike on purpose: the tick's pieces by name, as loop.py re-exports them
     NO_ANGLES,
     VARIABLES,
     LoopLogs,
