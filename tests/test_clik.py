@@ -200,9 +200,7 @@ def test_blow_up_stops_with_the_partial_result(integrator):
 
 
 def test_adaptive_failure_raises_with_the_solver_message(monkeypatch):
-    import importlib
-
-    sk = importlib.import_module("peintre.simulation._clik")  # the Python engine calls solve_ivp
+    import scipy.integrate as sk  # the Python engine imports solve_ivp from it when it needs it
 
     real = sk.solve_ivp
 

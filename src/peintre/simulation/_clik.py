@@ -10,7 +10,6 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._kernels import packed
 from .._kernels.clik import HUGE, ClikLogs, ClikParams, clik_loop
@@ -176,6 +175,8 @@ def run_python(arm, tasks, objectives, resolver, q0, t_grid, dt, integrator, rto
             return HUGE - float(np.max(np.abs(q)))
 
         huge.terminal = True  # type: ignore[attr-defined]
+        from scipy.integrate import solve_ivp  # imported when an adaptive run needs it (~0.4 s at import)
+
         sol = solve_ivp(f, (float(t_grid[0]), float(t_grid[-1])), q0, method=_SCIPY_NAMES[integrator],
                         t_eval=t_grid, rtol=rtol, atol=atol, events=huge)
         done = sol.y.shape[1]

@@ -14,7 +14,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._kernels import energy_k, fk_k, forward_dynamics_aba_k
 from .._kernels.codes import ControlKind, Integrator
@@ -116,6 +115,8 @@ def _solve_period(p: LoopParams, W: np.ndarray, t: float, t1: float, integrator:
         out = np.empty_like(x)
         rhs(p.P, x, tau, zq, zmask, has_z, fw, out)
         return out
+
+    from scipy.integrate import solve_ivp  # imported when an adaptive run needs it (~0.4 s at import)
 
     sol = solve_ivp(f, (t, t1), x0, method=SCIPY_METHODS[integrator], rtol=rtol, atol=atol)
     if not sol.success:
@@ -233,6 +234,8 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
         out = np.empty_like(x)
         rhs(P, x, tau, dummy, dummy, False, fw, out)
         return out
+
+    from scipy.integrate import solve_ivp  # imported when an adaptive run needs it (~0.4 s at import)
 
     sol = solve_ivp(f, (float(times[0]), float(times[-1])), np.concatenate([q0, qd0]),
                     method=SCIPY_METHODS[integrator], t_eval=times, rtol=rtol, atol=atol)

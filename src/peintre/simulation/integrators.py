@@ -9,7 +9,6 @@ import difflib
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..errors import IntegrationFailed, UnknownNameError
 
@@ -138,6 +137,8 @@ def adaptive_step(
     """
     if method not in ADAPTIVE:
         raise UnknownNameError(f"expected one of {', '.join(ADAPTIVE)}, got {method!r}", key="integrator")
+    from scipy.integrate import solve_ivp  # imported when an adaptive run needs it (~0.4 s at import)
+
     sol = solve_ivp(f, (t0, t1), x0, method=_SCIPY_NAMES[method], rtol=rtol, atol=atol)
     if not sol.success:
         raise IntegrationFailed(f"{method} failed between t = {t0:g} s and {t1:g} s: {sol.message}")

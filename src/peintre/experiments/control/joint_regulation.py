@@ -7,7 +7,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from scipy.optimize import fsolve
 
 from ...control import PD, PID, JointController, PDGravity
 from ...dynamics import gravity_vector
@@ -36,6 +35,8 @@ def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: dict[s
     notes = []
     if cls is PD:
         # the static balance Kp (q_d - q) = G(q) of the plant, and its first-order solution Kp^-1 G(q_d)
+        from scipy.optimize import fsolve  # imported when used (scipy.optimize is ~0.3 s at import)
+
         q_eq = fsolve(lambda q: g.kp * (target - q) - gravity_vector(plant, q), target, xtol=1e-13)
         metrics["steady_state_error_predicted"] = float(np.linalg.norm(target - q_eq))
         metrics["steady_state_error_first_order"] = float(np.linalg.norm(gravity_vector(plant, target) / g.kp))
