@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -52,55 +53,129 @@ def batch_alone(points: int, repeats: int = 3) -> tuple[float, float]:
     return steps / best, steps / best_cpu
 
 
-def sweep_rate(spec: dict, root: Path, tag: str, points: int, *, client: object = None,
-               scheduler: str | None = None, repeats: int = 3) -> tuple[float, object, float, float]:
-    """``repeats`` rounds of (simulate_batch alone, a fresh sweep of ``spec``), interleaved so that both see
-    the same load: the best sweep throughput (robot-steps per wall second), its run, the best robot-steps
-    per CPU second (this process's for inline runs, else the chunks' own threads), and the median over the
-    rounds of (sweep / simulate_batch alone) in wall time."""
-    best, best_run, best_cpu, ratios = 0.0, None, 0.0, []
-    for r in range(repeats):
-        alone = batch_alone(points, repeats=1)[0]
-        c = time.process_time()
-        run = sweep(spec, root / f"{tag}-{r}", client=client, scheduler=scheduler, report=False)
-        cpu = time.process_time() - c if client is None else sum(st.cpu_s for st in run.stats)
-        best_cpu = max(best_cpu, run.robot_steps / cpu)
-        ratios.append(run.robot_steps_per_s / alone)
-        if run.robot_steps_per_s > best:
-            best, best_run = run.robot_steps_per_s, run
-    return best, best_run, best_cpu, float(np.median(ratios))
+def steady_rate(run: object) -> float:
+    """Robot-steps per second while every worker had a chunk to run: from the last first-chunk start to the
+    first last-chunk end over the workers (the start and the tail of a run, which a long sweep does not see,
+    left out; the gaps between a worker's chunks stay in). Chunks straddling the window count pro rata."""
+    by_pid: dict[int, list] = {}
+    for st in run.stats:
+        by_pid.setdefault(st.pid, []).append(st)
+    a = max(min(st.t_start for st in v) for v in by_pid.values())
+    b = min(max(st.t_end for st in v) for v in by_pid.values())
+    if b <= a:
+        return run.robot_steps_per_s
+    done = sum(st.steps * max(0.0, min(st.t_end, b) - max(st.t_start, a)) / (st.t_end - st.t_start)
+               for st in run.stats)
+    return done / (b - a)
 
 
-def _warm(client: object, root: Path) -> None:
-    tiny = {**grid_spec(40), "fixed": {"duration": 0.01, "spline_duration": 0.01}}
-    sweep(tiny, root / f"warm-{time.monotonic_ns()}", client=client, report=False)
+def _cpu(procs: list) -> float:
+    total = 0.0
+    for p in procs:
+        t = p.cpu_times()
+        total += t.user + t.system
+    return total
 
 
-def dask_overhead(client: object, tasks: int = 400) -> float:
-    """Wall time per trivial task (s) through submit / as_completed."""
-    from dask.distributed import as_completed
+class Cluster:
+    """A LocalCluster of ``n`` workers with the sweep's own settings (``peintre.sweeps._dask``), warmed
+    up; :meth:`sweep` runs a fresh sweep on it and measures it (wall, steady state, CPU of every process)."""
 
-    t = time.perf_counter()
-    futs = client.map(abs, range(tasks), pure=False)
-    for f in as_completed(futs):
-        f.result()
-    return (time.perf_counter() - t) / tasks
+    def __init__(self, n: int, spec: dict) -> None:
+        import psutil
+
+        from peintre.sweeps._dask import local_cluster
+
+        t = time.perf_counter()
+        self.cluster, self.client = local_cluster(n)
+        self.client.wait_for_workers(n, timeout=300)
+        self.start_s = time.perf_counter() - t
+        self.n = n
+        pids = set(self.client.run(os.getpid).values())
+        self.workers = [psutil.Process(p) for p in pids]
+        self.me = psutil.Process()
+        t = time.perf_counter()
+        self.first = self.sweep(spec, Path(tempfile.mkdtemp(prefix="warm-")))  # warm-up + the first sweep
+        self.first_s = time.perf_counter() - t
+
+    def sweep(self, spec: dict, out: Path) -> dict:
+        w0, c0 = _cpu(self.workers), _cpu([self.me])
+        run = sweep(spec, out, client=self.client, report=False)
+        w, c = _cpu(self.workers) - w0, _cpu([self.me]) - c0
+        chunk_cpu = [st.cpu_s for st in run.stats]
+        return {"rate": run.robot_steps_per_s, "steady": steady_rate(run), "startup_s": run.startup_s,
+                "wall_s": run.wall_s, "chunks": run.chunks_run, "chunk_points": run.chunk_size,
+                "chunk_s": float(np.median([st.seconds for st in run.stats])),
+                "chunk_cpu_s": float(np.median(chunk_cpu)), "workers_cpu_s": w, "client_cpu_s": c,
+                "cpu_rate": run.robot_steps / (w + c), "steps": run.robot_steps}
+
+    def close(self) -> None:
+        self.client.close()
+        self.cluster.close()
 
 
-def on_cluster(n_workers: int, spec: dict, root: Path, points: int) -> dict:
-    from dask.distributed import Client, LocalCluster
+def chunk_breakdown(spec: dict, repeats: int = 5) -> dict:
+    """Where a chunk's time goes, in this process on one thread (best of ``repeats``, s): the points' rows,
+    their arrays, the compiled batch, the Parquet file; and shipping the chunk (pickle round trip)."""
+    import pickle
 
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=40) as cluster, Client(cluster) as client:
-        client.wait_for_workers(n_workers, timeout=300)
-        _warm(client, root)
-        rate, run, cpu_rate, ratio = sweep_rate(spec, root, f"dask{n_workers}", points, client=client)
-        over = dask_overhead(client)
-    per_chunk = run.compute_s / run.chunks_run
-    return {"workers": n_workers, "rate": rate, "cpu_rate": cpu_rate, "ratio_interleaved": ratio,
-            "wall_s": run.wall_s, "chunks": run.chunks_run,
-            "chunk_points": run.chunk_size, "chunk_s": per_chunk, "task_overhead_s": over,
-            "busy": run.compute_s / (run.wall_s * n_workers)}
+    from peintre.sweeps import binding as bd
+    from peintre.sweeps import execute, storage
+    from peintre.sweeps.design import make_design
+    from peintre.sweeps.spec import parse_spec
+
+    s = parse_spec(spec)
+    design = make_design(s)
+    size = s.chunk_size or execute.default_chunk_size(s, design)
+    task = execute.ChunkTask(s, 0, 0, design.slice(0, size), tempfile.mkdtemp(prefix="chunk-"), 1)
+    b = bd.binding(s.experiment, s.arm)
+    execute.warm_up(s, design.point(0))
+    t: dict[str, list[float]] = {}
+    for _ in range(repeats):
+        marks = [time.perf_counter()]
+        pickle.loads(pickle.dumps(task))
+        marks.append(time.perf_counter())
+        rows = task.points.rows(0, task.points.n)
+        marks.append(time.perf_counter())
+        x = bd.batch_arrays(b, [{**b.defaults, **s.fixed, **r} for r in rows])
+        marks.append(time.perf_counter())
+        o, inf = execute._run_kernel(x, 0, 1, x.n_ticks)
+        marks.append(time.perf_counter())
+        storage.write_chunk(Path(task.out), 0, execute._columns(s, task, rows, o, inf, np.full(len(rows), math.nan)))
+        marks.append(time.perf_counter())
+        execute.run_chunk(task)
+        marks.append(time.perf_counter())
+        for k, t0, t1 in zip(("ship (pickle round trip)", "rows", "arrays", "compiled batch", "parquet",
+                              "whole run_chunk"), marks[:-1], marks[1:], strict=True):
+            t.setdefault(k, []).append(t1 - t0)
+    return {"points": size, **{k: min(v) for k, v in t.items()}}
+
+
+def interleaved(spec: dict, points: int, rounds: int) -> dict:
+    """``rounds`` rounds of (simulate_batch alone, a sweep on 1 worker, a sweep on 2 workers), both clusters up
+    and warm; per round the two ratios of the goals from the steady-state rates and from the whole runs."""
+    c1, c2 = Cluster(1, spec), Cluster(2, spec)
+    res: dict = {"startup": {k: {"cluster_s": c.start_s, "first_sweep_s": c.first_s,
+                                 "warm_up_s": c.first["startup_s"]} for k, c in (("dask1", c1), ("dask2", c2))},
+                 "rounds": []}
+    root = Path(tempfile.mkdtemp(prefix="sweep-bench-"))
+    try:
+        for r in range(rounds):
+            load = os.getloadavg()[0]
+            alone, alone_cpu = batch_alone(points, repeats=1)
+            d1 = c1.sweep(spec, root / f"d1-{r}")
+            d2 = c2.sweep(spec, root / f"d2-{r}")
+            res["rounds"].append({"load": load, "alone": alone, "alone_cpu": alone_cpu, "dask1": d1, "dask2": d2,
+                                  "sweep_over_batch": d2["steady"] / alone, "two_over_one": d2["steady"] / d1["steady"],
+                                  "sweep_over_batch_whole": d2["rate"] / alone,
+                                  "two_over_one_whole": d2["rate"] / d1["rate"]})
+            print(f"round {r}: load {load:.2f}; batch alone {alone:.3g}; 1 worker {d1['steady']:.3g} "
+                  f"(whole run {d1['rate']:.3g}); 2 workers {d2['steady']:.3g} (whole run {d2['rate']:.3g})",
+                  flush=True)
+    finally:
+        c1.close()
+        c2.close()
+    return res
 
 
 def big(root: Path) -> dict:
@@ -118,45 +193,60 @@ def big(root: Path) -> dict:
             "diverged": int(np.asarray(table.column("diverged")).sum()), "report": str(out / "sweep.html")}
 
 
+def _median(rounds: list[dict], key: str) -> float:
+    return float(np.median([r[key] for r in rounds]))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--points", type=int, default=4000)
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (alone, 1 worker, 2 workers)")
     ap.add_argument("--big", action="store_true", help="also run the 1e5-point random sweep")
     ap.add_argument("--out", default=None, help="folder for the results (default: a temporary one)")
     args = ap.parse_args()
     root = Path(args.out or tempfile.mkdtemp(prefix="sweep-bench-"))
     spec = grid_spec(args.points)
-    res: dict = {"points": args.points, "duration_s": DURATION}
+    res: dict = {"points": args.points, "duration_s": DURATION, "load_before": os.getloadavg()}
+    res["breakdown"] = chunk_breakdown(spec)
     res["batch_alone"], res["batch_alone_cpu"] = batch_alone(args.points)
     sweep(grid_spec(40) | {"fixed": {"duration": 0.01, "spline_duration": 0.01}}, root / "warm-inline",
           scheduler="inline", report=False)
-    res["inline"], _, res["inline_cpu"], res["inline_ratio"] = sweep_rate(spec, root, "inline", args.points,
-                                                                          scheduler="inline")
-    res["dask1"] = on_cluster(1, spec, root, args.points)
-    res["dask2"] = on_cluster(2, spec, root, args.points)
-    res["batch_alone_after"], res["batch_alone_cpu_after"] = batch_alone(args.points)
+    c = time.process_time()
+    inline = sweep(spec, root / "inline", scheduler="inline", report=False)
+    res["inline"], res["inline_cpu"] = inline.robot_steps_per_s, inline.robot_steps / (time.process_time() - c)
+    res.update(interleaved(spec, args.points, args.rounds))
+    res["load_after"] = os.getloadavg()
     if args.big:
         res["big"] = big(root)
     (root / "sweep-bench.json").write_text(json.dumps(res, indent=2))
-    alone = max(res["batch_alone"], res["batch_alone_after"])
-    alone_cpu = max(res["batch_alone_cpu"], res["batch_alone_cpu_after"])
-    print("| path | robot-steps/s (wall, best) | ratio, interleaved (median) | robot-steps per CPU s | ratio |\n"
-          "|---|---|---|---|---|")
-    print(f"| simulate_batch alone (2 threads) | {alone:.3g} | 1 | {alone_cpu:.3g} | 1 |")
-    print(f"| sweep, inline (2 numba threads) | {res['inline']:.3g} | {res['inline_ratio']:.3f} | "
-          f"{res['inline_cpu']:.3g} | {res['inline_cpu'] / alone_cpu:.3f} |")
-    for k in ("dask1", "dask2"):
-        d = res[k]
-        print(f"| sweep, LocalCluster {d['workers']} worker(s) | {d['rate']:.3g} | {d['ratio_interleaved']:.3f} | "
-              f"{d['cpu_rate']:.3g} | {d['cpu_rate'] / alone_cpu:.3f} |")
-    print(f"\ntwo workers / one: {res['dask2']['rate'] / res['dask1']['rate']:.3f}")
-    for k in ("dask1", "dask2"):
-        d = res[k]
-        print(f"{k}: {d['chunks']} chunks of {d['chunk_points']} points, {d['chunk_s']:.3f} s per chunk, "
-              f"task overhead {1e3 * d['task_overhead_s']:.2f} ms, workers busy {100 * d['busy']:.1f} %")
-    if "big" in res:
-        print(f"1e5 sweep: {json.dumps(res['big'])}")
+    report(res)
     print(f"json: {root / 'sweep-bench.json'}")
+
+
+def report(res: dict) -> None:
+    """Print the breakdown, the rounds' medians and, last, the two ratios of the goals."""
+    rounds = res["rounds"]
+    bd = res["breakdown"]
+    print(f"\nper chunk of {bd['points']} points (one thread, this process): "
+          + ", ".join(f"{k} {1e3 * v:.2f} ms" for k, v in bd.items() if k != "points"))
+    for k in ("dask1", "dask2"):
+        st = res["startup"][k]
+        d = [r[k] for r in rounds]
+        print(f"{k}: cluster start {st['cluster_s']:.2f} s, warm-up of the workers {st['warm_up_s']:.2f} s; "
+              f"{d[0]['chunks']} chunks of {d[0]['chunk_points']}, chunk {np.median([x['chunk_s'] for x in d]):.3f} s "
+              f"wall / {np.median([x['chunk_cpu_s'] for x in d]):.3f} s CPU; robot-steps per CPU s (workers + client) "
+              f"{np.median([x['cpu_rate'] for x in d]):.3g}")
+    print(f"simulate_batch alone (2 threads): {_median(rounds, 'alone'):.3g} robot-steps/s, "
+          f"{_median(rounds, 'alone_cpu'):.3g} per CPU s; sweep inline {res['inline']:.3g} "
+          f"({res['inline_cpu']:.3g} per CPU s)")
+    print(f"whole runs (with start and tail): sweep/batch {_median(rounds, 'sweep_over_batch_whole'):.3f}, "
+          f"two/one {_median(rounds, 'two_over_one_whole'):.3f}")
+    print(f"load average before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}, during rounds "
+          f"{min(r['load'] for r in rounds):.2f}-{max(r['load'] for r in rounds):.2f}")
+    print(f"GOAL sweep through LocalCluster / simulate_batch (steady state, median of {len(rounds)} rounds; "
+          f">= 0.9): {_median(rounds, 'sweep_over_batch'):.3f}")
+    print(f"GOAL two workers / one worker (steady state, median of {len(rounds)} rounds; >= 1.8): "
+          f"{_median(rounds, 'two_over_one'):.3f}")
 
 
 if __name__ == "__main__":

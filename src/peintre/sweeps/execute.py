@@ -4,8 +4,11 @@ A chunk (:func:`run_chunk`) builds the arrays of its points (:func:`~peintre.swe
 runs ONE :func:`~peintre._kernels.sweep.sweep_batch` call per time grid (one call unless ``duration``, ``dt``,
 ``control_dt`` or ``integrator`` are factors) and writes its Parquet file. The driver (:func:`run_sweep`)
 submits the chunks that have no file yet to a ``LocalCluster`` (one single-threaded worker process per
-core) or to the scheduler at ``scheduler``; ``scheduler="inline"`` runs them in this process (all numba
-threads), without Dask. A worker that dies is replaced by its nanny and the scheduler reruns its chunk.
+core, Dask's monitors slowed: :data:`peintre.sweeps._dask.QUIET`) or to the scheduler at ``scheduler``;
+``scheduler="inline"`` runs them in this process (all numba threads), without Dask. Every worker loads the
+compiled batch before its first chunk (:func:`warm_up`) and runs its chunks on exactly ``ChunkTask.threads``
+numba threads (one in a Dask worker: an idle second numba thread spin-waits, ~6 % of a chunk's CPU). A worker
+that dies is replaced by its nanny, warmed up again, and the scheduler reruns its chunk.
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ class ChunkTask:
 @dataclass(frozen=True)
 class ChunkStats:
     """What a chunk reports: its points, robot-steps (control periods), wall and CPU time of its thread (s),
-    divergences, and the worker's process id."""
+    divergences, the worker's process id, and when it started and ended (``time.time()``, s)."""
 
     index: int
     points: int
@@ -68,6 +71,8 @@ class ChunkStats:
     diverged: int
     pid: int
     cpu_s: float = math.nan
+    t_start: float = math.nan
+    t_end: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,9 @@ class SweepRun:
         Sum of the chunks' own times (s): ``compute_s / (wall_s x workers)`` is the workers' busy share.
     workers : int
     stats : list of ChunkStats
+    startup_s : float
+        Wall time before the first chunk (s): starting the cluster (if the sweep starts one) and loading the
+        compiled batch in every worker (:func:`warm_up`).
     """
 
     out: Path
@@ -101,6 +109,7 @@ class SweepRun:
     compute_s: float
     workers: int
     stats: list[ChunkStats] = field(default_factory=list)
+    startup_s: float = math.nan
 
     @property
     def robot_steps_per_s(self) -> float:
@@ -114,7 +123,7 @@ def _params(spec: SweepSpec, defaults: Mapping[str, Any], row: Mapping[str, Any]
 
 def run_chunk(task: ChunkTask) -> ChunkStats:
     """Compute chunk ``task.index`` and write ``DIR/results/chunk-XXXXXX.parquet``; return its stats."""
-    t0, c0 = time.perf_counter(), time.thread_time()
+    t0, c0, e0 = time.perf_counter(), time.thread_time(), time.time()
     spec = task.spec
     b = binding(spec.experiment, spec.arm)
     rows = task.points.rows(0, task.points.n)
@@ -126,22 +135,45 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
     infos = np.zeros((len(params), 5), dtype=np.int64)
     at = np.full(len(params), math.nan)
     steps = 0
+    want = want_mask(spec.metrics)
     for members in groups.values():
         x = batch_arrays(b, [params[j] for j in members])
-        o = np.empty((len(members), len(METRICS)))
-        inf = np.zeros((len(members), 5), dtype=np.int64)
-        sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
-                    x.noises, x.nidx, x.elims, x.n_ticks, x.nsub, x.dt, x.integ, x.max_abs,
-                    want_mask(spec.metrics), o, inf,
-                    max(1, min(task.threads, len(members))))
-        out[members], infos[members] = o, inf
-        div = inf[:, 0] != Status.COMPLETED
-        at[np.asarray(members)[div]] = np.minimum(inf[div, 1], x.n_ticks) * x.h
+        out[members], infos[members] = _run_kernel(x, want, task.threads, x.n_ticks)
+        div = infos[members, 0] != Status.COMPLETED
+        at[np.asarray(members)[div]] = np.minimum(infos[members, 1][div], x.n_ticks) * x.h
         steps += len(members) * x.n_ticks
     storage.write_chunk(Path(task.out), task.index, _columns(spec, task, rows, out, infos, at))
     n_div = int((infos[:, 0] != Status.COMPLETED).sum())
     return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, n_div, os.getpid(),
-                      time.thread_time() - c0)
+                      time.thread_time() - c0, e0, time.time())
+
+
+def _run_kernel(x: Any, want: int, threads: int, n_ticks: int) -> tuple[np.ndarray, np.ndarray]:
+    """One :func:`~peintre._kernels.sweep.sweep_batch` call on the batch ``x`` for ``n_ticks`` control periods,
+    on exactly ``threads`` numba threads (restored after): the metrics (B, len(METRICS)) and infos (B, 5)."""
+    import numba
+
+    nb = x.Q0.shape[0]
+    o = np.empty((nb, len(METRICS)))
+    inf = np.zeros((nb, 5), dtype=np.int64)
+    use = max(1, min(threads, nb, numba.config.NUMBA_NUM_THREADS))
+    before = numba.get_num_threads()
+    numba.set_num_threads(use)
+    try:
+        sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
+                    x.noises, x.nidx, x.elims, n_ticks, x.nsub, x.dt, x.integ, x.max_abs, want, o, inf, use)
+    finally:
+        numba.set_num_threads(before)
+    return o, inf
+
+
+def warm_up(spec: SweepSpec, point: Mapping[str, Any]) -> None:
+    """Load the compiled sweep batch in this process (numba's cache) by running ``point`` (a design row) for
+    two control periods; nothing is written. A Dask worker does it once, before its first chunk."""
+    b = binding(spec.experiment, spec.arm)
+    p = _params(spec, b.defaults, point)
+    x = batch_arrays(b, [p])
+    _run_kernel(x, want_mask(spec.metrics), 1, min(2, x.n_ticks))
 
 
 def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]], out: np.ndarray,
@@ -213,7 +245,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     storage.clean_temporaries(out)
     done = storage.done_chunks(out)
     todo = [c for c in range(n_chunks) if c not in done]
-    engine = _Engine(scheduler, workers, client)
+    t_start = time.perf_counter()
+    engine = _Engine(scheduler, workers, client, spec, design.point(0) if todo else None)
     try:
         t0 = time.perf_counter()
         stats = engine.run(_tasks(spec, design, size, todo, out, engine.threads), _Progress(progress, design, size,
@@ -223,7 +256,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         engine.close()
         storage.clean_temporaries(out)
     return SweepRun(out, design.n, n_chunks, size, len(stats), len(done), wall, sum(s.steps for s in stats),
-                    sum(s.seconds for s in stats), engine.workers, stats)
+                    sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start)
 
 
 class _Progress:
@@ -257,9 +290,11 @@ class _Progress:
 
 
 class _Engine:
-    """Where the chunks run: in this process, a new LocalCluster, an existing scheduler or a given Client."""
+    """Where the chunks run: in this process, a new LocalCluster, an existing scheduler or a given Client;
+    on Dask, every worker loads the compiled batch (with ``point``, a design row) before the first chunk."""
 
-    def __init__(self, scheduler: str | None, workers: int | None, client: Any) -> None:
+    def __init__(self, scheduler: str | None, workers: int | None, client: Any, spec: SweepSpec,
+                 point: Mapping[str, Any] | None) -> None:
         self.client, self.cluster, self.own = client, None, client is None
         if scheduler == INLINE and client is None:
             import numba
@@ -267,15 +302,17 @@ class _Engine:
             self.threads, self.workers = numba.get_num_threads(), 1
             return
         self.threads = 1
-        if client is None:
-            from dask.distributed import Client, LocalCluster
+        from . import _dask
 
+        if client is None:
             if scheduler:
+                from dask.distributed import Client
+
                 self.client = Client(scheduler)
             else:
-                self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                            processes=True, dashboard_address=":0", silence_logs=50)
-                self.client = Client(self.cluster)
+                self.cluster, self.client = _dask.local_cluster(workers)
+        if point is not None:
+            _dask.warm_workers(self.client, spec, point)
         self.workers = len(self.client.scheduler_info()["workers"])
 
     def run(self, tasks: Iterator[ChunkTask], bar: _Progress, on_chunk: Any) -> list[ChunkStats]:
