@@ -175,8 +175,8 @@ def test_a_bad_spec_exits_2_naming_the_key_before_any_work(change: dict, key: st
 
 def _toml(spec: dict) -> str:
     def val(v: object) -> str:
-        if isinstance(v, float) and math.isinf(v):
-            return "inf"
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
         if isinstance(v, dict):
             return "{ " + ", ".join(f"{k} = {val(x)}" for k, x in v.items()) + " }"
         if isinstance(v, list):

@@ -378,12 +378,16 @@ def cmd_robot(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweeps import load_spec, sweep
 
-    spec = load_spec(args.spec)  # a bad spec exits 2 here, before any work
-    run = sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+    with _guarded(args):  # a bad spec, a refused plan: exit 2 here, before any work
+        spec = load_spec(args.spec)
+        run = sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
     print(f"{run.n_points} points, {run.chunks_run} chunks run, {run.chunks_skipped} already done, "
           f"{run.wall_s:.1f} s, {run.robot_steps_per_s:.3g} robot-steps/s; written to {Path(args.out) / 'results'}/ "
           f"and {Path(args.out) / 'sweep.html'}")
-    return EXIT_OK
+    note = run.plan.feasibility()
+    if note:
+        print(f"warning: {note}", file=sys.stderr)
+    return EXIT_FAILED if note and args.strict else EXIT_OK
 
 
 # -- parser -----------------------------------------------------------------------------------
@@ -435,6 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "'inline': this process)")
     s.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: cores)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _preflight_options(s)  # --strict: exit 1 when the preflight would refuse or warn about some points
     s.set_defaults(fn=cmd_sweep)
 
     s = sub.add_parser("derive", help="derive M, C, G symbolically (sympy, Lagrange) and print LaTeX")

@@ -18,6 +18,7 @@ import numpy as np
 
 from .._kernels import packed
 from .._kernels.codes import Integrator
+from .._validate import positive_scalar
 from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, PDGravity
 from ..errors import ConfigError
 from ..experiments import control as ctl
@@ -31,7 +32,7 @@ from ..simulation.integrators import ADAPTIVE, check_integrator
 from ..trajectory import JointSpline
 
 __all__ = ["SWEEPABLE", "PART_METRICS", "EXTRA_METRICS", "STRUCTURAL", "Binding", "binding", "batch_arrays",
-           "Batch"]
+           "Batch", "time_grid"]
 
 #: The experiments a sweep runs in one compiled batch: name -> (controller class, part).
 SWEEPABLE: dict[str, tuple[type[JointController], str]] = {
@@ -115,14 +116,21 @@ class Batch:
     max_abs: float
 
 
+def time_grid(p: Mapping[str, Any]) -> tuple[float, int, int]:
+    """(control period h, substeps per period, control periods) of the parameters ``p``, each of
+    ``duration``, ``dt``, ``control_dt`` checked a positive finite number first (a ConfigError naming it)."""
+    for k in ("duration", "dt", "control_dt"):
+        positive_scalar(p[k], k)
+    return grid(float(p["duration"]), float(p["dt"]), float(p["control_dt"]))
+
+
 def _structure(p: Mapping[str, Any]) -> tuple[float, int, int, float, str]:
     integrator = check_integrator(p["integrator"])
     if integrator in ADAPTIVE:
         raise ConfigError(f"a sweep needs a fixed-step integrator, got {integrator!r}", key="integrator",
                           value=integrator)
-    dt = float(p["dt"])
-    h, nsub, n_ticks = grid(float(p["duration"]), dt, float(p["control_dt"]))
-    return h, nsub, n_ticks, dt, integrator
+    h, nsub, n_ticks = time_grid(p)
+    return h, nsub, n_ticks, float(p["dt"]), integrator
 
 
 def _reference(b: Binding, p: Mapping[str, Any]) -> tuple[Any, np.ndarray, np.ndarray]:

@@ -71,6 +71,21 @@ def _from_unit(f: Factor, u: np.ndarray) -> np.ndarray:
     return np.minimum(lo + np.floor(u * (hi - lo)).astype(np.int64), hi - 1)
 
 
+def design_points(spec: SweepSpec) -> int:
+    """The number of points of ``spec``'s design, without making it (a grid: the product of the levels).
+
+    Examples
+    --------
+    >>> from peintre.sweeps.spec import parse_spec
+    >>> design_points(parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
+    ...                           "factors": {"omega": [10.0, 20.0], "payload": [0.0, 0.5, 1.0]}}))
+    6
+    """
+    if spec.design == "grid":
+        return math.prod(len(f.levels or ()) for f in spec.factors)
+    return int(spec.samples)
+
+
 def make_design(spec: SweepSpec) -> Design:
     """The points of ``spec``.
 

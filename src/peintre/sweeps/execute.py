@@ -30,6 +30,7 @@ from ..errors import ConfigError
 from . import storage
 from .binding import STRUCTURAL, batch_arrays, binding
 from .design import Design, make_design
+from .preflight import check_design_size, plan_sweep
 from .spec import SweepSpec
 
 __all__ = ["ChunkTask", "ChunkStats", "SweepRun", "run_chunk", "run_sweep", "default_chunk_size", "INLINE"]
@@ -96,6 +97,9 @@ class SweepRun:
     startup_s : float
         Wall time before the first chunk (s): starting the cluster (if the sweep starts one) and loading the
         compiled batch in every worker (:func:`warm_up`).
+    plan : SweepPlan
+        The plan made before any work (:func:`peintre.sweeps.preflight.plan_sweep`): size, memory of a
+        chunk, the preflight's counts of the points ``peintre run`` would refuse or warn about.
     """
 
     out: Path
@@ -110,6 +114,7 @@ class SweepRun:
     workers: int
     stats: list[ChunkStats] = field(default_factory=list)
     startup_s: float = math.nan
+    plan: Any = None
 
     @property
     def robot_steps_per_s(self) -> float:
@@ -230,18 +235,23 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     raised there, as from Ctrl-C, cancels the rest: finished chunk files stay, temporaries are removed).
     """
     out = Path(out)
-    if workers is not None and workers < 1:
-        raise ConfigError(f"expected at least one worker, got {workers}", key="workers", value=workers)
+    _check_options(out, scheduler, workers, client, spec.source)
+    check_design_size(spec)
     design = make_design(spec)
     size = chunk_size or spec.chunk_size or default_chunk_size(spec, design)
-    n_chunks = math.ceil(design.n / size)
-    manifest = storage.check_manifest(out, {"digest": spec.digest(), "experiment": spec.experiment,
-                                            "n_points": design.n, "chunk_size": size, "n_chunks": n_chunks},
-                                      source=spec.source)
-    if manifest["chunk_size"] != size and (chunk_size or spec.chunk_size):
-        raise ConfigError(f"{out} was started with chunk_size = {manifest['chunk_size']}, not {size}",
+    old = storage.read_manifest(out, None, source=spec.source)  # another spec's folder: refused below, after the plan
+    old = old if old is not None and old.get("digest") == spec.digest() else None
+    if old is not None and old["chunk_size"] != size and (chunk_size or spec.chunk_size):
+        raise ConfigError(f"{out} was started with chunk_size = {old['chunk_size']}, not {size}: its chunk files are "
+                          "kept; resume with that chunk_size or choose another --out folder",
                           source=spec.source, key="chunk_size", value=size)
-    size, n_chunks = int(manifest["chunk_size"]), int(manifest["n_chunks"])
+    size = int(old["chunk_size"]) if old is not None else size
+    inline = scheduler == INLINE and client is None
+    local = 1 if inline or client is not None or scheduler else (workers or os.cpu_count() or 1)
+    plan = plan_sweep(spec, design, size, concurrent=local, threads=_inline_threads() if inline else 1)
+    n_chunks = plan.n_chunks
+    storage.check_manifest(out, {"digest": spec.digest(), "experiment": spec.experiment, "n_points": design.n,
+                                 "chunk_size": size, "n_chunks": n_chunks}, source=spec.source)
     storage.clean_temporaries(out)
     done = storage.done_chunks(out)
     todo = [c for c in range(n_chunks) if c not in done]
@@ -256,7 +266,30 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         engine.close()
         storage.clean_temporaries(out)
     return SweepRun(out, design.n, n_chunks, size, len(stats), len(done), wall, sum(s.steps for s in stats),
-                    sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start)
+                    sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start, plan)
+
+
+def _inline_threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+def _check_options(out: Path, scheduler: str | None, workers: int | None, client: Any, source: str) -> None:
+    """Refuse contradictory or impossible options (ConfigError naming the option) before any work."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ConfigError(f"expected a whole number of worker processes >= 1, got {workers!r}", key="workers",
+                          value=workers)
+    if workers is not None and (scheduler or client is not None):
+        where = "--scheduler inline runs in this process" if scheduler == INLINE else (
+            "the cluster at --scheduler (or the given client) has its own workers")
+        raise ConfigError(f"--workers sets the worker processes of the LocalCluster a sweep starts; {where}: drop "
+                          "--workers or --scheduler", key="workers", value=workers)
+    if scheduler is not None and client is not None:
+        raise ConfigError("give a scheduler address or a client, not both", key="scheduler", value=scheduler)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder: choose another --out (the file is left as it is)",
+                          source=source, key="out", value=str(out))
 
 
 class _Progress:

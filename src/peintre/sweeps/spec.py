@@ -96,6 +96,8 @@ def load_spec(path: str | Path) -> SweepSpec:
         data = tomllib.loads(p.read_text())
     except FileNotFoundError as exc:
         raise ConfigError("no such sweep file", source=str(p)) from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot be read as a sweep file (a TOML text file): {exc}", source=str(p)) from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"not valid TOML: {exc}", source=str(p)) from exc
     robot = data.get("robot")
@@ -158,8 +160,22 @@ def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -
     spec = SweepSpec(experiment=b.name, design=design, metrics=metrics, factors=factors, fixed=fixed,
                      samples=samples, seed=_typed(source, "seed", data.get("seed", 0), int), chunk_size=chunk,
                      noise_seeds=noise_seeds, report=report, arm=arm, source=source)
+    _size_first(spec)
     _probe(spec, b)
     return spec
+
+
+def _size_first(spec: SweepSpec) -> None:
+    """Refuse a design too large to list or run before probing its values (a probe builds a point's tables)."""
+    from ..errors import RunTooLarge
+    from .preflight import check_design_size
+
+    try:
+        check_design_size(spec)
+    except RunTooLarge:
+        raise
+    except ConfigError:
+        pass  # a bad value: the probe names it with its key
 
 
 def _arm(robot: Any, source: str) -> PlanarArm:
@@ -298,14 +314,31 @@ def _report(source: str, report: Any, factors: tuple[Factor, ...], metrics: tupl
     return dict(report)
 
 
+#: A factor with more levels is probed at its first, last, smallest and largest (a linspace of 1e5 levels).
+PROBE_LEVELS = 256
+
+
+def _ends_of(levels: tuple[Any, ...]) -> tuple[Any, ...]:
+    try:
+        ends = [levels[0], levels[-1], min(levels), max(levels)]
+    except TypeError:  # levels that do not compare (lists): the first and last
+        ends = [levels[0], levels[-1]]
+    out: list[Any] = []
+    for v in ends:
+        if not any(v is u or v == u for u in out):
+            out.append(v)
+    return tuple(out)
+
+
 def _probe(spec: SweepSpec, b: Any) -> None:
-    """Build the batch arrays of every level and both ends of every range (the other factors at their
-    first level or low end), so that a value the experiment refuses (a negative noise, a duration off the control grid)
-    is named before any work."""
+    """Build the batch arrays of every level (of a factor with more than :data:`PROBE_LEVELS`: its first, last,
+    smallest and largest) and both ends of every range (the other factors at their first level or low end), so
+    that a value the experiment refuses (a negative noise, a duration off the control grid) is named before
+    any work."""
     values: dict[str, tuple[Any, ...]] = {}
     for f in spec.factors:
         if f.levels is not None:
-            values[f.name] = f.levels
+            values[f.name] = f.levels if len(f.levels) <= PROBE_LEVELS else _ends_of(f.levels)
         elif f.distribution == "integers":
             values[f.name] = (int(f.low), int(f.high) - 1)
         else:
@@ -316,7 +349,36 @@ def _probe(spec: SweepSpec, b: Any) -> None:
         probes += [(f"factors.{name}", v, {**base, name: v}) for v in vals]
     for key, v, p in probes:
         try:
-            batch_arrays(b, [p])
+            _probe_point(spec, b, p)
         except ConfigError as exc:
+            if v is None:  # the first point: blame the first factor whose first value alone is refused
+                key, v = _culprit(spec, b, values) or (key, v)
             what = f"the value {v!r} is refused" if v is not None else "refused"
             raise _err(spec.source, key, f"{what}: {exc}", v) from exc
+
+
+def _probe_point(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+    _one_point_fits(spec, b, p)
+    batch_arrays(b, [p])
+
+
+def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> tuple[str, Any] | None:
+    """(key, value) of the first factor whose first value is refused with the others at their defaults."""
+    fixed = {**b.defaults, **spec.fixed}
+    try:
+        _probe_point(spec, b, fixed)
+    except ConfigError:
+        return None  # the fixed values themselves
+    for name, vals in values.items():
+        try:
+            _probe_point(spec, b, {**fixed, name: vals[0]})
+        except ConfigError:
+            return f"factors.{name}", vals[0]
+    return None
+
+
+def _one_point_fits(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+    """Refuse (RunTooLarge) a probe point that alone exceeds the limits, before its arrays are allocated."""
+    from .preflight import one_point_plan
+
+    one_point_plan(spec, b, p).check()

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["chunk_path", "write_chunk", "done_chunks", "read_results", "check_manifest", "clean_temporaries"]
+__all__ = ["chunk_path", "write_chunk", "done_chunks", "read_results", "check_manifest", "read_manifest",
+           "clean_temporaries"]
 
 RESULTS = "results"
 MANIFEST = "sweep.json"
@@ -86,19 +87,35 @@ def check_manifest(out: Path, manifest: Mapping[str, Any], *, source: str) -> di
 
     The chunk size of a resumed sweep is the stored one (so finished chunks keep their meaning).
     """
-    path = Path(out) / MANIFEST
-    if path.exists():
-        old = json.loads(path.read_text())
-        if old.get("digest") != manifest["digest"]:
-            raise ConfigError(
-                f"{path} belongs to another sweep (digest {old.get('digest')}, this spec {manifest['digest']}): "
-                "choose another --out folder or delete that one", source=source, key="out")
+    old = read_manifest(out, manifest["digest"], source=source)
+    if old is not None:
         return old
+    path = Path(out) / MANIFEST
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(json.dumps(dict(manifest), indent=2, sort_keys=True))
     os.replace(tmp, path)
     return dict(manifest)
+
+
+def read_manifest(out: Path, digest: str | None, *, source: str) -> dict[str, Any] | None:
+    """The stored manifest of ``out`` (None if there is none), refused (ConfigError, key ``out``) when it
+    cannot be read or belongs to another spec than ``digest`` (not checked if None); writes nothing."""
+    path = Path(out) / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_text())
+        stored = old.get("digest")
+    except (OSError, ValueError, AttributeError) as exc:
+        raise ConfigError(f"{path} is not a sweep manifest ({exc}): choose another --out folder or delete that one",
+                          source=source, key="out") from exc
+    if digest is not None and stored != digest:
+        raise ConfigError(
+            f"{path} belongs to another sweep (digest {stored}, this spec {digest}): its "
+            f"{len(done_chunks(out))} chunk files are kept; choose another --out folder, or delete that one to "
+            "start over", source=source, key="out")
+    return old
 
 
 def columns_of(rows: Sequence[Mapping[str, Any]], names: Sequence[str]) -> dict[str, list[Any]]:
