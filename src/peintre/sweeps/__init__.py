@@ -4,7 +4,8 @@
 (:mod:`~peintre.sweeps.spec`, :mod:`~peintre.sweeps.design`), in chunks that are each one compiled batch
 computing the metrics inside the batch (:mod:`~peintre._kernels.sweep`, :mod:`~peintre.sweeps.binding`), on
 ``dask.distributed`` (:mod:`~peintre.sweeps.execute`), into a Parquet dataset ``DIR/results/``
-(:mod:`~peintre.sweeps.storage`) and a page ``DIR/sweep.html`` (:mod:`~peintre.sweeps.report`).
+(:mod:`~peintre.sweeps.storage`) and a page ``DIR/sweep.html`` (:mod:`~peintre.sweeps.report`), after a plan
+made before any work (:mod:`~peintre.sweeps.preflight`: size, memory, the points' feasibility).
 """
 
 from __future__ import annotations

@@ -196,6 +196,16 @@ def plan_sweep(spec: SweepSpec, design: Design, size: int, *, concurrent: int = 
         Above ``--max-steps`` or ``--max-memory`` (before anything is allocated).
     Infeasible
         When every checked point would be refused (and the checks are not allowed).
+
+    Examples
+    --------
+    >>> from peintre.sweeps.design import make_design
+    >>> from peintre.sweeps.spec import parse_spec
+    >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
+    ...                 "fixed": {"duration": 0.1, "spline_duration": 0.1}, "factors": {"omega": [20.0, 5000.0]}})
+    >>> p = plan_sweep(s, make_design(s), 1)
+    >>> p.robot_steps, p.n_refused, p.refused
+    (200, 1, {'gains': 1})
     """
     b = binding(spec.experiment, spec.arm)
     steps = robot_steps = max_ticks = 0
@@ -218,7 +228,17 @@ def plan_sweep(spec: SweepSpec, design: Design, size: int, *, concurrent: int = 
 def check_design_size(spec: SweepSpec) -> int:
     """Refuse (:class:`~peintre.errors.RunTooLarge`) a design too large to even list, before it is made: its
     points times the fewest control periods a point can have against ``--max-steps``, and the table of its
-    points against ``--max-memory``. Returns the number of points."""
+    points against ``--max-memory``. Returns the number of points.
+
+    Examples
+    --------
+    >>> from peintre.sweeps.spec import parse_spec
+    >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"], "design": "random",
+    ...                 "samples": 10**12, "factors": {"omega": {"uniform": [10.0, 40.0]}}})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    peintre.errors.RunTooLarge: samples: refused before starting: 1e+12 points (samples), of at least 6000 ...
+    """
     from .design import design_points
 
     b = binding(spec.experiment, spec.arm)
