@@ -103,7 +103,9 @@ class Cluster:
         run = sweep(spec, out, client=self.client, report=False)
         w, c = _cpu(self.workers) - w0, _cpu([self.me]) - c0
         chunk_cpu = [st.cpu_s for st in run.stats]
+        c -= run.plan_s  # the plan (the preflight of every point, before the chunks): reported apart
         return {"rate": run.robot_steps_per_s, "steady": steady_rate(run), "startup_s": run.startup_s,
+                "plan_s": run.plan_s,
                 "wall_s": run.wall_s, "chunks": run.chunks_run, "chunk_points": run.chunk_size,
                 "chunk_s": float(np.median([st.seconds for st in run.stats])),
                 "chunk_cpu_s": float(np.median(chunk_cpu)), "workers_cpu_s": w, "client_cpu_s": c,
@@ -232,7 +234,8 @@ def report(res: dict) -> None:
     for k in ("dask1", "dask2"):
         st = res["startup"][k]
         d = [r[k] for r in rounds]
-        print(f"{k}: cluster start {st['cluster_s']:.2f} s, warm-up of the workers {st['warm_up_s']:.2f} s; "
+        print(f"{k}: cluster start {st['cluster_s']:.2f} s, warm-up of the workers {st['warm_up_s']:.2f} s, the "
+              f"plan {np.median([x['plan_s'] for x in d]):.2f} s; "
               f"{d[0]['chunks']} chunks of {d[0]['chunk_points']}, chunk {np.median([x['chunk_s'] for x in d]):.3f} s "
               f"wall / {np.median([x['chunk_cpu_s'] for x in d]):.3f} s CPU; robot-steps per CPU s (workers + client) "
               f"{np.median([x['cpu_rate'] for x in d]):.3g}")
@@ -241,6 +244,10 @@ def report(res: dict) -> None:
           f"({res['inline_cpu']:.3g} per CPU s)")
     print(f"whole runs (with start and tail): sweep/batch {_median(rounds, 'sweep_over_batch_whole'):.3f}, "
           f"two/one {_median(rounds, 'two_over_one_whole'):.3f}")
+    cpu2 = np.median([r["dask2"]["cpu_rate"] / r["alone_cpu"] for r in rounds])
+    print(f"CPU terms (robot-steps per CPU s of the workers and the driver, the plan left out, over simulate_batch's "
+          f"per CPU s): {cpu2:.3f}; per chunk CPU, 2 workers over 1: "
+          f"{np.median([r['dask2']['chunk_cpu_s'] / r['dask1']['chunk_cpu_s'] for r in rounds]):.3f}")
     print(f"load average before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}, during rounds "
           f"{min(r['load'] for r in rounds):.2f}-{max(r['load'] for r in rounds):.2f}")
     print(f"GOAL sweep through LocalCluster / simulate_batch (steady state, median of {len(rounds)} rounds; "

@@ -100,6 +100,8 @@ class SweepRun:
     plan : SweepPlan
         The plan made before any work (:func:`peintre.sweeps.preflight.plan_sweep`): size, memory of a
         chunk, the preflight's counts of the points ``peintre run`` would refuse or warn about.
+    plan_s : float
+        Wall time of the plan (s): ~0.1 ms per point checked, at most :data:`~peintre.sweeps.preflight.CHECK_POINTS`.
     """
 
     out: Path
@@ -115,6 +117,7 @@ class SweepRun:
     stats: list[ChunkStats] = field(default_factory=list)
     startup_s: float = math.nan
     plan: Any = None
+    plan_s: float = math.nan
 
     @property
     def robot_steps_per_s(self) -> float:
@@ -248,7 +251,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     size = int(old["chunk_size"]) if old is not None else size
     inline = scheduler == INLINE and client is None
     local = 1 if inline or client is not None or scheduler else (workers or os.cpu_count() or 1)
+    t_plan = time.perf_counter()
     plan = plan_sweep(spec, design, size, concurrent=local, threads=_inline_threads() if inline else 1)
+    plan_s = time.perf_counter() - t_plan
     n_chunks = plan.n_chunks
     storage.check_manifest(out, {"digest": spec.digest(), "experiment": spec.experiment, "n_points": design.n,
                                  "chunk_size": size, "n_chunks": n_chunks}, source=spec.source)
@@ -266,7 +271,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         engine.close()
         storage.clean_temporaries(out)
     return SweepRun(out, design.n, n_chunks, size, len(stats), len(done), wall, sum(s.steps for s in stats),
-                    sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start, plan)
+                    sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start, plan, plan_s)
 
 
 def _inline_threads() -> int:
