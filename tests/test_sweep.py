@@ -331,3 +331,41 @@ def test_per_joint_gains_are_factors_too(tmp_path: Path) -> None:
         assert [float(x) for x in t["kp"][i]] == kp
         for k in spec["metrics"]:
             assert t[k][i] == pytest.approx(m[k], rel=1e-12, abs=0)
+
+
+def test_a_chunk_runs_on_exactly_its_threads_and_restores_numbas() -> None:
+    """A Dask worker's chunk runs on one numba thread (an idle second thread would spin-wait through it), with
+    the same bits as on all threads; the thread count is restored after."""
+    import numba
+
+    from peintre.sweeps.binding import batch_arrays, binding
+    from peintre.sweeps.execute import _run_kernel
+
+    spec = parse_spec(TRACK)
+    b = binding(spec.experiment, spec.arm)
+    points = [{**b.defaults, **spec.fixed, **make_design(spec).point(i)} for i in range(4)]
+    x = batch_arrays(b, points)
+    before = numba.get_num_threads()
+    one, _ = _run_kernel(x, 0, 1, x.n_ticks)
+    assert numba.get_num_threads() == before
+    every, _ = _run_kernel(x, 0, numba.config.NUMBA_NUM_THREADS, x.n_ticks)
+    assert np.array_equal(one.view(np.int64), every.view(np.int64))
+
+
+def test_the_sweeps_own_cluster_is_quiet_and_warms_its_workers() -> None:
+    """The LocalCluster a sweep starts runs without Dask's profiler, and every worker holds the warm-up plugin
+    (numba's cache loaded before the first chunk, also on a worker that joins later)."""
+    import dask
+
+    from peintre.sweeps import _dask
+
+    spec = parse_spec(TRACK)
+    cluster, client = _dask.local_cluster(1)
+    try:
+        _dask.warm_workers(client, spec, make_design(spec).point(0))
+        seen = client.run(lambda dask_worker: (dask.config.get("distributed.worker.profile.enabled"),
+                                               _dask.WarmUp.name in dask_worker.plugins))
+        assert list(seen.values()) == [(False, True)]
+    finally:
+        client.close()
+        cluster.close()
