@@ -109,7 +109,7 @@ class SweepPlan:
                 f"steps, up to {self.max_ticks:.3g} control periods a point), {self.n_chunks} chunks of "
                 f"{self.chunk_size} points, {rp.format_bytes(self.chunk_bytes)} a chunk x {self.concurrent} at once "
                 f"(no trajectory is stored: per thread the logs of one run, per point its tables), about "
-                f"{rp._duration(self.seconds)} of one core")
+                f"{_hours(self.seconds)} of one core")
 
     def feasibility(self) -> str:
         """The preflight's counts in one sentence (empty when every checked point passes)."""
@@ -156,6 +156,14 @@ class SweepPlan:
                 f"{self.example}. Change the factors' ranges, or run it anyway on purpose: --allow-infeasible "
                 f"(Python: peintre.simulation.plan.allow({first!r}))", key=first)
         return self
+
+
+def _hours(seconds: float) -> str:
+    """``seconds`` as s, min, h or days, three digits."""
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
 
 
 def _structures(b: Binding, spec: SweepSpec, design: Design) -> dict[tuple, int]:
