@@ -57,21 +57,23 @@ def _peak(fn) -> int:  # noqa: ANN001
         tracemalloc.stop()
 
 
-def test_dynamic_plan_bounds_what_the_run_really_allocates() -> None:
+@pytest.mark.parametrize("every", [1, 10, 100])
+def test_dynamic_plan_bounds_what_the_run_really_allocates(every: int) -> None:
     """The estimate against the peak traced by tracemalloc (an independent count of the allocations)."""
     ctrl = peintre.PDGravity([0.5, -0.5, 0.5, 0.5])
     peintre.simulate(ARM, [0.0] * 4, None, 0.01, controller=ctrl)  # compile outside the measure
-    peak = _peak(lambda: peintre.simulate(ARM, [0.0] * 4, None, 5.0, controller=ctrl))
-    est = P.plan_dynamic(ARM, 5.0, 1e-3, 1e-3, 1, 5000).bytes
+    peak = _peak(lambda: peintre.simulate(ARM, [0.0] * 4, None, 5.0, controller=ctrl, record_every=every))
+    est = P.plan_dynamic(ARM, 5.0, 1e-3, 1e-3, 1, 5000, record_every=every).bytes
     assert 0.7 * peak < est < 1.5 * peak
 
 
-def test_kinematic_plan_bounds_what_the_run_really_allocates() -> None:
+@pytest.mark.parametrize("every", [1, 10, 100])
+def test_kinematic_plan_bounds_what_the_run_really_allocates(every: int) -> None:
     c = peintre.Circle((0.5, 0.5), 0.5, 5.0)
     q0 = solve_ik(ARM, c.evaluate(0.0)[0], [0.5] * 4).q
     peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-2)
-    peak = _peak(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-3))
-    est = P.plan_kinematic(ARM, 1, 5000, 1e-3).bytes
+    peak = _peak(lambda: peintre.simulate_kinematic(ARM, EndEffectorTask(c), q0, dt=1e-3, record_every=every))
+    est = P.plan_kinematic(ARM, 1, 5000, 1e-3, record_every=every).bytes
     assert 0.7 * peak < est < 1.5 * peak
 
 
@@ -152,20 +154,15 @@ def test_observers_see_the_runs_that_start_only() -> None:
     assert len(seen) == 1 and seen[0].steps == 10 and seen[0].what == "simulate"
 
 
-def test_long_runs_are_announced_with_a_bar_that_stops_with_the_run(capsys) -> None:
+def test_long_runs_are_announced_with_the_estimate(capsys) -> None:
     from dataclasses import replace
 
     from peintre import cli
 
     short = P.plan_dynamic(ARM, 1.0, 1e-3, 1e-3, 1, 1000)
-    long = replace(short, steps=int(60 * P.RATES["compiled-dynamic"]))
-    with cli._LongRuns(bar=True) as runs:
-        runs(short)
-        assert runs.child is None
-        runs(long)
-        child = runs.child
-        assert child is not None and child.poll() is None
-    assert child.poll() is not None and runs.child is None  # the bar ends with the block
+    cli._announce(short)
+    assert capsys.readouterr().err == ""
+    cli._announce(replace(short, steps=int(60 * P.RATES["compiled-dynamic"])))
     err = capsys.readouterr().err
     assert "a long run: simulate" in err and "about 1 min" in err
 
