@@ -46,6 +46,8 @@ def _ok(P, x):
 
 
 # -- one state ---------------------------------------------------------------------------------
+# Alike in shape only: one small validated driver per quantity, each compiled for its own kernel (a driver
+# that takes the kernel as an argument cannot be cached on disk by numba).
 @njit(**_OPTS)
 def fk_one(P, q, out):
     if not _ok(P, q):

@@ -131,6 +131,7 @@ class SweepPlan:
     def check(self, lim: rp.Limits | None = None) -> SweepPlan:
         """Refuse a sweep above the limits (:class:`~peintre.errors.RunTooLarge`); return the plan."""
         lim = rp.Limits.current() if lim is None else lim
+        # the two refusals are alike in shape only: each names its own limit, estimate and what to change
         if self.steps > lim.max_steps:
             raise RunTooLarge(
                 f"refused before starting: {self.describe()}; {self.steps:.3g} steps exceed the limit of "
