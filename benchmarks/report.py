@@ -100,8 +100,8 @@ def render_table(out: dict) -> str:
             {lib: _lib_cell(out, lib, cl.get(lib)) for lib in ("pinocchio", "mujoco", "rtb")}
             | {"modern_robotics": "(no loop: see per call)"},
             _ratio(p, fastest),
-            "<= 0.1 (<= 1/10 of the fastest)",
-            None if p is None or fastest is None else p <= fastest / 10,
+            "<= 0.05 of the fastest (issue 11)",
+            None if p is None or fastest is None else p <= 0.05 * fastest,
         )
     cw = out.get("cold_warm")
     if cw:

@@ -27,13 +27,20 @@ from peintre.sweeps import sweep
 DURATION = 1.0
 
 
-def grid_spec(points: int) -> dict:
-    """A grid of ``points`` 1-second tracking runs over omega x payload (no noise, as simulate_batch)."""
-    n_pay = 20
+def grid_spec(points: int, factor: str = "zeta") -> dict:
+    """A grid of ``points`` 1-second tracking runs over omega x ``factor`` (no noise, as simulate_batch).
+
+    ``zeta`` (the default) keeps every point's plant the controller's model, as simulate_batch's points
+    are: the same work per tick. ``payload`` makes the plant differ from the model, which costs one more
+    forward dynamics per tick (the computed-torque tick's first RK4 stage is ``qdd = v`` only for the
+    exact model), so it is not "the same points" as simulate_batch runs; ``--factor payload`` shows that
+    cost.
+    """
+    n_second = 20
+    second = {"zeta": {"linspace": [0.6, 1.5, n_second]}, "payload": {"linspace": [0.0, 2.0, n_second]}}[factor]
     return {"experiment": "track-computed-torque", "metrics": ["joint_error_max", "torque_peak", "diverged"],
             "fixed": {"duration": DURATION, "spline_duration": DURATION},
-            "factors": {"omega": {"linspace": [10.0, 60.0, max(1, points // n_pay)]},
-                        "payload": {"linspace": [0.0, 2.0, n_pay]}}}
+            "factors": {"omega": {"linspace": [10.0, 60.0, max(1, points // n_second)]}, factor: second}}
 
 
 def batch_alone(points: int, repeats: int = 3) -> tuple[float, float]:
@@ -201,13 +208,15 @@ def _median(rounds: list[dict], key: str) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--points", type=int, default=4000)
+    ap.add_argument("--points", type=int, default=16000, help="grid points (16 chunks of points/16)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (alone, 1 worker, 2 workers)")
     ap.add_argument("--big", action="store_true", help="also run the 1e5-point random sweep")
+    ap.add_argument("--factor", choices=("zeta", "payload"), default="zeta",
+                    help="the grid's second factor (payload: plants that differ from the model, see grid_spec)")
     ap.add_argument("--out", default=None, help="folder for the results (default: a temporary one)")
     args = ap.parse_args()
     root = Path(args.out or tempfile.mkdtemp(prefix="sweep-bench-"))
-    spec = grid_spec(args.points)
+    spec = grid_spec(args.points, args.factor)
     res: dict = {"points": args.points, "duration_s": DURATION, "load_before": os.getloadavg()}
     res["breakdown"] = chunk_breakdown(spec)
     res["batch_alone"], res["batch_alone_cpu"] = batch_alone(args.points)
