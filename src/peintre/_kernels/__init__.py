@@ -105,7 +105,8 @@ from __future__ import annotations
 
 import numpy as np
 
-# The kernels under one roof: the same names as the drivers of batch.py import (a list of names, not logic).
+# The kernels under one roof, alike on purpose: the same names as the drivers of batch.py import and
+# dynamics.py lists in its __all__ (a list of names, not logic).
 from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
 from .dynamics import (
     bias_k,
