@@ -32,11 +32,11 @@ def test_default_memory_limit_is_the_lower_of_2_gib_and_half_the_available(tmp_p
     assert P.mem_available(str(info)) == 3000000 * 1024
     assert P.mem_available(str(tmp_path / "none")) is None
     monkeypatch.delenv(P.ENV_MEMORY, raising=False)
-    monkeypatch.setattr(P, "_available_now", lambda: 3000000 * 1024)
+    monkeypatch.setattr(P.budget, "_available_now", lambda: 3000000 * 1024)
     assert P.Limits.current().max_memory == 3000000 * 1024 // 2 < 2 * 2**30
-    monkeypatch.setattr(P, "_available_now", lambda: 64 * 2**30)
+    monkeypatch.setattr(P.budget, "_available_now", lambda: 64 * 2**30)
     assert P.Limits.current().max_memory == 2 * 2**30
-    monkeypatch.setattr(P, "_available_now", lambda: None)
+    monkeypatch.setattr(P.budget, "_available_now", lambda: None)
     lim = P.Limits.current()
     assert lim.max_memory == 2 * 2**30 and lim.max_steps == 10**9
 

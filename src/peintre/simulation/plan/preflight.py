@@ -1,0 +1,128 @@
+"""The hooks every simulation entry point calls before it allocates: the plan and the feasibility of
+a forward-dynamics run (:func:`preflight_dynamic`) and of a kinematic one (:func:`preflight_kinematic`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ...model import PlanarArm
+from .cost import plan_dynamic, plan_kinematic
+from .feasibility import (
+    Finding,
+    Severity,
+    _times,
+    axis_finding,
+    decide,
+    gain_findings,
+    joint_findings,
+    reach_findings,
+    torque_findings,
+)
+
+__all__ = [
+    "preflight_dynamic",
+    "preflight_kinematic",
+    "callable_only",
+]
+
+# -- the hooks --------------------------------------------------------------------------------------------
+def _controller_findings(arm: PlanarArm, controller: Any, q0: np.ndarray, h: float, n_ticks: int,
+                         duration: float) -> list[Finding]:
+    from ...control.joint_space import JointController, torque_limits
+    from ...control.task_space import TaskSpaceTwoLayer, _TaskBase
+
+    found: list[Finding] = []
+    tau_lim = np.asarray(arm.tau_max, dtype=float)
+    if isinstance(controller, _TaskBase):
+        found += reach_findings(arm, controller.path, duration, what="the task path")
+        tau_lim = torque_limits(arm, controller.tau_max)
+        inner = controller.inner_controller() if isinstance(controller, TaskSpaceTwoLayer) else None
+        if inner is None:  # the one-layer law is unit-inertia in task space: e'' + Kd_t e' + Kp_t e = 0, sampled
+            f = axis_finding(f"the {controller.name} controller in task space", float(controller.kp),
+                             float(controller.kd), 1.0, h, n_ticks, limited=bool(np.isfinite(tau_lim).any()))
+            found += [f] if f is not None else []
+        else:
+            g = inner.resolved_gains(arm, q0)
+            found += gain_findings(arm, g.kp, g.kd, h, n_ticks, q0, unit=inner.default_inertia == "unit",
+                                   label=f"the inner {inner.name}", tau_lim=tau_lim)
+    elif isinstance(controller, JointController) and controller.reference is not None:
+        ref = controller.reference
+        target = None
+        if hasattr(ref, "evaluate"):
+            t = _times(duration)
+            found += joint_findings(arm, np.asarray(ref.evaluate(t)[0], dtype=float), "the reference",
+                                    Severity.FAILED, times=t)
+        else:
+            target = np.asarray(ref, dtype=float)
+            found += joint_findings(arm, target, "the target", Severity.FAILED)
+        g = controller.resolved_gains(arm)
+        tau_lim = torque_limits(arm, controller.tau_max)
+        found += gain_findings(arm, g.kp, g.kd, h, n_ticks, q0 if target is None else target, tau_lim=tau_lim,
+                               unit=controller.default_inertia == "unit", label=f"the {controller.name} controller")
+        found += torque_findings(arm, tau_lim, None, target)
+    return found + torque_findings(arm, tau_lim, q0)
+
+
+def preflight_dynamic(arm: PlanarArm, controller: Any, q0s: Any, duration: float, dt: float, h: float, nsub: int,
+                      n_ticks: int, *, what: str = "simulate", record_every: int | None = None, noise: Any = 0.0,
+                      compiled: bool = True) -> list[str]:
+    """Plan and check a forward-dynamics run before it allocates; return the warnings it carries.
+
+    Raises :class:`~peintre.errors.RunTooLarge` above the :class:`Limits` and
+    :class:`~peintre.errors.Infeasible` for a run that cannot succeed.
+    """
+    from ...control.joint_space import JointController
+    from ...control.task_space import _TaskBase
+
+    q0b = np.atleast_2d(np.asarray(q0s, dtype=float))
+    reference = "task" if isinstance(controller, _TaskBase) else (
+        "joint" if isinstance(controller, JointController) and hasattr(controller.reference, "evaluate") else "none")
+    compiled = compiled and not callable_only(controller)
+    plan = plan_dynamic(arm, duration, dt, h, nsub, n_ticks, what=what, n_robots=q0b.shape[0],
+                        record_every=record_every, noise=_nonzero(noise), reference=reference, compiled=compiled)
+    plan.check()
+    found = _controller_findings(arm, controller, q0b[0], h, n_ticks, duration)
+    warnings = decide(found, what=what.replace("_", " ") + " run")
+    plan.announce()
+    return warnings
+
+
+def _nonzero(x: Any) -> bool:
+    try:
+        return bool(np.any(np.asarray(x, dtype=float)))
+    except (TypeError, ValueError):
+        return True  # refused later, by name, where it is used
+
+
+def callable_only(controller: Any) -> bool:
+    """True for a user's Python callable (runs in the Python loop)."""
+    return callable(controller) and not hasattr(controller, "spec")
+
+
+def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: int, dt: float, *,
+                        compiled: bool = True, record_every: int = 1) -> list[str]:
+    """Plan and check a kinematic run before it allocates; return the warnings it carries."""
+    from ...tasks.end_effector import EndEffectorTask
+    from ...tasks.joint import JointTask
+
+    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled, record_every=record_every).check()
+    duration = nsteps * dt
+    found: list[Finding] = []
+    for k, task in enumerate(tasks):
+        if isinstance(task, EndEffectorTask):
+            found += reach_findings(arm, task.trajectory, duration, orientation=task.orientation,
+                                    what=f"the path of level {k + 1}" if len(tasks) > 1 else "the task path")
+        elif isinstance(task, JointTask) and task.joint < arm.n:
+            j = task.joint
+            if not arm.q_min[j] <= task.target <= arm.q_max[j]:
+                found.append(Finding("joint-limits", Severity.FAILED,
+                                     f"the level-{k + 1} target q{j + 1} = {task.target:.4g} rad is outside its limits "
+                                     f"[{arm.q_min[j]:g}, {arm.q_max[j]:g}] rad; choose a target inside the limits"))
+    warnings = decide(found, what="kinematic run")
+    plan.announce()
+    return warnings
+
