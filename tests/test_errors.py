@@ -43,7 +43,7 @@ CIRCLE = Circle((0.5, 0.5), 0.5, 0.02)
 ALLOWED = {
     ("cli.py", "_Parser.error", "SystemExit"): "argparse's protocol: a usage error exits with code 2",
     ("symbolic/__init__.py", "__getattr__", "AttributeError"): "the module __getattr__ protocol (lazy names)",
-    ("redundancy/hqp.py", "InequalityTask.bounds", "NotImplementedError"):
+    ("redundancy/inequalities.py", "InequalityTask.bounds", "NotImplementedError"):
         "an abstract method: each kind of inequality task defines its own bounds",
     ("symbolic/codegen.py", "_compile", "TypeError"):
         "validates generated or cached code; the caller catches it and generates the code again",
