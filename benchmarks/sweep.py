@@ -129,9 +129,8 @@ def chunk_breakdown(spec: dict, repeats: int = 5) -> dict:
     import pickle
 
     from peintre.sweeps import binding as bd
-    from peintre.sweeps import execute, storage
+    from peintre.sweeps import execute, parse_spec, storage
     from peintre.sweeps.design import make_design
-    from peintre.sweeps.spec import parse_spec
 
     s = parse_spec(spec)
     design = make_design(s)

@@ -182,3 +182,91 @@ def test_every_module_imports_by_its_dotted_name() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", "modules that do not import by their dotted name:\n" + out.stdout
+
+
+# ---------------------------------------------------------------------------------------------------
+# no import cycle between modules: every import statement, at the top, in a function or under TYPE_CHECKING
+def _module_graph(root: Path) -> dict[str, set[str]]:
+    """``module -> modules it imports`` over the ``.py`` files under ``root`` (the package ``peintre``): every
+    import statement, wherever it stands; ``from pkg import name`` points at ``pkg.name`` when that is a
+    module, else at ``pkg`` (its ``__init__``)."""
+    mods = {}
+    for p in root.rglob("*.py"):
+        rel = p.relative_to(root.parent).with_suffix("")
+        parts = list(rel.parts[:-1]) if rel.parts[-1] == "__init__" else list(rel.parts)
+        mods[".".join(parts)] = p
+
+    def known(name: str) -> str | None:
+        parts = name.split(".")
+        while parts and ".".join(parts) not in mods:
+            parts.pop()
+        return ".".join(parts) or None
+
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    for mod, path in mods.items():
+        package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                    source = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    source = node.module or ""
+                targets = [known(f"{source}.{a.name}") if f"{source}.{a.name}" in mods else known(source)
+                           for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [known(a.name) for a in node.names]
+            else:
+                continue
+            graph[mod] |= {t for t in targets if t and t != mod and t.split(".")[0] == root.name}
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while (w := stack.pop()) != v:
+                comp.append(w)
+            if comp:
+                found.append(sorted([*comp, v]))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_module_import_cycle() -> None:
+    """No two modules of ``src/peintre`` import each other, directly or around a circle, through any import
+    statement (function-local and ``TYPE_CHECKING`` imports included)."""
+    cycles = _cycles(_module_graph(SRC))
+    assert not cycles, "modules that import each other in a circle:\n" + "\n".join(" <-> ".join(c) for c in cycles)
+
+
+def test_the_cycle_finder_finds_a_function_local_circle(tmp_path: Path) -> None:
+    """The checker would fail: a circle closed by an import inside a function is found, a chain is not."""
+    pkg = tmp_path / "pk"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from .sub import b\n")
+    (pkg / "sub" / "b.py").write_text("def f():\n    from ..c import x\n")
+    (pkg / "c.py").write_text("x = 1\n")
+    assert _cycles(_module_graph(pkg)) == []
+    (pkg / "c.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from . import a\n")
+    assert _cycles(_module_graph(pkg)) == [["pk.a", "pk.c", "pk.sub.b"]]

@@ -339,16 +339,16 @@ def test_a_chunk_runs_on_exactly_its_threads_and_restores_numbas() -> None:
     import numba
 
     from peintre.sweeps.binding import batch_arrays, binding
-    from peintre.sweeps.execute import _run_kernel
+    from peintre.sweeps.kernel import run_kernel
 
     spec = parse_spec(TRACK)
     b = binding(spec.experiment, spec.arm)
     points = [{**b.defaults, **spec.fixed, **make_design(spec).point(i)} for i in range(4)]
     x = batch_arrays(b, points)
     before = numba.get_num_threads()
-    one, _ = _run_kernel(x, 0, 1, x.n_ticks)
+    one, _ = run_kernel(x, 0, 1, x.n_ticks)
     assert numba.get_num_threads() == before
-    every, _ = _run_kernel(x, 0, numba.config.NUMBA_NUM_THREADS, x.n_ticks)
+    every, _ = run_kernel(x, 0, numba.config.NUMBA_NUM_THREADS, x.n_ticks)
     assert np.array_equal(one.view(np.int64), every.view(np.int64))
 
 

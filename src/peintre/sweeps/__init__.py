@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from .execute import INLINE, ChunkStats, SweepRun, run_sweep
-from .spec import SweepSpec, load_spec, parse_spec
+from .load import load_spec, parse_spec
+from .spec import SweepSpec
 
 __all__ = ["sweep", "SweepSpec", "SweepRun", "load_spec", "parse_spec", "INLINE"]
 

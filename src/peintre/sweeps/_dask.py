@@ -19,6 +19,7 @@ from typing import Any
 import dask
 from dask.distributed import Client, LocalCluster, WorkerPlugin
 
+from .kernel import warm_up
 from .spec import SweepSpec
 
 __all__ = ["QUIET", "WarmUp", "local_cluster", "warm_workers"]
@@ -55,8 +56,6 @@ class WarmUp(WorkerPlugin):
         self.spec, self.point = spec, dict(point)
 
     def setup(self, worker: Any) -> None:  # noqa: ARG002 (Dask's signature)
-        from .execute import warm_up
-
         warm_up(self.spec, self.point)
 
 

@@ -10,7 +10,7 @@ have in common: one reference table per distinct reference, one packed plant per
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,6 +55,9 @@ EXTRA_METRICS = ("diverged", "diverged_at", "saturated_fraction")
 GAIN_PARAMS = ("gains", "omega", "zeta", "kp", "kd", "ki")
 #: Parameters that fix the time grid and integrator: points differing in them run in separate batch calls.
 STRUCTURAL = ("duration", "dt", "control_dt", "integrator")
+#: Parameters that give a point its own noise table, or its own reference table.
+NOISE_PARAMS = ("sensor_noise", "sensor_noise_qd")
+REFERENCE_PARAMS = ("q0", "q_d", "q_start", "q_end", "spline_duration", "profile", "duration", "dt", "control_dt")
 
 
 @dataclass(frozen=True)
@@ -267,3 +270,19 @@ def _plant(b: Binding, P0: np.ndarray, p: Mapping[str, Any]) -> tuple[np.ndarray
     P[6, : b.arm.n] = tl
     e_ref = float(np.sum(P[1, : b.arm.n]) * np.linalg.norm(b.arm.gravity) * np.sum(b.arm.lengths))
     return P, tl, ENERGY_RATIO * (e_ref if e_ref > 0 else 1.0)
+
+
+def own_tables(b: Binding, names: Iterable[str], fixed: Mapping[str, Any]) -> tuple[bool, bool]:
+    """``(noisy, own_reference)``: whether each point of a sweep over ``names`` (with ``fixed`` values) has its
+    own sensor-noise table (2N per tick) and its own reference table (3N per tick), which size its chunks.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> own_tables(binding("track-computed-torque", PlanarArm.default()), ["omega"], {"sensor_noise": 1e-3})
+    (True, False)
+    """
+    p = {**b.defaults, **fixed}
+    names = set(names)
+    noisy = bool(names & set(NOISE_PARAMS)) or any(float(p[k]) for k in NOISE_PARAMS)
+    return noisy, bool(names & set(REFERENCE_PARAMS))

@@ -76,7 +76,7 @@ def design_points(spec: SweepSpec) -> int:
 
     Examples
     --------
-    >>> from peintre.sweeps.spec import parse_spec
+    >>> from peintre.sweeps import parse_spec
     >>> design_points(parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
     ...                           "factors": {"omega": [10.0, 20.0], "payload": [0.0, 0.5, 1.0]}}))
     6
@@ -102,7 +102,7 @@ def make_design(spec: SweepSpec) -> Design:
 
     Examples
     --------
-    >>> from peintre.sweeps.spec import parse_spec
+    >>> from peintre.sweeps import parse_spec
     >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
     ...                 "factors": {"omega": [10.0, 20.0], "payload": [0.0, 0.5, 1.0]}})
     >>> d = make_design(s)

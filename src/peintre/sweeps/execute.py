@@ -25,11 +25,12 @@ from typing import Any
 import numpy as np
 
 from .._kernels.codes import Status
-from .._kernels.sweep import METRICS, sweep_batch, want_mask
+from .._kernels.sweep import METRICS, want_mask
 from ..errors import ConfigError
 from . import storage
-from .binding import STRUCTURAL, batch_arrays, binding
+from .binding import STRUCTURAL, batch_arrays, binding, own_tables
 from .design import Design, make_design
+from .kernel import point_params, run_kernel
 from .preflight import check_design_size, plan_sweep
 from .spec import SweepSpec
 
@@ -39,9 +40,6 @@ __all__ = ["ChunkTask", "ChunkStats", "SweepRun", "run_chunk", "run_sweep", "def
 INLINE = "inline"
 #: Robot-steps per chunk the default chunk size aims at (~1-2 s of one core: Dask's ~1 ms per task vanishes).
 CHUNK_STEPS = 2e6
-#: Parameters that give a point its own noise table, or its own reference table.
-NOISE_PARAMS = ("sensor_noise", "sensor_noise_qd")
-REFERENCE_PARAMS = ("q0", "q_d", "q_start", "q_end", "spline_duration", "profile", "duration", "dt", "control_dt")
 #: Chunks submitted per worker ahead of their turn (the rest are made as chunks finish).
 IN_FLIGHT = 4
 #: Largest per-chunk memory of the noise and reference tables (bytes).
@@ -125,17 +123,13 @@ class SweepRun:
         return self.robot_steps / self.wall_s if self.wall_s > 0 else math.nan
 
 
-def _params(spec: SweepSpec, defaults: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
-    return {**defaults, **spec.fixed, **row}
-
-
 def run_chunk(task: ChunkTask) -> ChunkStats:
     """Compute chunk ``task.index`` and write ``DIR/results/chunk-XXXXXX.parquet``; return its stats."""
     t0, c0, e0 = time.perf_counter(), time.thread_time(), time.time()
     spec = task.spec
     b = binding(spec.experiment, spec.arm)
     rows = task.points.rows(0, task.points.n)
-    params = [_params(spec, b.defaults, r) for r in rows]
+    params = [point_params(spec, b.defaults, r) for r in rows]
     groups: dict[tuple, list[int]] = {}
     for j, p in enumerate(params):
         groups.setdefault(tuple(p[k] for k in STRUCTURAL), []).append(j)
@@ -146,7 +140,7 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
     want = want_mask(spec.metrics)
     for members in groups.values():
         x = batch_arrays(b, [params[j] for j in members])
-        out[members], infos[members] = _run_kernel(x, want, task.threads, x.n_ticks)
+        out[members], infos[members] = run_kernel(x, want, task.threads, x.n_ticks)
         div = infos[members, 0] != Status.COMPLETED
         at[np.asarray(members)[div]] = np.minimum(infos[members, 1][div], x.n_ticks) * x.h
         steps += len(members) * x.n_ticks
@@ -154,34 +148,6 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
     n_div = int((infos[:, 0] != Status.COMPLETED).sum())
     return ChunkStats(task.index, len(params), steps, time.perf_counter() - t0, n_div, os.getpid(),
                       time.thread_time() - c0, e0, time.time())
-
-
-def _run_kernel(x: Any, want: int, threads: int, n_ticks: int) -> tuple[np.ndarray, np.ndarray]:
-    """One :func:`~peintre._kernels.sweep.sweep_batch` call on the batch ``x`` for ``n_ticks`` control periods,
-    on exactly ``threads`` numba threads (restored after): the metrics (B, len(METRICS)) and infos (B, 5)."""
-    import numba
-
-    nb = x.Q0.shape[0]
-    o = np.empty((nb, len(METRICS)))
-    inf = np.zeros((nb, 5), dtype=np.int64)
-    use = max(1, min(threads, nb, numba.config.NUMBA_NUM_THREADS))
-    before = numba.get_num_threads()
-    numba.set_num_threads(use)
-    try:
-        sweep_batch(x.kind, x.Pm, x.tref, x.fpar, x.tau_c, x.flags, x.Ps, x.G, x.TL, x.Q0, x.QD0, x.jrefs, x.jidx,
-                    x.noises, x.nidx, x.elims, n_ticks, x.nsub, x.dt, x.integ, x.max_abs, want, o, inf, use)
-    finally:
-        numba.set_num_threads(before)
-    return o, inf
-
-
-def warm_up(spec: SweepSpec, point: Mapping[str, Any]) -> None:
-    """Load the compiled sweep batch in this process (numba's cache) by running ``point`` (a design row) for
-    two control periods; nothing is written. A Dask worker does it once, before its first chunk."""
-    b = binding(spec.experiment, spec.arm)
-    p = _params(spec, b.defaults, point)
-    x = batch_arrays(b, [p])
-    _run_kernel(x, want_mask(spec.metrics), 1, min(2, x.n_ticks))
 
 
 def _columns(spec: SweepSpec, task: ChunkTask, rows: Sequence[Mapping[str, Any]], out: np.ndarray,
@@ -214,9 +180,7 @@ def default_chunk_size(spec: SweepSpec, design: Design) -> int:
     b = binding(spec.experiment, spec.arm)
     p = {**b.defaults, **spec.fixed}
     ticks = max(1, round(float(p["duration"]) / float(p["control_dt"])))
-    names = set(spec.names)
-    noisy = bool(names & set(NOISE_PARAMS)) or any(float(p[k]) for k in NOISE_PARAMS)
-    own_reference = bool(names & set(REFERENCE_PARAMS))
+    noisy, own_reference = own_tables(b, spec.names, spec.fixed)
     per_point = 64 + 8 * (ticks + 1) * b.arm.n * (2 * noisy + 3 * own_reference)  # noise (2N), reference (3N)
     size = min(CHUNK_STEPS / ticks, CHUNK_BYTES / per_point, math.ceil(design.n / 16))
     return max(1, int(size))

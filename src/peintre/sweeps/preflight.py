@@ -34,13 +34,13 @@ import numpy as np
 from .._kernels.dynamics import mass_k
 from .._kernels.sweep import METRICS
 from ..control import ComputedTorque
-from ..errors import Infeasible, RunTooLarge
+from ..errors import ConfigError, Infeasible, RunTooLarge
 from ..simulation import plan as rp
-from .binding import STRUCTURAL, Batch, Binding, batch_arrays, binding, time_grid
-from .design import Design
+from .binding import STRUCTURAL, Batch, Binding, batch_arrays, binding, own_tables, time_grid
+from .design import Design, design_points
 from .spec import SweepSpec
 
-__all__ = ["SweepPlan", "plan_sweep", "check_design_size", "one_point_plan", "point_verdicts", "CHECK_POINTS"]
+__all__ = ["SweepPlan", "plan_sweep", "check_design_size", "one_point_plan", "point_verdicts", "probe", "CHECK_POINTS"]
 
 #: Points whose feasibility the plan checks one by one (~0.1 ms each; a larger design: an even sample of this many).
 CHECK_POINTS = 10_000
@@ -183,13 +183,8 @@ def _structures(b: Binding, spec: SweepSpec, design: Design) -> dict[tuple, int]
 
 def _chunk_bytes(b: Binding, spec: SweepSpec, size: int, ticks: int, threads: int) -> int:
     """Bytes of one chunk of ``size`` points of ``ticks`` control periods on ``threads`` numba threads."""
-    from .execute import NOISE_PARAMS, REFERENCE_PARAMS
-
     n, k = b.arm.n, ticks + 1
-    p = {**b.defaults, **spec.fixed}
-    names = set(spec.names)
-    noisy = bool(names & set(NOISE_PARAMS)) or any(float(p[x]) for x in NOISE_PARAMS)
-    own_reference = bool(names & set(REFERENCE_PARAMS))
+    noisy, own_reference = own_tables(b, spec.names, spec.fixed)
     logs = threads * (3 * k * n + 20 * n) * _D  # Q, QD, TAU of one run and the loop's work rows
     per_point = (8 * (n + 1) + 6 * n + 8 + len(METRICS) + 5) * _D + _D * k * n * (2 * noisy + 3 * own_reference)
     return int(logs + size * per_point + 3 * k * n * _D)  # and the shared reference table
@@ -209,7 +204,7 @@ def plan_sweep(spec: SweepSpec, design: Design, size: int, *, concurrent: int = 
     Examples
     --------
     >>> from peintre.sweeps.design import make_design
-    >>> from peintre.sweeps.spec import parse_spec
+    >>> from peintre.sweeps import parse_spec
     >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
     ...                 "fixed": {"duration": 0.1, "spline_duration": 0.1}, "factors": {"omega": [20.0, 5000.0]}})
     >>> p = plan_sweep(s, make_design(s), 1)
@@ -241,15 +236,13 @@ def check_design_size(spec: SweepSpec) -> int:
 
     Examples
     --------
-    >>> from peintre.sweeps.spec import parse_spec
+    >>> from peintre.sweeps import parse_spec
     >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"], "design": "random",
     ...                 "samples": 10**12, "factors": {"omega": {"uniform": [10.0, 40.0]}}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     peintre.errors.RunTooLarge: samples: refused before starting: 1e+12 points (samples), of at least 6000 ...
     """
-    from .design import design_points
-
     b = binding(spec.experiment, spec.arm)
     n = design_points(spec)
     base = {**b.defaults, **spec.fixed}
@@ -363,3 +356,98 @@ def point_verdicts(b: Binding, x: Batch, points: list[Mapping[str, Any]]) -> lis
         out.append([rp.Finding(f.check, rp.Severity.WARNING, f.message)
                     if f.severity is rp.Severity.FAILED and f.check in ok else f for f in found])
     return out
+
+
+# -- the values of a spec, probed before any work ------------------------------------------------------------
+def probe(spec: SweepSpec) -> SweepSpec:
+    """``spec`` once its design's size fits the limits and every factor's levels (or a range's ends) build a
+    batch: a value the experiment refuses (a negative noise, a duration off the control grid) is named by its
+    key before any work (:class:`~peintre.errors.ConfigError`, :class:`~peintre.errors.RunTooLarge`).
+
+    Examples
+    --------
+    >>> from peintre.sweeps.spec import read_spec
+    >>> s = read_spec({"experiment": "track-computed-torque", "factors": {"omega": [10.0, 20.0]}})
+    >>> probe(s) is s
+    True
+    """
+    _size_first(spec)
+    _probe(spec, binding(spec.experiment, spec.arm))
+    return spec
+
+
+def _size_first(spec: SweepSpec) -> None:
+    """Refuse a design too large to list or run before probing its values (a probe builds a point's tables)."""
+    try:
+        check_design_size(spec)
+    except RunTooLarge:
+        raise
+    except ConfigError:
+        pass  # a bad value: the probe names it with its key
+
+
+PROBE_LEVELS = 256
+
+
+def _ends_of(levels: tuple[Any, ...]) -> tuple[Any, ...]:
+    try:
+        ends = [levels[0], levels[-1], min(levels), max(levels)]
+    except TypeError:  # levels that do not compare (lists): the first and last
+        ends = [levels[0], levels[-1]]
+    out: list[Any] = []
+    for v in ends:
+        if not any(v is u or v == u for u in out):
+            out.append(v)
+    return tuple(out)
+
+
+def _probe(spec: SweepSpec, b: Any) -> None:
+    """Build the batch arrays of every level (of a factor with more than :data:`PROBE_LEVELS`: its first, last,
+    smallest and largest) and both ends of every range (the other factors at their first level or low end), so
+    that a value the experiment refuses (a negative noise, a duration off the control grid) is named before
+    any work."""
+    values: dict[str, tuple[Any, ...]] = {}
+    for f in spec.factors:
+        if f.levels is not None:
+            values[f.name] = f.levels if len(f.levels) <= PROBE_LEVELS else _ends_of(f.levels)
+        elif f.distribution == "integers":
+            values[f.name] = (int(f.low), int(f.high) - 1)
+        else:
+            values[f.name] = (f.low, f.high)
+    base = {**b.defaults, **spec.fixed, **{k: v[0] for k, v in values.items()}}  # a whole point
+    probes: list[tuple[str, Any, dict[str, Any]]] = [("fixed", None, base)]
+    for name, vals in values.items():
+        probes += [(f"factors.{name}", v, {**base, name: v}) for v in vals]
+    for key, v, p in probes:
+        try:
+            _probe_point(spec, b, p)
+        except ConfigError as exc:
+            if v is None:  # the first point: blame the first factor whose first value alone is refused
+                key, v = _culprit(spec, b, values) or (key, v)
+            what = f"the value {v!r} is refused" if v is not None else "refused"
+            raise ConfigError(f"{what}: {exc}", source=spec.source, key=key, value=v) from exc
+
+
+def _probe_point(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+    _one_point_fits(spec, b, p)
+    batch_arrays(b, [p])
+
+
+def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> tuple[str, Any] | None:
+    """(key, value) of the first factor whose first value is refused with the others at their defaults."""
+    fixed = {**b.defaults, **spec.fixed}
+    try:
+        _probe_point(spec, b, fixed)
+    except ConfigError:
+        return None  # the fixed values themselves
+    for name, vals in values.items():
+        try:
+            _probe_point(spec, b, {**fixed, name: vals[0]})
+        except ConfigError:
+            return f"factors.{name}", vals[0]
+    return None
+
+
+def _one_point_fits(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+    """Refuse (RunTooLarge) a probe point that alone exceeds the limits, before its arrays are allocated."""
+    one_point_plan(spec, b, p).check()

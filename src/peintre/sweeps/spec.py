@@ -1,4 +1,4 @@
-"""The sweep specification (TOML), checked whole before any work.
+"""The sweep specification (TOML): its keys, types and names (the values are probed by :mod:`.preflight`).
 
 ::
 
@@ -34,9 +34,9 @@ from typing import Any
 from .._kernels import packed
 from ..errors import ConfigError
 from ..model import PlanarArm
-from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding
+from .binding import EXTRA_METRICS, PART_METRICS, binding
 
-__all__ = ["SweepSpec", "Factor", "load_spec", "parse_spec", "DESIGNS", "DISTRIBUTIONS"]
+__all__ = ["SweepSpec", "Factor", "read_spec", "read_spec_file", "DESIGNS", "DISTRIBUTIONS"]
 
 DESIGNS = ("grid", "random", "latin")
 #: Ranges of the random and latin designs; grid helpers.
@@ -89,8 +89,9 @@ class SweepSpec:
         return hashlib.sha256(json.dumps(body, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and check a sweep TOML file (a ConfigError naming the file and key otherwise)."""
+def read_spec_file(path: str | Path) -> SweepSpec:
+    """Read a sweep TOML file into a :class:`SweepSpec` (its keys and types checked; :func:`peintre.sweeps.load_spec`
+    also probes its values)."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text())
@@ -103,19 +104,20 @@ def load_spec(path: str | Path) -> SweepSpec:
     robot = data.get("robot")
     if isinstance(robot, str) and not Path(robot).is_absolute():
         data["robot"] = str(p.parent / robot)
-    return parse_spec(data, source=str(p))
+    return read_spec(data, source=str(p))
 
 
 def _err(source: str, key: str, msg: str, value: Any = None) -> ConfigError:
     return ConfigError(msg, source=source, key=key, value=value)
 
 
-def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -> SweepSpec:
-    """Check a sweep given as a mapping (the parsed TOML) and return the :class:`SweepSpec`.
+def read_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -> SweepSpec:
+    """A sweep given as a mapping (the parsed TOML) as a :class:`SweepSpec`: its keys, types and names checked
+    (:func:`peintre.sweeps.parse_spec` also probes its values before any work).
 
     Examples
     --------
-    >>> s = parse_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
+    >>> s = read_spec({"experiment": "track-computed-torque", "metrics": ["torque_peak"],
     ...                 "factors": {"omega": [10.0, 20.0], "payload": [0.0, 0.5, 1.0]}})
     >>> s.design, s.names
     ('grid', ('omega', 'payload'))
@@ -160,22 +162,7 @@ def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -
     spec = SweepSpec(experiment=b.name, design=design, metrics=metrics, factors=factors, fixed=fixed,
                      samples=samples, seed=_typed(source, "seed", data.get("seed", 0), int), chunk_size=chunk,
                      noise_seeds=noise_seeds, report=report, arm=arm, source=source)
-    _size_first(spec)
-    _probe(spec, b)
     return spec
-
-
-def _size_first(spec: SweepSpec) -> None:
-    """Refuse a design too large to list or run before probing its values (a probe builds a point's tables)."""
-    from ..errors import RunTooLarge
-    from .preflight import check_design_size
-
-    try:
-        check_design_size(spec)
-    except RunTooLarge:
-        raise
-    except ConfigError:
-        pass  # a bad value: the probe names it with its key
 
 
 def _arm(robot: Any, source: str) -> PlanarArm:
@@ -315,70 +302,3 @@ def _report(source: str, report: Any, factors: tuple[Factor, ...], metrics: tupl
 
 
 #: A factor with more levels is probed at its first, last, smallest and largest (a linspace of 1e5 levels).
-PROBE_LEVELS = 256
-
-
-def _ends_of(levels: tuple[Any, ...]) -> tuple[Any, ...]:
-    try:
-        ends = [levels[0], levels[-1], min(levels), max(levels)]
-    except TypeError:  # levels that do not compare (lists): the first and last
-        ends = [levels[0], levels[-1]]
-    out: list[Any] = []
-    for v in ends:
-        if not any(v is u or v == u for u in out):
-            out.append(v)
-    return tuple(out)
-
-
-def _probe(spec: SweepSpec, b: Any) -> None:
-    """Build the batch arrays of every level (of a factor with more than :data:`PROBE_LEVELS`: its first, last,
-    smallest and largest) and both ends of every range (the other factors at their first level or low end), so
-    that a value the experiment refuses (a negative noise, a duration off the control grid) is named before
-    any work."""
-    values: dict[str, tuple[Any, ...]] = {}
-    for f in spec.factors:
-        if f.levels is not None:
-            values[f.name] = f.levels if len(f.levels) <= PROBE_LEVELS else _ends_of(f.levels)
-        elif f.distribution == "integers":
-            values[f.name] = (int(f.low), int(f.high) - 1)
-        else:
-            values[f.name] = (f.low, f.high)
-    base = {**b.defaults, **spec.fixed, **{k: v[0] for k, v in values.items()}}  # a whole point
-    probes: list[tuple[str, Any, dict[str, Any]]] = [("fixed", None, base)]
-    for name, vals in values.items():
-        probes += [(f"factors.{name}", v, {**base, name: v}) for v in vals]
-    for key, v, p in probes:
-        try:
-            _probe_point(spec, b, p)
-        except ConfigError as exc:
-            if v is None:  # the first point: blame the first factor whose first value alone is refused
-                key, v = _culprit(spec, b, values) or (key, v)
-            what = f"the value {v!r} is refused" if v is not None else "refused"
-            raise _err(spec.source, key, f"{what}: {exc}", v) from exc
-
-
-def _probe_point(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
-    _one_point_fits(spec, b, p)
-    batch_arrays(b, [p])
-
-
-def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> tuple[str, Any] | None:
-    """(key, value) of the first factor whose first value is refused with the others at their defaults."""
-    fixed = {**b.defaults, **spec.fixed}
-    try:
-        _probe_point(spec, b, fixed)
-    except ConfigError:
-        return None  # the fixed values themselves
-    for name, vals in values.items():
-        try:
-            _probe_point(spec, b, {**fixed, name: vals[0]})
-        except ConfigError:
-            return f"factors.{name}", vals[0]
-    return None
-
-
-def _one_point_fits(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
-    """Refuse (RunTooLarge) a probe point that alone exceeds the limits, before its arrays are allocated."""
-    from .preflight import one_point_plan
-
-    one_point_plan(spec, b, p).check()

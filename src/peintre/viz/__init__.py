@@ -22,20 +22,18 @@ if (_get() if _get is not None else None) is None and "matplotlib.pyplot" not in
     matplotlib.use("Agg")
 
 from .animation import ArmAnimator, animate  # noqa: E402
-from .compare import plot_band_comparison  # noqa: E402
+from .catalogue import FIGURE_NAMES, figures_for, save_figures  # noqa: E402
 from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
 from .encode import gif_palette, quantize, write_gif, write_mp4  # noqa: E402
+from .frame import thin, uses_log_scale  # noqa: E402
 from .plots import (  # noqa: E402
-    FIGURE_NAMES,
-    figures_for,
+    plot_band_comparison,
     plot_energy,
     plot_joints,
     plot_manipulability,
     plot_path,
     plot_task_error,
     plot_torques,
-    save_figures,
-    uses_log_scale,
 )
 
 __all__ = [
@@ -56,6 +54,7 @@ __all__ = [
     "plot_torques",
     "quantize",
     "save_figures",
+    "thin",
     "tip_path",
     "uses_log_scale",
     "write_gif",

@@ -13,10 +13,6 @@ tasks, level 2 first) and ``level_unit`` (their unit, default ``"rad"``).
 
 from __future__ import annotations
 
-import io as _io
-import os
-from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -25,7 +21,6 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle as CirclePatch
 
 from ..errors import ConfigError
-from ..io import atomic_write_bytes
 from ..kinematics import joint_positions, manipulability, singular_values
 from ..model import PlanarArm
 from ..results import Result
@@ -40,118 +35,18 @@ from .draw import (
     tip_path,
     view_limits,
 )
-from .style import COLORS, FIG_DPI, RC, experiment_name, joint_color, joint_label
+from .frame import finish_figure, new_figure, plot_series, uses_log_scale
+from .style import COLORS, RC, experiment_name, joint_color, joint_label
 
 __all__ = [
-    "uses_log_scale",
-    "thin",
     "plot_joints",
     "plot_torques",
     "plot_task_error",
     "plot_path",
     "plot_manipulability",
     "plot_energy",
-    "figures_for",
-    "save_figures",
-    "FIGURE_NAMES",
+    "plot_band_comparison",
 ]
-
-#: The figures :func:`figures_for` may return, in this order.
-FIGURE_NAMES = ("joints", "torques", "task_error", "path", "manipulability", "energy", "band")
-
-
-def _figure(nrows: int, *, width: float = 7.0, row_height: float = 2.3, sharex: bool = True) -> tuple:
-    with matplotlib.rc_context(RC):
-        height = 0.5 + row_height * nrows
-        fig = Figure(figsize=(width, height))
-        # Fixed margins (in inches) instead of constrained layout: the same look, half the drawing time.
-        fig.subplots_adjust(left=0.85 / width, right=1 - 0.75 / width, bottom=0.5 / height, top=1 - 0.55 / height,
-                            hspace=0.3 * 2.3 / row_height)
-        axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)[:, 0]
-    return fig, list(axes)
-
-
-def _finish(fig: Figure, result: Result, what: str, axes: list, *, xlabel: str = "time (s)") -> Figure:
-    with matplotlib.rc_context(RC):
-        fig.suptitle(f"{experiment_name(result)}: {what}", fontsize=RC["axes.titlesize"] + 1)
-        axes[-1].set_xlabel(xlabel)
-        for ax in axes:
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(loc="best", ncols=min(5, max(1, len(ax.get_legend_handles_labels()[0]) // 2 + 1)))
-    return fig
-
-
-def uses_log_scale(values: Any, *, decades: float = 2.0) -> bool:
-    """Whether a non-negative series spans at least ``decades`` decades (then plot it on a log axis).
-
-    Parameters
-    ----------
-    values : array_like
-        The series (its absolute value is used; non-finite values are ignored).
-    decades : float, optional
-        Threshold on ``log10(max / min)`` over the positive values. Default 2.
-
-    Examples
-    --------
-    >>> uses_log_scale([1.0, 0.5, 1e-4]), uses_log_scale([1.0, 0.5, 0.2])
-    (True, False)
-    """
-    v = np.abs(np.asarray(values, dtype=float)).reshape(-1)
-    v = v[np.isfinite(v) & (v > 0)]
-    if v.size < 2:
-        return False
-    return bool(np.log10(v.max() / v.min()) >= decades)
-
-
-#: Longest series drawn as is; longer ones keep each bucket's first, smallest and largest sample.
-MAX_POINTS = 3000
-
-
-def thin(t: Any, y: Any, *, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
-    """Fewer samples of a long time series that look the same when drawn (spikes kept).
-
-    Parameters
-    ----------
-    t : array_like, shape (K,)
-        Times (s).
-    y : array_like, shape (K,)
-        Values.
-    max_points : int, optional
-        Up to this many samples are returned unchanged.
-
-    Returns
-    -------
-    t, y : ndarray, shape (M,)
-        ``M <= max_points``: in each of ``max_points // 3`` buckets, its first, smallest and largest sample
-        (in time order), plus the last sample.
-
-    Examples
-    --------
-    >>> t = np.arange(10_000.0)
-    >>> y = np.zeros(10_000); y[5_001] = 7.0
-    >>> tt, yy = thin(t, y, max_points=300)
-    >>> len(tt) <= 300, float(yy.max()), float(tt[-1])
-    (True, 7.0, 9999.0)
-    """
-    ta, ya = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
-    k = ta.shape[0]
-    if k <= max_points:
-        return ta, ya
-    nb = max(int(max_points) // 3, 1)
-    size = -(-k // nb)
-    pad = nb * size - k
-    yb = np.concatenate([ya, np.full(pad, ya[-1])]).reshape(nb, size)
-    fin = np.where(np.isfinite(yb), yb, 0.0)
-    base = np.arange(nb) * size
-    idx = np.concatenate([base, base + np.argmin(fin, axis=1), base + np.argmax(fin, axis=1), [k - 1]])
-    idx = np.unique(np.minimum(idx, k - 1))
-    return ta[idx], ya[idx]
-
-
-def _plot(ax: Any, t: np.ndarray, y: np.ndarray, **kw: Any) -> Any:
-    """``ax.plot`` of a time series, thinned when long (:func:`thin`)."""
-    tt, yy = thin(t, y)
-    return ax.plot(tt, yy, **kw)
 
 
 def _plot_error(ax: Any, t: np.ndarray, e: np.ndarray, log: bool, **kw: Any) -> None:
@@ -160,9 +55,9 @@ def _plot_error(ax: Any, t: np.ndarray, e: np.ndarray, log: bool, **kw: Any) -> 
         a = np.abs(e)
         pos = a[np.isfinite(a) & (a > 0)]
         floor = pos.min() if pos.size else 1.0
-        _plot(ax, t, np.where(a > 0, a, floor), **kw)
+        plot_series(ax, t, np.where(a > 0, a, floor), **kw)
     else:
-        _plot(ax, t, e, **kw)
+        plot_series(ax, t, e, **kw)
 
 
 def plot_joints(result: Result) -> Figure:
@@ -189,7 +84,7 @@ def plot_joints(result: Result) -> Figure:
     t, q, qd = result.t, result.q, result.qd
     ser = result.series
     has_qd_ref = "q_d" in ser and ser["q_d"].shape == q.shape
-    fig, axes = _figure(3 if has_qd_ref else 2)
+    fig, axes = new_figure(3 if has_qd_ref else 2)
     with matplotlib.rc_context(RC):
         ax = axes[0]
         band = band_of(result)
@@ -200,9 +95,9 @@ def plot_joints(result: Result) -> Figure:
                        label=f"±{np.degrees(half):g}° band ({names})")
         for j in range(result.n_joints):
             emph = band is not None and j in band[1]
-            _plot(ax, t, q[:, j], color=joint_color(j), lw=2.0 if emph else 1.4, label=joint_label(j))
+            plot_series(ax, t, q[:, j], color=joint_color(j), lw=2.0 if emph else 1.4, label=joint_label(j))
             if has_qd_ref:
-                _plot(ax, t, ser["q_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+                plot_series(ax, t, ser["q_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
         if has_qd_ref:
             ax.plot([], [], color=COLORS["desired"], ls="--", lw=1.0, label="desired")
         ax.set_ylabel("joint angle (rad)")
@@ -212,9 +107,9 @@ def plot_joints(result: Result) -> Figure:
 
         ax = axes[1]
         for j in range(result.n_joints):
-            _plot(ax, t, qd[:, j], color=joint_color(j), label=joint_label(j))
+            plot_series(ax, t, qd[:, j], color=joint_color(j), label=joint_label(j))
             if "qd_d" in ser and ser["qd_d"].shape == q.shape:
-                _plot(ax, t, ser["qd_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
+                plot_series(ax, t, ser["qd_d"][:, j], color=joint_color(j), ls="--", lw=1.0)
         ax.set_ylabel("joint velocity (rad/s)")
         ax.set_title("joint velocities")
 
@@ -222,10 +117,10 @@ def plot_joints(result: Result) -> Figure:
             ax = axes[2]
             err = ser["q_d"] - q
             for j in range(result.n_joints):
-                _plot(ax, t, err[:, j], color=joint_color(j), label=joint_label(j))
+                plot_series(ax, t, err[:, j], color=joint_color(j), label=joint_label(j))
             ax.set_ylabel("q_d − q (rad)")
             ax.set_title("joint tracking error")
-    return _finish(fig, result, "joints", axes)
+    return finish_figure(fig, result, "joints", axes)
 
 
 # Alike on purpose: every plot_* has the same numpydoc frame (the Result and the series it needs, the
@@ -252,14 +147,14 @@ def plot_torques(result: Result) -> Figure:
     """
     if result.tau is None:
         raise ConfigError("this Result has no joint torques (tau is None): nothing to plot", key="tau")
-    fig, axes = _figure(1, row_height=3.0)
+    fig, axes = new_figure(1, row_height=3.0)
     ax = axes[0]
     with matplotlib.rc_context(RC):
         overall = float(np.max(np.abs(result.tau))) if result.tau.size else 0.0
         for j in range(result.n_joints):
             tau = result.tau[:, j]
             peak = float(np.max(np.abs(tau))) if tau.size else 0.0
-            _plot(ax, result.t, tau, color=joint_color(j), drawstyle="steps-post",
+            plot_series(ax, result.t, tau, color=joint_color(j), drawstyle="steps-post",
                     label=f"τ{j + 1} (peak {peak:.3g} N m)")
         ylim = ax.get_ylim()
         arm = result.arm
@@ -274,7 +169,7 @@ def plot_torques(result: Result) -> Figure:
             ax.set_ylim(*ylim)
         ax.set_ylabel("joint torque (N m)")
         ax.set_title("applied joint torques")
-    return _finish(fig, result, "torques", axes)
+    return finish_figure(fig, result, "torques", axes)
 
 
 def plot_task_error(result: Result) -> Figure:
@@ -306,7 +201,7 @@ def plot_task_error(result: Result) -> Figure:
             key="series",
         )
     nrows = (e is not None) + bool(levels)
-    fig, axes = _figure(nrows)
+    fig, axes = new_figure(nrows)
     with matplotlib.rc_context(RC):
         i = 0
         if e is not None:
@@ -331,7 +226,7 @@ def plot_task_error(result: Result) -> Figure:
                 ax.set_yscale("log")
             ax.set_ylabel(f"{'|error|' if log else 'error'} ({unit})")
             ax.set_title("lower-priority tasks")
-    return _finish(fig, result, "task error", axes)
+    return finish_figure(fig, result, "task error", axes)
 
 
 def plot_path(result: Result, *, arm: PlanarArm | None = None, n_poses: int = 5) -> Figure:
@@ -452,16 +347,16 @@ def plot_manipulability(result: Result, *, arm: PlanarArm | None = None) -> Figu
     labels = {"manipulability": ("manipulability w (m²)", "w = √det(J Jᵀ)"),
               "sigma_min": ("σ_min (m)" if computed else "σ_min (task units)", f"smallest singular value {which}"),
               "cond": ("condition number (–)", f"σ_max / σ_min {which}")}
-    fig, axes = _figure(len(keys), row_height=2.0)
+    fig, axes = new_figure(len(keys), row_height=2.0)
     with matplotlib.rc_context(RC):
         for ax, k in zip(axes, keys, strict=True):
             v = np.asarray(ser[k], dtype=float).reshape(result.n_samples, -1)[:, 0]
-            _plot(ax, result.t, v, color=COLORS["link"])
+            plot_series(ax, result.t, v, color=COLORS["link"])
             if k == "cond" and uses_log_scale(v):
                 ax.set_yscale("log")
             ax.set_ylabel(labels[k][0])
             ax.set_title(labels[k][1])
-    return _finish(fig, result, "manipulability", axes)
+    return finish_figure(fig, result, "manipulability", axes)
 
 
 def plot_energy(result: Result) -> Figure:
@@ -493,105 +388,57 @@ def plot_energy(result: Result) -> Figure:
     if total is None and not any(k in ser for k in ("kinetic", "potential")):
         raise ConfigError("this Result has no 'energy', 'kinetic' or 'potential' series", key="series")
     parts = any(k in ser for k in ("kinetic", "potential"))
-    fig, axes = _figure(int(parts) + int(total is not None))
+    fig, axes = new_figure(int(parts) + int(total is not None))
     with matplotlib.rc_context(RC):
         if parts:
             ax = axes[0]
             for k, lbl in (("kinetic", "kinetic T"), ("potential", "potential U")):
                 if k in ser:
-                    _plot(ax, result.t, ser[k], color=COLORS[k], label=lbl)
+                    plot_series(ax, result.t, ser[k], color=COLORS[k], label=lbl)
             if total is not None:
-                _plot(ax, result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
+                plot_series(ax, result.t, total, color=COLORS["total"], lw=1.8, label="total E = T + U")
             ax.set_ylabel("energy (J)")
             ax.set_title("energy")
         if total is not None:
             ax = axes[-1]
             drift = total - total[0]
-            _plot(ax, result.t, drift, color=COLORS["total"],
+            plot_series(ax, result.t, drift, color=COLORS["total"],
                   label=f"E(0) = {float(total[0]):.6g} J, max |drift| = {float(np.max(np.abs(drift))):.3g} J")
             ax.set_ylabel("E(t) − E(0) (J)")
             ax.set_title("total energy drift")
-    return _finish(fig, result, "energy", axes)
+    return finish_figure(fig, result, "energy", axes)
 
 
-def figures_for(result: Result) -> dict[str, Figure]:
-    """The figures that make sense for ``result``, by name (in :data:`FIGURE_NAMES` order).
 
-    ``joints`` always; ``torques`` when ``tau`` exists; ``task_error`` with a task error (or ``r`` and
-    ``r_d``, or lower-task errors); ``path`` with ``r``, ``r_d`` or an arm; ``manipulability`` with one of
-    its series; ``energy`` with one of the energy series.
+def plot_band_comparison(result: Result) -> Figure:
+    """The band joints of a hard-band run (``q``) and of the null-space run (series ``q_nullspace``), in deg.
 
-    Examples
-    --------
-    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]], tau=[[1.0], [1.0]])
-    >>> list(figures_for(res))
-    ['joints', 'torques']
-    """
-    return {name: build(result) for name, build in _relevant(result).items()}
-
-
-def _relevant(result: Result) -> dict[str, Any]:
-    ser = result.series
-    out: dict[str, Any] = {"joints": plot_joints}
-    if result.tau is not None:
-        out["torques"] = plot_torques
-    if task_error_series(result) is not None or lower_task_keys(result):
-        out["task_error"] = plot_task_error
-    has_arm = result.arm is not None and result.arm.n == result.n_joints
-    if "r" in ser or "r_d" in ser or has_arm:
-        out["path"] = plot_path
-    if any(k in ser for k in ("manipulability", "sigma_min", "cond")):
-        out["manipulability"] = plot_manipulability
-    if any(k in ser for k in ("energy", "kinetic", "potential")):
-        out["energy"] = plot_energy
-    if "q_nullspace" in ser:
-        from .compare import plot_band_comparison
-
-        out["band"] = plot_band_comparison
-    return out
-
-
-def save_figures(result: Result, folder: str | os.PathLike[str], *, dpi: float = FIG_DPI,
-                 names: Iterable[str] | None = None) -> list[Path]:
-    """Write the figures of :func:`figures_for` as ``folder/<name>.png`` (atomic writes).
-
-    Parameters
-    ----------
-    result : Result
-    folder : path-like
-        Created when missing.
-    dpi : float, optional
-        Resolution. Default 110.
-    names : iterable of str, optional
-        Only these figures (among those that apply).
-
-    Returns
-    -------
-    list of Path
-        The files written, in :data:`FIGURE_NAMES` order.
+    One panel per band joint (``meta["band_joints"]``, default q1 and q4) with the band
+    ``+-meta["band_deg"]`` (default 10 deg) shaded.
 
     Examples
     --------
-    >>> import tempfile
-    >>> res = Result(t=[0.0, 1.0], q=[[0.0], [0.1]], qd=[[0.1], [0.1]])
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     [p.name for p in save_figures(res, d, dpi=40)]
-    ['joints.png']
+    >>> res = Result(t=[0.0, 1.0], q=[[0.3, 0.0], [0.1, 0.0]], qd=[[0.0, 0.0], [0.0, 0.0]],
+    ...              series={"q_nullspace": [[0.3, 0.0], [0.2, 0.0]]}, meta={"band_joints": [0, 1]})
+    >>> [ax.get_ylabel() for ax in plot_band_comparison(res).axes]
+    ['q1 (deg)', 'q2 (deg)']
     """
-    wanted = None if names is None else set(names)
-    if wanted is not None:
-        unknown = sorted(wanted - set(FIGURE_NAMES))
-        if unknown:
-            raise ConfigError(f"unknown figure {unknown[0]!r}; expected among {', '.join(FIGURE_NAMES)}",
-                              key="names", value=unknown[0])
-    folder = Path(folder)
-    written = []
-    for name, build in _relevant(result).items():
-        if wanted is not None and name not in wanted:
-            continue
-        fig = build(result)
-        buf = _io.BytesIO()
-        with matplotlib.rc_context(RC):
-            fig.savefig(buf, format="png", dpi=dpi, facecolor=COLORS["background"])
-        written.append(atomic_write_bytes(folder / f"{name}.png", buf.getvalue()))
-    return written
+    if "q_nullspace" not in result.series:
+        raise ConfigError("this Result has no 'q_nullspace' series to compare with", key="series")
+    joints = [int(j) for j in result.meta.get("band_joints", [0, 3])]
+    band = float(result.meta.get("band_deg", 10.0))
+    ref = np.asarray(result["q_nullspace"], dtype=float)
+    fig, axes = new_figure(len(joints))
+    with matplotlib.rc_context(RC):
+        for ax, j in zip(axes, joints, strict=True):
+            ax.axhspan(-band, band, color=COLORS.get("band", "#cfe8cf"), alpha=0.35, lw=0,
+                       label=f"band +-{band:g} deg")
+            plot_series(ax, result.t, np.degrees(ref[:, j]), color="#888888", lw=1.2, ls="--",
+                  label="null-space gradient (ik-nullspace)")
+            plot_series(ax, result.t, np.degrees(result.q[:, j]), color=joint_color(j), lw=1.6,
+                  label="hard inequality (HQP)")
+            ax.set_ylabel(f"q{j + 1} (deg)")
+            lim = max(band * 1.5, float(np.max(np.abs(np.degrees(result.q[:, j])))), 1.0)
+            ax.set_ylim(-min(lim, 4 * band + 30), min(lim, 4 * band + 30))
+        axes[0].set_title("band joints: hard inequality vs null-space gradient")
+    return finish_figure(fig, result, "band", axes)

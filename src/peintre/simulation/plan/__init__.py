@@ -30,12 +30,12 @@ from .budget import (  # noqa: F401  (the package's names, one module per job)
     format_bytes,
     limits,
     mem_available,
-    observe,
     parse_size,
 )
 from .cost import (  # noqa: F401  (the package's names, one module per job)
     RATES,
     RunPlan,
+    observe,
     plan_dynamic,
     plan_kinematic,
 )

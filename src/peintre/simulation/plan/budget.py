@@ -1,5 +1,5 @@
 """What a run may spend and what it may risk: the memory and step limits (:class:`Limits`), the
-feasibility checks allowed on purpose (:func:`allow`), and the observers of the plans (:func:`observe`).
+feasibility checks allowed on purpose (:func:`allow`).
 """
 
 from __future__ import annotations
@@ -9,14 +9,11 @@ import math
 import os
 import re
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ...errors import ConfigError
-
-if TYPE_CHECKING:
-    from .cost import RunPlan
 
 __all__ = [
     "GIB",
@@ -30,7 +27,6 @@ __all__ = [
     "limits",
     "allow",
     "allowed",
-    "observe",
     "parse_size",
     "format_bytes",
     "mem_available",
@@ -187,18 +183,4 @@ def allow(*checks: str) -> Iterator[None]:
 def allowed() -> tuple[str, ...]:
     """The checks whose refusals are only warnings now (see :func:`allow`)."""
     return tuple(c for c in os.environ.get(ENV_ALLOW, "").split(",") if c in CHECKS)
-
-
-_OBSERVERS: list[Callable[[RunPlan], None]] = []
-
-
-@contextlib.contextmanager
-def observe(fn: Callable[[RunPlan], None]) -> Iterator[None]:
-    """Call ``fn(plan)`` for every run that starts inside the block (accepted by the plan and the checks; the
-    CLI announces long runs)."""
-    _OBSERVERS.append(fn)
-    try:
-        yield
-    finally:
-        _OBSERVERS.remove(fn)
 

@@ -4,16 +4,19 @@ and working table, the time estimate) and the plans of the dynamic and kinematic
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from ...errors import RunTooLarge
 from ...model import PlanarArm
 from ..recording import recorded_rows
-from .budget import _OBSERVERS, Limits, format_bytes
+from .budget import Limits, format_bytes
 
 __all__ = [
     "RATES",
     "RunPlan",
+    "observe",
     "plan_dynamic",
     "plan_kinematic",
 ]
@@ -230,3 +233,17 @@ def plan_kinematic(arm: PlanarArm, n_levels: int, nsteps: int, dt: float, *, com
                    "compiled-kinematic" if compiled else "python", int(record_every), int(nsteps),
                    sum(b for i, (_, b) in enumerate(series) if i in (1, 2, 4, 5)), transient if compiled else None)
 
+
+# -- who is told when a run starts ---------------------------------------------------------------------------
+_OBSERVERS: list[Callable[[RunPlan], None]] = []
+
+
+@contextlib.contextmanager
+def observe(fn: Callable[[RunPlan], None]) -> Iterator[None]:
+    """Call ``fn(plan)`` for every run that starts inside the block (accepted by the plan and the checks; the
+    CLI announces long runs)."""
+    _OBSERVERS.append(fn)
+    try:
+        yield
+    finally:
+        _OBSERVERS.remove(fn)
