@@ -519,3 +519,121 @@ def test_python_laws_equal_the_compiled_laws_at_any_state(name, x, k):
     state = ControlState.start(ctrl.model_for(ARM), spec.gains, spec.tref).at(k, qr, vr, ar, z)
     mine = ctrl.torque(k * 1e-3, q, qd, state)
     assert np.abs(mine - tau).max() <= 1e-12 * max(1.0, np.abs(tau).max())
+
+
+# ---------------------------------------------------------------------------------------------------
+# one engine rule, asked everywhere; the pre-flight judges what runs (issue 20)
+# ---------------------------------------------------------------------------------------------------
+FAR = Circle((5.0, 5.0), 1.0, 1.0)  # far out of reach of the 2 m arm
+
+
+class NearCircle(EndEffectorTask):
+    """A tip task built on a path it never uses: its own reference is a small circle inside the reach."""
+
+    def __init__(self):
+        super().__init__(FAR, gain=10.0)
+        self.calls = 0
+
+    def reference(self, t):
+        self.calls += 1
+        return CIRCLE.evaluate(np.asarray(t, dtype=float))
+
+
+def test_the_preflight_judges_a_tasks_own_reference_not_an_attribute_it_never_reads():
+    """Was refused as "out of reach on 100 % of the run" on ``trajectory``; now its reference() is sampled."""
+    task = NearCircle()
+    res = simulate_kinematic(ARM, task, Q0, duration=1.0, dt=1e-3)
+    assert res.meta["engine"] == "python" and "NearCircle overrides reference()" in res.meta["engine_reason"]
+    assert task.calls > 1000  # the run and the pre-flight called it
+    assert np.hypot(*(res["r"][-1] - CIRCLE.evaluate(1.0)[0])) < 1e-3
+    with pytest.raises(peintre.errors.Infeasible, match=r"out of reach"):
+        simulate_kinematic(ARM, EndEffectorTask(FAR), Q0, duration=1.0, dt=1e-3)  # the built-in still is
+
+
+class FarReference(NearCircle):
+    def reference(self, t):
+        return FAR.evaluate(np.asarray(t, dtype=float))
+
+
+def test_a_tasks_own_reference_out_of_reach_is_refused_by_its_own_values():
+    with pytest.raises(peintre.errors.Infeasible, match=r"its own reference\(\)"):
+        simulate_kinematic(ARM, FarReference(), Q0, duration=1.0, dt=1e-3)
+
+
+class OwnValue(NearCircle):
+    def value(self, arm, q):
+        return super().value(arm, q) * 2.0
+
+
+def test_a_task_whose_value_is_the_users_is_reported_as_not_analysed():
+    res = simulate_kinematic(ARM, OwnValue(), Q0, duration=0.01, dt=1e-3)
+    assert any("did not analyse the reach of the path of the task 1 OwnValue" in w for w in res.meta["warnings"])
+
+
+class BorrowedSpec:
+    """Not a peintre controller: it borrows PD's spec() and writes its own torque()."""
+
+    spec = PD.spec
+    model_for = PD.model_for
+    resolved_gains = PD.resolved_gains
+
+    kind, name, default_inertia = PD.kind, "borrowed", PD.default_inertia
+
+    def __init__(self, target):
+        self.reference, self.gains, self.model, self.tau_max, self.calls = target, None, None, None, []
+
+    def torque(self, t, q, qd, state):
+        self.calls.append(t)
+        return gravity_vector(state.model, q)  # hold against gravity, no PD at all
+
+
+def test_an_object_borrowing_a_spec_runs_its_own_torque_in_python():
+    """Was run compiled with an empty engine_reason and torque() never called (the last silent path)."""
+    mine = BorrowedSpec(np.zeros(4))
+    res = peintre.simulate(ARM, Q_HOLD, None, 0.2, controller=mine)
+    assert len(mine.calls) == res.n_samples
+    assert res.meta["engine"] == "python"
+    assert res.meta["engine_reason"] == "BorrowedSpec declares no compiled_form()"
+    assert np.abs(res.q - Q_HOLD).max() < 1e-9  # gravity held exactly: its law, not PD's pull to zero
+    with pytest.raises(ConfigError, match="declares no compiled_form"):
+        peintre.simulate_batch(ARM, [Q_HOLD], None, 0.01, controller=mine)
+    with pytest.raises(ConfigError, match="declares no compiled_form"):
+        peintre.simulate(ARM, Q_HOLD, None, 0.01, controller=mine, engine="compiled")
+
+
+class BorrowedForm:
+    compiled_form = PD.compiled_form
+    engine_reason = PD.engine_reason
+    spec = PD.spec
+    MATHS = PD.MATHS
+
+    def __init__(self):
+        self.reference, self.gains, self.model, self.tau_max = np.zeros(4), None, None, None
+
+    def torque(self, t, q, qd, state):
+        return np.zeros(4)
+
+
+def test_a_borrowed_compiled_form_is_not_honoured():
+    part = peintre.engine.verdict(BorrowedForm(), "controller")
+    assert part.form is peintre.engine.Form.PYTHON
+    assert part.reason == "BorrowedForm borrows compiled_form() from JointController without deriving from it"
+
+
+def test_every_loop_records_the_form_of_each_object():
+    kin = simulate_kinematic(ARM, EndEffectorTask(CIRCLE), Q0, duration=0.01, dt=1e-3)
+    assert kin.meta["engine_parts"] == ["resolver PseudoInverse: compiled", "task 1 EndEffectorTask: compiled"]
+    dyn = peintre.simulate(ARM, Q_HOLD, None, 0.01, controller=PD(Q_HOLD))
+    assert dyn.meta["engine_parts"] == ["controller PD: compiled"]
+    batch = peintre.simulate_batch(ARM, [Q_HOLD, Q_HOLD], None, 0.01, controller=PD(Q_HOLD))
+    assert batch.meta["engine_parts"] == ["controller PD: compiled"]
+
+
+def test_the_hqp_controller_is_reported_as_a_compiled_tick_not_a_python_callable():
+    from peintre.control import HQPTaskSpace
+
+    ctrl = HQPTaskSpace(CIRCLE, model=ARM, dt=1e-3, tau_max=200.0)
+    res = peintre.simulate(ARM, Q0, None, 0.01, controller=ctrl)
+    assert res.meta["engine"] == "python"
+    assert res.meta["engine_reason"] == "HQPTaskSpace runs one compiled tick per control period from the Python loop"
+    assert res.meta["engine_parts"][0].startswith("controller HQPTaskSpace: compiled tick")

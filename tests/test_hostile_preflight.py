@@ -331,13 +331,16 @@ def test_task_space_experiments_refuse_a_circle_out_of_reach_before_their_ik(nam
 
 
 # -- record_every and the progress bar ---------------------------------------------------------------------------
-@pytest.mark.parametrize(("value", "shown"), [("0", "got 0"), ("-5", "got -5"), ("2.5", "got 2.5"),
-                                              ('"ten"', "got 'ten'"), ("true", "got True")])
+@pytest.mark.parametrize(("value", "shown", "expected"), [
+    ("0", "got 0", "whole number of samples >= 1"), ("-5", "got -5", "whole number of samples >= 1"),
+    # not an integer at all: refused by the experiment's declared type (record_every: int)
+    ("2.5", "got 2.5", "expected an integer"), ('"ten"', "got 'ten'", "expected an integer"),
+    ("true", "got True", "expected an integer")])
 def test_cli_record_every_that_is_not_a_whole_positive_number_exits_2(tmp_path, capsys, value: str,
-                                                                       shown: str) -> None:
+                                                                       shown: str, expected: str) -> None:
     code, text = _cli(capsys, "run", "free-fall", "--set", f"record_every={value}", "--set", "duration=0.1",
                       "--out", str(tmp_path), *FAST)
-    assert code == 2 and "record_every" in text and "whole number of samples >= 1" in text and shown in text
+    assert code == 2 and "record_every" in text and expected in text and shown in text
     saved = json.loads((tmp_path / "free-fall" / "metrics.json").read_text())  # the failure is on record
     assert saved["status"] == "failed" and "record_every" in saved["error"]
     assert not (tmp_path / "free-fall" / "data.npz").exists()  # and no results pretend it ran

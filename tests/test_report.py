@@ -15,6 +15,7 @@ from peintre.errors import SimulationDiverged
 from peintre.experiments import registry
 from peintre.kinematics import forward_kinematics, jacobian
 from peintre.model import PlanarArm
+from peintre.results import RunFinding
 from peintre.study import load_study, run_experiment
 from peintre.study import reading as rd
 from peintre.study.catalogue import MET_DEFINITION, describe
@@ -27,9 +28,17 @@ SHORT = {"duration": 0.4, "spline_duration": 0.2}
 
 
 def _rep(id_: str, metrics: dict, *, name: str | None = None, warnings: tuple = (), part: str = "redundancy",
-         meta: dict | None = None) -> ExperimentReport:
+         meta: dict | None = None, findings: tuple = ()) -> ExperimentReport:
+    """A report as a run leaves it: its ``findings`` (RunFinding) are in meta with their messages."""
+    meta = {"warnings": list(warnings) + [f.message for f in findings], "findings": [f.to_json() for f in findings],
+            **(meta or {})}
     return ExperimentReport(id=id_, name=name or id_, part=part, title="", equation="", params={}, status="ok",
-                            metrics=metrics, meta={"warnings": list(warnings), **(meta or {})})
+                            metrics=metrics, meta=meta)
+
+
+#: A run's finding that its integration crossed a singularity (the reading quotes its time, not its text).
+JUMP = RunFinding("unreliable-integration", "unreliable integration: q3 moved 4.39 rad in one step at t = 5.129 s "
+                  "(a speed of ...)", time=5.129, joint=2, value=4.39e3)
 
 
 # -- the catalogue ---------------------------------------------------------------------------------------
@@ -81,9 +90,8 @@ def test_reading_for_energy_and_rest_uses_thresholds():
 
 
 def test_a_warned_run_is_quoted_only_through_its_robust_metrics():
-    warn = "unreliable integration: q3 moved 4.39 rad in one step at t = 5.129 s (a speed of ...)"
     reps = [_rep("ik-augmented-conflict", {"jacobian_cond_max": 32835.0, "joint_speed_max": 5555.0,
-                                           "task_error_max": 1.63, "task_lost_fraction": 0.29}, warnings=(warn,))]
+                                           "task_error_max": 1.63, "task_lost_fraction": 0.29}, findings=(JUMP,))]
     text = " ".join(rd.reading_for("redundancy", reps))
     assert "29 %" in text and "t = 5.129 s" in text
     for number in ("3.28e+04", "32835", "5555", "5.55e+03", "1.63"):
@@ -228,8 +236,7 @@ def test_player_is_inlinable_and_page_embeds_it(tmp_path):
 
 
 def test_summary_marks_warned_runs_and_the_page_flags_their_notes(tmp_path):
-    warn = "unreliable integration: q3 moved 4.39 rad in one step at t = 5.129 s (...)"
-    reps = [_rep("ik-augmented-conflict", {"task_lost_fraction": 0.29, "jacobian_cond_max": 3.3e4}, warnings=(warn,)),
+    reps = [_rep("ik-augmented-conflict", {"task_lost_fraction": 0.29, "jacobian_cond_max": 3.3e4}, findings=(JUMP,)),
             _rep("reg-pd", {"steady_state_error": 0.06}, part="regulation", meta={"status": "warning"})]
     page = render_report(reps, tmp_path)
     summary = page.split("<h2 id='summary'>")[1].split("<h2")[0]

@@ -270,7 +270,7 @@ def test_the_per_point_shortcuts_give_the_experiments_bits() -> None:
         b = binding(name, arm)
         m = unit_inertia(b, q_ref)
         for omega, zeta in rng.uniform(1.0, 100.0, (10, 2)):
-            p = {**b.defaults, "omega": float(omega), "zeta": float(zeta)}
+            p = b.point({**b.defaults, "omega": float(omega), "zeta": float(zeta)})
             g = ctl._gains(arm, p, lambda: q_ref, unit=name.startswith("track"))
             assert np.array_equal(frequency_gains(b, p, q_ref, m), np.stack([g.kp, g.kd, g.ki])), name
 
@@ -343,7 +343,7 @@ def test_a_chunk_runs_on_exactly_its_threads_and_restores_numbas() -> None:
 
     spec = parse_spec(TRACK)
     b = binding(spec.experiment, spec.arm)
-    points = [{**b.defaults, **spec.fixed, **make_design(spec).point(i)} for i in range(4)]
+    points = [b.point({**b.defaults, **spec.fixed, **make_design(spec).point(i)}) for i in range(4)]
     x = batch_arrays(b, points)
     before = numba.get_num_threads()
     one, _ = run_kernel(x, 0, 1, x.n_ticks)

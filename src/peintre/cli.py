@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import ArgumentTypeError, ConfigError, PeintreError, UnknownNameError
+from .errors import ArgumentTypeError, ConfigError, PeintreError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -103,6 +103,7 @@ def _status(rep) -> str:  # noqa: ANN001
 # -- commands ---------------------------------------------------------------------------------
 def cmd_list(args: argparse.Namespace) -> int:
     from .experiments import registry
+    from .experiments.parameters import type_name
 
     reg = registry.load_all()
     if args.json:
@@ -110,6 +111,7 @@ def cmd_list(args: argparse.Namespace) -> int:
             json.dumps(
                 {
                     n: {"part": e.part, "title": e.title, "equation": e.equation, "params": _jsonable(e.defaults),
+                        "types": {k: type_name(t) for k, t in e.types.items()},
                         "forms": [[list(form) for form in setting] for setting in e.forms]}
                     for n, e in reg.items()
                 },
@@ -142,18 +144,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         registry.load_plugin(ref)
     exp = registry.get(args.name)
     params = dict(parse_override(s) for s in args.set or [])
-    for k in params:
-        if k not in exp.defaults:
-            import difflib
-
-            close = difflib.get_close_matches(k, list(exp.defaults), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise UnknownNameError(
-                f"unknown parameter {k!r} for {args.name}{hint} (known: {', '.join(sorted(exp.defaults))})",
-                source="--set",
-                value=k,
-            )
-    registry.check_forms(exp.forms, params, source="--set")
+    exp.check_names(params, source="--set")  # by name and form before anything runs (types: when it binds)
     arm = _arm(args.robot)
     out = Path(args.out)
     video = () if args.no_video else ("gif",)
@@ -238,7 +229,6 @@ def cmd_study(args: argparse.Namespace) -> int:
                 + (f" — {rep.error}" if rep.error else "")
             )
             progress.advance(task)
-            write_report(_ordered(done, study), out, **kw)
 
         try:
             with _guarded(args):
@@ -246,6 +236,8 @@ def cmd_study(args: argparse.Namespace) -> int:
                           figures=not args.no_figures)
         except KeyboardInterrupt:
             interrupted = True
+    # the page is written once, at the end (or on Ctrl-C): rewriting it after every experiment re-encoded every
+    # image each time, a cost that grew with the square of the study's length
     page = write_report(_ordered(done, study), out, interrupted=interrupted, **kw)
     failed = [r for r in done if not r.ok]
     warned = [r for r in done if r.status == "warning"]

@@ -12,7 +12,61 @@ import numpy as np
 from .errors import ShapeError, UnknownNameError
 from .model import PlanarArm
 
-__all__ = ["Result"]
+__all__ = ["Result", "RunFinding", "record_findings"]
+
+
+@dataclass(frozen=True)
+class RunFinding:
+    """Something a run showed that its reader must know, with the numbers behind it.
+
+    A Result carries its findings in ``meta["findings"]`` (as :meth:`to_json` dicts) beside their messages in
+    ``meta["warnings"]``; the report reads the findings, never the text of a message.
+
+    Parameters
+    ----------
+    kind : str
+        What was found: ``"unreliable-integration"``, ``"singular"``, ``"algorithmic-singularity"``,
+        ``"joint-limit"``, ``"speed-limit"``, ``"saturation"``, or a pre-flight check (``"preflight"``).
+    message : str
+        The sentence shown to the reader.
+    time : float, optional
+        When it first happened (s).
+    joint : int, optional
+        The joint concerned (0-based).
+    value, threshold : float, optional
+        The value measured and the threshold it crossed (in the unit the message gives).
+
+    Examples
+    --------
+    >>> f = RunFinding("singular", "sigma_min fell to 1e-05", time=2.5, value=1e-5, threshold=1e-3)
+    >>> RunFinding.from_json(f.to_json()) == f, f.to_json()["time"]
+    (True, 2.5)
+    """
+
+    kind: str
+    message: str
+    time: float | None = None
+    joint: int | None = None
+    value: float | None = None
+    threshold: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """A plain dict (JSON-ready; None where unknown)."""
+        return {"kind": self.kind, "message": self.message, "time": self.time, "joint": self.joint,
+                "value": self.value, "threshold": self.threshold}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> RunFinding:
+        """The finding of a :meth:`to_json` dict."""
+        return cls(str(d["kind"]), str(d["message"]), d.get("time"), d.get("joint"), d.get("value"),
+                   d.get("threshold"))
+
+
+def record_findings(meta: Mapping[str, Any], findings: list[RunFinding]) -> None:
+    """Append ``findings`` to the lists ``meta["findings"]`` (dicts) and ``meta["warnings"]`` (their messages);
+    ``meta`` may be a Result's (read-only) metadata, whose two lists its loop created."""
+    meta["findings"].extend(f.to_json() for f in findings)
+    meta["warnings"].extend(f.message for f in findings)
 
 
 def _frozen(a: Any) -> np.ndarray | None:

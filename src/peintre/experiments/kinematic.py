@@ -12,6 +12,7 @@ reference arm), so a robot imported with its base elsewhere draws the same circl
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -37,6 +38,7 @@ from ..simulation.plan import decide, reach_findings
 from ..tasks import EndEffectorTask, JointRange, JointTask
 from ..trajectory import Circle
 from .dynamics import joint_vector
+from .parameters import Parameters
 from .registry import Outcome, experiment
 
 __all__ = ["STUDY_Q0", "BAND_JOINTS"]
@@ -174,15 +176,47 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
     return Outcome(res, out.metrics, tuple(notes) + out.notes)
 
 
-def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius, timing, start, q0, integrator,
-               target_joints, targets, joint_gain, warn_cond, switch_to_dls, band_joints, band_deg) -> Outcome:
-    circle = _circle(_from_base(arm, center), radius, duration, timing)
-    qs = _start(arm, circle, start, q0)
-    band = _band(arm, band_joints, band_deg)
-    tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
-    resolver = TaskAugmentation(warn_cond=warn_cond, switch_to_dls=switch_to_dls)
-    res = _run(name, arm, tasks, qs, resolver, start=start, dt=dt, integrator=integrator, band=band,
-               target_joints=[int(j) for j in target_joints], targets=[float(x) for x in targets])
+@dataclasses.dataclass(frozen=True)
+class Augmented(Parameters):
+    """The circle (``center``, ``radius`` m, ``duration`` s, ``timing``) stacked with joint targets (``targets``
+    rad on ``target_joints``, gain ``joint_gain`` 1/s) in one extended Jacobian, from ``start`` (``q0`` rad);
+    CLIK gain ``gain`` (1/s), step ``dt`` (s); above ``warn_cond`` the run warns and, with ``switch_to_dls``,
+    switches to damped least squares; the band ``band_deg`` on ``band_joints`` is drawn for comparison."""
+
+    duration: float = 10.0
+    dt: float = 1e-3
+    gain: float = 10.0
+    center: tuple[float, ...] = (0.5, 0.5)
+    radius: float = 0.5
+    timing: str = "linear"
+    start: str = "initial-error"
+    q0: tuple[float, ...] = (math.pi / 6,) * 4
+    integrator: str = "rk4"
+    target_joints: tuple[int, ...] = (3, 0)
+    targets: tuple[float, ...] = (math.pi / 2, math.pi / 3)
+    joint_gain: float = 10.0
+    warn_cond: float = 1e6
+    switch_to_dls: bool = True
+    band_joints: tuple[int, ...] = tuple(BAND_JOINTS)
+    band_deg: float = 10.0
+
+
+@dataclasses.dataclass(frozen=True)
+class ConflictingAugmented(Augmented):
+    """:class:`Augmented` with targets that conflict with the circle (q1 = 0), inverted as is (no fallback)."""
+
+    targets: tuple[float, ...] = (math.pi / 2, 0.0)
+    switch_to_dls: bool = False
+
+
+def _augmented(name: str, arm: PlanarArm, p: Augmented) -> Outcome:
+    circle = _circle(_from_base(arm, p.center), p.radius, p.duration, p.timing)
+    qs = _start(arm, circle, p.start, p.q0)
+    band = _band(arm, p.band_joints, p.band_deg)
+    tasks = [EndEffectorTask(circle, gain=p.gain)] + _joint_tasks(arm, p.target_joints, p.targets, p.joint_gain)
+    resolver = TaskAugmentation(warn_cond=p.warn_cond, switch_to_dls=p.switch_to_dls)
+    res = _run(name, arm, tasks, qs, resolver, start=p.start, dt=p.dt, integrator=p.integrator, band=band,
+               target_joints=[int(j) for j in p.target_joints], targets=[float(x) for x in p.targets])
     out = _outcome(res, [], band)
     m = out.metrics
     t = res.t
@@ -190,35 +224,24 @@ def _augmented(name: str, arm: PlanarArm, *, duration, dt, gain, center, radius,
     notes = [_tracking_note(m),
              f"cond(J_A) up to {m['jacobian_cond_max']:.3g} (at t = {t[i]:g} s); smallest sigma(J_A) "
              f"{res.meta['sigma_min_min']:.3g}"]
-    lower = ", ".join(f"level {k} {m[f'level{k}_error_rms']:.3g} rad RMS" for k in range(2, 2 + len(targets)))
+    lower = ", ".join(f"level {k} {m[f'level{k}_error_rms']:.3g} rad RMS" for k in range(2, 2 + len(p.targets)))
     notes.append(f"joint tasks: {lower}")
     return Outcome(out.result, out.metrics, tuple(notes) + out.notes)
 
 
 @experiment("ik-augmented", part="redundancy", title="Task augmentation, compatible targets q4 = pi/2, q1 = pi/3",
-            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]")
-def ik_augmented(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
-                 center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
-                 start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4, integrator: str = "rk4",
-                 target_joints: Sequence[int] = [3, 0], targets: Sequence[float] = [math.pi / 2, math.pi / 3],
-                 joint_gain: float = 10.0, warn_cond: float = 1e6, switch_to_dls: bool = True,
-                 band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
+            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]", params=Augmented)
+def ik_augmented(arm: PlanarArm, p: Augmented) -> Outcome:
     """The report's extended Jacobian: the extra targets are compatible with the circle, so all are met."""
-    return _augmented("ik-augmented", arm, **{k: v for k, v in locals().items() if k != "arm"})
+    return _augmented("ik-augmented", arm, p)
 
 
 @experiment("ik-augmented-conflict", part="redundancy",
             title="Task augmentation, conflicting targets q4 = pi/2, q1 = 0: the method breaks down",
-            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]")
-def ik_augmented_conflict(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 10.0,
-                          center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
-                          start: str = "initial-error", q0: Sequence[float] = [math.pi / 6] * 4,
-                          integrator: str = "rk4", target_joints: Sequence[int] = [3, 0],
-                          targets: Sequence[float] = [math.pi / 2, 0.0], joint_gain: float = 10.0,
-                          warn_cond: float = 1e6, switch_to_dls: bool = False,
-                          band_joints: Sequence[int] = BAND_JOINTS, band_deg: float = 10.0) -> Outcome:
+            equation="[J; J_2; J_3] qd = [rd_d; 0; 0] + K [e; q4* - q4; q1* - q1]", params=ConflictingAugmented)
+def ik_augmented_conflict(arm: PlanarArm, p: ConflictingAugmented) -> Outcome:
     """The priority experiment's targets stacked with the circle and inverted as is (no fallback)."""
-    return _augmented("ik-augmented-conflict", arm, **{k: v for k, v in locals().items() if k != "arm"})
+    return _augmented("ik-augmented-conflict", arm, p)
 
 
 @experiment("ik-priority", part="redundancy",

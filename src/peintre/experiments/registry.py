@@ -16,6 +16,7 @@ from typing import Any
 from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm, check_arm
 from ..results import Result
+from .parameters import Parameters, as_declared, signature_types
 
 __all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all", "check_forms",
            "load_plugin", "PLUGINS_ENV"]
@@ -82,15 +83,19 @@ class Experiment:
     equation : str
         The method's defining equation (LaTeX-free plain text, shown on the report).
     fn : callable
-        ``fn(arm, **params) -> Outcome``.
+        ``fn(arm, p) -> Outcome`` with ``p`` a :attr:`params` instance, or ``fn(arm, **params) -> Outcome``.
     defaults : mapping
-        The parameters and their defaults (taken from ``fn``'s keyword-only arguments).
+        The parameters and their defaults (the fields of :attr:`params`, else ``fn``'s keyword-only arguments).
     forms : tuple of tuple of str
         Groups of parameters that are alternative forms of one setting (e.g. ``("omega", "zeta")`` and
         ``("kp", "kd", "ki")`` for the joint gains); a user may set keys of one group of a setting only.
     resolve : callable, optional
-        ``resolve(arm, params) -> params``: turns the forms the user wrote into the values the experiment
-        runs with (e.g. ``omega``, ``zeta`` into the ``kp``, ``kd``, ``ki`` arrays), for the record.
+        ``resolve(arm, p) -> p``: turns the forms the user wrote into the values the experiment runs with
+        (e.g. ``omega``, ``zeta`` into the ``kp``, ``kd``, ``ki`` arrays), for the record.
+    params : type, optional
+        The experiment's declared parameters (a :class:`~peintre.experiments.parameters.Parameters` dataclass).
+    types : mapping
+        Each parameter's type (the fields' annotations), against which every value set is checked.
     """
 
     name: str
@@ -100,13 +105,72 @@ class Experiment:
     fn: Callable[..., Outcome]
     defaults: Mapping[str, Any] = field(default_factory=dict)
     forms: tuple[tuple[tuple[str, ...], ...], ...] = ()
-    resolve: Callable[[PlanarArm, dict[str, Any]], dict[str, Any]] | None = None
+    resolve: Callable[[PlanarArm, Any], Any] | None = None
+    params: type[Parameters] | None = None
+    types: Mapping[str, Any] = field(default_factory=dict)
+
+    def check_names(self, given: Mapping[str, Any], *, source: str | None = None, where: str = "") -> None:
+        """Refuse a parameter ``given`` that the experiment does not declare (with "did you mean"), or two forms
+        of one setting; ``source`` and ``where`` (the file and the key path of its table) go into the message.
+
+        Examples
+        --------
+        >>> get("reg-pd").check_names({"omgea": 10})
+        Traceback (most recent call last):
+        ...
+        peintre.errors.UnknownNameError: omgea: unknown parameter 'omgea' for experiment 'reg-pd'; did you mean \
+'omega'? (known: control_dt, dt, duration, gains, integrator, kd, ki, kp, omega, payload, q0, q_d, seed, \
+sensor_noise, sensor_noise_qd, tau_max, zeta)
+        """
+        for k in given:
+            if k not in self.defaults:
+                close = difflib.get_close_matches(k, list(self.defaults), n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise UnknownNameError(f"unknown parameter {k!r} for experiment {self.name!r}{hint} "
+                                       f"(known: {', '.join(sorted(self.defaults))})", source=source,
+                                       key=f"{where}{k}", value=k)
+        check_forms(self.forms, given, source=source, where=where)
+
+    def check(self, given: Mapping[str, Any], *, source: str | None = None, where: str = "") -> dict[str, Any]:
+        """``given`` parameters checked by name and form (:meth:`check_names`) and by their declared type; the
+        checked values (a number given as ``10`` comes back as ``10.0`` for a float field).
+
+        The one check of an experiment's parameters, whoever sets them: ``--set``, a study file, a sweep, the
+        Python API (every run binds its parameters through it, :meth:`bind`).
+
+        Examples
+        --------
+        >>> get("reg-pd").check({"omega": 10})
+        {'omega': 10.0}
+        >>> get("reg-pd").check({"seed": 1.5})
+        Traceback (most recent call last):
+        ...
+        peintre.errors.ConfigError: seed: expected an integer, got 1.5 (float)
+        """
+        self.check_names(given, source=source, where=where)
+        out = {}
+        for k, v in given.items():
+            try:
+                out[k] = as_declared(k, v, self.types.get(k, Any))
+            except ConfigError as exc:
+                raise ConfigError(exc.args[0].split(": ", 1)[-1], source=source, key=f"{where}{k}", value=v) from exc
+        return out
+
+    def bind(self, arm: PlanarArm, **params: Any) -> Any:
+        """What the experiment runs with, for ``arm``: an instance of :attr:`params` (or, for a user's
+        keyword-style experiment, a dict), from the defaults and the user's checked ``params``.
+
+        Joint vectors of the defaults are adapted to ``arm.n`` (:func:`adapt_defaults`); :attr:`resolve` turns
+        the forms the user wrote (e.g. ``omega``, ``zeta``) into what runs (the ``kp``, ``kd``, ``ki`` arrays).
+        """
+        given = self.check(params)
+        check_arm(arm)
+        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params), **given}
+        bound: Any = self.params.of(full) if self.params is not None else full
+        return self.resolve(arm, bound) if self.resolve is not None else bound
 
     def parameters(self, arm: PlanarArm, **params: Any) -> dict[str, Any]:
-        """Every parameter the experiment runs with, for ``arm``, given the user's ``params``.
-
-        Unknown parameters and two forms of one setting are refused; joint vectors of the defaults are
-        adapted to ``arm.n`` (:func:`adapt_defaults`); :attr:`resolve` turns the forms into what runs.
+        """Every parameter the experiment runs with, for ``arm``, given the user's ``params`` (see :meth:`bind`).
 
         Examples
         --------
@@ -115,33 +179,21 @@ class Experiment:
         >>> p["omega"], p["kp"], p["kd"]
         (10.0, [100.0, 100.0, 100.0, 100.0], [20.0, 20.0, 20.0, 20.0])
         """
-        unknown = [k for k in params if k not in self.defaults]
-        if unknown:
-            k = unknown[0]
-            close = difflib.get_close_matches(k, list(self.defaults), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise UnknownNameError(
-                f"unknown parameter {k!r} for experiment {self.name!r}{hint} "
-                f"(known: {', '.join(sorted(self.defaults))})",
-                key=k,
-                value=params[k],
-            )
-        check_arm(arm)
-        check_forms(self.forms, params)
-        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params), **params}
-        return self.resolve(arm, full) if self.resolve is not None else full
+        bound = self.bind(arm, **params)
+        return bound.record() if isinstance(bound, Parameters) else bound
 
     def run(self, arm: PlanarArm, **params: Any) -> Outcome:
         """Run with ``params`` overriding the defaults; the Outcome's ``params`` holds what ran."""
-        full = self.parameters(arm, **params)
-        outcome = self.fn(arm, **full)
+        bound = self.bind(arm, **params)
+        outcome = self.fn(arm, bound) if self.params is not None else self.fn(arm, **bound)
         notes = tuple(outcome.notes)
         adapted = adapt_defaults(self.defaults, arm.n, given=params)
         if adapted:
             what = ", ".join(f"{k} = {_short(v)}" for k, v in adapted.items())
             notes += (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "
                       f"(extra joints take the last joint's value; joint 4 maps to the last joint): {what}",)
-        return Outcome(outcome.result, outcome.metrics, notes, {**full, **outcome.params})
+        record = bound.record() if isinstance(bound, Parameters) else bound
+        return Outcome(outcome.result, outcome.metrics, notes, {**record, **outcome.params})
 
 
 def check_forms(forms: Sequence[Sequence[Sequence[str]]], given: Mapping[str, Any], *, source: str | None = None,
@@ -208,26 +260,30 @@ def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, A
 EXPERIMENTS: dict[str, Experiment] = {}
 
 
-def experiment(name: str, *, part: str, title: str, equation: str = "",
+def experiment(name: str, *, part: str, title: str, equation: str = "", params: type[Parameters] | None = None,
                forms: tuple[tuple[tuple[str, ...], ...], ...] = (),
-               resolve: Callable[[PlanarArm, dict[str, Any]], dict[str, Any]] | None = None) -> Callable:
-    """Register ``fn(arm, *, param=default, ...) -> Outcome`` as the experiment ``name``.
+               resolve: Callable[[PlanarArm, Any], Any] | None = None) -> Callable:
+    """Register an experiment ``name``: ``fn(arm, p) -> Outcome`` with ``p`` an instance of ``params`` (the
+    built-in experiments), or ``fn(arm, *, param=default, ...) -> Outcome`` (keyword-only parameters, typed by
+    their annotations: a user's experiment).
 
-    ``forms`` and ``resolve`` are those of :class:`Experiment` (alternative forms of a setting, and how
-    they turn into what runs).
+    ``forms`` (default: ``params.FORMS``) and ``resolve`` are those of :class:`Experiment` (alternative forms of
+    a setting, and how they turn into what runs).
     """
 
     def wrap(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
-        sig = inspect.signature(fn)
-        defaults = {
-            p.name: p.default
-            for p in sig.parameters.values()
-            if p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is not inspect.Parameter.empty
-        }
+        if params is not None:
+            defaults, types = params.defaults(), params.types()
+        else:
+            sig = inspect.signature(fn)
+            defaults = {p.name: p.default for p in sig.parameters.values()
+                        if p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is not inspect.Parameter.empty}
+            types = signature_types(fn)
         if name in EXPERIMENTS:
             raise ConfigError(f"experiment {name!r} registered twice: give each experiment its own name", key="name",
                               value=name)
-        EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults, forms, resolve)
+        EXPERIMENTS[name] = Experiment(name, part, title, equation, fn, defaults,
+                                       forms or (params.FORMS if params is not None else ()), resolve, params, types)
         return fn
 
     return wrap

@@ -7,7 +7,7 @@ Euler); the Python engine takes any task or objective and also the adaptive inte
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from ..tasks.base import Objective, ObjectiveForm, Task, TaskForm
 from .integrators import _SCIPY_NAMES, ADAPTIVE, euler_step, rk4_step
 from .recording import recorded_rows
 
-__all__ = ["HUGE", "CompiledForms", "compiled_forms", "run_compiled", "run_python"]
+__all__ = ["HUGE", "CompiledForms", "kinematic_parts", "compiled_forms", "run_compiled", "run_python"]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -39,6 +39,13 @@ class CompiledForms(NamedTuple):
     resolver: tuple
     tasks: list[TaskForm]
     objectives: list[ObjectiveForm]
+
+
+def kinematic_parts(resolver: Resolver, tasks: Sequence[Task],
+                    objectives: Sequence[Objective]) -> list[tuple[str, Any]]:
+    """The objects of a kinematic run with their roles, for the engine rule (:func:`peintre.engine.decide`)."""
+    return ([("resolver", resolver)] + [(f"task {k + 1}", t) for k, t in enumerate(tasks)]
+            + [(f"objective {k + 1}", o) for k, o in enumerate(objectives)])
 
 
 def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], resolver: Resolver,

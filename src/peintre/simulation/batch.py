@@ -20,8 +20,8 @@ from ..errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiver
 from ..metrics.dynamic import energy_ref
 from ..model import PlanarArm
 from ..results import Result
-from .dynamic import as_spec, grid
-from .guard import ENERGY_RATIO, MAX_ABS, limit_warnings
+from .dynamic import compiled_controller, grid
+from .guard import ENERGY_RATIO, MAX_ABS, limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_dynamic
 
@@ -62,7 +62,7 @@ class BatchResult:
             warnings = [f"robot {b} diverged (see the batch's messages)"]
         warnings = [*warnings, *self.meta.get("warnings", [])]
         if arm is not None:
-            warnings += limit_warnings(arm.q_min, arm.q_max, self.t[:k], self.q[b, :k])
+            warnings += [f.message for f in limit_findings(arm.q_min, arm.q_max, self.t[:k], self.q[b, :k])]
         meta = {"robot": b, **{k2: v for k2, v in self.meta.items() if k2 != "messages"}}
         meta.update(warnings=warnings, success=not bool(self.diverged[b]))
         return Result(t=self.t[:k], q=self.q[b, :k], qd=self.qd[b, :k], tau=self.tau[b, :k], meta=meta, arm=arm)
@@ -145,13 +145,11 @@ def simulate_batch(
     if rec < 1:
         raise ConfigError(f"expected record_every >= 1, got {record_every!r}", key="record_every")
     h, nsub, n_ticks = grid(duration, dt, control_dt)
-    if callable(controller) and not hasattr(controller, "spec"):
-        raise ConfigError("simulate_batch runs built-in controllers only; use simulate for a Python "
-                          "callable", key="controller")
-    pre = preflight_dynamic(arm, controller, q0b, duration, dt, h, nsub, n_ticks, what="simulate_batch",
+    ctrl, choice = compiled_controller(controller, arm, "simulate_batch")  # the engine rule
+    pre = preflight_dynamic(arm, ctrl, q0b, duration, dt, h, nsub, n_ticks, what="simulate_batch", choice=choice,
                             record_every=rec)  # refuses before anything is allocated
     times = np.arange(n_ticks + 1) * h
-    spec = as_spec(controller, arm, times, q0b[0], qd0b[0])
+    spec = ctrl.compiled_form(arm, times, q0b[0], qd0b[0])
     nb = q0b.shape[0]
     kr = n_ticks // rec + 1
     Qb, QDb, TAUb = batch_logs(nb, kr, n)  # every row is written by run_batch
@@ -180,8 +178,9 @@ def simulate_batch(
         "n_substeps": nsub,
         "record_every": rec,
         "controller": spec.label,
-        "engine": "compiled",
-        "engine_reason": "",
+        "engine": choice.engine,
+        "engine_reason": choice.reason,
+        "engine_parts": [part.describe() for part in choice.parts],
         "n_robots": nb,
         "loop_time_s": loop_s,
         "robot_steps_per_s": nb * n_ticks / loop_s if loop_s > 0 else math.inf,

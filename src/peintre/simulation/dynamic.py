@@ -23,21 +23,21 @@ from .._kernels.loop import VARIABLES, energy_balance_k, loop_params, make_logs,
 from .._validate import finite_vector, positive_scalar
 from ..control import ConstantTorque
 from ..control.state import ControlState
-from ..engine import EngineChoice, check_engine, choose_engine
+from ..engine import EngineChoice, Form, check_engine, decide
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
 from ..metrics.dynamic import energy_ref, energy_scale
 from ..model import PlanarArm
-from ..results import Result
+from ..results import Result, RunFinding, record_findings
 from ._pyloop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_python
-from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_warnings
+from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .kinematic import SINGULAR_SIGMA
 from .plan import preflight_dynamic
 from .progress import watch
 from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
-__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_spec", "as_controller"]
+__all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_controller", "compiled_controller"]
 
 #: Default control period (s): 1 kHz.
 DEFAULT_CONTROL_DT = 1e-3
@@ -104,31 +104,25 @@ def as_controller(controller: Any, arm: PlanarArm) -> Any:
         ) from exc
 
 
-def _compiled_form(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
-    """The controller's declared compiled form (a ControlSpec), or None."""
-    declare = getattr(ctrl, "compiled_form", None)
-    return declare(arm, times, q0, qd0) if declare is not None else ctrl.spec(arm, times, q0, qd0)
+def _controller_choice(ctrl: Any, engine: str, integrator: str, what: str) -> EngineChoice:
+    """The engine rule (:func:`peintre.engine.decide`) asked of one controller and the integrator."""
+    adaptive = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
+    return decide(engine, [("controller", ctrl)], runs_python=adaptive, what=what)
 
 
-def _no_form_reason(ctrl: Any) -> str:
-    reason = getattr(ctrl, "engine_reason", lambda: None)()
-    return reason or f"{type(ctrl).__name__} has no compiled form"
+def compiled_controller(controller: Any, arm: PlanarArm, what: str) -> tuple[Any, EngineChoice]:
+    """The controller and the engine rule's answer for a loop that runs compiled forms only (the batch).
 
-
-def as_spec(controller: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Any:
-    """The compiled form (ControlSpec) of a controller, or the callable itself.
-
-    Raises a :class:`ConfigError` naming the class and the method when the controller has no compiled form
-    (a subclass that overrides ``torque``): the compiled loops cannot run it.
+    Raises a :class:`ConfigError` naming the class and the reason when the controller has no compiled form of
+    its own (a Python callable, a subclass that overrides ``torque``, a borrowed ``spec``).
     """
     ctrl = as_controller(controller, arm)
-    if not hasattr(ctrl, "spec"):
-        return ctrl
-    form = _compiled_form(ctrl, arm, times, q0, qd0)
-    if form is None:
-        raise ConfigError(f"the compiled loop cannot run this controller: {_no_form_reason(ctrl)}; "
-                          "use peintre.simulate, which runs it in Python", key="controller", value=type(ctrl).__name__)
-    return form
+    choice = _controller_choice(ctrl, "auto", "rk4", what)
+    part = choice.parts[0]
+    if part.form is not Form.COMPILED:
+        raise ConfigError(f"{what} runs built-in controllers only (a compiled form of their own): {part.reason}; "
+                          "use peintre.simulate, which runs it in Python", key="controller", value=part.name)
+    return ctrl, choice
 
 
 class _Plan(NamedTuple):
@@ -142,22 +136,15 @@ class _Plan(NamedTuple):
 
 
 def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray, engine: str,
-          integrator: str) -> _Plan:
-    """Choose the engine and gather what the chosen loop runs for ``ctrl``."""
-    reasons = [f"the adaptive integrator {integrator!r} runs in Python"] if integrator in ADAPTIVE else []
-    if not hasattr(ctrl, "spec"):  # a plain callable controller(t, q, qd)
-        name = getattr(ctrl, "__name__", type(ctrl).__name__)
-        choice = choose_engine(engine, reasons + [f"the controller {name!r} is a Python callable"],
-                               what="this simulation")
+          choice: EngineChoice) -> _Plan:
+    """Gather what the loop the engine rule chose (``choice``) runs for ``ctrl``."""
+    if choice.parts[0].form is Form.COMPILED and engine != "python":
+        # the compiled law: in the compiled loop, or in the Python loop of an adaptive integrator
+        return _Plan(ctrl.compiled_form(arm, times, q0, qd0), None, None, None, choice)
+    if not hasattr(ctrl, "torque"):  # a callable controller(t, q, qd), or a compiled tick called from Python
         return _Plan(None, ctrl, None, None, choice)
-    form = None if engine == "python" else _compiled_form(ctrl, arm, times, q0, qd0)
-    if form is None and engine != "python":
-        reasons.append(_no_form_reason(ctrl))
-    choice = choose_engine(engine, reasons, what="this simulation")
-    if form is not None and (choice.compiled or engine == "auto"):
-        return _Plan(form, None, None, None, choice)  # the compiled law (in the Python loop if adaptive)
     spec = ctrl.spec(arm, times, q0, qd0)
-    model = ctrl.model_for(arm)
+    model = ctrl.model_for(arm) if hasattr(ctrl, "model_for") else arm
     state = ControlState.start(model, spec.gains, spec.tref)
 
     def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -320,15 +307,16 @@ def simulate(
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
     rec = check_record_every(record_every)
-    pre = preflight_dynamic(arm, controller, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise,
-                            compiled=integrator not in ADAPTIVE, record_every=rec)  # refuses before allocating
+    check_engine(engine)
+    ctrl = as_controller(controller, arm)
+    choice = _controller_choice(ctrl, engine, integrator, "this simulation")  # the engine rule, asked once
+    pre = preflight_dynamic(arm, ctrl, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise, choice=choice,
+                            record_every=rec)  # refuses before allocating
     pre += thinning_warning(n_ticks, rec, "control ticks")
     times = np.arange(n_ticks + 1) * h
     noise = _noise(sensor_noise, seed, n_ticks + 1, n)
     P = packed(arm)
-    check_engine(engine)
-    ctrl = as_controller(controller, arm)
-    plan = _plan(ctrl, arm, times, q0a, qd0a, engine, integrator)
+    plan = _plan(ctrl, arm, times, q0a, qd0a, engine, choice)
     spec, fn, choice = plan.spec, plan.fn, plan.choice
     label = _label(ctrl, spec)
     tau_lim = spec.tau_lim if spec is not None else np.array(arm.tau_max, dtype=float)
@@ -380,7 +368,7 @@ def simulate(
     res = _result(arm, logs, k_done, times, spec, label, integrator, dt, h, nsub, choice, t_start,
                   stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None,
                   rec=rec, held=fn is None and _constant(spec))
-    res.meta["warnings"].extend(pre)
+    record_findings(res.meta, [RunFinding("preflight", w) for w in pre])
     if stop is not None and not ignore_errors:
         if stop.kind == "diverged":
             raise SimulationDiverged(message, result=res, time=float(times[min(stop.tick, n_ticks)]),
@@ -403,7 +391,7 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     q = logs.q[:k]
     r = logs.r[:k, :2]
     series: dict[str, np.ndarray] = {"energy": logs.energy[:k], "r": r}
-    warnings: list[str] = []
+    found: list[RunFinding] = []
     if spec is not None and spec.kind not in (ControlKind.ZERO, ControlKind.CONST):
         series["q_d"], series["qd_d"], series["qdd_d"] = (logs.ref[:k, i] for i in range(3))
         series["r_d"] = logs.r[:k, 2:]
@@ -420,11 +408,13 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         "compiled": engine.compiled,
         "engine": engine.engine,
         "engine_reason": engine.reason,
+        "engine_parts": [part.describe() for part in engine.parts],
         "success": success,
         "message": message,
         "sensor_noise": bool(noise.shape[0]),
         "record_every": rec,
-        "warnings": warnings,
+        "warnings": [],
+        "findings": [],
     }
     if rtol is not None:
         meta["rtol"], meta["atol"] = rtol, atol
@@ -434,7 +424,9 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         meta["saturated_fraction"] = float(logs.info[4]) / applied
         meta["saturated_fraction_joint"] = (logs.sat / applied).tolist()
         if logs.info[4]:
-            warnings.append(f"torque saturated in {100.0 * logs.info[4] / applied:.1f}% of the control periods")
+            share = float(logs.info[4]) / applied
+            found.append(RunFinding("saturation", f"torque saturated in {100.0 * share:.1f}% of the control periods",
+                                    value=share))
     frictionless = not (np.any(arm.viscous) or np.any(arm.coulomb))
     if k > 1 and frictionless and (rec == 1 or held):  # the work needs every period's torque
         # E(t) - E(0) - sum tau_j^T (q_{j+1} - q_j): exact balance under a torque held over each control period
@@ -448,9 +440,11 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
         meta["sigma_min_min"] = float(smin.min())
         if smin.min() < SINGULAR_SIGMA:
             when, share = t_rec[int(np.argmin(smin))], 100 * np.mean(smin < SINGULAR_SIGMA)
-            warnings.append(f"singular: sigma_min of J fell to {smin.min():.3g} at t = {when:g} s "
-                            f"(below {SINGULAR_SIGMA:g} on {share:.1f} % of the samples)")
-    warnings += limit_warnings(arm.q_min, arm.q_max, t_rec, q)
+            found.append(RunFinding("singular", f"singular: sigma_min of J fell to {smin.min():.3g} at t = {when:g} s "
+                                    f"(below {SINGULAR_SIGMA:g} on {share:.1f} % of the samples)", time=float(when),
+                                    value=float(smin.min()), threshold=SINGULAR_SIGMA))
+    found += limit_findings(arm.q_min, arm.q_max, t_rec, q)
+    record_findings(meta, found)
     meta.update(t_start.meta())  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
     return Result(t=t_rec, q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
                   arm=arm)

@@ -17,8 +17,9 @@ import numpy as np
 
 from .._kernels.loop import first_bad
 from ..errors import PeintreError
+from ..results import RunFinding
 
-__all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message", "limit_warnings"]
+__all__ = ["MAX_ABS", "ENERGY_RATIO", "ControllerFailed", "first_bad", "divergence_message", "limit_findings"]
 
 #: Largest magnitude accepted in q, qd, qdd, tau.
 MAX_ABS = 1e10
@@ -90,8 +91,9 @@ def divergence_message(
     )
 
 
-def limit_warnings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[str]:
-    """One warning per joint whose angle leaves ``[q_min, q_max]`` during a run (the start included).
+def limit_findings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[RunFinding]:
+    """One finding (kind ``"joint-limit"``) per joint whose angle leaves ``[q_min, q_max]`` during a run (the
+    start included): when it first did, the angle there and the limit it crossed.
 
     Parameters
     ----------
@@ -104,13 +106,13 @@ def limit_warnings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[str]:
 
     Returns
     -------
-    list of str
+    list of RunFinding
         Empty when every sample is inside the limits. The simulations do not enforce joint limits; this
         says when a run relied on poses the robot cannot take.
 
     Examples
     --------
-    >>> limit_warnings([-1.0], [1.0], [0.0, 1.0], [[0.5], [1.5]])
+    >>> [f.message for f in limit_findings([-1.0], [1.0], [0.0, 1.0], [[0.5], [1.5]])]
     ['q1 outside its limits [-1, 1] rad: 1.5 rad at t = 1 s (on 50.0 % of the samples)']
     """
     lo, hi = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
@@ -120,9 +122,11 @@ def limit_warnings(q_min: Any, q_max: Any, t: Any, q: Any) -> list[str]:
     if qa.ndim != 2 or qa.shape[0] == 0:
         return []
     out = (qa < lo) | (qa > hi)
-    msgs = []
+    found = []
     for j in np.nonzero(out.any(axis=0))[0]:
         k = int(np.argmax(out[:, j]))
-        msgs.append(f"q{j + 1} outside its limits [{lo[j]:g}, {hi[j]:g}] rad: {qa[k, j]:.6g} rad at t = {ta[k]:g} s "
-                    f"(on {100.0 * out[:, j].mean():.1f} % of the samples)")
-    return msgs
+        msg = (f"q{j + 1} outside its limits [{lo[j]:g}, {hi[j]:g}] rad: {qa[k, j]:.6g} rad at t = {ta[k]:g} s "
+               f"(on {100.0 * out[:, j].mean():.1f} % of the samples)")
+        found.append(RunFinding("joint-limit", msg, time=float(ta[k]), joint=int(j), value=float(qa[k, j]),
+                                threshold=float(lo[j] if qa[k, j] < lo[j] else hi[j])))
+    return found

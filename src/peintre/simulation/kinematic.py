@@ -17,18 +17,18 @@ from .._kernels import linalg as RK
 from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator, Status
 from .._validate import joint_array
-from ..engine import ENGINES, check_engine, choose_engine
+from ..engine import ENGINES, check_engine, decide
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged, UnknownNameError
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
 from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
-from ..results import Result
+from ..results import Result, RunFinding, record_findings
 from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance
-from ._clik import HUGE, compiled_forms, run_compiled, run_python
-from .guard import limit_warnings
+from ._clik import HUGE, compiled_forms, kinematic_parts, run_compiled, run_python
+from .guard import limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_kinematic
 from .progress import watch
@@ -224,14 +224,17 @@ def simulate_kinematic(
             "1/s or a smaller dt", key="gain", value=max(gains))
     # before any allocation (the engine is chosen below: the plan assumes the compiled loop for a fixed step)
     rec = check_record_every(record_every)
-    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, compiled=fixed and engine != "python",
+    adaptive = [] if fixed else [f"the adaptive integrator {integrator!r} runs in Python"]
+    parts = kinematic_parts(resolver, task_list, obj_list)
+    choice = decide(engine, parts, runs_python=adaptive, what="this kinematic run")  # the engine rule
+    pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, choice=choice,
                               record_every=rec) + thinning_warning(nsteps, rec, "steps")
     t_grid = np.arange(nsteps + 1) * dt
-    forms, reasons = (None, []) if engine == "python" else compiled_forms(
-        arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
-    if not fixed:
-        reasons.insert(0, f"the adaptive integrator {integrator!r} runs in Python")
-    choice = choose_engine(engine, reasons, what="this kinematic run")
+    forms = None
+    if choice.compiled:
+        forms, reasons = compiled_forms(arm, task_list, obj_list, resolver, np.arange(2 * nsteps + 1) * (dt / 2.0))
+        if forms is None:  # a declared compiled_form() that returned None for this run
+            choice = decide(engine, parts, runs_python=reasons, what="this kinematic run")
     message = ""
     tick = np.zeros(1, dtype=np.int64)  # the step reached, written by the loop at every step
     with watch("simulate_kinematic", nsteps, "steps") as bar:
@@ -244,7 +247,7 @@ def simulate_kinematic(
                 arm, task_list, obj_list, resolver, qa, t_grid, dt, integrator, rtol, atol, rec, tick)
     result = _assemble(arm, task_list, obj_list, resolver, t_grid, out_q, out_qd, out_diag, out_err, done,
                        integrator=integrator, dt=dt, engine=choice, rtol=rtol, atol=atol, wall0=wall0, rec=rec)
-    result.meta["warnings"].extend(pre)
+    record_findings(result.meta, [RunFinding("preflight", w) for w in pre])
     if status is Status.INTEGRATION_FAILED:
         raise IntegrationFailed(message, result=result.with_meta(success=False, message=message))
     if status in (Status.DIVERGED, Status.VELOCITY_DIVERGED):
@@ -295,42 +298,37 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
             series[f"sigma_min_level{lev + 1}"] = rows[:, lev, RK.D_SIGMA]
             series[f"cond_level{lev + 1}"] = rows[:, lev, RK.D_COND]
     series["manipulability"] = manipulability(arm, q)
-    warnings: list[str] = []
+    found: list[RunFinding] = []
     if k:
         for lev in range(rows.shape[1]):
             s = rows[:, lev, RK.D_SIGMA]
             if s.min() < SINGULAR_SIGMA:
                 what = {"augmented": "J_A", "pinv": "J", "nullspace": "J"}.get(
                     resolver.name, f"the matrix inverted at level {lev + 1}")
-                warnings.append(f"singular: sigma_min of {what} fell to {s.min():.3g} at t = "
-                                f"{float(t[np.argmin(s)]):g} s (below {SINGULAR_SIGMA:g} on "
-                                f"{100 * np.mean(s < SINGULAR_SIGMA):.1f} % of the samples)")
+                when = float(t[np.argmin(s)])
+                found.append(RunFinding(
+                    "singular", f"singular: sigma_min of {what} fell to {s.min():.3g} at t = {when:g} s (below "
+                    f"{SINGULAR_SIGMA:g} on {100 * np.mean(s < SINGULAR_SIGMA):.1f} % of the samples)",
+                    time=when, value=float(s.min()), threshold=SINGULAR_SIGMA))
         if resolver.name == "augmented":
             over = cond > resolver.warn_cond
             if over.any():
                 what = "switched to damped least squares" if resolver.switch_to_dls else "kept the pseudo-inverse"
-                warnings.append(
-                    f"algorithmic singularity: cond(J_A) exceeded {resolver.warn_cond:g} on "
-                    f"{100 * over.mean():.1f} % of the samples (first at t = {_first_time(t, over):g} s, "
-                    f"max {cond.max():.3g}); {what}")
+                found.append(RunFinding(
+                    "algorithmic-singularity",
+                    f"algorithmic singularity: cond(J_A) exceeded {resolver.warn_cond:g} on {100 * over.mean():.1f} % "
+                    f"of the samples (first at t = {_first_time(t, over):g} s, max {cond.max():.3g}); {what}",
+                    time=_first_time(t, over), value=float(cond.max()), threshold=float(resolver.warn_cond)))
         if k > 1:
-            step = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
-            sampled = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
-            jump = step > 10.0 * sampled + 1.0
-            if jump.any():
-                i, j = np.unravel_index(int(np.argmax(np.where(jump, step, 0.0))), step.shape)
-                warnings.append(
-                    f"unreliable integration: q{j + 1} moved {step[i, j] * (t[i + 1] - t[i]):.3g} rad in one "
-                    f"{'step' if rec == 1 else 'recorded interval'} at t = {t[i]:g} s "
-                    f"(a speed of {step[i, j]:.3g} rad/s, while the sampled speed was {sampled[i, j]:.3g} rad/s) "
-                    f"on {int(jump.any(axis=1).sum())} steps: a singularity was crossed; use damped least squares "
-                    "or a smaller dt")
-        warnings += limit_warnings(arm.q_min, arm.q_max, t, q)
+            found += _jump_findings(t, q, qd, rec)
+        found += limit_findings(arm.q_min, arm.q_max, t, q)
         fast = np.abs(qd) > arm.qd_max
         if fast.any():
             j = int(np.argmax(fast.any(axis=0)))
-            warnings.append(f"joint {j} exceeded its speed limit {arm.qd_max[j]:g} rad/s "
-                            f"(first at t = {_first_time(t, fast[:, j]):g} s)")
+            when = _first_time(t, fast[:, j])
+            found.append(RunFinding("speed-limit", f"joint {j} exceeded its speed limit {arm.qd_max[j]:g} rad/s "
+                                    f"(first at t = {when:g} s)", time=when, joint=j,
+                                    value=float(np.abs(qd[:, j]).max()), threshold=float(arm.qd_max[j])))
     meta: dict[str, Any] = {
         "integrator": integrator,
         "dt": float(dt),
@@ -342,9 +340,11 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         "objectives": [f"{o.label} (k0 = {o.gain:g})" for o in objectives],
         "engine": engine.engine,
         "engine_reason": engine.reason,
+        "engine_parts": [part.describe() for part in engine.parts],
         "duration": float(t_grid[-1]),
         "record_every": rec,
-        "warnings": warnings,
+        "warnings": [],
+        "findings": [],
         "sigma_min_min": float(sigma.min()) if k else math.nan,
         "cond_max": float(cond.max()) if k else math.nan,
         "success": done == t_grid.shape[0],
@@ -356,4 +356,22 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         meta["level_unit"] = "rad" if all(isinstance(x, JointTask) for x in tasks[1:]) else "task units"
     if integrator in ADAPTIVE:
         meta.update(rtol=float(rtol), atol=float(atol))
+    record_findings(meta, found)
     return Result(t=t, q=q, qd=qd, series=series, meta=meta, arm=arm)
+
+
+def _jump_findings(t: np.ndarray, q: np.ndarray, qd: np.ndarray, rec: int) -> list[RunFinding]:
+    """An "unreliable integration" finding when a joint moved far more in one step than its sampled speed says
+    (a singularity was crossed): the step's time, the joint, its speed over the step and the sampled one."""
+    step = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+    sampled = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
+    jump = step > 10.0 * sampled + 1.0
+    if not jump.any():
+        return []
+    i, j = np.unravel_index(int(np.argmax(np.where(jump, step, 0.0))), step.shape)
+    msg = (f"unreliable integration: q{j + 1} moved {step[i, j] * (t[i + 1] - t[i]):.3g} rad in one "
+           f"{'step' if rec == 1 else 'recorded interval'} at t = {t[i]:g} s (a speed of {step[i, j]:.3g} rad/s, "
+           f"while the sampled speed was {sampled[i, j]:.3g} rad/s) on {int(jump.any(axis=1).sum())} steps: a "
+           "singularity was crossed; use damped least squares or a smaller dt")
+    return [RunFinding("unreliable-integration", msg, time=float(t[i]), joint=int(j), value=float(step[i, j]),
+                       threshold=float(10.0 * sampled[i, j] + 1.0))]

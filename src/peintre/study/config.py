@@ -164,12 +164,9 @@ def _experiment_spec(e: Any, where: str, reg: dict[str, registry.Experiment], so
     params = e.get("params", {})
     if not isinstance(params, dict):
         raise ConfigError(f"expected a table, got {params!r}", source=source, key=f"{where}.params")
-    known = reg[name].defaults
     for k, v in params.items():
-        if k not in known:
-            raise _unknown(k, sorted(known), f"{where}.params.{k}", source)
         _check_param_value(v, source, f"{where}.params.{k}")
-    registry.check_forms(reg[name].forms, params, source=source, where=f"{where}.params.")
+    reg[name].check_names(params, source=source, where=f"{where}.params.")  # types: when it binds
     t = e.get("title")
     if t is not None and not isinstance(t, str):
         raise ConfigError(f"expected a string, got {t!r}", source=source, key=f"{where}.title", value=t)

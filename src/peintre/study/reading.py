@@ -37,25 +37,23 @@ MOVES_TOL = 1e-3
 #: 2.8e4 .. 1.7e5 and the largest joint speed 5.5e3 .. 4.2e4 rad/s.
 ROBUST_AFTER_WARNING = ("task_lost_fraction",)
 
-_AT_T = re.compile(r"at t = ([-+0-9.eE]+) s")
 _BAND = re.compile(r"^band_fraction_q\d+(_q\d+)*$")
 
 
 def integration_warning(rep: ExperimentReport) -> tuple[str, float | None] | None:
-    """The run's warning that its integration is unreliable, and the time it names; ``None`` without one.
+    """The run's finding that its integration is unreliable (kind ``"unreliable-integration"`` of
+    ``meta["findings"]``, see :class:`peintre.results.RunFinding`): its message and time; ``None`` without one.
 
     Examples
     --------
-    >>> r = ExperimentReport("a", "a", "p", "", "", {}, "ok", meta={"warnings": [
-    ...     "unreliable integration: q3 moved 4.39 rad in one step at t = 5.129 s (...)"]})
-    >>> integration_warning(r)[1]
-    5.129
+    >>> r = ExperimentReport("a", "a", "p", "", "", {}, "ok", meta={"findings": [
+    ...     {"kind": "unreliable-integration", "message": "q3 moved 4.39 rad in one step", "time": 5.129}]})
+    >>> integration_warning(r)
+    ('q3 moved 4.39 rad in one step', 5.129)
     """
-    for w in rep.meta.get("warnings") or []:
-        text = str(w)
-        if text.startswith("unreliable integration"):
-            m = _AT_T.search(text)
-            return text, float(m.group(1)) if m else None
+    for f in rep.meta.get("findings") or []:
+        if f.get("kind") == "unreliable-integration":
+            return str(f.get("message", "")), f.get("time")
     return None
 
 

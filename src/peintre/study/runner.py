@@ -39,11 +39,13 @@ _META_KEYS = (
     "success",
     "message",
     "warnings",
+    "findings",
     "energy_drift_rel",
     "sigma_min_min",
     "saturated_fraction",
     "engine",
     "engine_reason",
+    "engine_parts",
     "status",
 )
 

@@ -23,10 +23,11 @@ from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, P
 from ..errors import ConfigError
 from ..experiments import control as ctl
 from ..experiments.dynamics import joint_vector
+from ..experiments.parameters import Parameters
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
 from ..model import PlanarArm
-from ..simulation.dynamic import _noise, grid
+from ..simulation.dynamic import _noise, compiled_controller, grid
 from ..simulation.guard import ENERGY_RATIO, MAX_ABS
 from ..simulation.integrators import ADAPTIVE, check_integrator
 from ..trajectory import JointSpline
@@ -69,6 +70,14 @@ class Binding:
     part: str
     arm: PlanarArm
     defaults: Mapping[str, Any]
+    types: Mapping[str, Any]
+    params: type[Parameters]
+
+    def point(self, values: Mapping[str, Any]) -> Any:
+        """The experiment's parameters (its :class:`~peintre.experiments.parameters.Parameters`) of one point of
+        a sweep: ``values`` are the defaults, the spec's fixed values and a design row, already checked by type
+        when the spec was read (:func:`peintre.sweeps.spec.check_value`)."""
+        return self.params(**values)
 
 
 def binding(name: str, arm: PlanarArm) -> Binding:
@@ -88,7 +97,7 @@ def binding(name: str, arm: PlanarArm) -> Binding:
             key="experiment", value=name)
     cls, part = SWEEPABLE[name]
     defaults = {**exp.defaults, **adapt_defaults(exp.defaults, arm.n)}
-    return Binding(name, cls, part, arm, defaults)
+    return Binding(name, cls, part, arm, defaults, exp.types, exp.params)
 
 
 @dataclass
@@ -119,32 +128,33 @@ class Batch:
     max_abs: float
 
 
-def time_grid(p: Mapping[str, Any]) -> tuple[float, int, int]:
-    """(control period h, substeps per period, control periods) of the parameters ``p``, each of
-    ``duration``, ``dt``, ``control_dt`` checked a positive finite number first (a ConfigError naming it)."""
-    for k in ("duration", "dt", "control_dt"):
-        positive_scalar(p[k], k)
-    return grid(float(p["duration"]), float(p["dt"]), float(p["control_dt"]))
+def time_grid(duration: Any, dt: Any, control_dt: Any) -> tuple[float, int, int]:
+    """(control period h, substeps per period, control periods) of a point's ``duration``, ``dt`` and
+    ``control_dt`` (s), each checked a positive finite number first (a ConfigError naming it)."""
+    grid_values = {"duration": duration, "dt": dt, "control_dt": control_dt}
+    for k, v in grid_values.items():
+        positive_scalar(v, k)
+    return grid(float(duration), float(dt), float(control_dt))
 
 
-def _structure(p: Mapping[str, Any]) -> tuple[float, int, int, float, str]:
-    integrator = check_integrator(p["integrator"])
+def _structure(p: Any) -> tuple[float, int, int, float, str]:
+    integrator = check_integrator(p.integrator)
     if integrator in ADAPTIVE:
         raise ConfigError(f"a sweep needs a fixed-step integrator, got {integrator!r}", key="integrator",
                           value=integrator)
-    h, nsub, n_ticks = time_grid(p)
-    return h, nsub, n_ticks, float(p["dt"]), integrator
+    h, nsub, n_ticks = time_grid(p.duration, p.dt, p.control_dt)
+    return h, nsub, n_ticks, float(p.dt), integrator
 
 
-def _reference(b: Binding, p: Mapping[str, Any]) -> tuple[Any, np.ndarray, np.ndarray]:
+def _reference(b: Binding, p: Any) -> tuple[Any, np.ndarray, np.ndarray]:
     """(reference, start q0, configuration where the gains take the inertia) of point ``p``."""
     if b.part == "regulation":
-        q0 = joint_vector(b.arm, p["q0"], "q0")
-        target = joint_vector(b.arm, p["q_d"], "q_d")
+        q0 = joint_vector(b.arm, p.q0, "q0")
+        target = joint_vector(b.arm, p.q_d, "q_d")
         return target, q0, target
-    qs = joint_vector(b.arm, p["q_start"], "q_start")
-    qe = joint_vector(b.arm, p["q_end"], "q_end")
-    return JointSpline(qs, qe, float(p["spline_duration"]), str(p["profile"])), qs, qs
+    qs = joint_vector(b.arm, p.q_start, "q_start")
+    qe = joint_vector(b.arm, p.q_end, "q_end")
+    return JointSpline(qs, qe, float(p.spline_duration), str(p.profile)), qs, qs
 
 
 class _Cache(dict):
@@ -154,14 +164,15 @@ class _Cache(dict):
         return self[key]
 
 
-def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
-    """The arrays of one compiled batch for ``points`` (full parameter sets sharing the STRUCTURAL values).
+def batch_arrays(b: Binding, points: Sequence[Any]) -> Batch:
+    """The arrays of one compiled batch for ``points`` (the experiment's parameters, :meth:`Binding.point`, of
+    points sharing the STRUCTURAL values).
 
     Each point gets what :func:`peintre.experiments.control` would simulate: the plant
     ``arm.with_payload(payload)`` with torques limited to ``tau_max``, gains from ``gains`` / ``omega`` /
     ``zeta`` on the nominal model, the reference and start of the experiment, and the noise table of
     :func:`peintre.simulate` for ``(sensor_noise, sensor_noise_qd)`` and ``seed``. The per-point work is a
-    few dictionary look-ups and array writes (see :func:`plant_column` and :func:`frequency_gains`).
+    few cache look-ups and array writes (see :func:`plant_column` and :func:`frequency_gains`).
     """
     h, nsub, n_ticks, dt, integrator = _structure(points[0])
     times = np.arange(n_ticks + 1) * h
@@ -183,18 +194,19 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
         rkey = _ref_key(b, p)
         if rkey not in refs:
             reference, q0, q_ref = _reference(b, p)
-            ctrl = b.cls(reference, gains=_experiment_gains(b, p, q_ref), model=b.arm)
-            specs.append(ctrl.spec(b.arm, times, q0, np.zeros(n)))
+            ctrl, _ = compiled_controller(b.cls(reference, gains=_experiment_gains(b, p, q_ref), model=b.arm), b.arm,
+                                          f"a sweep of {b.name}")  # the engine rule: its compiled form runs
+            specs.append(ctrl.compiled_form(b.arm, times, q0, np.zeros(n)))
             refs[rkey] = (len(jrefs), q0, q_ref, unit_inertia(b, q_ref))
             jrefs.append(specs[-1].jref)
         row, q0, q_ref, m = refs[rkey]
-        Ps[j], TL[j], elims[j] = plants.get_or((float(p["payload"]), float(p["tau_max"])), lambda p=p: _plant(b, P0, p))
-        G[j] = gains.get_or((repr([p[k] for k in GAIN_PARAMS]), rkey),
+        Ps[j], TL[j], elims[j] = plants.get_or((float(p.payload), float(p.tau_max)), lambda p=p: _plant(b, P0, p))
+        G[j] = gains.get_or((repr([getattr(p, k) for k in GAIN_PARAMS]), rkey),
                             lambda p=p, q_ref=q_ref, m=m: frequency_gains(b, p, q_ref, m))
         Q0[j], jidx[j] = q0, row
-        sigma = (float(p["sensor_noise"]), float(p["sensor_noise_qd"]))
+        sigma = (float(p.sensor_noise), float(p.sensor_noise_qd))
         if sigma != (0.0, 0.0):  # simulate's table is empty then
-            table = _noise(sigma, int(p["seed"]), n_ticks + 1, n)
+            table = _noise(sigma, int(p.seed), n_ticks + 1, n)
             nidx[j] = len(noises)
             noises.append(table)
     spec = specs[0]
@@ -205,14 +217,14 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
         h=h, integ=int(Integrator.from_label(integrator)), max_abs=MAX_ABS)
 
 
-def _ref_key(b: Binding, p: Mapping[str, Any]) -> tuple:
+def _ref_key(b: Binding, p: Any) -> tuple:
     """The values that fix a point's reference and start (before any validation)."""
     if b.part == "regulation":
-        return (tuple(p["q0"]), tuple(p["q_d"]))
-    return (tuple(p["q_start"]), tuple(p["q_end"]), p["spline_duration"], p["profile"])
+        return (tuple(p.q0), tuple(p.q_d))
+    return (tuple(p.q_start), tuple(p.q_end), p.spline_duration, p.profile)
 
 
-def frequency_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray, m: np.ndarray) -> np.ndarray:
+def frequency_gains(b: Binding, p: Any, q_ref: np.ndarray, m: np.ndarray) -> np.ndarray:
     """``(kp, kd, ki)`` (3, N) of the experiment's gains: ``kp``/``kd``/``ki`` or a preset as the experiment
     takes them, or
     :meth:`~peintre.control.Gains.from_frequency` with the joint inertia ``m`` taken once per reference
@@ -220,10 +232,10 @@ def frequency_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray, m: np.n
     ``ki = 0.1 omega kp`` (the same operations, so the same bits; the tests compare with the experiment's
     own gains).
     """
-    if any(p.get(k) is not None for k in ("kp", "kd", "ki", "gains")):
+    if any(v is not None for v in (p.kp, p.kd, p.ki, p.gains)):
         g = _experiment_gains(b, p, q_ref)
         return np.stack([g.kp, g.kd, g.ki])
-    w, z = float(p["omega"]), float(p["zeta"])
+    w, z = float(p.omega), float(p.zeta)
     kp = m * w**2
     return np.broadcast_to(np.stack([kp, 2.0 * z * w * m, 0.1 * w * kp]), (3, b.arm.n))
 
@@ -232,12 +244,12 @@ def unit_inertia(b: Binding, q_ref: np.ndarray) -> np.ndarray:
     """The ``m`` of :meth:`Gains.from_frequency` for the experiment (``omega = zeta = 1`` gives ``kp = m``
     exactly), taken at the reference configuration ``q_ref``."""
     unit = b.cls is ComputedTorque
-    return _experiment_gains(b, {"omega": 1.0, "zeta": 1.0}, q_ref).kp[: 1 if unit else None]
+    return _experiment_gains(b, ctl.JointGains(omega=1.0, zeta=1.0), q_ref).kp[: 1 if unit else None]
 
 
-def _experiment_gains(b: Binding, p: Mapping[str, Any], q_ref: np.ndarray) -> Any:
+def _experiment_gains(b: Binding, p: Any, q_ref: np.ndarray) -> Any:
     """The experiment's own gains for the parameters ``p`` (``kp``/``kd``/``ki``, a preset, or omega/zeta)."""
-    return ctl._gains(b.arm, dict(p), lambda: q_ref, unit=b.cls is ComputedTorque)
+    return ctl._gains(b.arm, p, lambda: q_ref, unit=b.cls is ComputedTorque)
 
 
 def plant_column(arm: PlanarArm, P: np.ndarray, payload: float) -> np.ndarray:
@@ -260,9 +272,9 @@ def _stack(tables: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
     return np.ascontiguousarray(np.stack(tables))
 
 
-def _plant(b: Binding, P0: np.ndarray, p: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, float]:
+def _plant(b: Binding, P0: np.ndarray, p: Any) -> tuple[np.ndarray, np.ndarray, float]:
     """(packed plant, applied-torque limits, energy-guard limit) of ``payload`` and ``tau_max``."""
-    payload, lim = float(p["payload"]), float(p["tau_max"])
+    payload, lim = float(p.payload), float(p.tau_max)
     if payload < 0 or not lim > 0:  # the experiment's own check names the parameter
         ctl._plant(b.arm, payload, lim)
     P = plant_column(b.arm, P0, payload)
@@ -282,7 +294,7 @@ def own_tables(b: Binding, names: Iterable[str], fixed: Mapping[str, Any]) -> tu
     >>> own_tables(binding("track-computed-torque", PlanarArm.default()), ["omega"], {"sensor_noise": 1e-3})
     (True, False)
     """
-    p = {**b.defaults, **fixed}
+    p = b.point({**b.defaults, **fixed})
     names = set(names)
-    noisy = bool(names & set(NOISE_PARAMS)) or any(float(p[k]) for k in NOISE_PARAMS)
+    noisy = bool(names & set(NOISE_PARAMS)) or bool(p.sensor_noise or p.sensor_noise_qd)
     return noisy, bool(names & set(REFERENCE_PARAMS))

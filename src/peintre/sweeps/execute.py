@@ -129,10 +129,10 @@ def run_chunk(task: ChunkTask) -> ChunkStats:
     spec = task.spec
     b = binding(spec.experiment, spec.arm)
     rows = task.points.rows(0, task.points.n)
-    params = [point_params(spec, b.defaults, r) for r in rows]
+    params = [point_params(spec, b, r) for r in rows]
     groups: dict[tuple, list[int]] = {}
     for j, p in enumerate(params):
-        groups.setdefault(tuple(p[k] for k in STRUCTURAL), []).append(j)
+        groups.setdefault(tuple(getattr(p, k) for k in STRUCTURAL), []).append(j)
     out = np.empty((len(params), len(METRICS)))
     infos = np.zeros((len(params), 5), dtype=np.int64)
     at = np.full(len(params), math.nan)
@@ -178,8 +178,8 @@ def default_chunk_size(spec: SweepSpec, design: Design) -> int:
     Depends only on the spec (not on the workers), so that a resumed sweep keeps its chunks.
     """
     b = binding(spec.experiment, spec.arm)
-    p = {**b.defaults, **spec.fixed}
-    ticks = max(1, round(float(p["duration"]) / float(p["control_dt"])))
+    p = b.point({**b.defaults, **spec.fixed})
+    ticks = max(1, round(float(p.duration) / float(p.control_dt)))
     noisy, own_reference = own_tables(b, spec.names, spec.fixed)
     per_point = 64 + 8 * (ticks + 1) * b.arm.n * (2 * noisy + 3 * own_reference)  # noise (2N), reference (3N)
     size = min(CHUNK_STEPS / ticks, CHUNK_BYTES / per_point, math.ceil(design.n / 16))

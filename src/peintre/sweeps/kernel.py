@@ -9,15 +9,16 @@ from typing import Any
 import numpy as np
 
 from .._kernels.sweep import METRICS, sweep_batch, want_mask
-from .binding import batch_arrays, binding
+from .binding import Binding, batch_arrays, binding
 from .spec import SweepSpec
 
 __all__ = ["point_params", "run_kernel", "warm_up"]
 
 
-def point_params(spec: SweepSpec, defaults: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
-    """A point's parameters: the experiment's defaults, the spec's fixed values, then the design row."""
-    return {**defaults, **spec.fixed, **row}
+def point_params(spec: SweepSpec, b: Binding, row: Mapping[str, Any]) -> Any:
+    """A point's parameters (the experiment's :class:`~peintre.experiments.parameters.Parameters`): its
+    defaults, the spec's fixed values, then the design row."""
+    return b.point({**b.defaults, **spec.fixed, **row})
 
 
 def run_kernel(x: Any, want: int, threads: int, n_ticks: int) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +44,7 @@ def warm_up(spec: SweepSpec, point: Mapping[str, Any]) -> None:
     """Load the compiled sweep batch in this process (numba's cache) by running ``point`` (a design row) for
     two control periods; nothing is written. A Dask worker does it once, before its first chunk."""
     b = binding(spec.experiment, spec.arm)
-    p = point_params(spec, b.defaults, point)
+    p = point_params(spec, b, point)
     x = batch_arrays(b, [p])
     run_kernel(x, want_mask(spec.metrics), 1, min(2, x.n_ticks))
 

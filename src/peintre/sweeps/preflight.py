@@ -170,13 +170,13 @@ def _hours(seconds: float) -> str:
 def _structures(b: Binding, spec: SweepSpec, design: Design) -> dict[tuple, int]:
     """Points per distinct (duration, dt, control_dt, integrator)."""
     base = {**b.defaults, **spec.fixed}
-    cols = [k for k in STRUCTURAL if k in design.columns]
-    if not cols:
-        return {tuple(base[k] for k in STRUCTURAL): design.n}
+    if not any(k in design.columns for k in STRUCTURAL):
+        p = b.point(base)
+        return {tuple(getattr(p, k) for k in STRUCTURAL): design.n}
     out: dict[tuple, int] = {}
     for i in range(design.n):
-        p = {**base, **design.point(i)}
-        key = tuple(p[k] for k in STRUCTURAL)
+        p = b.point({**base, **design.point(i)})
+        key = tuple(getattr(p, k) for k in STRUCTURAL)
         out[key] = out.get(key, 0) + 1
     return out
 
@@ -214,7 +214,7 @@ def plan_sweep(spec: SweepSpec, design: Design, size: int, *, concurrent: int = 
     b = binding(spec.experiment, spec.arm)
     steps = robot_steps = max_ticks = 0
     for key, count in _structures(b, spec, design).items():
-        _h, nsub, n_ticks = time_grid(dict(zip(STRUCTURAL, key, strict=True)))
+        _h, nsub, n_ticks = time_grid(*key[:3])  # duration, dt, control_dt
         steps += count * n_ticks * nsub
         robot_steps += count * n_ticks
         max_ticks = max(max_ticks, n_ticks)
@@ -246,7 +246,8 @@ def check_design_size(spec: SweepSpec) -> int:
     b = binding(spec.experiment, spec.arm)
     n = design_points(spec)
     base = {**b.defaults, **spec.fixed}
-    grids = [time_grid({**base, **_ends(spec, k)}) for k in (0, 1)]  # the structural factors at either end
+    ends = [b.point({**base, **_ends(spec, k)}) for k in (0, 1)]  # the structural factors at either end
+    grids = [time_grid(p.duration, p.dt, p.control_dt) for p in ends]
     ticks = min(g[2] for g in grids)
     steps = n * min(g[1] * g[2] for g in grids)
     lim = rp.Limits.current()
@@ -277,9 +278,10 @@ def _ends(spec: SweepSpec, end: int) -> dict[str, Any]:
     return out
 
 
-def one_point_plan(spec: SweepSpec, b: Binding, p: Mapping[str, Any]) -> SweepPlan:
-    """The plan of the one point ``p`` (a whole parameter set): checked before its arrays are built."""
-    _h, nsub, n_ticks = time_grid(p)
+def one_point_plan(spec: SweepSpec, b: Binding, p: Any) -> SweepPlan:
+    """The plan of the one point ``p`` (its parameters, :meth:`Binding.point`): checked before its arrays are
+    built."""
+    _h, nsub, n_ticks = time_grid(p.duration, p.dt, p.control_dt)
     return SweepPlan(1, 1, 1, n_ticks, n_ticks * nsub, n_ticks, _chunk_bytes(b, spec, 1, n_ticks, 1), 1)
 
 
@@ -295,10 +297,10 @@ def _feasibility(b: Binding, spec: SweepSpec, design: Design) -> tuple[dict, dic
     base = {**b.defaults, **spec.fixed}
     idx = list(_sample(design.n))
     for s in range(0, len(idx), _PASS):
-        groups: dict[tuple, list[dict[str, Any]]] = {}
+        groups: dict[tuple, list[Any]] = {}
         for i in idx[s:s + _PASS]:  # the noise does not enter the checks: no noise tables
-            p = {**base, **design.point(i), "sensor_noise": 0.0, "sensor_noise_qd": 0.0}
-            groups.setdefault(tuple(p[k] for k in STRUCTURAL), []).append(p)
+            p = b.point({**base, **design.point(i), "sensor_noise": 0.0, "sensor_noise_qd": 0.0})
+            groups.setdefault(tuple(getattr(p, k) for k in STRUCTURAL), []).append(p)
         for points in groups.values():
             for verdict in point_verdicts(b, batch_arrays(b, points), points):
                 bad = [f for f in verdict if f.severity is rp.Severity.FAILED]
@@ -312,7 +314,7 @@ def _feasibility(b: Binding, spec: SweepSpec, design: Design) -> tuple[dict, dic
     return refused, warned, n_ref, n_warn, example
 
 
-def point_verdicts(b: Binding, x: Batch, points: list[Mapping[str, Any]]) -> list[list[rp.Finding]]:
+def point_verdicts(b: Binding, x: Batch, points: list[Any]) -> list[list[rp.Finding]]:
     """For each point of the batch ``x``, the findings ``peintre run`` would make before running it (checks
     allowed on purpose, :func:`peintre.simulation.plan.allow`, are warnings).
 
@@ -350,7 +352,7 @@ def point_verdicts(b: Binding, x: Batch, points: list[Mapping[str, Any]]) -> lis
             if axes[key] is not None:
                 found.append(axes[key])
         if np.isfinite(x.TL[j]).any():
-            pay = float(p["payload"])
+            pay = float(p.payload)
             arm = arms.setdefault(pay, b.arm.with_payload(pay) if pay else b.arm)
             found += rp.torque_findings(arm, x.TL[j], x.Q0[j], None if tracking else q_chk)
         out.append([rp.Finding(f.check, rp.Severity.WARNING, f.message)
@@ -428,7 +430,8 @@ def _probe(spec: SweepSpec, b: Any) -> None:
             raise ConfigError(f"{what}: {exc}", source=spec.source, key=key, value=v) from exc
 
 
-def _probe_point(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+def _probe_point(spec: SweepSpec, b: Any, values: Mapping[str, Any]) -> None:
+    p = b.point(values)
     _one_point_fits(spec, b, p)
     batch_arrays(b, [p])
 
@@ -448,6 +451,6 @@ def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> 
     return None
 
 
-def _one_point_fits(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
+def _one_point_fits(spec: SweepSpec, b: Any, p: Any) -> None:
     """Refuse (RunTooLarge) a probe point that alone exceeds the limits, before its arrays are allocated."""
     one_point_plan(spec, b, p).check()

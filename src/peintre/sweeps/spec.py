@@ -33,6 +33,8 @@ from typing import Any
 
 from .._kernels import packed
 from ..errors import ConfigError
+from ..experiments.parameters import as_declared, scalar_type, type_name
+from ..experiments.registry import JOINT_VECTOR_PARAMS
 from ..model import PlanarArm
 from .binding import EXTRA_METRICS, PART_METRICS, binding
 
@@ -195,31 +197,22 @@ def _metrics(source: str, metrics: Any, part: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(metrics))
 
 
-def check_value(source: str, key: str, name: str, value: Any, default: Any, n: int) -> Any:
-    """``value`` for parameter ``name`` if it has the type of its ``default`` (joint vectors: N numbers)."""
-    if isinstance(default, bool):
-        return _typed(source, key, value, bool)
-    if isinstance(default, float):
-        return _typed(source, key, value, float)
-    if isinstance(default, int):
-        return _typed(source, key, value, int)
-    if isinstance(default, str):
-        return _typed(source, key, value, str)
-    if default is None:  # an optional form (kp, kd, ki lists or a gains preset): a name, numbers, or N numbers
-        ok = isinstance(value, (str, int, float)) and not isinstance(value, bool) or (
-            isinstance(value, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value))
-        if not ok:
-            raise _err(source, key, f"expected a name, a number or a list of numbers, got {value!r}", value)
-        return [float(x) for x in value] if isinstance(value, list) else value
-    if isinstance(default, (list, tuple)):
-        if not (isinstance(value, list) and len(value) == n
-                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)):
+def check_value(source: str, key: str, name: str, value: Any, hint: Any, n: int) -> Any:
+    """``value`` for parameter ``name`` as its declared type ``hint`` holds it (a joint vector: ``n`` numbers, one
+    per joint), or a ConfigError naming the spec file and ``key``; lists come back as lists."""
+    try:
+        v = as_declared(name, value, hint)
+    except ConfigError as exc:
+        raise _err(source, key, str(exc.args[0]).split(": ", 1)[-1], value) from exc
+    if isinstance(v, tuple):
+        if name in JOINT_VECTOR_PARAMS and len(v) != n:
             raise _err(source, key, f"expected a list of {n} numbers (one per joint), got {value!r}", value)
-        return [float(x) for x in value]
-    raise _err(source, key, f"parameter {name!r} cannot be set from a sweep", value)
+        return list(v)
+    return v
 
 
 def _param(source: str, key: str, name: str, b: Any) -> Any:
+    """The declared type of parameter ``name`` of the binding ``b``, or a ConfigError naming it."""
     if name not in b.defaults:
         import difflib
 
@@ -227,7 +220,7 @@ def _param(source: str, key: str, name: str, b: Any) -> Any:
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise _err(source, key, f"{b.name!r} has no parameter {name!r}{hint} (known: "
                                 f"{', '.join(sorted(b.defaults))})", name)
-    return b.defaults[name]
+    return b.types[name]
 
 
 def _fixed(source: str, fixed: Any, b: Any) -> dict[str, Any]:
@@ -244,26 +237,25 @@ def _factors(source: str, factors: Any, b: Any, design: str) -> tuple[Factor, ..
 
 
 def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Factor:
-    default = _param(source, key, name, b)
+    hint = scalar_type(_param(source, key, name, b))
     n = b.arm.n
     if isinstance(v, list):
         if not v:
             raise _err(source, key, "empty list of levels", v)
-        return Factor(name, levels=tuple(check_value(source, f"{key}[{i}]", name, x, default, n)
+        return Factor(name, levels=tuple(check_value(source, f"{key}[{i}]", name, x, hint, n)
                                          for i, x in enumerate(v)))
     if not (isinstance(v, Mapping) and len(v) == 1):
         raise _err(source, key, "expected a list of levels or one of { uniform | loguniform | integers | linspace "
                                 "| logspace = [...] }", v)
     (kind, args), = v.items()
-    numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
     if kind in GRID_HELPERS:
-        return _grid_helper(source, f"{key}.{kind}", name, kind, args, default, numeric)
+        return _grid_helper(source, f"{key}.{kind}", name, kind, args, hint)
     if kind not in DISTRIBUTIONS:
         raise _err(source, key, f"unknown range {kind!r} (expected {', '.join(DISTRIBUTIONS + GRID_HELPERS)})", kind)
     if design == "grid":
         raise _err(source, f"{key}.{kind}", "a grid design takes levels (or linspace/logspace), not a range")
-    if not numeric or (kind == "integers") != isinstance(default, int):
-        raise _err(source, f"{key}.{kind}", f"a {kind} range does not fit {name!r} (default {default!r})")
+    if hint not in (int, float) or (kind == "integers") != (hint is int):
+        raise _err(source, f"{key}.{kind}", f"a {kind} range does not fit {name!r} (of type {type_name(hint)})")
     if not (isinstance(args, list) and len(args) == 2 and all(isinstance(a, (int, float)) for a in args)):
         raise _err(source, f"{key}.{kind}", "expected [low, high]", args)
     lo, hi = float(args[0]), float(args[1])
@@ -274,11 +266,11 @@ def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Fa
     return Factor(name, distribution=kind, low=lo, high=hi)
 
 
-def _grid_helper(source: str, key: str, name: str, kind: str, args: Any, default: Any, numeric: bool) -> Factor:
+def _grid_helper(source: str, key: str, name: str, kind: str, args: Any, hint: Any) -> Factor:
     import numpy as np
 
-    if not (numeric and isinstance(default, float)):
-        raise _err(source, key, f"{kind} makes float levels; {name!r} has default {default!r}")
+    if hint is not float:
+        raise _err(source, key, f"{kind} makes float levels; {name!r} is of type {type_name(hint)}")
     if not (isinstance(args, list) and len(args) == 3 and isinstance(args[2], int) and args[2] >= 1
             and all(isinstance(a, (int, float)) for a in args[:2])):
         raise _err(source, key, "expected [start, stop, count >= 1]", args)

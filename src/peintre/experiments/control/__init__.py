@@ -29,11 +29,13 @@ Importing this package registers them all, in that order.
 from __future__ import annotations
 
 from .. import kinematic as _kinematic  # noqa: F401  (registers first: `peintre list` keeps its order)
+from .common import ControlRun, JointGains
 from .common import _gains as _gains  # used by peintre.sweeps (the per-point shortcuts)
 from .common import _plant as _plant
-from .joint_regulation import REG_Q_D
-from .joint_tracking import TRACK_Q_END
-from .task_space import INNER, TASK_Q_GUESS
+from .joint_regulation import REG_Q_D, PIDRegulation, Regulation
+from .joint_tracking import TRACK_Q_END, PayloadTracking, Tracking
+from .task_space import INNER, TASK_Q_GUESS, OneLayer, TwoLayer
 from .task_space import _start_on_circle as _start_on_circle  # used by the HQP experiments
 
-__all__ = ["REG_Q_D", "TRACK_Q_END", "TASK_Q_GUESS", "INNER"]
+__all__ = ["REG_Q_D", "TRACK_Q_END", "TASK_Q_GUESS", "INNER", "ControlRun", "JointGains", "Regulation", "PIDRegulation",
+           "Tracking", "PayloadTracking", "OneLayer", "TwoLayer"]

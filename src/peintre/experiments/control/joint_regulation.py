@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
@@ -14,21 +13,37 @@ from ...metrics.dynamic import regulation_metrics
 from ...model import PlanarArm
 from ..dynamics import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
-from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _outcome, _plant, _ran_with, _run
+from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
-__all__ = ["REG_Q_D", "reg_pd", "reg_pid", "reg_pd_gravity"]
+__all__ = ["REG_Q_D", "Regulation", "PIDRegulation", "reg_pd", "reg_pid", "reg_pd_gravity"]
 
 #: Regulation target (rad), from the report's q0 = (0, -pi/4, -pi/4, -pi/4).
 REG_Q_D = [math.pi / 4, -math.pi / 4, math.pi / 4, math.pi / 4]
 
 
-def _resolve_regulation(arm: PlanarArm, p: dict[str, Any]) -> dict[str, Any]:
-    return _gain_record(p, _gains(arm, p, lambda: joint_vector(arm, p["q_d"], "q_d"), unit=False))
+@dataclasses.dataclass(frozen=True)
+class Regulation(JointGains, ControlRun):
+    """Regulation from ``q0`` to ``q_d`` (rad) at rest; the gains from ``omega`` (rad/s) and ``zeta`` at ``q_d``,
+    from ``kp``/``kd``/``ki`` or from the preset ``gains`` (see :mod:`peintre.experiments.control`)."""
+
+    q0: tuple[float, ...] = tuple(Q_REPORT)
+    q_d: tuple[float, ...] = tuple(REG_Q_D)
 
 
-def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: dict[str, Any]) -> Outcome:
-    qa, target = joint_vector(arm, p["q0"], "q0"), joint_vector(arm, p["q_d"], "q_d")
-    plant = _plant(arm, p["payload"], p["tau_max"])
+@dataclasses.dataclass(frozen=True)
+class PIDRegulation(Regulation):
+    """:class:`Regulation` over 10 s: the integral needs the time to remove the error."""
+
+    duration: float = 10.0
+
+
+def _resolve_regulation(arm: PlanarArm, p: Regulation) -> Regulation:
+    return _gain_record(p, _gains(arm, p, lambda: joint_vector(arm, p.q_d, "q_d"), unit=False))
+
+
+def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: Regulation) -> Outcome:
+    qa, target = joint_vector(arm, p.q0, "q0"), joint_vector(arm, p.q_d, "q_d")
+    plant = _plant(arm, p.payload, p.tau_max)
     g = _gains(arm, p, lambda: target, unit=False)
     res = _run(plant, qa, cls(target, gains=g, model=arm), name, p)
     metrics = regulation_metrics(res, target)
@@ -51,48 +66,24 @@ def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: dict[s
     return _outcome(res, metrics, notes, p, _ran_with(g))
 
 
-_REG_DOC = ("Regulation from ``q0`` to ``q_d`` (rad) at rest; the gains from ``omega`` (rad/s) and ``zeta`` at "
-            "``q_d``, from ``kp``/``kd``/``ki`` or from the preset ``gains`` (see :mod:`peintre.experiments.control`).")
-_REG = dict(part="regulation", forms=(JOINT_GAIN_FORMS,), resolve=_resolve_regulation)
-
-
-# The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
-# parameter list (the registry reads them; `peintre list --json` and the study files use them), so each one
-# is spelt out where a reader looks for it; the shared logic is in _regulation.
-
-
 @experiment("reg-pd", title="PD regulation: a steady-state error under gravity",
-            equation="tau = Kp (q_d - q) - Kd qd", **_REG)
-def reg_pd(arm: PlanarArm, *, q0: Sequence[float] = Q_REPORT, q_d: Sequence[float] = REG_Q_D,
-           duration: float = 5.0, dt: float = 1e-3, control_dt: float = 1e-3, integrator: str = "rk4",
-           omega: float = 20.0, zeta: float = 1.0, kp: Any = None, kd: Any = None, ki: Any = None,
-           gains: str | None = None, payload: float = 0.0, sensor_noise: float = 0.0,
-           sensor_noise_qd: float = 0.0, seed: int = 0, tau_max: float = math.inf) -> Outcome:
-    """PD regulation."""
-    return _regulation("reg-pd", PD, arm, locals())
+            equation="tau = Kp (q_d - q) - Kd qd", part="regulation", params=Regulation, resolve=_resolve_regulation)
+def reg_pd(arm: PlanarArm, p: Regulation) -> Outcome:
+    """PD regulation (parameters: :class:`Regulation`)."""
+    return _regulation("reg-pd", PD, arm, p)
 
 
 @experiment("reg-pid", title="PID regulation (anti-windup): the integral removes the error",
-            equation="tau = Kp e - Kd qd + Ki int e dt, e = q_d - q", **_REG)
-def reg_pid(arm: PlanarArm, *, q0: Sequence[float] = Q_REPORT, q_d: Sequence[float] = REG_Q_D,
-            duration: float = 10.0, dt: float = 1e-3, control_dt: float = 1e-3, integrator: str = "rk4",
-            omega: float = 20.0, zeta: float = 1.0, kp: Any = None, kd: Any = None, ki: Any = None,
-            gains: str | None = None, payload: float = 0.0, sensor_noise: float = 0.0,
-            sensor_noise_qd: float = 0.0, seed: int = 0, tau_max: float = math.inf) -> Outcome:
-    """PID regulation (conditional-integration anti-windup)."""
-    return _regulation("reg-pid", PID, arm, locals())
+            equation="tau = Kp e - Kd qd + Ki int e dt, e = q_d - q", part="regulation", params=PIDRegulation,
+            resolve=_resolve_regulation)
+def reg_pid(arm: PlanarArm, p: PIDRegulation) -> Outcome:
+    """PID regulation, conditional-integration anti-windup (parameters: :class:`PIDRegulation`)."""
+    return _regulation("reg-pid", PID, arm, p)
 
 
 @experiment("reg-pd-gravity", title="PD + gravity compensation: zero steady-state error",
-            equation="tau = Kp (q_d - q) - Kd qd + G(q)", **_REG)
-def reg_pd_gravity(arm: PlanarArm, *, q0: Sequence[float] = Q_REPORT, q_d: Sequence[float] = REG_Q_D,
-                   duration: float = 5.0, dt: float = 1e-3, control_dt: float = 1e-3, integrator: str = "rk4",
-                   omega: float = 20.0, zeta: float = 1.0, kp: Any = None, kd: Any = None, ki: Any = None,
-                   gains: str | None = None, payload: float = 0.0, sensor_noise: float = 0.0,
-                   sensor_noise_qd: float = 0.0, seed: int = 0, tau_max: float = math.inf) -> Outcome:
-    """PD plus gravity compensation."""
-    return _regulation("reg-pd-gravity", PDGravity, arm, locals())
-
-
-for _fn in (reg_pd, reg_pid, reg_pd_gravity):
-    _fn.__doc__ = f"{_fn.__doc__} {_REG_DOC}"
+            equation="tau = Kp (q_d - q) - Kd qd + G(q)", part="regulation", params=Regulation,
+            resolve=_resolve_regulation)
+def reg_pd_gravity(arm: PlanarArm, p: Regulation) -> Outcome:
+    """PD plus gravity compensation (parameters: :class:`Regulation`)."""
+    return _regulation("reg-pd-gravity", PDGravity, arm, p)

@@ -3,8 +3,8 @@ on the resolved acceleration) and by the two-layer one (a joint reference tracke
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,9 +20,10 @@ from ...trajectory import Circle
 from ..dynamics import joint_vector
 from ..kinematic import _from_base
 from ..registry import Outcome, experiment
-from .common import JOINT_GAIN_FORMS, _gain_record, _gains, _outcome, _plant, _ran_with, _run
+from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
-__all__ = ["TASK_Q_GUESS", "INNER", "TASK_GAIN_FORMS", "task_space_two_layer", "task_space_one_layer"]
+__all__ = ["TASK_Q_GUESS", "INNER", "TASK_GAIN_FORMS", "OneLayer", "TwoLayer", "task_space_two_layer",
+           "task_space_one_layer"]
 
 #: Guess for the configuration on the circle's first point (rad).
 TASK_Q_GUESS = [math.pi / 6] * 4
@@ -33,29 +34,63 @@ TASK_GAIN_FORMS = (("omega_task", "zeta_task"), ("kp_task", "kd_task"))
 TASK_OMEGA, TASK_ZETA = 10.0, 1.0
 
 
-def _task_gains(p: dict[str, Any]) -> tuple[float, float]:
+@dataclasses.dataclass(frozen=True)
+class OneLayer(ControlRun):
+    """The circle (``center``, ``radius`` m, one turn in ``duration`` s, ``timing`` rest to rest by default as the
+    robot starts at rest) from a configuration on its first point found by IK from ``q_guess`` (plus
+    ``q0_offset`` rad on every joint for an initial error); task gains ``kp_task`` (1/s^2) and ``kd_task``
+    (1/s), or ``omega_task`` (rad/s) and ``zeta_task``; null-space damping ``k_null`` (1/s)."""
+
+    center: tuple[float, ...] = (0.5, 0.5)
+    radius: float = 0.5
+    duration: float = 10.0
+    timing: str = "quintic"
+    q_guess: tuple[float, ...] = tuple(TASK_Q_GUESS)
+    q0_offset: float = 0.0
+    kp_task: float = 100.0
+    kd_task: float = 20.0
+    omega_task: float | None = None
+    zeta_task: float | None = None
+    k_null: float = 10.0
+    damping: float = 0.0
+
+    FORMS = (TASK_GAIN_FORMS,)
+
+
+@dataclasses.dataclass(frozen=True)
+class TwoLayer(JointGains, OneLayer):
+    """:class:`OneLayer`'s circle and task gains, and the ``inner`` joint controller tracking the joint reference,
+    with its gains as for regulation."""
+
+    inner: str = "computed-torque"
+
+    FORMS = (TASK_GAIN_FORMS, *JointGains.FORMS)
+
+
+def _task_gains(p: OneLayer) -> tuple[float, float]:
     """``(Kp_t, Kd_t)`` from ``kp_task``, ``kd_task`` or from ``omega_task``, ``zeta_task``."""
-    if p.get("omega_task") is None and p.get("zeta_task") is None:
-        return p["kp_task"], p["kd_task"]
+    if p.omega_task is None and p.zeta_task is None:
+        return p.kp_task, p.kd_task
     w, z = _task_frequency(p)
     return w * w, 2.0 * z * w
 
 
-def _task_frequency(p: dict[str, Any]) -> tuple[float, float]:
+def _task_frequency(p: OneLayer) -> tuple[float, float]:
     """``(omega_task, zeta_task)`` given (either may be None: 10 rad/s and 1 then)."""
-    w = TASK_OMEGA if p.get("omega_task") is None else positive_scalar(p["omega_task"], "omega_task")
-    z = TASK_ZETA if p.get("zeta_task") is None else positive_scalar(p["zeta_task"], "zeta_task", allow_zero=True)
+    w = TASK_OMEGA if p.omega_task is None else positive_scalar(p.omega_task, "omega_task")
+    z = TASK_ZETA if p.zeta_task is None else positive_scalar(p.zeta_task, "zeta_task", allow_zero=True)
     return w, z
 
 
-def _resolve_task_space(arm: PlanarArm, p: dict[str, Any]) -> dict[str, Any]:
+def _resolve_task_space(arm: PlanarArm, p: OneLayer) -> OneLayer:
     kp_t, kd_t = _task_gains(p)
-    out = {**p, "kp_task": float(kp_t), "kd_task": float(kd_t)}
-    if p.get("omega_task") is not None or p.get("zeta_task") is not None:
-        out["omega_task"], out["zeta_task"] = _task_frequency(p)
-    if "inner" not in p:  # the one-layer scheme has no joint gains
+    out = dataclasses.replace(p, kp_task=float(kp_t), kd_task=float(kd_t))
+    if p.omega_task is not None or p.zeta_task is not None:
+        w, z = _task_frequency(p)
+        out = dataclasses.replace(out, omega_task=w, zeta_task=z)
+    if not isinstance(p, TwoLayer):  # the one-layer scheme has no joint gains
         return out
-    cls = _inner(p["inner"])
+    cls = _inner(p.inner)
     q_ref = lambda: _task_start(arm, _task_circle(arm, p), p)  # noqa: E731
     return _gain_record(out, _gains(arm, p, q_ref, unit=cls is ComputedTorque))
 
@@ -70,13 +105,13 @@ def _start_on_circle(arm: PlanarArm, circle: Circle, q_guess: Any) -> np.ndarray
     return np.array(ik.q, dtype=float)
 
 
-def _task_circle(arm: PlanarArm, p: dict[str, Any]) -> Circle:
+def _task_circle(arm: PlanarArm, p: OneLayer) -> Circle:
     """The study's circle, its centre measured from the arm's base joint."""
-    return Circle(center=_from_base(arm, p["center"]), radius=p["radius"], duration=p["duration"], timing=p["timing"])
+    return Circle(center=_from_base(arm, p.center), radius=p.radius, duration=p.duration, timing=p.timing)
 
 
-def _task_start(arm: PlanarArm, circle: Circle, p: dict[str, Any]) -> np.ndarray:
-    return _start_on_circle(arm, circle, p["q_guess"]) + float(p["q0_offset"])
+def _task_start(arm: PlanarArm, circle: Circle, p: OneLayer) -> np.ndarray:
+    return _start_on_circle(arm, circle, p.q_guess) + float(p.q0_offset)
 
 
 def _inner(name: Any) -> type[JointController]:
@@ -85,16 +120,16 @@ def _inner(name: Any) -> type[JointController]:
     return INNER[name]
 
 
-def _task_space(name: str, arm: PlanarArm, p: dict[str, Any]) -> Outcome:
-    two_layer = "inner" in p
+def _task_space(name: str, arm: PlanarArm, p: OneLayer) -> Outcome:
+    two_layer = isinstance(p, TwoLayer)
     circle = _task_circle(arm, p)
     q0 = _task_start(arm, circle, p)
-    plant = _plant(arm, p["payload"], p["tau_max"])
+    plant = _plant(arm, p.payload, p.tau_max)
     kp_t, kd_t = _task_gains(p)
-    task = dict(kp=kp_t, kd=kd_t, k_null=p["k_null"], damping=p["damping"], model=arm)
+    task = dict(kp=kp_t, kd=kd_t, k_null=p.k_null, damping=p.damping, model=arm)
     ran: dict[str, Any] = {"kp_task": float(kp_t), "kd_task": float(kd_t)}
     if two_layer:
-        cls = _inner(p["inner"])
+        cls = _inner(p.inner)
         g = _gains(arm, p, lambda: q0, unit=cls is ComputedTorque)
         ctrl: Any = TaskSpaceTwoLayer(circle, inner=cls(gains=g, model=arm), **task)
         ran.update(_ran_with(g))
@@ -106,7 +141,7 @@ def _task_space(name: str, arm: PlanarArm, p: dict[str, Any]) -> Outcome:
         ref = TaskSpaceTwoLayer(circle, **task).reference(arm, res.t, q0)
         res = res.with_series(q_d=ref[:, 0], qd_d=ref[:, 1], qdd_d=ref[:, 2])
     metrics = task_space_metrics(res)
-    notes = [f"one turn of the circle ({p['duration']:g} s at {1 / p['control_dt']:g} Hz) in "
+    notes = [f"one turn of the circle ({p.duration:g} s at {1 / p.control_dt:g} Hz) in "
              f"{1e3 * metrics['wall_time_s']:.3g} ms of wall time; tip error up to {metrics['task_error_max']:.3g} m "
              f"(RMS {metrics['task_error_rms']:.3g} m)"]
     if not two_layer:
@@ -114,48 +149,19 @@ def _task_space(name: str, arm: PlanarArm, p: dict[str, Any]) -> Outcome:
     return _outcome(res, metrics, notes, p, ran)
 
 
-_TASK_DOC = ("The circle (``center``, ``radius`` m, one turn in ``duration`` s, ``timing`` rest to rest by default "
-             "as the robot starts at rest) from a configuration on its first point found by IK from ``q_guess`` "
-             "(plus ``q0_offset`` rad on every joint for an initial error); task gains ``kp_task`` (1/s^2) and "
-             "``kd_task`` (1/s), or ``omega_task`` (rad/s) and ``zeta_task``; null-space damping ``k_null`` (1/s).")
-
-
-# The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
-# parameter list (the registry reads them; `peintre list --json` and the study files use them), so each one
-# is spelt out where a reader looks for it; the shared logic is in _task_space.
-
-
 @experiment("task-space-two-layer", part="task-space",
             title="Two layers: acceleration-level resolution integrated to q_d, tracked by computed torque",
             equation="qdd_d = J# (rdd_d + Kd_t edot + Kp_t e - Jdot qd_d) + (I - J# J)(-K_N qd_d); joint control",
-            forms=(TASK_GAIN_FORMS, JOINT_GAIN_FORMS), resolve=_resolve_task_space)
-def task_space_two_layer(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5], radius: float = 0.5,
-                         duration: float = 10.0, timing: str = "quintic",
-                         q_guess: Sequence[float] = TASK_Q_GUESS, q0_offset: float = 0.0, kp_task: float = 100.0,
-                         kd_task: float = 20.0, omega_task: float | None = None, zeta_task: float | None = None,
-                         k_null: float = 10.0, damping: float = 0.0, inner: str = "computed-torque",
-                         omega: float = 20.0, zeta: float = 1.0, kp: Any = None, kd: Any = None, ki: Any = None,
-                         gains: str | None = None, dt: float = 1e-3, control_dt: float = 1e-3,
-                         integrator: str = "rk4", payload: float = 0.0, sensor_noise: float = 0.0,
-                         sensor_noise_qd: float = 0.0, seed: int = 0, tau_max: float = math.inf) -> Outcome:
-    """Two-layer task-space control; ``inner`` names the joint controller, whose gains are as for regulation."""
-    return _task_space("task-space-two-layer", arm, locals())
+            params=TwoLayer, resolve=_resolve_task_space)
+def task_space_two_layer(arm: PlanarArm, p: TwoLayer) -> Outcome:
+    """Two-layer task-space control; ``inner`` names the joint controller (parameters: :class:`TwoLayer`)."""
+    return _task_space("task-space-two-layer", arm, p)
 
 
 @experiment("task-space-one-layer", part="task-space",
             title="One layer: computed torque on the acceleration resolved from the measured state",
             equation="tau = M(q) qdd* + C(q, qd) qd + G(q), qdd* = J# (rdd_d + Kd_t edot + Kp_t e - Jdot qd) "
-                     "+ (I - J# J)(-K_N qd)", forms=(TASK_GAIN_FORMS,), resolve=_resolve_task_space)
-def task_space_one_layer(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5], radius: float = 0.5,
-                         duration: float = 10.0, timing: str = "quintic",
-                         q_guess: Sequence[float] = TASK_Q_GUESS, q0_offset: float = 0.0, kp_task: float = 100.0,
-                         kd_task: float = 20.0, omega_task: float | None = None, zeta_task: float | None = None,
-                         k_null: float = 10.0, damping: float = 0.0, dt: float = 1e-3, control_dt: float = 1e-3,
-                         integrator: str = "rk4", payload: float = 0.0, sensor_noise: float = 0.0,
-                         sensor_noise_qd: float = 0.0, seed: int = 0, tau_max: float = math.inf) -> Outcome:
-    """One-layer task-space control."""
-    return _task_space("task-space-one-layer", arm, locals())
-
-
-for _fn in (task_space_two_layer, task_space_one_layer):
-    _fn.__doc__ = f"{_fn.__doc__} {_TASK_DOC}"
+                     "+ (I - J# J)(-K_N qd)", params=OneLayer, resolve=_resolve_task_space)
+def task_space_one_layer(arm: PlanarArm, p: OneLayer) -> Outcome:
+    """One-layer task-space control (parameters: :class:`OneLayer`)."""
+    return _task_space("task-space-one-layer", arm, p)

@@ -55,7 +55,7 @@ from .feasibility import (  # noqa: F401  (the package's names, one module per j
     torque_findings,
 )
 from .preflight import (  # noqa: F401  (the package's names, one module per job)
-    callable_only,
+    SampledPath,
     preflight_dynamic,
     preflight_kinematic,
 )
@@ -95,5 +95,5 @@ __all__ = [
     "NEAR_BOUNDARY",
     "MAX_GROWTH",
     "loop_growth",
-    "callable_only",
+    "SampledPath",
 ]

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ...engine import EngineChoice, Form, Part
 from ...model import PlanarArm
 from .cost import plan_dynamic, plan_kinematic
 from .feasibility import (
@@ -26,7 +27,7 @@ from .feasibility import (
 __all__ = [
     "preflight_dynamic",
     "preflight_kinematic",
-    "callable_only",
+    "SampledPath",
 ]
 
 # -- the hooks --------------------------------------------------------------------------------------------
@@ -68,9 +69,13 @@ def _controller_findings(arm: PlanarArm, controller: Any, q0: np.ndarray, h: flo
 
 
 def preflight_dynamic(arm: PlanarArm, controller: Any, q0s: Any, duration: float, dt: float, h: float, nsub: int,
-                      n_ticks: int, *, what: str = "simulate", record_every: int | None = None, noise: Any = 0.0,
-                      compiled: bool = True) -> list[str]:
+                      n_ticks: int, *, choice: EngineChoice, what: str = "simulate", record_every: int | None = None,
+                      noise: Any = 0.0) -> list[str]:
     """Plan and check a forward-dynamics run before it allocates; return the warnings it carries.
+
+    ``choice`` is the engine rule's answer for this run (:func:`peintre.engine.decide`): the plan is made for
+    the engine that runs, and the built-in analysis of the controller (its reference, gains and torque limits)
+    applies only when its own law runs; a subclass that changed the law is reported as not analysed.
 
     Raises :class:`~peintre.errors.RunTooLarge` above the :class:`Limits` and
     :class:`~peintre.errors.Infeasible` for a run that cannot succeed.
@@ -81,14 +86,25 @@ def preflight_dynamic(arm: PlanarArm, controller: Any, q0s: Any, duration: float
     q0b = np.atleast_2d(np.asarray(q0s, dtype=float))
     reference = "task" if isinstance(controller, _TaskBase) else (
         "joint" if isinstance(controller, JointController) and hasattr(controller.reference, "evaluate") else "none")
-    compiled = compiled and not callable_only(controller)
     plan = plan_dynamic(arm, duration, dt, h, nsub, n_ticks, what=what, n_robots=q0b.shape[0],
-                        record_every=record_every, noise=_nonzero(noise), reference=reference, compiled=compiled)
+                        record_every=record_every, noise=_nonzero(noise), reference=reference,
+                        compiled=choice.compiled)
     plan.check()
-    found = _controller_findings(arm, controller, q0b[0], h, n_ticks, duration)
+    part = choice.parts[0] if choice.parts else None
+    if part is not None and part.form is Form.PYTHON and isinstance(controller, (JointController, _TaskBase)):
+        found = [_not_analysed(part, "its reference, gains and torque limits")]
+        found += torque_findings(arm, np.asarray(arm.tau_max, dtype=float), q0b[0])
+    else:
+        found = _controller_findings(arm, controller, q0b[0], h, n_ticks, duration)
     warnings = decide(found, what=what.replace("_", " ") + " run")
     plan.announce()
     return warnings
+
+
+def _not_analysed(part: Part, what: str) -> Finding:
+    return Finding("not-analysed", Severity.WARNING,
+                   f"the pre-flight did not analyse {what} of the {part.role} {part.name}, whose own code runs "
+                   f"({part.reason})")
 
 
 def _nonzero(x: Any) -> bool:
@@ -98,31 +114,60 @@ def _nonzero(x: Any) -> bool:
         return True  # refused later, by name, where it is used
 
 
-def callable_only(controller: Any) -> bool:
-    """True for a user's Python callable (runs in the Python loop)."""
-    return callable(controller) and not hasattr(controller, "spec")
+class SampledPath:
+    """The tip path a task's own ``reference(t)`` gives, sampled one time at a time (``evaluate(t)[0]``, (K, 2)):
+    the pre-flight judges a task that overrides its reference through that method, not through an attribute
+    the run never reads."""
+
+    def __init__(self, task: Any) -> None:
+        self.task = task
+
+    def evaluate(self, t: Any) -> tuple[np.ndarray, None, None]:
+        """The positions ``reference(t_i)[0][:2]`` (m) at the times ``t`` (s)."""
+        rows = [np.asarray(self.task.reference(float(ti))[0], dtype=float).reshape(-1)[:2] for ti in np.ravel(t)]
+        return np.array(rows), None, None
 
 
 def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: int, dt: float, *,
-                        compiled: bool = True, record_every: int = 1) -> list[str]:
-    """Plan and check a kinematic run before it allocates; return the warnings it carries."""
-    from ...tasks.end_effector import EndEffectorTask
-    from ...tasks.joint import JointTask
+                        choice: EngineChoice, record_every: int = 1) -> list[str]:
+    """Plan and check a kinematic run before it allocates; return the warnings it carries.
 
-    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=compiled, record_every=record_every).check()
+    ``choice`` is the engine rule's answer (:func:`peintre.engine.decide`, parts ``"task 1"``, ...): a task
+    whose built-in form runs is judged on its trajectory; a tip task whose own ``reference(t)`` runs is judged
+    on that method, sampled; any other task of the user's is reported as not analysed.
+    """
+    plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=choice.compiled, record_every=record_every).check()
     duration = nsteps * dt
+    parts = {p.role: p for p in choice.parts}
     found: list[Finding] = []
     for k, task in enumerate(tasks):
-        if isinstance(task, EndEffectorTask):
-            found += reach_findings(arm, task.trajectory, duration, orientation=task.orientation,
-                                    what=f"the path of level {k + 1}" if len(tasks) > 1 else "the task path")
-        elif isinstance(task, JointTask) and task.joint < arm.n:
-            j = task.joint
-            if not arm.q_min[j] <= task.target <= arm.q_max[j]:
-                found.append(Finding("joint-limits", Severity.FAILED,
-                                     f"the level-{k + 1} target q{j + 1} = {task.target:.4g} rad is outside its limits "
-                                     f"[{arm.q_min[j]:g}, {arm.q_max[j]:g}] rad; choose a target inside the limits"))
+        found += _task_findings(arm, task, k, parts.get(f"task {k + 1}"), duration, len(tasks))
     warnings = decide(found, what="kinematic run")
     plan.announce()
     return warnings
 
+
+def _task_findings(arm: PlanarArm, task: Any, k: int, part: Part | None, duration: float,
+                   levels: int) -> list[Finding]:
+    """The reach of a tip task and the limits of a joint task's target, judged on what runs (see above)."""
+    from ...tasks.end_effector import EndEffectorTask
+    from ...tasks.joint import JointTask
+
+    what = f"the path of level {k + 1}" if levels > 1 else "the task path"
+    own = part is not None and part.form is Form.PYTHON
+    if isinstance(task, EndEffectorTask):
+        if not own:
+            return reach_findings(arm, task.trajectory, duration, orientation=task.orientation, what=what)
+        if all(getattr(type(task), m) is getattr(EndEffectorTask, m) for m in ("value", "jacobian", "level", "error")):
+            try:
+                return reach_findings(arm, SampledPath(task), duration, what=f"{what} (its own reference())")
+            except Exception as exc:  # noqa: BLE001 (the user's reference(): reported, the run decides)
+                part = Part(part.role, part.name, part.form, f"{part.reason}; reference(t) raised {exc!r}")
+        return [_not_analysed(part, "the reach of the path")]
+    if isinstance(task, JointTask) and task.joint < arm.n and not own:
+        j = task.joint
+        if not arm.q_min[j] <= task.target <= arm.q_max[j]:
+            return [Finding("joint-limits", Severity.FAILED,
+                            f"the level-{k + 1} target q{j + 1} = {task.target:.4g} rad is outside its limits "
+                            f"[{arm.q_min[j]:g}, {arm.q_max[j]:g}] rad; choose a target inside the limits")]
+    return []
