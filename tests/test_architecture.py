@@ -39,6 +39,7 @@ RANKS: dict[str, int] = {
     "metrics": 7,
     "experiments": 8,
     "viz": 9,
+    "pages": 10,
     "study": 10,
     "sweeps": 10,
     "cli": 11,

@@ -9,7 +9,6 @@ factor (mean, 10-90 % band, fraction diverged). The figures are drawn by :mod:`p
 from __future__ import annotations
 
 import base64
-import html
 import math
 import time
 from collections.abc import Sequence
@@ -20,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_bytes
+from ..pages import render
 from . import storage
 from .spec import Factor, SweepSpec
 
@@ -133,45 +133,33 @@ def _figures(spec: SweepSpec, cols: dict[str, np.ndarray]) -> list[tuple[str, by
 
 
 def _fmt(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return html.escape(str(v))
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def _factor_row(f: Factor) -> str:
+def _factor_view(f: Factor) -> dict[str, str]:
     what = (", ".join(_fmt(x) for x in f.levels) if f.levels is not None
             else f"{f.distribution} [{_fmt(f.low)}, {_fmt(f.high)}]")
-    return f"<tr><td class='k'>{html.escape(f.name)}</td><td>{what}</td></tr>"
+    return {"name": f.name, "what": what}
 
 
 def write_report(out: str | Path, spec: SweepSpec, run: Any = None) -> Path:
-    """Write ``out/sweep.html`` from the results found in ``out/results`` (and this run's timing)."""
+    """Write ``out/sweep.html`` from the results found in ``out/results`` (and this run's timing), from the
+    template ``sweep.html.j2`` (:mod:`peintre.pages`)."""
     out = Path(out)
     table = storage.read_results(out)
     cols = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
     n = table.num_rows
     div = np.asarray(cols["diverged"], dtype=bool)
-    parts = [f"<h1>Sweep: {html.escape(spec.experiment)}</h1>",
-             f"<p class='note'>{n} points ({spec.design} design), {int(div.sum())} diverged "
-             f"({100 * div.mean() if n else 0:.1f} %); written {time.strftime('%Y-%m-%d %H:%M:%S')}.</p>"]
-    if run is not None:
-        parts.append(
-            f"<p class='note'>This run: {run.chunks_run} chunks of {run.chunk_size} points computed "
-            f"({run.chunks_skipped} found finished), {run.workers} worker(s), {run.wall_s:.1f} s wall, "
-            f"{run.robot_steps:.3g} robot-steps, {run.robot_steps_per_s:.3g} robot-steps/s.</p>")
-    parts.append("<h2>Factors</h2><table><tr><th>factor</th><th>levels or range</th></tr>"
-                 + "".join(_factor_row(f) for f in spec.factors) + "</table>")
-    if spec.fixed:
-        parts.append("<p>Fixed: " + ", ".join(f"<code>{html.escape(k)} = {_fmt(v)}</code>"
-                                              for k, v in spec.fixed.items()) + "</p>")
-    parts.append("<p class='note'>Means over the points that did not diverge; grey cells: every point "
-                 "diverged; the red line: half the points of a cell diverge.</p>")
-    for caption, png in _figures(spec, cols) if n else []:
-        data = base64.b64encode(png).decode("ascii")
-        parts.append(f"<h2>{html.escape(caption)}</h2><img alt='{html.escape(caption)}' "
-                     f"src='data:image/png;base64,{data}'>")
-    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>sweep {html.escape(spec.experiment)}</title>"
-            f"<style>{_CSS}</style></head><body>{''.join(parts)}</body></html>")
+    this_run = None if run is None else {
+        "chunks_run": run.chunks_run, "chunk_size": run.chunk_size, "chunks_skipped": run.chunks_skipped,
+        "workers": run.workers, "wall_s": f"{run.wall_s:.1f}", "robot_steps": f"{run.robot_steps:.3g}",
+        "robot_steps_per_s": f"{run.robot_steps_per_s:.3g}"}
+    figures = [{"caption": caption, "src": "data:image/png;base64," + base64.b64encode(png).decode("ascii")}
+               for caption, png in (_figures(spec, cols) if n else [])]
+    page = render("sweep.html.j2", experiment=spec.experiment, n=n, design=spec.design, n_diverged=int(div.sum()),
+                  diverged_pct=f"{100 * div.mean() if n else 0:.1f}", written=time.strftime("%Y-%m-%d %H:%M:%S"),
+                  run=this_run, factors=[_factor_view(f) for f in spec.factors],
+                  fixed=[(k, _fmt(v)) for k, v in spec.fixed.items()], figures=figures, css=_CSS)
     path = out / "sweep.html"
     atomic_write_bytes(path, page.encode())
     return path

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import base64
 import functools
-import html
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -73,15 +72,10 @@ def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple
     return {k: v[0] for k, v in _runs_data(reps, folder).items() if v[0]}
 
 
-def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> str:
+def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> dict[str, str] | None:
+    """The replay of a part: the player's element id and its data as JSON (safe inside ``<script>``), or None."""
     runs = _runs_data(reps, folder)
     data = replay.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
     if data is None:
-        return ""
-    pid = f"player-{part}"
-    return (f"<div class='player' id='{html.escape(pid)}'><p class='small'>Replay of this part: every run on one "
-            "canvas (dashed: the desired path; thin line: the traced path), the time cursor on the plot below; "
-            "tick runs on and off, ghosts show earlier poses; with the player focused, space plays or pauses and the "
-            "arrows step one frame.</p></div>"
-            f"<script type='application/json' class='peintre-player-data' data-target='{html.escape(pid)}'>"
-            f"{replay.to_json(data)}</script>")
+        return None
+    return {"id": f"player-{part}", "json": replay.to_json(data)}

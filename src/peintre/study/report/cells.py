@@ -1,8 +1,7 @@
-"""How one value, status or run is shown on the report page."""
+"""How one value, status or run is shown on the report page (as plain text: the templates escape it)."""
 
 from __future__ import annotations
 
-import html
 import math
 from typing import Any
 
@@ -10,6 +9,13 @@ from ..runner import ExperimentReport
 
 
 def _fmt(v: Any) -> str:
+    """A value as the page shows it: numbers to 4 significant digits (scientific when tiny or huge).
+
+    Examples
+    --------
+    >>> _fmt(0.000123), _fmt(12.3456), _fmt([1.0, 2.5]), _fmt("<b>")
+    ('1.230e-04', '12.35', '[1, 2.5]', '<b>')
+    """
     if isinstance(v, bool):
         return str(v)
     if isinstance(v, (int, float)):
@@ -20,17 +26,9 @@ def _fmt(v: Any) -> str:
             return "0"
         a = abs(f)
         return f"{f:.3e}" if a < 1e-3 or a >= 1e5 else f"{f:.4g}"
-    if isinstance(v, str) and v in ("inf", "-inf", "nan"):
-        return v
     if isinstance(v, (list, tuple)) and all(isinstance(x, (int, float)) for x in v):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return html.escape(str(v))
-
-
-def _status_badge(status: str) -> str:
-    """``ok`` in green, ``warning`` in amber, anything else (``failed``, ``interrupted``) in red."""
-    cls = {"ok": "ok", "warning": "warn"}.get(status, "fail")
-    return f"<span class='{cls}'>{html.escape(status)}</span>"
+    return str(v)
 
 
 def _is_number(v: Any) -> bool:
