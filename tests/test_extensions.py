@@ -500,25 +500,52 @@ def test_every_built_in_class_declares_its_compiled_form_or_none():
 LAWS = {k: v for k, v in BUILT_IN_CONTROLLERS.items() if k not in ("pid-saturated", "task-two-layer")}
 
 
+def _reference_law(name, ctrl, state, q, qd):
+    """Each built-in law from its equation, with Pinocchio's dynamics and numpy: independent of the kernel
+    (``control_law``) that the loops and the Python engine both run."""
+    from test_pinocchio_dynamics import pinocchio_model
+
+    pin = pytest.importorskip("pinocchio")
+    model, data = pinocchio_model(pin, state.model)  # the frictionless reference arm
+    e, ed = state.q_d - q, state.qd_d - qd
+    pd = state.kp * e + state.kd * ed
+    if name == "pd":
+        return pd
+    if name == "pid":
+        return pd + state.ki * state.z
+    if name == "pd-gravity":
+        return pd + pin.computeGeneralizedGravity(model, data, q)
+    if name == "pd-feedforward":
+        return pin.rnea(model, data, state.q_d, state.qd_d, state.qdd_d) + pd
+    if name == "computed-torque":
+        return pin.rnea(model, data, q, qd, state.qdd_d + pd)
+    if name == "task-one-layer":
+        r_d, rd_d, rdd_d = state.tref[2 * state.k]
+        J = peintre.jacobian(state.model, q)
+        a = (rdd_d - peintre.jacobian_dot_qd(state.model, q, qd) + ctrl.kp * (r_d - peintre.forward_kinematics(
+            state.model, q)) + ctrl.kd * (rd_d - J @ qd) + ctrl.k_null * (J @ qd))
+        qdd = J.T @ np.linalg.solve(J @ J.T + ctrl.damping**2 * np.eye(2), a) - ctrl.k_null * qd
+        return pin.rnea(model, data, q, qd, qdd)
+    if name == "constant":
+        return np.array([1.0, 2.0, 0.5, 0.1])
+    assert name == "zero", name
+    return np.zeros(4)
+
+
 @settings(max_examples=25)
 @given(name=st.sampled_from(sorted(LAWS)), x=st.lists(st.floats(-2.0, 2.0), min_size=24, max_size=24),
        k=st.integers(0, 199))
-def test_python_laws_equal_the_compiled_laws_at_any_state(name, x, k):
-    """One evaluation of each law at a random state, reference and integral: Python against compiled."""
-    from peintre._kernels import packed
-    from peintre._kernels.control import control_law, make_scratch
-
+def test_each_built_in_law_is_its_equation_at_any_state(name, x, k):
+    """One evaluation of each law's ``torque()`` (the compiled kernel, one transcription) at a random state,
+    reference and integral, against the law's equation evaluated with Pinocchio's dynamics."""
     ctrl = LAWS[name]
     times = np.arange(201) * 1e-3
     spec = ctrl.spec(ARM, times, Q_HOLD, np.zeros(4))
     q, qd, qr, vr, ar, z = (np.array(x[i:i + 4]) for i in range(0, 24, 4))
-    v, g, J, r, jdq, *_ = make_scratch(4)
-    tau = np.zeros(4)
-    control_law(int(spec.kind), spec.gains, packed(ctrl.model_for(ARM)), qr, vr, ar, spec.tref, spec.fpar, spec.tau_c,
-                k, q, qd, z, tau, v, g, J, r, jdq)
-    state = ControlState.start(ctrl.model_for(ARM), spec.gains, spec.tref).at(k, qr, vr, ar, z)
+    state = ControlState.start(ctrl.model_for(ARM), spec.gains, spec.tref, spec.fpar, spec.tau_c).at(k, qr, vr, ar, z)
     mine = ctrl.torque(k * 1e-3, q, qd, state)
-    assert np.abs(mine - tau).max() <= 1e-12 * max(1.0, np.abs(tau).max())
+    theirs = _reference_law(name, ctrl, state, q, qd)
+    assert np.abs(mine - theirs).max() <= 1e-9 * max(1.0, np.abs(theirs).max())
 
 
 # ---------------------------------------------------------------------------------------------------

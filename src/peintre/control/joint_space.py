@@ -34,11 +34,11 @@ from .._kernels import packed
 from .._kernels.codes import ControlKind
 from .._kernels.control import ControlSpec
 from .._validate import finite_vector
-from ..dynamics import gravity_vector, inverse_dynamics
 from ..engine import python_reason
 from ..errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameError
 from ..model import PlanarArm
 from .gains import Gains
+from .law import law_torque
 from .state import ControlState
 
 __all__ = [
@@ -203,7 +203,13 @@ class JointController:
         return python_reason(self, self.MATHS)
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
-        """The Python law ``tau = Kp e + Kd edot`` (N m, before saturation) at time ``t`` (s).
+        """The controller's law (N m, before saturation) at time ``t`` (s): the compiled law of its ``kind``.
+
+        PD ``Kp e + Kd edot``; PID ``+ Ki z``; PD + G ``+ G^(q)``; PD + feedforward
+        ``M^(q_d) qdd_d + C^(q_d, qd_d) qd_d + G^(q_d) + tau_f^(qd_d) + Kp e + Kd edot``; computed torque
+        ``M^(q) (qdd_d + Kp e + Kd edot) + C^(q, qd) qd + G^(q) + tau_f^(qd)`` (``e = q_d - q``, the model's hat).
+        This is one call of :func:`peintre._kernels.control.control_law`, the law the compiled loop runs: a
+        subclass that calls ``super().torque(...)`` gets the built-in law, not a copy of it.
 
         Parameters
         ----------
@@ -226,7 +232,7 @@ class JointController:
         [-2.0, -2.0, -2.0, -2.0]
         """
         del t
-        return state.kp * (state.q_d - q) + state.kd * (state.qd_d - qd)
+        return law_torque(self.kind, state, q, qd)  # the compiled law itself: one transcription
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         """Arrays for the loops (reference tabulated at ``times``, the control ticks)."""
@@ -288,11 +294,6 @@ class PID(JointController):
 
     kind: ClassVar[ControlKind] = ControlKind.PID
     name: ClassVar[str] = "pid"
-    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
-
-    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
-        """``tau = Kp e + Kd edot + Ki z``, ``z`` the integral the simulator keeps (with the anti-windup)."""
-        return super().torque(t, q, qd, state) + state.ki * state.z
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:
         s = super().spec(arm, times, q0, qd0)
@@ -311,11 +312,6 @@ class PDGravity(JointController):
 
     kind: ClassVar[ControlKind] = ControlKind.PDG
     name: ClassVar[str] = "pd-gravity"
-    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
-
-    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
-        """``tau = Kp e + Kd edot + G^(q)``."""
-        return super().torque(t, q, qd, state) + gravity_vector(state.model, q)
 
 
 @dataclass(frozen=True)
@@ -333,11 +329,6 @@ class PDFeedforward(JointController):
 
     kind: ClassVar[ControlKind] = ControlKind.FFW
     name: ClassVar[str] = "pd-feedforward"
-    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
-
-    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
-        """``tau = M^(q_d) qdd_d + C^(q_d, qd_d) qd_d + G^(q_d) + tau_f^(qd_d) + Kp e + Kd edot``."""
-        return inverse_dynamics(state.model, state.q_d, state.qd_d, state.qdd_d) + super().torque(t, q, qd, state)
 
 
 @dataclass(frozen=True)
@@ -357,11 +348,6 @@ class ComputedTorque(JointController):
     kind: ClassVar[ControlKind] = ControlKind.CT
     name: ClassVar[str] = "computed-torque"
     default_inertia: ClassVar[str] = "unit"
-    compiled_form = JointController.compiled_form  # declared: the compiled loop runs this torque()
-
-    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
-        """``tau = M^(q) (qdd_d + Kp e + Kd edot) + C^(q, qd) qd + G^(q) + tau_f^(qd)``."""
-        return inverse_dynamics(state.model, q, qd, state.qdd_d + super().torque(t, q, qd, state))
 
 
 @dataclass(frozen=True)

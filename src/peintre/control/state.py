@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._kernels import packed
 from ..model import PlanarArm
 
 __all__ = ["ControlState"]
@@ -38,6 +39,12 @@ class ControlState:
         The tip reference at this tick (m, m/s, m/s^2) of a task-space controller (zeros otherwise).
     tref : ndarray, shape (2K - 1, 3, 2)
         The whole tip reference on the half-tick grid ``t = j control_dt / 2`` (row ``2k`` is this tick).
+    Pm : ndarray
+        The controller's model packed for the kernels (``peintre._kernels.packed(model)``).
+    fpar : ndarray, shape (8,)
+        The task-space law's parameters (``kp_t, kd_t, k_null, lambda^2``), zeros for a joint law.
+    tau_c : ndarray, shape (N,)
+        A constant torque's value (N m), zeros otherwise.
 
     Examples
     --------
@@ -60,14 +67,21 @@ class ControlState:
     rd_d: np.ndarray = field(default_factory=lambda: np.zeros(2))
     rdd_d: np.ndarray = field(default_factory=lambda: np.zeros(2))
     tref: np.ndarray = field(default_factory=lambda: np.zeros((1, 3, 2)), repr=False)
+    Pm: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    fpar: np.ndarray = field(default_factory=lambda: np.zeros(8), repr=False)
+    tau_c: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @classmethod
-    def start(cls, model: PlanarArm, gains: np.ndarray, tref: np.ndarray | None = None) -> ControlState:
-        """The state before the first tick: gains (3, N) rows Kp, Kd, Ki; ``tref`` the half-tick task table."""
+    def start(cls, model: PlanarArm, gains: np.ndarray, tref: np.ndarray | None = None, fpar: np.ndarray | None = None,
+              tau_c: np.ndarray | None = None) -> ControlState:
+        """The state before the first tick: gains (3, N) rows Kp, Kd, Ki; ``tref`` the half-tick task table;
+        ``fpar`` and ``tau_c`` those of the controller's spec."""
         n = model.n
         g = np.asarray(gains, dtype=float)
         return cls(model, g[0].copy(), g[1].copy(), g[2].copy(), 0, np.zeros(n), np.zeros(n), np.zeros(n),
-                   np.zeros(n), tref=np.zeros((1, 3, 2)) if tref is None else tref)
+                   np.zeros(n), tref=np.zeros((1, 3, 2)) if tref is None else np.ascontiguousarray(tref),
+                   Pm=packed(model), fpar=np.zeros(8) if fpar is None else np.ascontiguousarray(fpar, dtype=float),
+                   tau_c=np.zeros(n) if tau_c is None else np.ascontiguousarray(tau_c, dtype=float))
 
     def at(self, k: int, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, z: np.ndarray) -> ControlState:
         """Fill the state for tick ``k`` (copies: the law may keep what it is given)."""

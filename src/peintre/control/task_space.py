@@ -29,9 +29,9 @@ from .._validate import positive_scalar
 from ..dynamics import inverse_dynamics
 from ..engine import python_reason
 from ..errors import ConfigError, ShapeError
-from ..kinematics import forward_kinematics, jacobian, jacobian_dot_qd
 from ..model import PlanarArm
 from .joint_space import ComputedTorque, JointController, torque_limits
+from .law import law_torque, resolved_acceleration
 from .state import ControlState
 
 __all__ = ["TaskSpaceTwoLayer", "TaskSpaceOneLayer", "task_table"]
@@ -99,7 +99,8 @@ class _TaskBase:
         return python_reason(self, self.MATHS)
 
     def acceleration(self, model: PlanarArm, q: np.ndarray, qd: np.ndarray, tip_ref: np.ndarray) -> np.ndarray:
-        """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``, in Python.
+        """The resolved acceleration ``qdd*`` (rad/s^2) of the module docstring at ``(q, qd)``: one call of the
+        compiled kernel the loops run (:func:`peintre.control.law.resolved_acceleration`).
 
         Parameters
         ----------
@@ -125,12 +126,7 @@ class _TaskBase:
         >>> TaskSpaceOneLayer(peintre.Circle()).acceleration(arm, q, qd, ref).round(12).tolist()  # at rest on it
         [0.0, 0.0, 0.0, 0.0]
         """
-        J = jacobian(model, q)
-        jq = J @ qd
-        a = (tip_ref[2] - jacobian_dot_qd(model, q, qd) + self.kp * (tip_ref[0] - forward_kinematics(model, q))
-             + self.kd * (tip_ref[1] - jq) + self.k_null * jq)
-        y = np.linalg.solve(J @ J.T + self.damping**2 * np.eye(2), a)
-        return J.T @ y - self.k_null * qd
+        return resolved_acceleration(model, q, qd, tip_ref, self.kp, self.kd, self.k_null, self.damping)
 
 
 @dataclass(frozen=True)
@@ -268,6 +264,9 @@ class TaskSpaceOneLayer(_TaskBase):
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, state: ControlState) -> np.ndarray:
         """``tau = M^(q) qdd* + C^(q, qd) qd + G^(q) + tau_f^(qd)``, ``qdd*`` by :meth:`acceleration` (N m)."""
         del t
+        if type(self).acceleration is TaskSpaceOneLayer.acceleration:
+            return law_torque(ControlKind.TASK1, state, q, qd)  # the compiled law itself: one transcription
+        # the user's acceleration law, completed by the model's inverse dynamics (the loops' own kernel)
         return inverse_dynamics(state.model, q, qd, self.acceleration(state.model, q, qd, state.tref[2 * state.k]))
 
     def spec(self, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> ControlSpec:

@@ -145,7 +145,7 @@ def _plan(ctrl: Any, arm: PlanarArm, times: np.ndarray, q0: np.ndarray, qd0: np.
         return _Plan(None, ctrl, None, None, choice)
     spec = ctrl.spec(arm, times, q0, qd0)
     model = ctrl.model_for(arm) if hasattr(ctrl, "model_for") else arm
-    state = ControlState.start(model, spec.gains, spec.tref)
+    state = ControlState.start(model, spec.gains, spec.tref, spec.fpar, spec.tau_c)
 
     def law(t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         return ctrl.torque(t, q, qd, state)  # the loop fills ``state`` before each call
