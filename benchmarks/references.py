@@ -188,7 +188,7 @@ def pinocchio_urdf_check(arm, rng: np.random.Generator, samples: int = 5) -> flo
     converted; gravity is set by hand (URDF has none).
     """
     pin = _pin()
-    from peintre.urdf import to_urdf
+    from peintre.description.urdf import to_urdf
 
     urdf = pin.buildModelFromXML(to_urdf(arm))
     urdf.gravity = pin.Motion(np.array([arm.gravity[0], arm.gravity[1], 0.0, 0.0, 0.0, 0.0]))

@@ -16,6 +16,8 @@ import peintre
 import peintre.symbolic
 from peintre import Circle, EndEffectorTask, Gains, PlanarArm
 from peintre.control import joint_inertia
+from peintre.description import robot_from_toml, robot_to_toml
+from peintre.description.urdf import to_urdf
 from peintre.errors import (
     ArgumentTypeError,
     ConfigError,
@@ -29,9 +31,7 @@ from peintre.errors import (
     UnknownNameError,
 )
 from peintre.experiments import registry
-from peintre.robotfile import robot_from_toml, robot_to_toml
 from peintre.study import parse_study
-from peintre.urdf import to_urdf
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "peintre"
 ARM = PlanarArm.default()

@@ -40,11 +40,11 @@ from peintre import (
     solve_ik,
 )
 from peintre.control import PD, ConstantTorque, TaskSpaceOneLayer
+from peintre.description.urdf import from_urdf, to_urdf
 from peintre.errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
 from peintre.redundancy import Inverse, PseudoInverse, SingularityRobustPriority, TaskPriority
 from peintre.simulation.guard import ControllerFailed
 from peintre.tasks import EndEffectorTask, JointLimitDistance, JointTask
-from peintre.urdf import from_urdf, to_urdf
 
 ARM = PlanarArm.default()
 Q = np.array([0.3, -0.5, 0.7, 0.2])

@@ -133,7 +133,7 @@ def test_cli_torque_limit_below_gravity_at_the_target_is_refused(tmp_path, capsy
 
 
 def test_cli_joint_target_outside_a_robot_files_limits(tmp_path, capsys) -> None:
-    from peintre.robotfile import save_robot
+    from peintre.description import save_robot
 
     robot = tmp_path / "robot.toml"
     save_robot(LIMITED.replace(q_max=[2.0, 2.0, 0.5, 2.0]), robot)

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fd import directional_fd, jacobian_fd, max_abs_diff, second_time_derivative_fd, time_derivative_fd
+from peintre.description import load_robot
 from peintre.errors import ShapeError
 from peintre.kinematics import (
     com_jacobians,
@@ -27,7 +28,6 @@ from peintre.kinematics import (
     singular_values,
 )
 from peintre.model import PlanarArm
-from peintre.robotfile import load_robot
 
 ARM = PlanarArm.default()
 EPS = np.finfo(float).eps

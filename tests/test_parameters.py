@@ -15,9 +15,9 @@ import pytest
 import peintre
 from peintre.cli import main
 from peintre.control import PRESETS, joint_inertia
+from peintre.description import load_robot
 from peintre.errors import ConfigError
 from peintre.experiments import registry
-from peintre.robotfile import load_robot
 from peintre.study import ExperimentSpec, parse_study, run_experiment
 
 ARM = peintre.PlanarArm.default()

@@ -27,8 +27,8 @@ from hypothesis import strategies as st
 
 import peintre
 from peintre import PlanarArm, robot_from_toml, robot_to_toml
+from peintre.description.urdf import from_urdf, to_urdf
 from peintre.redundancy import Inverse, SingularityRobustPriority, TaskPriority
-from peintre.urdf import from_urdf, to_urdf
 
 finite = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
 

@@ -21,11 +21,11 @@ import pytest
 
 import peintre
 from peintre._kernels import forward_dynamics_aba_k, forward_dynamics_energy_k, forward_dynamics_k, packed
+from peintre.description import load_robot, robot_file_kind, robot_from_toml, robot_to_toml
+from peintre.description.mjcf import MjcfWarning, from_mjcf, read_mjcf
+from peintre.description.urdf import UrdfWarning, from_urdf, read_urdf, to_urdf
 from peintre.errors import ConfigError
-from peintre.mjcf import MjcfWarning, from_mjcf, read_mjcf
 from peintre.model import PlanarArm
-from peintre.robotfile import load_robot, robot_file_kind, robot_from_toml, robot_to_toml
-from peintre.urdf import UrdfWarning, from_urdf, read_urdf, to_urdf
 
 ROBOTS = Path(__file__).parent / "robots"
 URDFS = ["pendulum2_sw_hanging", "pendulum2_sw_rotated", "pendulum2_sw_across", "arm3_ros_xacro", "arm3_onshape"]

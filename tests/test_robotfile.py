@@ -11,9 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from peintre.errors import ArgumentTypeError, ConfigError
-from peintre.model import PlanarArm
-from peintre.robotfile import (
+from peintre.description import (
     REFERENCE_ROBOT,
     ROBOTS_DIR,
     RobotFileWarning,
@@ -23,6 +21,8 @@ from peintre.robotfile import (
     save_robot,
     shipped_robots,
 )
+from peintre.errors import ArgumentTypeError, ConfigError
+from peintre.model import PlanarArm
 
 ONE_LINK = "[[link]]\nlength = 1.0\nmass = 2.0\n"
 

@@ -131,7 +131,7 @@ def test_default_study_covers_every_experiment():
                                   "task-space-one-layer"])
 def test_a_users_robot_replaces_the_default_arm(name):
     """The 7-link shipped robot runs the study's experiments: joint-vector defaults adapt, and say so."""
-    from peintre.robotfile import load_robot
+    from peintre.description import load_robot
 
     arm = load_robot("planar-7r")
     out = registry.get(name).run(arm)
@@ -141,7 +141,7 @@ def test_a_users_robot_replaces_the_default_arm(name):
 
 
 def test_user_values_are_never_adapted():
-    from peintre.robotfile import load_robot
+    from peintre.description import load_robot
 
     arm = load_robot("planar-7r")
     with pytest.raises(ConfigError, match="7"):

@@ -14,11 +14,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fd import max_abs_diff
+from peintre.description import load_robot
+from peintre.description.urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
 from peintre.errors import ArgumentTypeError, ConfigError
 from peintre.kinematics import com_jacobians, forward_kinematics, jacobian, joint_positions
 from peintre.model import PlanarArm
-from peintre.robotfile import load_robot
-from peintre.urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
 
 DBL_MAX = sys.float_info.max
 ARM = PlanarArm.default()

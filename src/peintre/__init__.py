@@ -21,6 +21,16 @@ from .control import (
     TaskSpaceOneLayer,
     TaskSpaceTwoLayer,
 )
+from .description import (
+    REFERENCE_ROBOT,
+    RobotFileWarning,
+    load_robot,
+    robot_from_toml,
+    robot_to_toml,
+    save_robot,
+    shipped_robots,
+)
+from .description.urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
 from .dynamics import (
     bias_forces,
     coriolis_matrix,
@@ -73,15 +83,6 @@ from .redundancy import (
     variable_damping,
 )
 from .results import Result
-from .robotfile import (
-    REFERENCE_ROBOT,
-    RobotFileWarning,
-    load_robot,
-    robot_from_toml,
-    robot_to_toml,
-    save_robot,
-    shipped_robots,
-)
 from .simulation.batch import BatchResult, simulate_batch
 from .simulation.dynamic import simulate
 from .simulation.guard import ControllerFailed
@@ -89,7 +90,6 @@ from .simulation.kinematic import simulate_kinematic
 from .sweeps import sweep
 from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
 from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
-from .urdf import UrdfWarning, from_urdf, save_urdf, to_urdf
 
 __version__ = "0.1.0"
 

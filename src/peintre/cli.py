@@ -36,7 +36,7 @@ def _arm(path: str | None, tip: str | None = None):
         return PlanarArm.default()
     import warnings
 
-    from .robotfile import load_robot
+    from .description import load_robot
 
     with warnings.catch_warnings(record=True) as caught:  # an importer's notes, shown once, plainly
         warnings.simplefilter("always", UserWarning)
@@ -294,11 +294,11 @@ def cmd_robot(args: argparse.Namespace) -> int:
         print(f"reach {arm.reach:.6g} m, total mass {float(arm.masses.sum()):.6g} kg")
         return EXIT_OK
     if args.action == "toml":
-        from .robotfile import robot_to_toml
+        from .description import robot_to_toml
 
         text, what = robot_to_toml(arm), "robot file"
     else:
-        from .urdf import to_urdf
+        from .description.urdf import to_urdf
 
         text, what = to_urdf(arm), "URDF"
     _write_or_print(text, args.out, what)

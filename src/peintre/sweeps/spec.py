@@ -170,7 +170,7 @@ def read_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") ->
 def _arm(robot: Any, source: str) -> PlanarArm:
     if robot is None:
         return PlanarArm.default()
-    from ..robotfile import load_robot
+    from ..description import load_robot
 
     return load_robot(_typed(source, "robot", robot, str))
 

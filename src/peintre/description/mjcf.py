@@ -4,7 +4,7 @@ MuJoCo's own compiler reads the file (default classes, ``childclass``, ``angle="
 the geoms, ``fusestatic`` ...), so peintre sees exactly the model MuJoCo simulates: per body its pose in
 the parent, mass, CoM and principal inertia; per joint its type, anchor, axis, range, damping,
 ``frictionloss`` and ``armature``. The chain runs from the world to the tip (``tip=``: a site or a
-body): every joint on it must be a hinge, all axes parallel (see :mod:`peintre._chain3d` for the
+body): every joint on it must be a hinge, all axes parallel (see :mod:`peintre.description.chain3d` for the
 reduction to the plane). Bodies without joints welded to a link are merged into it (as MuJoCo
 does); bodies and joints outside the chain that hang from the world or from the fixed base (a
 target, a cart, props) are left out with a note naming them; a jointed body hanging from a link is a
@@ -22,7 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from ._chain3d import (
+from ..errors import ArgumentTypeError, ConfigError
+from ..model import PlanarArm
+from .chain3d import (
     Body,
     ImportedRobot,
     MovingJoint,
@@ -33,8 +35,6 @@ from ._chain3d import (
     reduce_chain,
     transform,
 )
-from .errors import ArgumentTypeError, ConfigError
-from .model import PlanarArm
 
 __all__ = ["MjcfWarning", "from_mjcf", "read_mjcf"]
 

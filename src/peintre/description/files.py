@@ -9,12 +9,12 @@ from typing import Any
 
 from ..errors import ArgumentTypeError, ConfigError
 from ..model import PlanarArm
-from .parse import robot_from_toml
+from .toml_read import robot_from_toml
 
 __all__ = ["ROBOTS_DIR", "REFERENCE_ROBOT", "shipped_robots", "load_robot", "robot_file_kind"]
 
 #: Folder of the robot files shipped with peintre.
-ROBOTS_DIR = Path(__file__).parent.parent / "robots"
+ROBOTS_DIR = Path(__file__).parent / "robots"
 
 #: The reference arm of the study as a robot file: ``load_robot(REFERENCE_ROBOT) == PlanarArm.default()``.
 REFERENCE_ROBOT = ROBOTS_DIR / "reference.toml"
@@ -42,7 +42,7 @@ def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
         the name of a shipped robot (``"reference"``, see :func:`shipped_robots`) when no such file
         exists.
     **kwargs
-        Options of :func:`peintre.urdf.from_urdf` / :func:`peintre.mjcf.from_mjcf` (``tip=``,
+        Options of :func:`peintre.description.urdf.from_urdf` / :func:`peintre.description.mjcf.from_mjcf` (``tip=``,
         ``gravity=``) for an XML file.
 
     Returns
@@ -88,11 +88,11 @@ def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
         raise ConfigError(f"cannot read: {exc.strerror or exc}", source=str(p)) from exc
     kind = robot_file_kind(text)
     if kind == "urdf":
-        from ..urdf import from_urdf
+        from .urdf import from_urdf
 
         return from_urdf(p, **kwargs)
     if kind == "mjcf":
-        from ..mjcf import from_mjcf
+        from .mjcf import from_mjcf
 
         return from_mjcf(p, **kwargs)
     if kind == "xml":

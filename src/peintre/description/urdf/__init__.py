@@ -22,14 +22,15 @@ URDF: peintre writes it in its own element; for other files :func:`from_urdf` ta
 Import (:func:`from_urdf`, :func:`read_urdf`) accepts planar serial chains of revolute/continuous
 joints with parallel axes, from any tool, and refuses anything else with an error naming the joints.
 
-The package has one module per job: :mod:`peintre.urdf.export` writes the text, :mod:`peintre.urdf.parse`
-reads the document (numbers, links, joints, limits), :mod:`peintre.urdf.chain` finds the chain to the tip
-and reduces it to a :class:`~peintre.model.PlanarArm` (through :mod:`peintre._chain3d`, shared with MJCF).
+The package has one module per job: :mod:`~peintre.description.urdf.export` writes the text,
+:mod:`~peintre.description.urdf.parse` reads the document (numbers, links, joints, limits),
+:mod:`~peintre.description.urdf.chain` finds the chain to the tip and reduces it to a
+:class:`~peintre.model.PlanarArm` (through :mod:`peintre.description.chain3d`, shared with MJCF).
 """
 
 from __future__ import annotations
 
-from .._chain3d import ImportedRobot
+from ..chain3d import ImportedRobot
 from .chain import UrdfWarning, from_urdf, read_urdf
 from .export import DBL_MAX as DBL_MAX  # the number written for "no limit"
 from .export import MUJOCO_COMPILER as MUJOCO_COMPILER

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import ArgumentTypeError
 from ..io import atomic_write_text
 from ..model import PlanarArm, bar_inertia
-from .parse import LINK_KEYS
+from .toml_read import LINK_KEYS
 
 __all__ = ["robot_to_toml", "save_robot"]
 
@@ -51,7 +51,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
     >>> text = robot_to_toml(PlanarArm.default())
     >>> print(text.splitlines()[2])
     name = "peintre-4r"
-    >>> from peintre.robotfile import robot_from_toml
+    >>> from peintre.description import robot_from_toml
     >>> robot_from_toml(text) == PlanarArm.default()
     True
     """
@@ -61,7 +61,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
     inertia_default = bar_inertia(arm.masses, arm.lengths, arm.width)
     inertia_default = np.where(inertia_default > 0, inertia_default, 1e-12)
     lines = [
-        "# peintre robot file: SI units, radians (see peintre.robotfile).",
+        "# peintre robot file: SI units, radians (see peintre.description).",
         *([f"# imported from {arm.source}"] if arm.source and "\n" not in arm.source else []),
         "",
         f"name = {_toml_string(arm.name)}",
@@ -122,7 +122,7 @@ def save_robot(arm: PlanarArm, path: str | os.PathLike[str]) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from peintre.robotfile import load_robot
+    >>> from peintre.description import load_robot
     >>> with tempfile.TemporaryDirectory() as d:
     ...     p = save_robot(PlanarArm.default(), pathlib.Path(d) / "arm.toml")
     ...     load_robot(p) == PlanarArm.default()

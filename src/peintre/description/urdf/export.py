@@ -1,6 +1,6 @@
 """URDF export: the text of an arm (:func:`to_urdf`) and its file (:func:`save_urdf`).
 
-The format is described in :mod:`peintre.urdf`: a ``base_link``, one link per bar drawn as a box along
+The format is described in :mod:`peintre.description.urdf`: a ``base_link``, one link per bar drawn as a box along
 its x-axis, revolute (limited) or continuous joints about z, a massless ``tip`` link, peintre's own
 ``<peintre>`` element for the gravity in the plane and the rotor inertias. URDF has no infinity, so a
 missing limit is written as the largest double (:data:`DBL_MAX`).
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ArgumentTypeError, ConfigError
-from ..io import atomic_write_text
-from ..model import PlanarArm
+from ...errors import ArgumentTypeError, ConfigError
+from ...io import atomic_write_text
+from ...model import PlanarArm
 
 __all__ = ["DBL_MAX", "MUJOCO_COMPILER", "to_urdf", "save_urdf"]
 
@@ -118,7 +118,7 @@ def save_urdf(arm: PlanarArm, path: str | os.PathLike[str], *, mujoco: bool = Fa
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from peintre.urdf import from_urdf
+    >>> from peintre.description.urdf import from_urdf
     >>> with tempfile.TemporaryDirectory() as d:
     ...     p = save_urdf(PlanarArm.default(), pathlib.Path(d) / "arm.urdf")
     ...     from_urdf(p) == PlanarArm.default()

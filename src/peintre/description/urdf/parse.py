@@ -1,7 +1,8 @@
 """Reading a URDF document: the text or file, the XML tree (links, joints, origins, inertials) and
 each joint's limits and friction, with errors that name the file, the element and what was expected.
 
-Internal to :mod:`peintre.urdf`; :mod:`peintre.urdf.chain` builds the arm from what is read here.
+Internal to :mod:`peintre.description.urdf`; :mod:`~peintre.description.urdf.chain` builds the arm from what is
+read here.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from .._chain3d import Body, plane_gravity, rpy_matrix, transform
-from ..errors import ArgumentTypeError, ConfigError
-from ..model import check_value
+from ...errors import ArgumentTypeError, ConfigError
+from ...model import check_value
+from ..chain3d import Body, plane_gravity, rpy_matrix, transform
 from .export import DBL_MAX
 
 DEFAULT_WIDTH = 0.05

@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
-from .model import LINK_FIELDS, PlanarArm
+from ..errors import ConfigError
+from ..model import LINK_FIELDS, PlanarArm
 
 __all__ = [
     "Body",

@@ -1,6 +1,6 @@
 """Reading a TOML robot file: every key checked against :data:`LINK_KEYS` and the rules of
 :func:`peintre.model.check_value`, every error naming the file, the key path, its line and the value;
-a legal but suspicious value gives a :class:`RobotFileWarning` (see :mod:`peintre.robotfile`)."""
+a legal but suspicious value gives a :class:`RobotFileWarning` (see :mod:`peintre.description`)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from .._chain3d import build_arm
 from ..errors import ArgumentTypeError, ConfigError, UnknownNameError
 from ..model import PlanarArm, bar_inertia, check_value, value_error
+from .chain3d import build_arm
 
 __all__ = ["RobotFileWarning", "robot_from_toml", "TOP_KEYS", "LINK_KEYS", "DEGREE_KEYS"]
 

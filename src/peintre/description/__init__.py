@@ -1,4 +1,8 @@
-"""Robot files: a :class:`~peintre.model.PlanarArm` written as TOML, validated at load time.
+"""Robot descriptions and their formats, in one place: peintre's TOML robot files, URDF and MJCF, and the
+robots peintre ships (``description/robots/*.toml``), all read into and written from a
+:class:`~peintre.model.PlanarArm`.
+
+peintre's own robot file is a :class:`~peintre.model.PlanarArm` written as TOML, validated at load time.
 
 A robot file holds a ``name``, an optional ``gravity`` and one ``[[link]]`` table per link, base
 first::
@@ -31,17 +35,20 @@ is accepted too). Every error is a
 counted from 0), the bad value and what was expected; a suspicious value (a CoM outside the link,
 a gravity that is neither 0 nor Earth's) gives a :class:`RobotFileWarning`.
 
-The package, by job: :mod:`~peintre.robotfile.parse` reads the TOML text (with messages that name the
-line), :mod:`~peintre.robotfile.write` writes it, :mod:`~peintre.robotfile.files` finds and loads a
-robot file of any kind (TOML, URDF, MJCF, or a shipped robot by name).
+The package, by job: :mod:`~peintre.description.files` finds and loads a robot file of any kind (TOML, URDF,
+MJCF, or a shipped robot by name); :mod:`~peintre.description.toml_read` reads peintre's TOML text (with
+messages that name the line) and :mod:`~peintre.description.toml_write` writes it;
+:mod:`peintre.description.urdf` exports and imports URDF, :mod:`~peintre.description.mjcf` imports MJCF
+(through MuJoCo's compiler), and :mod:`~peintre.description.chain3d` reduces a chain described in 3-D (by
+either importer) to the plane.
 """
 
 from __future__ import annotations
 
 from .files import REFERENCE_ROBOT, ROBOTS_DIR, load_robot, shipped_robots
 from .files import robot_file_kind as robot_file_kind  # which kind of robot file a text is
-from .parse import RobotFileWarning, robot_from_toml
-from .write import robot_to_toml, save_robot
+from .toml_read import RobotFileWarning, robot_from_toml
+from .toml_write import robot_to_toml, save_robot
 
 __all__ = [
     "RobotFileWarning",

@@ -1,7 +1,7 @@
 """URDF import: the chain from the root link to the tip, reduced to a planar arm.
 
 :func:`read_urdf` (the arm, its plane, the tip, the joints and notes) and :func:`from_urdf` (the arm,
-the notes as :class:`UrdfWarning`). See :mod:`peintre.urdf` for what is accepted.
+the notes as :class:`UrdfWarning`). See :mod:`peintre.description.urdf` for what is accepted.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from .._chain3d import Body, ImportedRobot, MovingJoint, _compose, build_arm, inertia_floor, reduce_chain
-from ..model import PlanarArm
+from ...model import PlanarArm
+from ..chain3d import Body, ImportedRobot, MovingJoint, _compose, build_arm, inertia_floor, reduce_chain
 from .parse import (
     MOVING,
     URDF_STRING,
@@ -79,7 +79,7 @@ def read_urdf(
 
     Examples
     --------
-    >>> from peintre.urdf import to_urdf
+    >>> from peintre.description.urdf import to_urdf
     >>> robot = read_urdf(to_urdf(PlanarArm.default()))
     >>> robot.tip, robot.joints[0], robot.plane.normal.tolist()
     ('tip', 'joint1', [0.0, 0.0, 1.0])
@@ -242,7 +242,7 @@ def from_urdf(
 
     Examples
     --------
-    >>> from peintre.urdf import to_urdf
+    >>> from peintre.description.urdf import to_urdf
     >>> arm = PlanarArm.default()
     >>> from_urdf(to_urdf(arm)) == arm
     True
