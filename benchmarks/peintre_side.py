@@ -164,7 +164,7 @@ def _simulate():  # noqa: ANN202
 
     fn = getattr(peintre, "simulate", None)
     if fn is None or not callable(fn):
-        from peintre.simulation.dynamic import simulate as fn
+        from peintre.simulation.closed_loop import simulate as fn
     return fn
 
 
@@ -173,7 +173,7 @@ def _simulate_batch():  # noqa: ANN202
 
     fn = getattr(peintre, "simulate_batch", None)
     if fn is None:
-        from peintre.simulation.dynamic import simulate_batch as fn
+        from peintre.simulation.closed_loop import simulate_batch as fn
     return fn
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import peintre
 from peintre.control import ComputedTorque, Gains
 from peintre.experiments.control import TRACK_Q_END
-from peintre.experiments.dynamics import Q_REPORT
+from peintre.experiments.free_motion import Q_REPORT
 from peintre.sweeps import sweep
 
 DURATION = 1.0

@@ -17,7 +17,7 @@ from peintre.redundancy import (
     TaskPriority,
     nullspace_projector,
 )
-from peintre.simulation.kinematic import simulate_kinematic
+from peintre.simulation.clik import simulate_kinematic
 from peintre.tasks import (
     CustomObjective,
     EndEffectorTask,

@@ -59,7 +59,7 @@ def test_pd_first_order_prediction_in_the_small_error_regime() -> None:
 def test_pd_gravity_reaches_the_target() -> None:
     res = peintre.simulate(ARM, Q_START, None, 3.0, controller=peintre.PDGravity(Q_D))
     assert np.max(np.abs(Q_D - res.q[-1])) <= 1e-6
-    m = peintre.metrics.dynamic.regulation_metrics(res, Q_D)
+    m = peintre.metrics.control.regulation_metrics(res, Q_D)
     assert m["steady_state_error"] <= 1e-6 and m["settling_time"] < 1.5
     assert 0.0 <= m["overshoot"] < 0.5 and m["torque_peak"] >= m["torque_rms"] > 0
 
@@ -102,8 +102,8 @@ def test_computed_torque_exact_model_tracks_a_quintic() -> None:
 def test_computed_torque_error_is_a_zero_order_hold_effect() -> None:
     """With an exact model the residual error comes from holding the torque: it halves with control_dt."""
     ctrl = peintre.ComputedTorque(BENCH, gains=(100.0, 20.0))
-    e1 = peintre.metrics.dynamic.joint_error_max(peintre.simulate(ARM, np.zeros(4), None, 5.0, controller=ctrl))
-    e2 = peintre.metrics.dynamic.joint_error_max(
+    e1 = peintre.metrics.control.joint_error_max(peintre.simulate(ARM, np.zeros(4), None, 5.0, controller=ctrl))
+    e2 = peintre.metrics.control.joint_error_max(
         peintre.simulate(ARM, np.zeros(4), None, 5.0, controller=ctrl, dt=5e-4, control_dt=5e-4)
     )
     assert 1.8 < e1 / e2 < 2.2
@@ -113,7 +113,7 @@ def test_feedforward_beats_pd_gravity_on_the_same_spline() -> None:
     errs = {}
     for cls in (peintre.PDGravity, peintre.PDFeedforward, peintre.ComputedTorque):
         res = peintre.simulate(ARM, Q_START, None, 3.0, controller=cls(SPLINE))
-        errs[cls.name] = peintre.metrics.dynamic.joint_error_max(res)
+        errs[cls.name] = peintre.metrics.control.joint_error_max(res)
     assert errs["pd-feedforward"] < 0.5 * errs["pd-gravity"]
     assert errs["computed-torque"] < errs["pd-feedforward"]
 
@@ -125,7 +125,7 @@ def test_payload_mismatch_degrades_gracefully() -> None:
         res = peintre.simulate(ARM.with_payload(payload), Q_START, None, 3.0,
                                controller=peintre.ComputedTorque(SPLINE, model=ARM))
         assert res.meta["success"]
-        errs.append(peintre.metrics.dynamic.tracking_metrics(res)["joint_error_max"])
+        errs.append(peintre.metrics.control.tracking_metrics(res)["joint_error_max"])
     assert errs[0] < 1e-4
     for i in range(1, len(payloads) - 1):
         (m1, e1), (m2, e2) = (payloads[i], errs[i]), (payloads[i + 1], errs[i + 1])
@@ -137,8 +137,8 @@ def test_parameter_error_of_ten_percent_stays_bounded() -> None:
     wrong = ARM.replace(masses=ARM.masses * 1.1, inertia=ARM.inertia * 1.1, com=ARM.com * 0.9)
     res = peintre.simulate(ARM, Q_START, None, 3.0, controller=peintre.ComputedTorque(SPLINE, model=wrong))
     exact = peintre.simulate(ARM, Q_START, None, 3.0, controller=peintre.ComputedTorque(SPLINE))
-    e_wrong = peintre.metrics.dynamic.joint_error_max(res)
-    assert peintre.metrics.dynamic.joint_error_max(exact) < e_wrong < 0.05
+    e_wrong = peintre.metrics.control.joint_error_max(res)
+    assert peintre.metrics.control.joint_error_max(exact) < e_wrong < 0.05
 
 
 # -- task space (G33) ------------------------------------------------------------------------------
@@ -162,7 +162,7 @@ def test_task_space_circle_tracked_with_the_exact_model(cls: type) -> None:
     assert np.max(res["task_error"]) <= 1e-4
     assert np.max(np.linalg.norm(res.qd, axis=1)) < 3.0  # null-space damping: no drifting self-motion
     np.testing.assert_allclose(res["r_d"], CIRCLE.evaluate(res.t)[0], atol=1e-15)
-    m = peintre.metrics.dynamic.task_space_metrics(res)
+    m = peintre.metrics.control.task_space_metrics(res)
     assert m["task_error_max"] <= 1e-4 and m["wall_time_s"] > 0
 
 

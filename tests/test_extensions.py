@@ -40,7 +40,7 @@ from peintre.redundancy import (
     TaskAugmentation,
     TaskPriority,
 )
-from peintre.simulation.kinematic import simulate_kinematic
+from peintre.simulation.clik import simulate_kinematic
 from peintre.tasks import (
     EndEffectorTask,
     JointLimitDistance,

@@ -19,8 +19,8 @@ from peintre import JointSpline, PlanarArm
 from peintre._kernels import energy_k, fk_k, forward_dynamics_aba_k, inverse_dynamics_k, packed
 from peintre._kernels.articulated import aba_from_angles_k, tick_angles_k
 from peintre._kernels.codes import ControlKind
-from peintre._kernels.dynamics import inverse_dynamics_angles_k
 from peintre._kernels.loop import same_dynamics, shares_angles
+from peintre._kernels.planar_dynamics import inverse_dynamics_angles_k
 from peintre.control import ComputedTorque
 
 GAINS = (100.0, 20.0)

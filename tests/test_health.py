@@ -17,7 +17,7 @@ import peintre
 from peintre import Circle, JointSpline, PlanarArm, simulate, simulate_batch, simulate_kinematic
 from peintre.control import PD, PID, ComputedTorque, PDGravity, TaskSpaceOneLayer, TaskSpaceTwoLayer
 from peintre.errors import SimulationDiverged
-from peintre.metrics.dynamic import energy_drift_rel
+from peintre.metrics.control import energy_drift_rel
 from peintre.redundancy import Inverse, PseudoInverse, SingularityRobustPriority, TaskAugmentation, TaskPriority
 from peintre.tasks import EndEffectorTask, JointRange, JointTask
 

@@ -20,12 +20,12 @@ from peintre._kernels import (
     clik,
     codes,
     control,
-    kinematics,
     linalg,
     loop,
     objectives,
     pack_arm,
     packed,
+    planar_kinematics,
     plant,
     tick,
 )
@@ -46,12 +46,12 @@ def arm() -> PlanarArm:
 @pytest.mark.parametrize(
     ("module", "name", "home"),
     [
-        (objectives, "fk_k", kinematics),
-        (objectives, "jac_k", kinematics),
-        (control, "fk_k", kinematics),
-        (control, "jac_k", kinematics),
-        (control, "jdot_qd_k", kinematics),
-        (loop, "fk_k", kinematics),
+        (objectives, "fk_k", planar_kinematics),
+        (objectives, "jac_k", planar_kinematics),
+        (control, "fk_k", planar_kinematics),
+        (control, "jac_k", planar_kinematics),
+        (control, "jdot_qd_k", planar_kinematics),
+        (loop, "fk_k", planar_kinematics),
         (plant, "forward_dynamics_aba_k", articulated),
         (tick, "forward_dynamics_energy_k", articulated),
         (loop, "forward_dynamics_energy_k", articulated),
@@ -69,7 +69,7 @@ def test_tasks_and_ik_use_the_pose_kernel(dotted: str) -> None:
 
 
 def test_python_dynamic_loop_uses_the_compiled_plant() -> None:
-    pyloop = importlib.import_module("peintre.simulation._pyloop")
+    pyloop = importlib.import_module("peintre.simulation.python_loop")
     for name in ("tick_sense", "tick_apply", "tick_advance", "tick_finish", "tick_control"):
         assert getattr(pyloop, name) is getattr(loop, name)
     assert pyloop.forward_dynamics_aba_k is articulated.forward_dynamics_aba_k
@@ -117,11 +117,11 @@ def test_damped_inverse_kernel_agrees_with_numpy() -> None:
 
 # -- enums ------------------------------------------------------------------------------------------
 def test_one_integrator_and_one_status_enum_everywhere() -> None:
-    for dotted in ("peintre.simulation.dynamic", "peintre.simulation.batch", "peintre.simulation._pyloop",
-                   "peintre.simulation.kinematic", "peintre._kernels.loop", "peintre._kernels.clik"):
+    for dotted in ("peintre.simulation.closed_loop", "peintre.simulation.batch", "peintre.simulation.python_loop",
+                   "peintre.simulation.clik", "peintre._kernels.loop", "peintre._kernels.clik"):
         mod = importlib.import_module(dotted)
         assert mod.Integrator is codes.Integrator
-    for dotted in ("peintre.simulation.kinematic", "peintre.simulation._clik", "peintre._kernels.loop",
+    for dotted in ("peintre.simulation.clik", "peintre.simulation.clik_forms", "peintre._kernels.loop",
                    "peintre._kernels.clik"):
         assert importlib.import_module(dotted).Status is codes.Status
     for label in ("rk4", "semi-implicit-euler", "euler"):

@@ -84,9 +84,9 @@ from .redundancy import (
 )
 from .results import Result
 from .simulation.batch import BatchResult, simulate_batch
-from .simulation.dynamic import simulate
+from .simulation.clik import simulate_kinematic
+from .simulation.closed_loop import simulate
 from .simulation.guard import ControllerFailed
-from .simulation.kinematic import simulate_kinematic
 from .sweeps import sweep
 from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
 from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw

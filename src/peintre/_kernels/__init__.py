@@ -47,13 +47,13 @@ for a one-link arm; for N = 1 the second column of rows 0..6 and 8..10 and 12 is
 
 Kernels (N = number of joints; shapes of the ``out`` arrays)
 ------------------------------------------------------------
-Kinematics (:mod:`peintre._kernels.kinematics`)::
+Kinematics (:mod:`peintre._kernels.planar_kinematics`)::
 
     fk_k(P, q, out)            out (2,)    tip position
     jac_k(P, q, out)           out (2, N)  tip Jacobian dr/dq
     jdot_qd_k(P, q, qd, out)   out (2,)    Jdot(q, qd) qd
 
-Dynamics (:mod:`peintre._kernels.dynamics`), equation ``M qdd + C qd + G + tau_f = tau``::
+Dynamics (:mod:`peintre._kernels.planar_dynamics`), equation ``M qdd + C qd + G + tau_f = tau``::
 
     mass_k(P, q, out)                         out (N, N)  M(q), symmetric, O(N^2)
     coriolis_k(P, q, qd, out)                 out (N, N)  C(q, qd), Christoffel form (Mdot - 2C skew)
@@ -108,7 +108,7 @@ import numpy as np
 # The kernels under one roof, alike on purpose: the same names as the drivers of batch.py import and
 # dynamics.py lists in its __all__ (a list of names, not logic).
 from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
-from .dynamics import (
+from .planar_dynamics import (
     bias_k,
     cholesky_solve_k,
     coriolis_k,
@@ -121,7 +121,7 @@ from .dynamics import (
     mass_upper_k,
     rnea_k,
 )
-from .kinematics import fk_k, jac_k, jdot_qd_k
+from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 
 __all__ = [
     "Entry",

@@ -1,7 +1,7 @@
 """Articulated-body forward dynamics of the planar revolute chain (compiled, allocation-free, O(N)).
 
 See :mod:`peintre._kernels` for the packed-parameter layout ``P``. Faster than the Cholesky
-:func:`~peintre._kernels.dynamics.forward_dynamics_k` at every N (N = 1: ~18 against ~31 ns; N = 4: ~85
+:func:`~peintre._kernels.planar_dynamics.forward_dynamics_k` at every N (N = 1: ~18 against ~31 ns; N = 4: ~85
 against ~140 ns; N = 32: ~0.8 against ~4 us), equal to it to round-off (~1e-13 relative); the simulation
 loops use it.
 
@@ -34,7 +34,7 @@ import math
 
 from numba import njit
 
-from .dynamics import friction_of
+from .planar_dynamics import friction_of
 
 __all__ = ["forward_dynamics_aba_k", "forward_dynamics_energy_k", "tick_angles_k", "aba_from_angles_k"]
 
@@ -186,7 +186,7 @@ def tick_angles_k(P, q, qd, work, tip):
 
     ``(T, U)`` with the arithmetic of :func:`energy_k <peintre._kernels.energy_k>`, bit for bit; ``omega_N``
     the absolute angular velocity of the last link. What :func:`aba_from_angles_k` and
-    :func:`inverse_dynamics_angles_k <peintre._kernels.dynamics.inverse_dynamics_angles_k>` read, so that the
+    :func:`inverse_dynamics_angles_k <peintre._kernels.planar_dynamics.inverse_dynamics_angles_k>` read, so that the
     control law and the plant of one tick share one ``cos``/``sin`` per link.
 
     The angle pass repeats those of :func:`forward_dynamics_aba_k` and :func:`energy_k` on purpose

@@ -18,7 +18,7 @@ import math
 
 from numba import njit
 
-from .dynamics import (
+from .planar_dynamics import (
     bias_k,
     coriolis_k,
     energy_k,
@@ -28,7 +28,7 @@ from .dynamics import (
     inverse_dynamics_k,
     mass_k,
 )
-from .kinematics import fk_k, jac_k, jdot_qd_k
+from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 
 _OPTS = {"cache": True, "fastmath": False, "_nrt": False}
 

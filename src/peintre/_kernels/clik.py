@@ -1,5 +1,5 @@
 """The compiled closed-loop inverse kinematics (CLIK) loop: built-in tasks and objectives, fixed-step RK4
-or explicit Euler (internal; :func:`peintre.simulation.kinematic.simulate_kinematic` validates).
+or explicit Euler (internal; :func:`peintre.simulation.clik.simulate_kinematic` validates).
 
 The loop takes four named bundles: :class:`ClikParams` (what is simulated), the start and grid,
 :class:`ClikLogs` (what it writes) and :class:`ClikWork` (its scratch). Each evaluation of ``qd = f(t, q)``

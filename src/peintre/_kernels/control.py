@@ -26,8 +26,8 @@ import numpy as np
 from numba import njit
 
 from .codes import ControlKind, UnknownKind
-from .dynamics import gravity_k, inverse_dynamics_k
-from .kinematics import fk_k, jac_k, jdot_qd_k
+from .planar_dynamics import gravity_k, inverse_dynamics_k
+from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 
 __all__ = [
     "ControlKind",

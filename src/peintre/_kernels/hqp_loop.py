@@ -15,9 +15,9 @@ from numba.extending import intrinsic
 from .cascade import cascade
 from .clik import HUGE, _all_below, _task_rows
 from .codes import Integrator, Status
-from .dynamics import bias_k, friction_k, mass_k
-from .kinematics import fk_k, jac_k, jdot_qd_k
 from .linalg import svd_small
+from .planar_dynamics import bias_k, friction_k, mass_k
+from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 from .qp import _SOLVED
 
 __all__ = ["EqRows", "HQPParams", "HQPLogs", "hqp_loop", "cycles_now", "torque_tick"]

@@ -1,7 +1,7 @@
 """Compiled kernels of redundancy resolution (internal; no validation: callers check their inputs).
 
 One implementation serves both the public resolvers (:mod:`peintre.redundancy.resolvers`) and the
-compiled CLIK loop (:mod:`peintre.simulation.kinematic`).
+compiled CLIK loop (:mod:`peintre.simulation.clik`).
 
 Level stacks are passed as one stacked matrix ``J`` (m, n), one stacked vector ``v`` (m,) and the row
 offsets ``starts`` (L + 1,) of the L levels.

@@ -40,8 +40,8 @@ from numba.extending import intrinsic
 from .articulated import aba_from_angles_k, forward_dynamics_energy_k, tick_angles_k
 from .codes import ControlKind, Integrator, Status
 from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_k
-from .dynamics import energy_k, inverse_dynamics_angles_k
-from .kinematics import fk_k
+from .planar_dynamics import energy_k, inverse_dynamics_angles_k
+from .planar_kinematics import fk_k
 from .plant import NO_RT, make_stages, plant_advance, rhs
 
 # the steps of one tick, re-exported (``from peintre._kernels.loop import ...`` as before the split)

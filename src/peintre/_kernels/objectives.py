@@ -1,7 +1,7 @@
 """Compiled kernels of the built-in tasks and objectives (internal; inputs are trusted).
 
-They are built on the one forward-kinematics and Jacobian kernels (:func:`~peintre._kernels.kinematics.fk_k`,
-:func:`~peintre._kernels.kinematics.jac_k`) and the packed parameters ``P``, so a general arm gives the same
+They are built on the one forward-kinematics and Jacobian kernels (:func:`~peintre._kernels.planar_kinematics.fk_k`,
+:func:`~peintre._kernels.planar_kinematics.jac_k`) and the packed parameters ``P``, so a general arm gives the same
 tip here as in :mod:`peintre.kinematics`. The ``*_k`` forms are allocation-free (the compiled CLIK loop calls
 them); :func:`fk_jac` allocates its outputs for the tasks' single-configuration Python path.
 """
@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kinematics import fk_k, jac_k
+from .planar_kinematics import fk_k, jac_k
 
 __all__ = ["pose_jac_k", "fk_jac", "manipulability_grad_k", "manipulability_grad", "limit_barrier_grad_k"]
 

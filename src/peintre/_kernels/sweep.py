@@ -8,7 +8,7 @@ experiment, and reuses them for its next point. Memory is ``threads x K x 3N`` d
 number of points; no trajectory leaves the batch. Joint-space controllers only (the joint reference is
 the table ``jref``; a two-layer scheme integrates its own).
 
-Metric columns (:data:`METRICS`, rad, m, N m, s), as :mod:`peintre.metrics.dynamic` computes them from a
+Metric columns (:data:`METRICS`, rad, m, N m, s), as :mod:`peintre.metrics.control` computes them from a
 Result (means and sums compensated, so they agree with numpy's pairwise sums to ~1e-16 relative):
 
 ==================== ===================================================================
@@ -35,8 +35,8 @@ from numba import njit, prange
 
 from .codes import Status
 from .control import make_scratch
-from .kinematics import fk_k
 from .loop import _NROWS, _fetch_add, _loop_flat, make_stages
+from .planar_kinematics import fk_k
 
 __all__ = ["METRICS", "WANT_TASK", "WANT_SETTLING", "want_mask", "sweep_batch", "run_metrics"]
 
@@ -126,7 +126,7 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
 
 @njit(cache=True)
 def _settling(Q, K, h):  # noqa: ANN001, ANN202
-    """:func:`peintre.metrics.dynamic.settling_time` around q(T) (band 0.02, atol 1e-3 rad)."""
+    """:func:`peintre.metrics.control.settling_time` around q(T) (band 0.02, atol 1e-3 rad)."""
     n = Q.shape[1]
     last_out = -1
     for k in range(K):
@@ -145,7 +145,7 @@ def _settling(Q, K, h):  # noqa: ANN001, ANN202
 
 @njit(cache=True)
 def _overshoot(Q, q_end, K):  # noqa: ANN001, ANN202
-    """:func:`peintre.metrics.dynamic.overshoot` beyond q(T), steps ``q_d(T) - q(0)``."""
+    """:func:`peintre.metrics.control.overshoot` beyond q(T), steps ``q_d(T) - q(0)``."""
     n = Q.shape[1]
     best = -math.inf
     moving = False

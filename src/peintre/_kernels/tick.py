@@ -1,6 +1,6 @@
 """One control tick of the dynamic loop, in steps (numba): sense, control, apply, advance, finish.
 
-The Python loop (:func:`peintre.simulation._pyloop.run_python`) calls these steps around a user's
+The Python loop (:func:`peintre.simulation.python_loop.run_python`) calls these steps around a user's
 controller; the compiled loop (:func:`peintre._kernels.loop.run_loop`) runs the same steps written out
 in one function (tests/test_kernel_roof.py checks both give the same Result bit for bit). Here too: the
 guard (:func:`first_bad`), the torque limits (:func:`saturate`), the PID's anti-windup
@@ -22,8 +22,8 @@ from numba import njit
 from .articulated import aba_from_angles_k, forward_dynamics_energy_k, tick_angles_k
 from .codes import ControlKind, Status, Variable
 from .control import control_law, ct_acceleration_k, reference_step, resolve_acc_k
-from .dynamics import energy_k, inverse_dynamics_angles_k
-from .kinematics import fk_k
+from .planar_dynamics import energy_k, inverse_dynamics_angles_k
+from .planar_kinematics import fk_k
 from .plant import NO_RT, plant_advance
 
 __all__ = [

@@ -22,18 +22,18 @@ import numpy as np
 from ..control import HQPTaskSpace, TaskSpaceOneLayer
 from ..dynamics import gravity_vector
 from ..errors import ConfigError, ExperimentFailed
-from ..metrics.dynamic import task_space_metrics
-from ..metrics.kinematic import kinematic_metrics
+from ..metrics.control import task_space_metrics
+from ..metrics.resolution import kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import HierarchicalQP, JointBand, JointLimits, NullSpaceProjection
 from ..results import Result
-from ..simulation.dynamic import simulate
-from ..simulation.kinematic import simulate_kinematic
+from ..simulation.clik import simulate_kinematic
+from ..simulation.closed_loop import simulate
 from ..tasks import EndEffectorTask, JointRange
 from ..trajectory import Circle
 from .control import TASK_Q_GUESS, _start_on_circle
-from .kinematic import STUDY_Q0, _from_base, _joint_tasks, _start
 from .registry import Outcome, experiment
+from .resolution import STUDY_Q0, _from_base, _joint_tasks, _start
 
 __all__ = ["BAND_TOL", "band_metrics", "limit_metrics", "slack_metrics"]
 

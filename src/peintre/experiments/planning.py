@@ -16,13 +16,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..kinematics import forward_kinematics, jacobian
-from ..metrics.kinematic import kinematic_metrics
+from ..metrics.resolution import kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import PseudoInverse
-from ..simulation.kinematic import simulate_kinematic
+from ..simulation.clik import simulate_kinematic
 from ..tasks import EndEffectorTask
-from .kinematic import STUDY_Q0, _circle, _start
 from .registry import Outcome, experiment
+from .resolution import STUDY_Q0, _circle, _start
 
 __all__ = ["discrete_correction"]
 

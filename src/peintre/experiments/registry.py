@@ -34,8 +34,8 @@ JOINT_INDEX_PARAMS = ("band_joints", "target_joints")
 DEFAULT_N = 4
 
 EXPERIMENT_MODULES: tuple[str, ...] = (
-    "peintre.experiments.kinematic",
-    "peintre.experiments.dynamics",
+    "peintre.experiments.resolution",
+    "peintre.experiments.free_motion",
     "peintre.experiments.control",
     "peintre.experiments.hqp",
     "peintre.experiments.planning",

@@ -1,13 +1,13 @@
 """Metrics computed from a :class:`~peintre.results.Result` (scalars in SI units, for ``metrics.json``).
 
-- :mod:`~peintre.metrics.kinematic`: task error, joint speed and path length, time in the +-10 degree
+- :mod:`~peintre.metrics.resolution`: task error, joint speed and path length, time in the +-10 degree
   band, manipulability, condition number, cyclicity, lower-level errors; :func:`kinematic_metrics`
   gathers them all.
 """
 
 from __future__ import annotations
 
-from .kinematic import (
+from .resolution import (
     band_fraction,
     band_metric_name,
     cyclicity,

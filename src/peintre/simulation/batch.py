@@ -17,10 +17,10 @@ from .._kernels.codes import Integrator
 from .._kernels.loop import VARIABLES, batch_logs, loop_params, run_batch
 from .._validate import joint_array, positive_scalar
 from ..errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
-from ..metrics.dynamic import energy_ref
+from ..metrics.control import energy_ref
 from ..model import PlanarArm
 from ..results import Result
-from .dynamic import compiled_controller, grid
+from .closed_loop import compiled_controller, grid
 from .guard import ENERGY_RATIO, MAX_ABS, limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_dynamic

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Sequence
 
-from ..metrics.kinematic import LOST_TOL
+from ..metrics.resolution import LOST_TOL
 from .catalogue import MET_DEFINITION
 from .runner import ExperimentReport
 

@@ -22,12 +22,12 @@ from .._validate import positive_scalar
 from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, PDGravity
 from ..errors import ConfigError
 from ..experiments import control as ctl
-from ..experiments.dynamics import joint_vector
+from ..experiments.free_motion import joint_vector
 from ..experiments.parameters import Parameters
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
 from ..model import PlanarArm
-from ..simulation.dynamic import _noise, compiled_controller, grid
+from ..simulation.closed_loop import _noise, compiled_controller, grid
 from ..simulation.guard import ENERGY_RATIO, MAX_ABS
 from ..simulation.integrators import ADAPTIVE, check_integrator
 from ..trajectory import JointSpline
@@ -45,7 +45,7 @@ SWEEPABLE: dict[str, tuple[type[JointController], str]] = {
     "track-computed-torque": (ComputedTorque, "tracking"),
     "track-computed-torque-payload": (ComputedTorque, "tracking"),
 }
-#: The metrics of each part, as the experiments report them (:mod:`peintre.metrics.dynamic`).
+#: The metrics of each part, as the experiments report them (:mod:`peintre.metrics.control`).
 PART_METRICS = {
     "regulation": ("steady_state_error", "settling_time", "overshoot", "torque_peak", "torque_rms"),
     "tracking": ("joint_error_max", "joint_error_rms", "task_error_max", "torque_peak", "torque_rms"),

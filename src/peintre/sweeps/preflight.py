@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from .._kernels.dynamics import mass_k
+from .._kernels.planar_dynamics import mass_k
 from .._kernels.sweep import METRICS
 from ..control import ComputedTorque
 from ..errors import ConfigError, Infeasible, RunTooLarge

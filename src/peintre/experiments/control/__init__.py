@@ -28,7 +28,7 @@ Importing this package registers them all, in that order.
 
 from __future__ import annotations
 
-from .. import kinematic as _kinematic  # noqa: F401  (registers first: `peintre list` keeps its order)
+from .. import resolution as _resolution  # noqa: F401  (registers first: `peintre list` keeps its order)
 from .common import ControlRun, JointGains
 from .common import _gains as _gains  # used by peintre.sweeps (the per-point shortcuts)
 from .common import _plant as _plant

@@ -16,7 +16,7 @@ from ...control import Gains, as_gains
 from ...errors import ConfigError
 from ...model import PlanarArm
 from ...results import Result
-from ...simulation.dynamic import simulate
+from ...simulation.closed_loop import simulate
 from ..parameters import Parameters
 from ..registry import Outcome
 

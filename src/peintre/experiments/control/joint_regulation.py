@@ -9,9 +9,9 @@ import numpy as np
 
 from ...control import PD, PID, JointController, PDGravity
 from ...dynamics import gravity_vector
-from ...metrics.dynamic import regulation_metrics
+from ...metrics.control import regulation_metrics
 from ...model import PlanarArm
-from ..dynamics import Q_REPORT, joint_vector
+from ..free_motion import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
 from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 

@@ -8,10 +8,10 @@ import math
 from collections.abc import Callable
 
 from ...control import ComputedTorque, JointController, PDFeedforward, PDGravity
-from ...metrics.dynamic import tracking_metrics
+from ...metrics.control import tracking_metrics
 from ...model import PlanarArm
 from ...trajectory import JointSpline
-from ..dynamics import Q_REPORT, joint_vector
+from ..free_motion import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
 from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 

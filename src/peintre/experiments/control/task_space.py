@@ -13,13 +13,13 @@ from ..._validate import positive_scalar
 from ...control import ComputedTorque, JointController, PDFeedforward, PDGravity, TaskSpaceOneLayer, TaskSpaceTwoLayer
 from ...errors import ExperimentFailed, UnknownNameError
 from ...ik import solve_ik
-from ...metrics.dynamic import task_space_metrics
+from ...metrics.control import task_space_metrics
 from ...model import PlanarArm
 from ...simulation.plan import decide, reach_findings
 from ...trajectory import Circle
-from ..dynamics import joint_vector
-from ..kinematic import _from_base
+from ..free_motion import joint_vector
 from ..registry import Outcome, experiment
+from ..resolution import _from_base
 from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
 __all__ = ["TASK_Q_GUESS", "INNER", "TASK_GAIN_FORMS", "OneLayer", "TwoLayer", "task_space_two_layer",

@@ -9,7 +9,7 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ...metrics.kinematic import MET_TOL
+from ...metrics.resolution import MET_TOL
 from ...pages import macro
 from ..catalogue import describe
 from ..reading import ROBUST_AFTER_WARNING, integration_warning

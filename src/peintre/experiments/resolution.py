@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import ConfigError, ExperimentFailed, OutOfRangeError, UnknownNameError
 from ..ik import solve_ik
-from ..metrics.kinematic import MET_TOL, band_metric_name, kinematic_metrics
+from ..metrics.resolution import MET_TOL, band_metric_name, kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import (  # alike on purpose: redundancy/__init__'s import list (each resolver is used)
     Inverse,
@@ -33,11 +33,11 @@ from ..redundancy import (  # alike on purpose: redundancy/__init__'s import lis
     TaskPriority,
 )
 from ..results import Result
-from ..simulation.kinematic import simulate_kinematic
+from ..simulation.clik import simulate_kinematic
 from ..simulation.plan import decide, reach_findings
 from ..tasks import EndEffectorTask, JointRange, JointTask
 from ..trajectory import Circle
-from .dynamics import joint_vector
+from .free_motion import joint_vector
 from .parameters import Parameters
 from .registry import Outcome, experiment
 

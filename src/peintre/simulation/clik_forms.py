@@ -1,4 +1,4 @@
-"""The two CLIK engines behind :func:`peintre.simulation.kinematic.simulate_kinematic` (internal).
+"""The two CLIK engines behind :func:`peintre.simulation.clik.simulate_kinematic` (internal).
 
 The compiled engine integrates the built-in tasks and objectives in one numba loop (fixed-step RK4 or
 Euler); the Python engine takes any task or objective and also the adaptive integrators.

@@ -16,9 +16,9 @@ import numpy as np
 
 from ..dynamics import gravity_vector
 from ..errors import ShapeError
-from ..metrics.dynamic import energy_drift_rel, static_drift, wall_time_s
+from ..metrics.control import energy_drift_rel, static_drift, wall_time_s
 from ..model import PlanarArm
-from ..simulation.dynamic import simulate
+from ..simulation.closed_loop import simulate
 from .registry import Outcome, experiment
 
 __all__ = ["joint_vector", "Q_REPORT", "Q_STAR"]

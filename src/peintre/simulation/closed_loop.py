@@ -26,15 +26,15 @@ from ..control.state import ControlState
 from ..engine import EngineChoice, Form, check_engine, decide
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeError, SimulationDiverged
 from ..kinematics import singular_values
-from ..metrics.dynamic import energy_ref, energy_scale
+from ..metrics.control import energy_ref, energy_scale
 from ..model import PlanarArm
 from ..results import Result, RunFinding, record_findings
-from ._pyloop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_python
+from .clik import SINGULAR_SIGMA
 from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_findings
 from .integrators import ADAPTIVE, check_integrator
-from .kinematic import SINGULAR_SIGMA
 from .plan import preflight_dynamic
 from .progress import watch
+from .python_loop import ControllerRaised, Logs, Stop, run_adaptive_constant, run_python
 from .recording import check_record_every, recorded_rows, recorded_ticks, thinning_warning
 
 __all__ = ["simulate", "DEFAULT_CONTROL_DT", "grid", "as_controller", "compiled_controller"]
@@ -261,7 +261,7 @@ def simulate(
         ``saturated_fraction`` (with limits),
         ``energy_drift_rel`` (every run without friction: ``max |E - E(0) - W| / E_ref`` with ``W`` the
         exactly known work of the held torques, so it measures the integration error; see
-        :func:`peintre.metrics.dynamic.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
+        :func:`peintre.metrics.control.energy_drift_rel`), ``sigma_min_min`` (task-space controllers: the
         smallest singular value of the tip Jacobian the law inverts, at ``q_d`` for two layers, at ``q``
         for one). ``warnings`` include torque saturation, a singular Jacobian and joints outside their
         limits (which the simulation does not enforce).

@@ -27,7 +27,7 @@ from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
 from ..tasks.objectives import JointLimitDistance
-from ._clik import HUGE, compiled_forms, kinematic_parts, run_compiled, run_python
+from .clik_forms import HUGE, compiled_forms, kinematic_parts, run_compiled, run_python
 from .guard import limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_kinematic
