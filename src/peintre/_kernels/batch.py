@@ -18,6 +18,7 @@ import math
 
 from numba import njit
 
+from .objectives import limit_barrier_grad_k, manipulability_grad_k
 from .planar_dynamics import (
     bias_k,
     coriolis_k,
@@ -189,3 +190,19 @@ def energy_many(P, Q, QD, K, U):
         kin, pot = energy_k(P, Q[b], QD[b])
         K[b] = kin
         U[b] = pot
+
+
+@njit(**_OPTS)
+def manipulability_grad_many(P, Q, J, O):
+    """``dw/dq`` of :func:`~peintre._kernels.objectives.manipulability_grad_k` for each state; ``J`` (2, N)
+    one scratch, reused."""
+    for b in range(Q.shape[0]):
+        manipulability_grad_k(P, Q[b], J, O[b])
+
+
+@njit(**_OPTS)
+def limit_barrier_grad_many(Q, qmin, qmax, O):
+    """The joint-limit barrier's gradient (:func:`~peintre._kernels.objectives.limit_barrier_grad_k`) for each
+    state."""
+    for b in range(Q.shape[0]):
+        limit_barrier_grad_k(Q[b], qmin, qmax, O[b])

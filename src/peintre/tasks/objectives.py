@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels import packed
+from .._kernels.batch import limit_barrier_grad_many, manipulability_grad_many
 from .._validate import joint_array
 from ..errors import ConfigError, OutOfRangeError
 from ..kinematics import _theta
@@ -156,24 +158,12 @@ class Manipulability(Objective):
         return -np.sqrt(np.maximum(det, 0.0))
 
     def gradient(self, arm: PlanarArm, q: Any) -> np.ndarray:
-        C, S = self._sums(arm, q)
-        n = arm.n
-        a = np.sum(S**2, -1)[..., None]
-        b = -np.sum(S * C, -1)[..., None]
-        d = np.sum(C**2, -1)[..., None]
-        det = a * d - b * b
-        w = np.sqrt(np.maximum(det, 0.0))
-        idx = np.maximum.outer(np.arange(n), np.arange(n))  # idx[k, j] = max(j, k)
-        hx = -C[..., idx]  # (..., k, j)
-        hy = -S[..., idx]
-        jx = -S[..., None, :]
-        jy = C[..., None, :]
-        da = 2 * np.sum(hx * jx, -1)
-        db = np.sum(hx * jy + hy * jx, -1)
-        dd = 2 * np.sum(hy * jy, -1)
-        ddet = da * d + a * dd - 2 * b * db
-        dw = np.divide(ddet, 2 * w, out=np.zeros_like(ddet), where=w > 0)
-        return -dw * arm.axis_sign  # d/dq_k of s_k-scaled columns: J J^T does not see the signs
+        """``dH/dq = -dw/dq``, shape (..., N), by the compiled kernel the CLIK loop runs (one transcription)."""
+        qa = joint_array(q, arm.n, "q")
+        flat = np.ascontiguousarray(qa.reshape(-1, arm.n))
+        out = np.empty_like(flat)
+        manipulability_grad_many(packed(arm), flat, np.empty((2, arm.n)), out)
+        return -out.reshape(qa.shape)
 
 
 class JointLimitDistance(Objective):
@@ -224,9 +214,14 @@ class JointLimitDistance(Objective):
         return np.sum(np.where(fin, h, 0.0), axis=-1)
 
     def gradient(self, arm: PlanarArm, q: Any) -> np.ndarray:
-        qa, lo, hi, fin = self._parts(arm, q)
-        g = (hi - lo) ** 2 * (2 * qa - hi - lo) / (4 * (hi - qa) ** 2 * (qa - lo) ** 2)
-        return np.where(fin, g, 0.0)
+        """``dH/dq``, shape (..., N) (0 on joints without finite limits), by the compiled kernel the CLIK loop
+        runs (one transcription)."""
+        qa = joint_array(q, arm.n, "q")
+        flat = np.ascontiguousarray(qa.reshape(-1, arm.n))
+        out = np.empty_like(flat)
+        limit_barrier_grad_many(flat, np.ascontiguousarray(arm.q_min, dtype=float),
+                                np.ascontiguousarray(arm.q_max, dtype=float), out)
+        return out.reshape(qa.shape)
 
 
 class CustomObjective(Objective):
