@@ -7,6 +7,7 @@ usage or configuration (a run refused before it started: too large, or it cannot
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import os
@@ -34,16 +35,25 @@ def _arm(path: str | None, tip: str | None = None):
         if tip is not None:
             raise ConfigError("applies to a URDF/MJCF robot file only; give FILE", source="--tip", value=tip)
         return PlanarArm.default()
-    import warnings
-
     from .robotfile import load_robot
 
-    with warnings.catch_warnings(record=True) as caught:  # an importer's notes, shown once, plainly
+    with _notes():  # an importer's notes, shown once, plainly
+        return load_robot(path) if tip is None else load_robot(path, tip=tip)
+
+
+@contextlib.contextmanager
+def _notes():
+    """Print the library's warnings (an importer's notes, a damaged chunk set aside) as ``note:`` lines on
+    stderr, once each and without the warning's class and source line."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
-        arm = load_robot(path) if tip is None else load_robot(path, tip=tip)
-    for w in caught:
-        print(f"note: {w.message}", file=sys.stderr)
-    return arm
+        try:
+            yield
+        finally:
+            for msg in dict.fromkeys(str(w.message) for w in caught):
+                print(f"note: {msg}", file=sys.stderr)
 
 
 def _console():
@@ -54,8 +64,6 @@ def _console():
 
 def _guarded(args: argparse.Namespace):
     """The preflight limits and allowances of ``--max-memory``, ``--max-steps``, ``--allow-infeasible``."""
-    import contextlib
-
     from .simulation import plan
 
     stack = contextlib.ExitStack()
@@ -154,8 +162,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                 value=k,
             )
     registry.check_forms(exp.forms, params, source="--set")
+    out = _out_dir(args.out)
     arm = _arm(args.robot)
-    out = Path(args.out)
     video = () if args.no_video else ("gif",)
     from .simulation.plan import observe
     from .simulation.progress import reporting
@@ -207,8 +215,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     study = load_study(args.study)
     robot = args.robot or (str(study.robot) if study.robot else None)
+    out = _out_dir(args.out)
     arm = _arm(robot)
-    out = Path(args.out)
     video = () if args.no_video else tuple(args.video.split(","))
     for v in video:
         if v not in ("gif", "mp4"):
@@ -267,6 +275,7 @@ def _ordered(done: list, study) -> list:
 def cmd_derive(args: argparse.Namespace) -> int:
     from . import symbolic
 
+    _out_file(args.latex, "--latex")
     t0 = time.perf_counter()
     tex = symbolic.derive_latex(args.n)
     dt = time.perf_counter() - t0
@@ -283,19 +292,17 @@ def cmd_animate(args: argparse.Namespace) -> int:
         path = path / "data.npz"
     if not path.exists():
         raise ConfigError("no such result file (expected a data.npz written by `peintre run`)", source=str(path))
-    try:
-        result = load_result(path)
-    except (OSError, ValueError, KeyError) as exc:
-        raise ConfigError(f"not a peintre result file: {exc}", source=str(path)) from None
+    result = load_result(path)  # a damaged or foreign file: DamagedFile naming it (exit 2)
+    out = _out_file(Path(args.out) if args.out else path.with_name("animation.gif"), "--out")
     if result.arm is None:
         result = dataclasses.replace(result, arm=_arm(args.robot))
-    out = Path(args.out) if args.out else path.with_name("animation.gif")
     p = viz.animate(result, out, fps=args.fps)
     print(f"animation written to {p}")
     return EXIT_OK
 
 
 def cmd_robot(args: argparse.Namespace) -> int:
+    _out_file(args.out, "--out")
     arm = _arm(args.file, args.tip)
     if args.action == "show":
         print(arm)
@@ -313,6 +320,22 @@ def cmd_robot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _out_dir(path: str) -> Path:
+    """The output folder of ``--out``, checked before any work (a file, a read-only folder: exit 2)."""
+    from .io import check_output_dir
+
+    return check_output_dir(path, source="--out")
+
+
+def _out_file(path: str | Path | None, option: str) -> Path | None:
+    """The file of ``option``, checked before any work (a folder, a path under a file: exit 2)."""
+    if path is None:
+        return None
+    from .io import check_output_file
+
+    return check_output_file(path, source=option)
+
+
 def _write_or_print(text: str, out: str | None, what: str) -> None:
     """Write ``text`` to the file ``out`` (atomically, saying so) or print it when no file is given."""
     if out:
@@ -327,7 +350,7 @@ def _write_or_print(text: str, out: str | None, what: str) -> None:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweeps import load_spec, sweep
 
-    with _guarded(args):  # a bad spec, a refused plan: exit 2 here, before any work
+    with _guarded(args), _notes():  # a bad spec, a refused plan: exit 2 here, before any work
         spec = load_spec(args.spec)
         run = sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
     print(f"{run.n_points} points, {run.chunks_run} chunks run, {run.chunks_skipped} already done, "

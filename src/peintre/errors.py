@@ -10,7 +10,9 @@ The family, by the mistake (the same mistake gets the same class in every room):
     ├── ConfigError (ValueError)            a value that is not acceptable: a file, a key, a parameter
     │   ├── ShapeError                      an array of the wrong shape, or a NaN / inf anywhere
     │   ├── UnknownNameError (KeyError)     a name that is not known: experiment, preset, series, ...
-    │   └── OutOfRangeError (IndexError)    an index past the end: a joint of the arm, a frame
+    │   ├── OutOfRangeError (IndexError)    an index past the end: a joint of the arm, a frame
+    │   ├── OutputPathError (OSError)       a file or folder to write that cannot be written
+    │   └── DamagedFile (OSError)           a file peintre wrote earlier that is truncated or damaged
     ├── ArgumentTypeError (TypeError)       an argument of the wrong type (e.g. not a PlanarArm)
     ├── SimulationDiverged (RuntimeError)   a run blew up; carries the partial result
     ├── IntegrationFailed (RuntimeError)    an adaptive integrator gave up
@@ -36,6 +38,8 @@ __all__ = [
     "ShapeError",
     "UnknownNameError",
     "OutOfRangeError",
+    "OutputPathError",
+    "DamagedFile",
     "ArgumentTypeError",
     "SimulationDiverged",
     "IntegrationFailed",
@@ -106,6 +110,26 @@ class OutOfRangeError(ConfigError, IndexError):
 
     A :class:`ConfigError` (so a ``ValueError``) and an ``IndexError``.
     """
+
+
+class OutputPathError(ConfigError, OSError):
+    """A path to write to that cannot be written: a file where a folder is expected (or the reverse), a
+    read-only or immutable folder, a path under a file. Raised before anything is written.
+
+    A :class:`ConfigError` (a bad value of an option such as ``--out``; the CLI exits 2) and an ``OSError``
+    (what a Python user catches around a write). ``source`` names the option (``--out``) or argument.
+    """
+
+    __str__ = Exception.__str__  # the located message, not OSError's "[Errno ...]" form
+
+
+class DamagedFile(ConfigError, OSError):
+    """A file that peintre wrote earlier (a ``data.npz``, a sweep's chunk) that is truncated or damaged.
+
+    A :class:`ConfigError` (the CLI exits 2) and an ``OSError``; ``source`` names the file.
+    """
+
+    __str__ = Exception.__str__
 
 
 class ArgumentTypeError(PeintreError, TypeError):

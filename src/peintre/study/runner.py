@@ -161,7 +161,7 @@ def run_experiment(
     base = dict(
         id=spec.id, name=spec.name, part=exp.part, title=title, equation=exp.equation, params=pio.to_jsonable(params)
     )
-    out.mkdir(parents=True, exist_ok=True)
+    pio.check_output_dir(out, source="out").mkdir(parents=True, exist_ok=True)
     staging = out / f".staging-{spec.id}-{os.getpid()}-{time.monotonic_ns()}"
     staging.mkdir()
     try:
@@ -369,7 +369,7 @@ def run_study(
                 hint = f"; did you mean {', '.join(close)}?" if close else ""
                 raise UnknownNameError(f"no experiment {o!r} in this study{hint}", source="--only", value=o)
         specs = select(specs, only)
-    out = Path(out)
+    out = pio.check_output_dir(out, source="out")
     out.mkdir(parents=True, exist_ok=True)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
     reports: dict[str, ExperimentReport] = {}
