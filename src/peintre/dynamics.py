@@ -60,6 +60,7 @@ __all__ = [
 ]
 
 _F64 = np.float64
+_F64D = np.dtype(_F64)  #: the fast paths take float64 arrays only (ints, complex: the checked path)
 _arr = np.ascontiguousarray
 _KEY = "_peintre_packed"  # the cache of peintre._kernels.packed_n on the arm instance
 # The single-state drivers, called without numba's dispatch (see peintre._kernels.Entry): the fast path of
@@ -108,8 +109,8 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
     """
     try:  # fast path: one (N,) state of a cached arm, a single compiled call (written out on purpose: _KEY)
         P, n = arm.__dict__[_KEY]
-        Q = _arr(q, _F64)
-        if Q.ndim == 1:
+        Q = _arr(q)
+        if Q.ndim == 1 and Q.dtype is _F64D:
             out = np.empty((n, n))
             if _MASS.call(P, Q, out):
                 return out
@@ -152,8 +153,8 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1:
+        Q, QD = _arr(q), _arr(qd)
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty((n, n))
             if _CORIOLIS.call(P, Q, QD, out):
                 return out
@@ -193,8 +194,8 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q = _arr(q, _F64)
-        if Q.ndim == 1:
+        Q = _arr(q)
+        if Q.ndim == 1 and Q.dtype is _F64D:
             out = np.empty(n)
             if _GRAVITY.call(P, Q, out):
                 return out
@@ -234,8 +235,8 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1:
+        Q, QD = _arr(q), _arr(qd)
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(n)
             if _BIAS.call(P, Q, QD, out):
                 return out
@@ -274,8 +275,8 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        QD = _arr(qd, _F64)
-        if QD.ndim == 1:
+        QD = _arr(qd)
+        if QD.ndim == 1 and QD.dtype is _F64D:
             out = np.empty(n)
             if _FRICTION.call(P, QD, out):
                 return out
@@ -316,8 +317,8 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q, QD, QDD = _arr(q, _F64), _arr(qd, _F64), _arr(qdd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1:
+        Q, QD, QDD = _arr(q), _arr(qd), _arr(qdd)
+        if Q.ndim == QD.ndim == QDD.ndim == 1 and Q.dtype is QD.dtype is QDD.dtype is _F64D:
             out = np.empty(n)
             if _INVERSE.call(P, Q, QD, QDD, out):
                 return out
@@ -360,8 +361,8 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     """
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q, QD, TAU = _arr(q, _F64), _arr(qd, _F64), _arr(tau, _F64)
-        if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1:
+        Q, QD, TAU = _arr(q), _arr(qd), _arr(tau)
+        if Q.ndim == QD.ndim == TAU.ndim == 1 and Q.dtype is QD.dtype is TAU.dtype is _F64D:
             out = np.empty(n)
             if _FORWARD.call(P, Q, QD, TAU, np.empty((n, n + 1)), out):
                 return out
@@ -377,8 +378,8 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
 def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
-        Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1:
+        Q, QD = _arr(q), _arr(qd)
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(2)
             if _ENERGY.call(P, Q, QD, out):
                 return out[0], out[1]

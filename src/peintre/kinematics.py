@@ -20,6 +20,7 @@ from ._validate import broadcast, joint_array
 from .model import PlanarArm, check_arm
 
 _F64 = np.float64
+_F64D = np.dtype(_F64)  #: the fast paths take float64 arrays only (ints, complex: the checked path)
 _arr = np.ascontiguousarray
 #: The single-state drivers, called without numba's dispatch (inputs made C float64 and 1-D by the caller).
 _FK, _JAC, _JDQ = Entry(fk_one, 1, -1), Entry(jac_one, 1, -2), Entry(jdot_qd_one, 1, 1, -1)
@@ -92,8 +93,8 @@ def forward_kinematics(arm: PlanarArm, q: Any, *, orientation: bool = False) -> 
         # add a Python call (~0.1 us) to calls that take ~1 us.
         try:
             P, _ = _packed(arm)
-            Q = _arr(q, _F64)
-            if Q.ndim == 1:
+            Q = _arr(q)
+            if Q.ndim == 1 and Q.dtype is _F64D:
                 out = np.empty(2)
                 if _FK.call(P, Q, out):
                     return out
@@ -234,8 +235,8 @@ def jacobian(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.ndarray
     if not orientation:
         try:  # fast path: one state, one compiled call (written out on purpose: see forward_kinematics)
             P, n = _packed(arm)
-            Q = _arr(q, _F64)
-            if Q.ndim == 1:
+            Q = _arr(q)
+            if Q.ndim == 1 and Q.dtype is _F64D:
                 out = np.empty((2, n))
                 if _JAC.call(P, Q, out):
                     return out
@@ -310,8 +311,8 @@ def jacobian_dot_qd(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     """
     try:  # fast path: one state, one compiled call (written out on purpose: see forward_kinematics)
         P, _ = _packed(arm)
-        Q, QD = _arr(q, _F64), _arr(qd, _F64)
-        if Q.ndim == 1 and QD.ndim == 1:
+        Q, QD = _arr(q), _arr(qd)
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(2)
             if _JDQ.call(P, Q, QD, out):
                 return out

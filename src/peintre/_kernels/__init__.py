@@ -231,7 +231,8 @@ class Entry:
     The signature is fixed: ``P`` (read-only float64 C 2-D), then float64 C-contiguous arrays of the given
     dimensions (the inputs typed unaligned, so that any C-contiguous float64 array is valid). The entry point
     does NOT check types: a caller passes only ``P`` from :func:`packed_n`, inputs made by
-    ``np.ascontiguousarray(x, np.float64)`` and checked to be 1-D, and outputs it allocated itself. It is
+    ``np.ascontiguousarray(x)`` and checked to be 1-D and float64 (an int or complex array takes the checked
+    path, never a cast that would drop an imaginary part), and outputs it allocated itself. It is
     compiled (or loaded from numba's cache) on the first call.
 
     Examples

@@ -231,5 +231,13 @@ class Gains:
             if arm is None:
                 raise ConfigError(f"inertia={inertia!r} needs the arm", key="arm")
             m = joint_inertia(arm, q, mode=inertia)
-        kp = m * w**2
-        return cls(kp, 2.0 * z * w * m, ratio * w * kp)
+        with np.errstate(over="ignore"):
+            kp = m * np.float64(w) ** 2
+            kd, ki = 2.0 * z * w * m, ratio * w * kp
+        if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kd)) and np.all(np.isfinite(ki))):
+            big = float(np.max(m))
+            raise ConfigError(f"{w:g} rad/s (zeta = {z:g}) gives gains past the range of a float (Kp = m "
+                              f"omega^2 with m up to {big:g} kg m^2): expected omega below "
+                              f"{math.sqrt(np.finfo(float).max / big):.3g} rad/s, and far below for a run "
+                              "that a sampled controller can follow", key="omega", value=omega)
+        return cls(kp, kd, ki)

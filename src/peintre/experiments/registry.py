@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._validate import parameter_value
 from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm, check_arm
 from ..results import Result
@@ -127,6 +128,8 @@ class Experiment:
                 value=params[k],
             )
         check_arm(arm)
+        for k, v in params.items():  # a string where a number goes, a seed 1.5: refused by name
+            parameter_value(k, v, self.defaults[k])
         check_forms(self.forms, params)
         full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params), **params}
         return self.resolve(arm, full) if self.resolve is not None else full

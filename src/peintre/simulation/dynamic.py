@@ -20,7 +20,7 @@ from .._kernels.clock import RunClock, run_clock
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec
 from .._kernels.loop import VARIABLES, energy_balance_k, loop_params, make_logs, run_loop
-from .._validate import finite_vector, positive_scalar
+from .._validate import finite_vector, positive_scalar, seed_value
 from ..control import ConstantTorque
 from ..control.state import ControlState
 from ..engine import EngineChoice, check_engine, choose_engine
@@ -320,6 +320,7 @@ def simulate(
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
     rec = check_record_every(record_every)
+    seed = seed_value(seed)  # with or without noise: a seed 1.5 or -1 is refused, not kept for later
     pre = preflight_dynamic(arm, controller, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise,
                             compiled=integrator not in ADAPTIVE, record_every=rec)  # refuses before allocating
     pre += thinning_warning(n_ticks, rec, "control ticks")
