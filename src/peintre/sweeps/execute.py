@@ -26,7 +26,8 @@ import numpy as np
 
 from .._kernels.codes import Status
 from .._kernels.sweep import METRICS, sweep_batch, want_mask
-from ..errors import ConfigError
+from ..errors import ConfigError, OutputPathError
+from ..io import check_output_dir
 from . import storage
 from .binding import STRUCTURAL, batch_arrays, binding
 from .design import Design, make_design
@@ -259,6 +260,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
                                  "chunk_size": size, "n_chunks": n_chunks}, source=spec.source)
     storage.clean_temporaries(out)
     done = storage.done_chunks(out)
+    _set_aside_damaged(out, done, size, design.n)
     todo = [c for c in range(n_chunks) if c not in done]
     t_start = time.perf_counter()
     engine = _Engine(scheduler, workers, client, spec, design.point(0) if todo else None)
@@ -272,6 +274,18 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         storage.clean_temporaries(out)
     return SweepRun(out, design.n, n_chunks, size, len(stats), len(done), wall, sum(s.steps for s in stats),
                     sum(s.seconds for s in stats), engine.workers, stats, t0 - t_start, plan, plan_s)
+
+
+def _set_aside_damaged(out: Path, done: set[int], size: int, n: int) -> None:
+    """A damaged chunk file (truncated, overwritten) is set aside under a hidden name, said with a warning,
+    and dropped from ``done``: the chunk runs again (a run is deterministic, so it gives the same rows)."""
+    import warnings
+
+    for c, why in storage.damaged_chunks(out, done, lambda c: min(size, n - c * size)).items():
+        aside = storage.set_aside(out, c)
+        done.discard(c)
+        warnings.warn(f"{storage.chunk_path(out, c)} is damaged ({why}): kept as {aside.name}, and the chunk "
+                      "is run again", UserWarning, stacklevel=3)
 
 
 def _inline_threads() -> int:
@@ -292,9 +306,40 @@ def _check_options(out: Path, scheduler: str | None, workers: int | None, client
                           "--workers or --scheduler", key="workers", value=workers)
     if scheduler is not None and client is not None:
         raise ConfigError("give a scheduler address or a client, not both", key="scheduler", value=scheduler)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file, not a folder: choose another --out (the file is left as it is)",
-                          source=source, key="out", value=str(out))
+    if scheduler is not None and scheduler != INLINE:
+        check_scheduler(scheduler, source)
+    try:
+        check_output_dir(out, source=None)
+    except OutputPathError as exc:  # the spec file and the key named too
+        raise OutputPathError(f"--out {exc}", source=source, key="out", value=str(out)) from exc
+
+
+#: Seconds a scheduler address is given to answer before the sweep is refused (nothing written yet).
+SCHEDULER_TIMEOUT_S = 3.0
+_SCHEMES = {"tcp": 8786, "tls": 8786, "ws": 8786, "wss": 8786}
+
+
+def check_scheduler(address: Any, source: str) -> None:
+    """Refuse (ConfigError, key ``scheduler``) an address that is malformed or where nothing answers within
+    :data:`SCHEDULER_TIMEOUT_S`, before the sweep writes anything (its ``sweep.json`` included)."""
+    import re
+    import socket
+
+    want = ("expected the address of a running Dask scheduler such as tcp://127.0.0.1:8786 (`dask scheduler` "
+            "prints it), or 'inline' to run in this process")
+    m = re.fullmatch(r"(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+)(?::(?P<port>[0-9]+))?",
+                     address) if isinstance(address, str) else None
+    if m is None or (m["scheme"] or "tcp") not in _SCHEMES or (m["port"] and not 0 < int(m["port"]) < 65536):
+        raise ConfigError(f"--scheduler {address!r} is not an address: {want}", source=source, key="scheduler",
+                          value=address)
+    host, port = m["host"].strip("[]"), int(m["port"] or _SCHEMES[m["scheme"] or "tcp"])
+    try:
+        socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S).close()
+    except OSError as exc:
+        why = f"no answer within {SCHEDULER_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else (
+            exc.strerror or str(exc))
+        raise ConfigError(f"--scheduler {address}: no Dask scheduler answers at {host}:{port} ({why}): {want}; "
+                          "nothing was written", source=source, key="scheduler", value=address) from exc
 
 
 class _Progress:
@@ -346,7 +391,7 @@ class _Engine:
             if scheduler:
                 from dask.distributed import Client
 
-                self.client = Client(scheduler)
+                self.client = Client(scheduler, timeout=f"{10 * SCHEDULER_TIMEOUT_S:g}s")
             else:
                 self.cluster, self.client = _dask.local_cluster(workers)
         if point is not None:

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from .._kernels import packed
+from .._validate import seed_value
 from ..errors import ConfigError
 from ..model import PlanarArm
 from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding
@@ -158,7 +159,8 @@ def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -
         raise _err(source, "noise_seeds", "'per-point' seeds and a seed factor exclude each other")
     report = _report(source, data.get("report", {}), factors, metrics)
     spec = SweepSpec(experiment=b.name, design=design, metrics=metrics, factors=factors, fixed=fixed,
-                     samples=samples, seed=_typed(source, "seed", data.get("seed", 0), int), chunk_size=chunk,
+                     samples=samples, seed=seed_value(_typed(source, "seed", data.get("seed", 0), int), source=source),
+                     chunk_size=chunk,
                      noise_seeds=noise_seeds, report=report, arm=arm, source=source)
     _size_first(spec)
     _probe(spec, b)
@@ -215,7 +217,10 @@ def check_value(source: str, key: str, name: str, value: Any, default: Any, n: i
     if isinstance(default, float):
         return _typed(source, key, value, float)
     if isinstance(default, int):
-        return _typed(source, key, value, int)
+        if name == "seed" and isinstance(value, float) and not value.is_integer():
+            seed_value(value, key, source=source)  # 1.5: "a whole number >= 0 (a noise seed)"
+        v = _typed(source, key, value, int)
+        return seed_value(v, key, source=source) if name == "seed" else v
     if isinstance(default, str):
         return _typed(source, key, value, str)
     if default is None:  # an optional form (kp, kd, ki lists or a gains preset): a name, numbers, or N numbers
@@ -282,6 +287,8 @@ def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Fa
     lo, hi = float(args[0]), float(args[1])
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise _err(source, f"{key}.{kind}", f"empty range [{lo:g}, {hi:g}]: expected finite low < high", args)
+    if kind == "integers" and name == "seed" and lo < 0:
+        raise _err(source, f"{key}.{kind}", f"noise seeds are whole numbers >= 0, got low = {lo:g}", args)
     if kind == "loguniform" and lo <= 0:
         raise _err(source, f"{key}.{kind}", f"a loguniform range needs low > 0, got {lo:g}", args)
     return Factor(name, distribution=kind, low=lo, high=hi)

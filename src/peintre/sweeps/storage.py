@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import ConfigError
 
 __all__ = ["chunk_path", "write_chunk", "done_chunks", "read_results", "check_manifest", "read_manifest",
-           "clean_temporaries"]
+           "clean_temporaries", "damaged_chunks", "set_aside"]
 
 RESULTS = "results"
 MANIFEST = "sweep.json"
@@ -62,6 +62,39 @@ def done_chunks(out: Path) -> set[int]:
     if not folder.is_dir():
         return set()
     return {int(p.stem.split("-")[1]) for p in folder.glob("chunk-*.parquet")}
+
+
+def damaged_chunks(out: Path, chunks: set[int], rows: Callable[[int], int]) -> dict[int, str]:
+    """The chunk files among ``chunks`` that cannot be read whole, or hold another number of rows than
+    ``rows(c)`` or other points: ``{chunk: what is wrong}`` (a chunk file is whole by construction, unless
+    something outside peintre damaged it)."""
+    import pyarrow.parquet as pq
+
+    bad: dict[int, str] = {}
+    for c in sorted(chunks):
+        try:
+            table = pq.read_table(chunk_path(out, c))
+            index = table.column("index").to_numpy() if "index" in table.column_names else None
+        except Exception as exc:  # noqa: BLE001 (pyarrow raises several kinds for a damaged file)
+            bad[c] = f"{type(exc).__name__}: {exc}"
+            continue
+        if table.num_rows != rows(c):
+            bad[c] = f"{table.num_rows} rows, expected {rows(c)}"
+        elif index is None or (index.size and (int(index.min()) != c * rows(0) or int(index.max()) !=
+                                                c * rows(0) + rows(c) - 1)):
+            bad[c] = "not the points of this chunk (its 'index' column)"
+    return bad
+
+
+def set_aside(out: Path, c: int) -> Path:
+    """Rename a damaged chunk file to a hidden name that Parquet readers skip (kept, never deleted)."""
+    src = chunk_path(out, c)
+    dst = src.with_name(f".damaged-{src.name}")
+    k = 1
+    while dst.exists():
+        dst, k = src.with_name(f".damaged-{k}-{src.name}"), k + 1
+    os.replace(src, dst)
+    return dst
 
 
 def clean_temporaries(out: Path) -> int:
