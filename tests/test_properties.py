@@ -22,11 +22,13 @@ import re
 import warnings
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import peintre
 from peintre import PlanarArm, robot_from_toml, robot_to_toml
+from peintre.errors import ConfigError
 from peintre.redundancy import Inverse, SingularityRobustPriority, TaskPriority
 from peintre.urdf import from_urdf, to_urdf
 
@@ -191,6 +193,10 @@ def robot_arms(draw):
 @given(robot_arms())
 def test_toml_to_urdf_to_toml_gives_back_the_same_text(arm):
     if re.search("[\ufffe\uffff]", arm.name):  # not representable in XML 1.0 (tested in test_urdf.py)
+        return
+    if not np.any(arm.masses > 0):  # no robot file of a massless arm: refused on the way out, by name
+        with pytest.raises(ConfigError, match="masses: every link has zero mass: expected at least one positive"):
+            robot_to_toml(arm)
         return
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no warning on the way: every value here is plausible

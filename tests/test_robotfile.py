@@ -207,6 +207,10 @@ def random_arms(draw):
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_arms())
 def test_property_toml_round_trip(arm):
+    if not np.any(arm.masses > 0):  # no robot file of a massless arm: refused on the way out, by name
+        with pytest.raises(ConfigError, match="masses: every link has zero mass: expected at least one positive"):
+            robot_to_toml(arm)
+        return
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # random arms have CoM on the link and Earth gravity or none
         assert robot_from_toml(robot_to_toml(arm)) == arm

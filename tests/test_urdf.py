@@ -196,6 +196,10 @@ def test_property_urdf_round_trip(arm):
         with pytest.raises(ConfigError, match="name: holds the character .* which XML 1.0 cannot represent"):
             to_urdf(arm)
         return
+    if not np.any(arm.masses > 0):  # no robot file of a massless arm: refused on the way out, by name
+        with pytest.raises(ConfigError, match="masses: every link has zero mass: expected at least one positive"):
+            to_urdf(arm)
+        return
     back = from_urdf(to_urdf(arm), gravity=arm.gravity)
     # exact, not just close: every float is written with repr
     assert back == arm
@@ -214,13 +218,13 @@ def test_import_of_a_hand_written_urdf():
         <limit lower="-1.5" upper="1.5" effort="0" velocity="2"/>
       </joint>
       <link name="upper"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
-        <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.06"/></inertial></link>
+        <inertia ixx="0" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.06"/></inertial></link>
       <joint name="elbow" type="continuous">
         <parent link="upper"/><child link="fore"/><origin xyz="0.6 0 0" rpy="0 0 0"/><axis xyz="0 0 1.0"/>
         <dynamics damping="0.5"/>
       </joint>
       <link name="fore"><inertial><origin xyz="0.2 0 0"/><mass value="1"/>
-        <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.02"/></inertial>
+        <inertia ixx="0" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial>
         <visual><geometry><box size="0.4 0.03 0.03"/></geometry></visual></link>
     </robot>"""
     with pytest.warns(UrdfWarning, match="joint 'shoulder': effort = 0 read as no limit"):

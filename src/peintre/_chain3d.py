@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import some_mass
 from .errors import ConfigError
 from .model import LINK_FIELDS, PlanarArm
 
@@ -348,6 +349,10 @@ def inertia_floor(fields: dict[str, Any], joints: list[MovingJoint], notes: list
 def build_arm(name: str, source: str, fields: dict[str, Any], *, from_text: str) -> PlanarArm:
     """The PlanarArm of the reduced fields; ``arm.source`` is ``source`` unless it is ``from_text``
     (the label of text given inline). An error keeps PlanarArm's message and gains the source."""
+    massless = some_mass(fields["masses"])  # the rule of every robot file (TOML too)
+    if massless:
+        raise ConfigError(f"{massless} (the links of the chain, fixed children merged)", source=source,
+                          key="mass", value=list(fields["masses"]))
     try:
         return PlanarArm(name=name, source="" if source == from_text else source, **fields)
     except ConfigError as exc:  # e.g. a bad gravity argument: keep the message, add the source

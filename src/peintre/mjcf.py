@@ -33,6 +33,7 @@ from ._chain3d import (
     reduce_chain,
     transform,
 )
+from ._validate import body_physics
 from .errors import ArgumentTypeError, ConfigError
 from .model import PlanarArm
 
@@ -73,11 +74,44 @@ def _load(path_or_xml: str | os.PathLike[str]) -> tuple[Any, str, Any]:
     else:
         raise ArgumentTypeError(f"expected MJCF text or a file path, got {type(path_or_xml).__name__}",
                                 key="path_or_xml", value=path_or_xml)
+    _check_inertials(path_or_xml if source == MJCF_STRING else Path(path_or_xml), source)
     try:
         model = loader()
     except ValueError as exc:  # MuJoCo's compiler: the message has the element and line
         raise ConfigError(f"MuJoCo cannot compile it: {str(exc).strip()}", source=source) from None
     return mj, source, model
+
+
+def _check_inertials(text_or_path: str | Path, source: str) -> None:
+    """The inertials the file writes (``diaginertia``, ``fullinertia``) checked by the rules of every robot file
+    (:func:`peintre._validate.body_physics`), with the same words as for URDF; inertia that MuJoCo computes
+    from geoms is physical by construction. A file that is not XML is left to MuJoCo's message."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(text_or_path) if isinstance(text_or_path, str) else ET.parse(text_or_path).getroot()
+    except (ET.ParseError, OSError, UnicodeDecodeError):
+        return
+    for i, body in enumerate(root.iter("body")):
+        el = body.find("inertial")
+        if el is None:
+            continue
+        where = f"body {body.get('name') or i!r}"
+        try:
+            mass = float(el.get("mass", "nan"))
+            diag, full = el.get("diaginertia"), el.get("fullinertia")
+            if full is not None:
+                xx, yy, zz, xy, xz, yz = (float(v) for v in full.split())
+                ten = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+            elif diag is not None:
+                ten = np.diag([float(v) for v in diag.split()])
+            else:
+                continue
+        except ValueError:
+            continue  # not numbers, or not 3 / 6 of them: MuJoCo names it
+        impossible = body_physics(mass, ten) if np.isfinite(mass) else None
+        if impossible:
+            raise ConfigError(f"<inertial>: {impossible}", source=source, key=where, value=ten.tolist())
 
 
 def _quat_matrix(mj: Any, quat: np.ndarray) -> np.ndarray:

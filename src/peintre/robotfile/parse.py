@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .._chain3d import build_arm
+from .._validate import some_mass
 from ..errors import ArgumentTypeError, ConfigError, UnknownNameError
 from ..model import PlanarArm, bar_inertia, check_value, value_error
 
@@ -226,6 +227,9 @@ def _link_fields(parsed: list[dict[str, float]], ctx: _Ctx) -> dict[str, Any]:
     n = len(parsed)
     lengths = np.array([p["length"] for p in parsed])
     masses = np.array([p["mass"] for p in parsed])
+    massless = some_mass(masses)  # the rule of every robot file (URDF and MJCF too)
+    if massless:
+        raise ctx.error(massless, "link[*].mass", masses.tolist())
     width = np.array([p.get("width", DEFAULT_WIDTH) for p in parsed])
     # Defaults exactly as PlanarArm.from_bars computes them (bitwise).
     com_default = lengths / 2

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import check_some_mass
 from ..errors import ArgumentTypeError
 from ..io import atomic_write_text
 from ..model import PlanarArm, bar_inertia
@@ -57,6 +58,7 @@ def robot_to_toml(arm: PlanarArm) -> str:
     """
     if not isinstance(arm, PlanarArm):
         raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
+    check_some_mass(arm)
     com_default = arm.lengths / 2
     inertia_default = bar_inertia(arm.masses, arm.lengths, arm.width)
     inertia_default = np.where(inertia_default > 0, inertia_default, 1e-12)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import check_some_mass
 from ..errors import ArgumentTypeError, ConfigError
 from ..io import atomic_write_text
 from ..model import PlanarArm
@@ -62,7 +63,8 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     -----
     Joint i has origin ``(l_{i-1}, 0, 0)`` with yaw ``offsets_i`` in link i-1 and axis ``(0, 0, 1)``
     (joint 1 at the base position, yaw ``base_angle + offsets_0``); link i's inertial origin is
-    ``(c_i, d_i, 0)`` with ``ixx = m_i w_i^2 / 6``, ``iyy = izz = I_i``.
+    ``(c_i, d_i, 0)`` with ``ixx = min(m_i w_i^2 / 6, 2 I_i)`` (the triangle inequality of a body),
+    ``iyy = izz = I_i``. An arm whose every link is massless is refused (no robot file of it can be read).
 
     Examples
     --------
@@ -72,6 +74,7 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     """
     if not isinstance(arm, PlanarArm):
         raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
+    check_some_mass(arm)
     bad = _NOT_XML.search(arm.name)
     if bad:
         raise ConfigError(
@@ -138,7 +141,7 @@ def _add_link(robot: ET.Element, arm: PlanarArm, i: int) -> None:
     ET.SubElement(
         inertial,
         "inertia",
-        ixx=_num(m * w**2 / 6),
+        ixx=_num(min(m * w**2 / 6, 2.0 * inertia)),  # a physical tensor: ixx <= iyy + izz
         ixy="0",
         ixz="0",
         iyy=_num(inertia),

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._chain3d import Body, plane_gravity, rpy_matrix, transform
+from .._validate import body_physics
 from ..errors import ArgumentTypeError, ConfigError
 from ..model import check_value
 from .export import DBL_MAX
@@ -174,6 +175,9 @@ class _Urdf:
                 [vals["ixz"], vals["iyz"], vals["izz"]],
             ]
         )
+        impossible = body_physics(mass, inertia)  # the rule of every robot file (MJCF and TOML too)
+        if impossible:
+            raise self.rd.error(f"<inertial>: {impossible}", where, inertia.tolist())
         T = self.origin(inertial, where)
         return Body(mass, np.zeros(3), inertia).moved(T)
 
