@@ -18,7 +18,8 @@ task_error_max       ``max_t ||r_d - r||``, ``r_d = f(q_d)``
 torque_peak          ``max_{t,i} |tau_i|``
 torque_rms           ``sqrt(mean tau^2)``
 steady_state_error   ``||q_d(T) - q(T)||``
-settling_time        first sample after the last one outside the 2 % band (1e-3 rad at least) of q(T)
+settling_time        first sample after the last one outside the 2 % band (1e-3 rad at least) of q(T); inf
+                     if the run stays inside for less than its last 10 % (``SETTLED_HOLD``)
 overshoot            ``max(0, max_{t,i} (q_i - q_i(T)) sign(s_i) / |s_i|)``, ``s = q_d - q(0)``, ``|s_i| >= 1e-6``
 saturated_fraction   control periods with a saturated joint / number of periods
 ==================== ===================================================================
@@ -47,6 +48,9 @@ _COMPLETED = int(Status.COMPLETED)
 #: Bits of ``want`` (see :func:`run_metrics`).
 WANT_TASK = 1
 WANT_SETTLING = 2
+#: :data:`peintre.metrics.dynamic.SETTLED_HOLD` (a kernel imports no metric module): the share of the run spent
+#: inside the band at the end for a settling to count.
+SETTLED_HOLD = 0.1
 
 
 def want_mask(metrics: tuple[str, ...] | list[str]) -> int:
@@ -126,7 +130,7 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
 
 @njit(cache=True)
 def _settling(Q, K, h):  # noqa: ANN001, ANN202
-    """:func:`peintre.metrics.dynamic.settling_time` around q(T) (band 0.02, atol 1e-3 rad)."""
+    """:func:`peintre.metrics.dynamic.settling_time` around q(T) (band 0.02, atol 1e-3 rad, hold 10 %)."""
     n = Q.shape[1]
     last_out = -1
     for k in range(K):
@@ -138,6 +142,8 @@ def _settling(Q, K, h):  # noqa: ANN001, ANN202
                 break
     if last_out == K - 1:
         return math.inf
+    if (K - 1 - (last_out + 1)) < SETTLED_HOLD * (K - 1):
+        return math.inf  # inside the band for less than SETTLED_HOLD of the run: not seen to settle
     if last_out < 0:
         return 0.0
     return (last_out + 1) * h

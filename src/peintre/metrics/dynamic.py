@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .._kernels.sweep import SETTLED_HOLD  # one value for the sweep kernel and this metric
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..results import Result
@@ -18,6 +19,8 @@ from ..results import Result
 __all__ = [
     "steady_state_error",
     "settling_time",
+    "settling_warning",
+    "SETTLED_HOLD",
     "overshoot",
     "torque_peak",
     "torque_rms",
@@ -82,8 +85,10 @@ def _final_or_target(result: Result, q_d: Any, relative_to: str) -> np.ndarray:
     raise ConfigError(f"expected 'final' or 'target', got {relative_to!r}", key="relative_to", value=relative_to)
 
 
+
+
 def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: float = 1e-3,
-                  relative_to: str = "final") -> float:
+                  relative_to: str = "final", hold: float = SETTLED_HOLD) -> float:
     """Time (s) after which every joint stays within ``band`` of its step (or ``atol`` rad) of its final value.
 
     Parameters
@@ -98,23 +103,33 @@ def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: 
     relative_to : {"final", "target"}, optional
         Settle around the final value ``q(T)`` (the usual definition, meaningful for PD's offset too)
         or around ``q_d``.
+    hold : float, optional
+        The share of the run (0 to 1) that the arm must spend inside the band at the end for the settling
+        to count as seen (default :data:`SETTLED_HOLD`, 10 %). The last sample is always inside its own
+        band around ``q(T)``: without a hold, a run cut short would "settle" at its last step.
 
     Returns
     -------
     float
-        ``inf`` if the run ends outside the band.
+        ``inf`` ("not reached") if the run ends outside the band, or inside it for less than ``hold`` of
+        the run (see :func:`settling_warning` for the words).
 
     Notes
     -----
     Joint i is settled at t when ``|q_i(t) - y_i| <= max(band |y_i - q_i(0)|, atol)`` with ``y`` the final
-    value (or target); the settling time is the first sample after the last one outside.
+    value (or target); the settling time ``t_s`` is the first sample after the last one outside, and it
+    counts when ``T - t_s >= hold (T - t_0)``.
 
     Examples
     --------
-    >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0], [0.9], [1.0]], qd=[[0.0], [0.0], [0.0]])
+    >>> r = Result(t=[0.0, 1.0, 2.0, 3.0, 4.0], q=[[0.0], [0.9], [1.0], [1.0], [1.0]], qd=[[0.0]] * 5)
     >>> settling_time(r)
     2.0
+    >>> settling_time(Result(t=[0.0, 1.0, 2.0], q=[[0.0], [0.9], [1.0]], qd=[[0.0]] * 3))  # cut short
+    inf
     """
+    if not (np.isfinite(hold) and 0.0 <= hold <= 1.0):
+        raise ConfigError(f"expected a share of the run between 0 and 1, got {hold!r}", key="hold", value=hold)
     y = _final_or_target(result, q_d, relative_to)
     e = np.abs(y - result.q)
     tol = np.maximum(band * e[0], atol)
@@ -122,7 +137,24 @@ def settling_time(result: Result, q_d: Any = None, *, band: float = 0.02, atol: 
     if outside[-1]:
         return math.inf
     idx = np.nonzero(outside)[0]
-    return float(result.t[0] if idx.size == 0 else result.t[idx[-1] + 1])
+    t_s = float(result.t[0] if idx.size == 0 else result.t[idx[-1] + 1])
+    if float(result.t[-1]) - t_s < hold * float(result.t[-1] - result.t[0]):
+        return math.inf  # inside the band for too short a time at the end: not seen to settle
+    return t_s
+
+
+def settling_warning(result: Result, hold: float = SETTLED_HOLD) -> str:
+    """The words for a run that ended before it settled (a :func:`settling_time` of ``inf``).
+
+    Examples
+    --------
+    >>> settling_warning(Result(t=[0.0, 0.1], q=[[0.0], [1.0]], qd=[[0.0], [0.0]]))[:46]
+    'settling_time: not reached within the 0.1 s run'
+    """
+    span = float(result.t[-1] - result.t[0])
+    return (f"settling_time: not reached within the {span:.3g} s run (the arm did not stay inside its 2 % band "
+            f"for the last {100 * hold:.0f} % of the run): the steady-state error and overshoot are those at the "
+            "end of the run, not of a steady state; run longer")
 
 
 def overshoot(result: Result, q_d: Any = None, *, relative_to: str = "final") -> float:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...control import PD, PID, JointController, PDGravity
 from ...dynamics import gravity_vector
-from ...metrics.dynamic import regulation_metrics
+from ...metrics.dynamic import regulation_metrics, settling_warning
 from ...model import PlanarArm
 from ..dynamics import Q_REPORT, joint_vector
 from ..registry import Outcome, experiment
@@ -32,6 +32,8 @@ def _regulation(name: str, cls: type[JointController], arm: PlanarArm, p: dict[s
     g = _gains(arm, p, lambda: target, unit=False)
     res = _run(plant, qa, cls(target, gains=g, model=arm), name, p)
     metrics = regulation_metrics(res, target)
+    if not math.isfinite(metrics["settling_time"]):  # what the notes say of a steady state was not seen
+        res = res.with_meta(warnings=[*res.meta.get("warnings", []), settling_warning(res)])
     notes = []
     if cls is PD:
         # the static balance Kp (q_d - q) = G(q) of the plant, and its first-order solution Kp^-1 G(q_d)
