@@ -147,7 +147,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .study import ExperimentSpec, parse_override, run_experiment
 
     for ref in args.plugin or []:
-        registry.load_plugin(ref)
+        registry.load_plugin(ref, source="--plugin")
     exp = registry.get(args.name)
     params = dict(parse_override(s) for s in args.set or [])
     for k in params:

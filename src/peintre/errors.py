@@ -57,6 +57,21 @@ def _located(message: str, source: str | None, key: str | None) -> str:
     return prefix + message
 
 
+def locate(exc: PeintreError, source: str | None) -> PeintreError:
+    """``exc`` named after the file ``source`` it came from, if it names no file yet (its message gains the
+    ``"source: "`` prefix); returned for ``raise locate(exc, path) from None`` or a bare ``raise``.
+
+    Examples
+    --------
+    >>> str(locate(ConfigError("expected int", key="seed"), "sweep.toml"))
+    'sweep.toml: seed: expected int'
+    """
+    if source and not exc.source and exc.args and isinstance(exc.args[0], str):
+        exc.source = source
+        exc.args = (f"{source}: {exc.args[0]}", *exc.args[1:])
+    return exc
+
+
 class PeintreError(Exception):
     """Root of every exception raised by peintre.
 

@@ -122,7 +122,10 @@ def _reference_table(reference: Any, times: np.ndarray, n: int) -> np.ndarray:
         for j, (name, a) in enumerate(zip(("q_d", "qd_d", "qdd_d"), reference.evaluate(times), strict=True)):
             a = np.asarray(a, dtype=float)
             if a.shape != (times.shape[0], n):
-                raise ShapeError(f"reference {name}: expected shape ({times.shape[0]}, {n}), got {a.shape}")
+                rows = a.ndim == 2 and a.shape[0] == times.shape[0]
+                got = f"{a.shape[-1]} joint values" if rows else f"shape {a.shape}"
+                raise ShapeError(f"reference {name}: expected shape ({times.shape[0]}, {n}), one value per joint of "
+                                 f"the {n}-joint arm, got {got} ({type(reference).__name__})")
             table[:, j] = a
         if not np.isfinite(table).all():
             bad = ("q_d", "qd_d", "qdd_d")[int(np.argwhere(~np.isfinite(table))[0][1])]

@@ -236,10 +236,11 @@ def experiment(name: str, *, part: str, title: str, equation: str = "",
     return wrap
 
 
-def load_plugin(ref: str) -> None:
+def load_plugin(ref: str, *, source: str = PLUGINS_ENV) -> None:
     """Import the user's experiment module ``ref``: a dotted module name or a path to a ``.py`` file.
 
-    Its ``@experiment`` decorators register its experiments (once, however often it is named).
+    Its ``@experiment`` decorators register its experiments (once, however often it is named). ``source``
+    names where ``ref`` came from in a message (``--plugin`` on the command line, ``$PEINTRE_PLUGINS`` else).
 
     Raises
     ------
@@ -252,7 +253,8 @@ def load_plugin(ref: str) -> None:
     if ref.endswith(".py"):
         path = Path(ref)
         if not path.is_file():
-            raise ConfigError(f"no experiment file {ref!r}", key=PLUGINS_ENV, value=ref)
+            raise ConfigError(f"no experiment file {ref!r} (expected a .py file defining experiments)", key=source,
+                              value=ref)
         name = f"peintre_plugin_{path.stem}_{abs(hash(key)) % 10**8}"
         spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
@@ -265,7 +267,7 @@ def load_plugin(ref: str) -> None:
         importlib.import_module(ref)
     except ModuleNotFoundError as exc:
         _PLUGINS_LOADED.discard(key)
-        raise ConfigError(f"no experiment module {ref!r} ({exc})", key=PLUGINS_ENV, value=ref) from exc
+        raise ConfigError(f"no experiment module {ref!r} ({exc})", key=source, value=ref) from exc
 
 
 def load_all() -> dict[str, Experiment]:

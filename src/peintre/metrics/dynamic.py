@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from .._kernels.sweep import SETTLED_HOLD  # one value for the sweep kernel and this metric
-from ..errors import ConfigError
+from .._validate import joint_array
+from ..errors import ConfigError, ShapeError
 from ..model import PlanarArm
 from ..results import Result
 
@@ -45,7 +46,11 @@ def _target(result: Result, q_d: Any) -> np.ndarray:
         if "q_d" not in result:
             raise ConfigError("the Result has no 'q_d' series: pass q_d", key="q_d")
         return np.asarray(result["q_d"])
-    qd_arr = np.asarray(q_d, dtype=float)
+    k, n = result.q.shape
+    qd_arr = joint_array(q_d, n, "q_d")  # real, finite, one value per joint (complex refused)
+    if qd_arr.shape not in ((n,), (k, n)):
+        raise ShapeError(f"q_d: expected shape ({n},) or ({k}, {n}) for this Result's {k} samples of {n} joints, "
+                         f"got {qd_arr.shape}", value=q_d)
     return np.broadcast_to(qd_arr, result.q.shape)
 
 
@@ -148,7 +153,7 @@ def settling_warning(result: Result, hold: float = SETTLED_HOLD) -> str:
 
     Examples
     --------
-    >>> settling_warning(Result(t=[0.0, 0.1], q=[[0.0], [1.0]], qd=[[0.0], [0.0]]))[:46]
+    >>> settling_warning(Result(t=[0.0, 0.1], q=[[0.0], [1.0]], qd=[[0.0], [0.0]]))[:47]
     'settling_time: not reached within the 0.1 s run'
     """
     span = float(result.t[-1] - result.t[0])

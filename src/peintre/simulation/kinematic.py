@@ -45,7 +45,13 @@ SINGULAR_SIGMA = 1e-3
 
 
 def _as_tasks(tasks: Any, arm: PlanarArm) -> list[Task]:
-    seq = [tasks] if isinstance(tasks, Task) else list(tasks)
+    try:
+        seq = [tasks] if isinstance(tasks, Task) else list(tasks)
+    except TypeError:  # one object that is no Task (a Circle, a number): named, with what to pass instead
+        hint = (f": a {type(tasks).__name__} is a trajectory, not a task; wrap it in one, e.g. EndEffectorTask(path)"
+                if hasattr(tasks, "evaluate") else "")
+        raise ArgumentTypeError(f"expected a Task or a sequence of Tasks, got {tasks!r}{hint}", key="tasks",
+                                value=tasks) from None
     if not seq:
         raise ConfigError("expected at least one task", key="tasks")
     for k, task in enumerate(seq):

@@ -47,7 +47,8 @@ def local_cluster(workers: int | None) -> tuple[LocalCluster, Client]:
 
 class WarmUp(WorkerPlugin):
     """Load the sweep's compiled batch in a worker (numba's cache, ~0.3-1 s per process) when the worker
-    starts or joins (a replaced worker too), before its first chunk, so that no chunk pays it."""
+    starts or joins (a replaced worker too), before its first chunk, so that no chunk pays it; the worker
+    then leaves Ctrl-C to the driver."""
 
     name = "peintre-sweep-warm-up"
 
@@ -57,7 +58,18 @@ class WarmUp(WorkerPlugin):
     def setup(self, worker: Any) -> None:  # noqa: ARG002 (Dask's signature)
         from .execute import warm_up
 
+        _leave_ctrl_c_to_the_driver()
         warm_up(self.spec, self.point)
+
+
+def _leave_ctrl_c_to_the_driver() -> None:
+    """A worker ignores SIGINT: Ctrl-C in the terminal reaches every process of the group, and a worker would
+    print its KeyboardInterrupt traceback; the driver stops the workers itself (and exits 130)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():  # where a handler can be set (a Nanny's worker)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def warm_workers(client: Client, spec: SweepSpec, point: Mapping[str, Any]) -> None:

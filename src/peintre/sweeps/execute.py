@@ -26,7 +26,7 @@ import numpy as np
 
 from .._kernels.codes import Status
 from .._kernels.sweep import METRICS, sweep_batch, want_mask
-from ..errors import ConfigError, OutputPathError
+from ..errors import ConfigError, OutputPathError, locate
 from ..io import check_output_dir
 from . import storage
 from .binding import STRUCTURAL, batch_arrays, binding
@@ -239,6 +239,15 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     raised there, as from Ctrl-C, cancels the rest: finished chunk files stay, temporaries are removed).
     """
     out = Path(out)
+    try:  # every refusal before the work names the spec file
+        return _run_sweep(spec, out, scheduler, workers, client, chunk_size, progress, on_chunk)
+    except ConfigError as exc:
+        locate(exc, spec.source)
+        raise
+
+
+def _run_sweep(spec: SweepSpec, out: Path, scheduler: str | None, workers: int | None, client: Any,
+               chunk_size: int | None, progress: bool, on_chunk: Callable[[ChunkStats], None] | None) -> SweepRun:
     _check_options(out, scheduler, workers, client, spec.source)
     check_design_size(spec)
     design = make_design(spec)

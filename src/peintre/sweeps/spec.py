@@ -169,13 +169,13 @@ def parse_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") -
 
 def _size_first(spec: SweepSpec) -> None:
     """Refuse a design too large to list or run before probing its values (a probe builds a point's tables)."""
-    from ..errors import RunTooLarge
+    from ..errors import RunTooLarge, locate
     from .preflight import check_design_size
 
     try:
         check_design_size(spec)
-    except RunTooLarge:
-        raise
+    except RunTooLarge as exc:
+        raise locate(exc, spec.source) from None
     except ConfigError:
         pass  # a bad value: the probe names it with its key
 

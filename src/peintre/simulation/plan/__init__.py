@@ -31,6 +31,7 @@ from .budget import (  # noqa: F401  (the package's names, one module per job)
     limits,
     mem_available,
     observe,
+    parse_count,
     parse_size,
 )
 from .cost import (  # noqa: F401  (the package's names, one module per job)
@@ -69,6 +70,7 @@ __all__ = [
     "RunPlan",
     "limits",
     "observe",
+    "parse_count",
     "parse_size",
     "format_bytes",
     "mem_available",

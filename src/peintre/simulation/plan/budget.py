@@ -33,6 +33,7 @@ __all__ = [
     "observe",
     "parse_size",
     "format_bytes",
+    "parse_count",
     "mem_available",
 ]
 
@@ -74,6 +75,15 @@ def mem_available(path: str = "/proc/meminfo") -> int | None:
 _UNITS = {"": 1, "b": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
 
 
+def _scaled(text: Any, units: dict, tail: str) -> float:
+    """``"2G"`` as ``2 * units["g"]`` (a number, a unit letter, then ``tail``); NaN when it is not one."""
+    m = re.fullmatch(rf"\s*([0-9.eE+]+)\s*([kKmMgGtT]?){tail}\s*", str(text))
+    try:
+        return float(m.group(1)) * units[m.group(2).lower()] if m else math.nan
+    except ValueError:
+        return math.nan
+
+
 def parse_size(text: Any, *, source: str = "--max-memory") -> int:
     """Bytes from ``"512M"``, ``"2G"``, ``"1.5GiB"``, ``"4e9"`` or a number (binary units).
 
@@ -82,14 +92,29 @@ def parse_size(text: Any, *, source: str = "--max-memory") -> int:
     >>> parse_size("2G"), parse_size("512MiB"), parse_size(1000)
     (2147483648, 536870912, 1000)
     """
-    m = re.fullmatch(r"\s*([0-9.eE+]+)\s*([kKmMgGtT]?)(i?[bB])?\s*", str(text))
-    try:
-        value = float(m.group(1)) * _UNITS[m.group(2).lower()] if m else math.nan
-    except ValueError:
-        value = math.nan
+    value = _scaled(text, _UNITS, r"(i?[bB])?")
     if not (math.isfinite(value) and value > 0):
         raise ConfigError(f"expected a positive size such as 512M, 2G or 4e9 (bytes), got {text!r}",
                           source=source, value=text)
+    return int(value)
+
+
+_DECIMAL = {"": 1.0, "k": 1e3, "m": 1e6, "g": 1e9, "t": 1e12}
+
+
+def parse_count(text: Any, *, source: str = "--max-steps") -> int:
+    """A number of integration steps from ``"1e9"``, ``"5000000"``, ``"2G"`` or a number (decimal units: k = 1e3,
+    M = 1e6, G = 1e9, T = 1e12); a ConfigError naming ``source`` otherwise.
+
+    Examples
+    --------
+    >>> parse_count("1e9"), parse_count("2G"), parse_count(500)
+    (1000000000, 2000000000, 500)
+    """
+    value = _scaled(text, _DECIMAL, "")
+    if not (math.isfinite(value) and value >= 1 and value == int(value)):
+        raise ConfigError(f"expected a whole number of integration steps >= 1, such as 1e9, 5000000 or 2G, got "
+                          f"{text!r}", source=source, value=text)
     return int(value)
 
 
@@ -128,7 +153,7 @@ class Limits:
             mem = DEFAULT_MAX_MEMORY if avail is None else min(DEFAULT_MAX_MEMORY, avail // 2)
             src = "default: 2 GiB" if avail is None or mem == DEFAULT_MAX_MEMORY else (
                 f"default: half of the {format_bytes(avail)} available")
-        steps = int(parse_size(env_s, source=ENV_STEPS)) if env_s else DEFAULT_MAX_STEPS
+        steps = parse_count(env_s, source=ENV_STEPS) if env_s else DEFAULT_MAX_STEPS
         return cls(mem, steps, src)
 
 
@@ -147,7 +172,7 @@ def limits(max_memory: Any = None, max_steps: Any = None) -> Iterator[Limits]:
         if max_memory is not None:
             os.environ[ENV_MEMORY] = str(parse_size(max_memory))
         if max_steps is not None:
-            os.environ[ENV_STEPS] = str(parse_size(max_steps, source="--max-steps"))
+            os.environ[ENV_STEPS] = str(parse_count(max_steps, source="--max-steps"))
         yield Limits.current()
     finally:
         for k, v in saved.items():

@@ -32,7 +32,7 @@ __all__ = [
 # -- the hooks --------------------------------------------------------------------------------------------
 def _controller_findings(arm: PlanarArm, controller: Any, q0: np.ndarray, h: float, n_ticks: int,
                          duration: float) -> list[Finding]:
-    from ...control.joint_space import JointController, torque_limits
+    from ...control.joint_space import JointController, _reference_table, torque_limits
     from ...control.task_space import TaskSpaceTwoLayer, _TaskBase
 
     found: list[Finding] = []
@@ -51,6 +51,7 @@ def _controller_findings(arm: PlanarArm, controller: Any, q0: np.ndarray, h: flo
                                    label=f"the inner {inner.name}", tau_lim=tau_lim)
     elif isinstance(controller, JointController) and controller.reference is not None:
         ref = controller.reference
+        _reference_table(ref, np.zeros(1), arm.n)  # a reference for another N: named here, before it is used
         target = None
         if hasattr(ref, "evaluate"):
             t = _times(duration)
