@@ -316,6 +316,11 @@ def simulate(
     rtol = positive_scalar(rtol, "rtol")
     atol = positive_scalar(atol, "atol")
     max_abs = positive_scalar(max_abs, "max_abs")
+    for name, x in (("q0", q0a), ("qd0", qd0a)):  # a start past the divergence guard is an input, not a blow-up
+        if np.max(np.abs(x)) > max_abs:
+            j = int(np.argmax(np.abs(x)))
+            raise ConfigError(f"{name}[{j}] = {x[j]:g}: expected a start within the divergence guard |x| <= "
+                              f"max_abs = {max_abs:g}", key=name, value=float(x[j]))
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
