@@ -307,7 +307,8 @@ def test_api_allow_lets_a_run_go_and_says_so() -> None:
     assert any("allowed on purpose" in w for w in res.meta["warnings"])
 
 
-@pytest.mark.parametrize(("kw", "match"), [({"max_steps": -1}, "positive size"), ({"max_memory": "x"}, "positive")])
+@pytest.mark.parametrize(("kw", "match"), [({"max_steps": -1}, "integration steps >= 1"),
+                                           ({"max_memory": "x"}, "positive")])
 def test_api_bad_limits_are_config_errors(kw: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         with P.limits(**kw):

@@ -74,12 +74,12 @@ def to_urdf(arm: PlanarArm, *, mujoco: bool = False) -> str:
     """
     if not isinstance(arm, PlanarArm):
         raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
-    check_some_mass(arm)
     bad = _NOT_XML.search(arm.name)
     if bad:
         raise ConfigError(
             f"holds the character {bad.group()!r}, which XML 1.0 cannot represent", key="name", value=arm.name
         )
+    check_some_mass(arm)
     robot = ET.Element("robot", name=arm.name)
     own = ET.SubElement(robot, "peintre", gravity=_xyz(*arm.gravity))
     for i in np.flatnonzero(arm.rotor_inertia):
