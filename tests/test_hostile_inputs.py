@@ -99,6 +99,7 @@ def work(tmp_path: Path, earlier_run: Path) -> Path:
     (tmp_path / "precious.txt").write_bytes(b"written before: keep me")
     (tmp_path / "folder").mkdir()
     (tmp_path / "folder" / "old.urdf").write_text("<robot name='old'/>")
+    (tmp_path / "binary.toml").write_bytes(bytes(range(200, 256)))
     return tmp_path
 
 
@@ -266,6 +267,10 @@ RUN_VALUES = [
                                                    "str '1'"]),
     ("duration-bool", "reg-pd", "duration=true", ["duration:", "got the bool True"]),
     ("q0-past-the-guard", "reg-pd", "q0=[1e300, 0.0, 0.0, 0.0]", ["q0[0] = 1e+300", "divergence guard"]),
+    ("payload-1e300", "reg-pd", "payload=1e300", ["arm: the dynamics of the arm at q0 are past the range of a float",
+                                                  "masses up to 1e+300 kg"]),
+    ("noise-1e300", "reg-pd", "sensor_noise=1e300", ["sensor_noise: noise levels [1e+300, 0.0] past the divergence "
+                                                     "guard"]),
 ]
 
 
@@ -276,7 +281,7 @@ def test_run_refuses_a_value_by_name_and_keeps_the_earlier_results(work: Path, c
         assert main(["run", name, "--set", "duration=0.05", "--out", str(out), *FAST]) == 0
         capsys.readouterr()
     before = tree(work)
-    code, text = cli(capsys, "run", name, "--set", setting, "--set", "sensor_noise=1e-3", "--out", out, *FAST)
+    code, text = cli(capsys, "run", name, "--set", "sensor_noise=1e-3", "--set", setting, "--out", out, *FAST)
     assert code == 2, text  # a bad input, not "an experiment failed"
     said(text, *words, "are kept (a bad input does not replace them)")
     assert kept(before, work) == []
@@ -332,6 +337,8 @@ API_VALUES = [
      "omega: expected a number, got nan"),
     ("gains-omega-1e300", lambda: Gains.from_frequency(1e300, 1.0, inertia="unit"), ConfigError,
      "omega: 1e+300 rad/s (zeta = 1) gives gains past the range of a float"),
+    ("simulate-payload-1e300", lambda: simulate(ARM.with_payload(1e300), Q, None, 0.01), ConfigError,
+     "past the range of a float"),
     ("simulate-q0-past-the-guard", lambda: simulate(ARM, [1e11, 0, 0, 0], None, 0.01), ConfigError,
      "q0: q0[0] = 1e+11: expected a start within the divergence guard"),
 ]
@@ -649,6 +656,8 @@ MESSAGES = [
      ["--max-steps: expected a whole number of integration steps >= 1", "got 'abc'"], "bytes"),
     ("max-steps-fraction", ["run", "reg-pd", "--max-steps", "2.5", "--out", "{W}/o"], ["integration steps", "'2.5'"],
      "bytes"),
+    ("study-file-not-text", ["study", "--study", "{W}/binary.toml", "--out", "{W}/st", *FAST],
+     ["binary.toml: is not a text file (not UTF-8 at byte 0): expected a study TOML file"], "UnicodeDecodeError"),
     ("sweep-workers-0", ["sweep", "{SPEC}", "--out", "{W}/s", "--workers", "0", "--quiet"],
      ["spec.toml: workers: expected a whole number of worker processes >= 1"], None),
     ("sweep-too-many-steps", ["sweep", "{SPEC}", "--out", "{W}/s", "--scheduler", "inline", "--max-steps", "5",

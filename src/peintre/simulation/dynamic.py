@@ -70,6 +70,34 @@ def grid(duration: float, dt: float, control_dt: float | None) -> tuple[float, i
     return h, nsub, n_ticks
 
 
+#: Largest entry of M (kg m^2) a run takes: products of two entries (the solve of M qdd) stay finite.
+_M_RANGE = 1e150
+
+
+def _check_in_range(arm: PlanarArm, q0: np.ndarray, qd0: np.ndarray, sensor_noise: Any, max_abs: float) -> None:
+    """Refuse numbers past their range before the run: the dynamics at the start must be finite (masses of
+    1e300 kg overflow the solve of M qdd = tau - h), and a noise level must lie within the divergence guard."""
+    from ..dynamics import forward_dynamics, mass_matrix
+
+    with np.errstate(all="ignore"):
+        m_max = float(np.max(np.abs(mass_matrix(arm, q0))))
+        qdd = forward_dynamics(arm, q0, qd0, np.zeros(arm.n))
+    if not (m_max < _M_RANGE and np.all(np.isfinite(qdd))):  # the solve multiplies entries of M together
+        raise ConfigError(f"the dynamics of the arm at q0 are past the range of a float (entries of M up to "
+                          f"{m_max:.3g} kg m^2, masses up to {np.max(arm.masses):g} kg): expected masses and inertias "
+                          f"whose mass matrix stays below {_M_RANGE:.0e} and whose accelerations at q0 are finite "
+                          "(a payload or a robot file past it?)",
+                          key="arm", value=arm.name)
+    try:
+        sig = np.asarray(sensor_noise, dtype=float)
+    except (TypeError, ValueError):
+        return  # refused by name in _noise
+    if np.any(sig > max_abs):
+        raise ConfigError(f"noise levels {sig.tolist()} past the divergence guard max_abs = {max_abs:g}: expected "
+                          "standard deviations (rad, rad/s) that a measured state can have", key="sensor_noise",
+                          value=sensor_noise)
+
+
 def _noise(sensor_noise: Any, seed: int, k: int, n: int) -> np.ndarray:
     """Gaussian measurement noise table (K, 2N): rows ``(n_q, n_qd)`` added to what the controller sees."""
     sig = np.broadcast_to(np.asarray(sensor_noise, dtype=float), (2,)) if np.ndim(sensor_noise) else np.array(
@@ -321,6 +349,7 @@ def simulate(
             j = int(np.argmax(np.abs(x)))
             raise ConfigError(f"{name}[{j}] = {x[j]:g}: expected a start within the divergence guard |x| <= "
                               f"max_abs = {max_abs:g}", key=name, value=float(x[j]))
+    _check_in_range(arm, q0a, qd0a, sensor_noise, max_abs)
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)

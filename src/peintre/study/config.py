@@ -185,6 +185,9 @@ def load_study(path: str | Path | None = None) -> StudySpec:
         raise ConfigError("no such study file", source=str(p)) from None
     except OSError as exc:
         raise ConfigError(f"cannot read the study file: {exc.strerror}", source=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"is not a text file (not UTF-8 at byte {exc.start}): expected a study TOML file",
+                          source=str(p)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
