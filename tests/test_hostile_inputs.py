@@ -28,6 +28,7 @@ import numpy as np
 import pytest
 
 import peintre
+import peintre.viz
 from peintre import Circle, Gains, JointSpline, PlanarArm, simulate, simulate_kinematic
 from peintre.cli import main
 from peintre.control import PD
@@ -579,6 +580,19 @@ API_TYPES = [
      "it in one, e.g. EndEffectorTask"),
     ("number-as-the-tasks", lambda: simulate_kinematic(ARM, 3.0, Q, duration=0.1), ArgumentTypeError,
      "tasks: expected a Task or a sequence of Tasks, got 3.0"),
+    ("arm-complex-lengths", lambda: PlanarArm(lengths=np.array([1.0 + 1j]), masses=[1.0], com=[0.5], inertia=[0.1]),
+     ArgumentTypeError, "lengths: expected real numbers, got complex values"),
+    ("from-bars-masses-string", lambda: PlanarArm.from_bars([1.0], "x"), ConfigError, "masses: expected numbers"),
+    ("from-bars-complex", lambda: PlanarArm.from_bars([1.0 + 1j], [1.0]), ArgumentTypeError,
+     "lengths: expected real numbers"),
+    ("from-bars-widths-for-another-n", lambda: PlanarArm.from_bars([1.0, 1.0], [1.0, 1.0], width=[0.1] * 3),
+     ConfigError, "width: width has 3 values for 2 links"),
+    ("save-result-of-a-string", lambda: peintre.io.save_result("x", "/nonexistent/r.npz"), ArgumentTypeError,
+     "result: expected a Result, got str"),
+    ("sweep-out-a-number", lambda: peintre.sweep(SWEEP, 123, scheduler="inline"), ArgumentTypeError,
+     "out: expected a folder path, got int 123"),
+    ("animate-fps-string", lambda: peintre.viz.animate(simulate(ARM, Q, None, 0.01), "/nonexistent/a.gif", fps="25"),
+     ArgumentTypeError, "fps: expected a number, got '25' (str)"),
 ]
 
 
@@ -588,8 +602,9 @@ def test_an_argument_of_the_wrong_type_or_size_is_refused_by_name(call, cls, mat
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no ComplexWarning on the way: refused, never made real
-        with pytest.raises(cls, match=match) as info:
+        with pytest.raises(cls) as info:
             call()
+    assert re.search(match, str(info.value)) or match in str(info.value), (match, str(info.value))
     assert isinstance(info.value, TypeError if cls is ArgumentTypeError else ValueError)
 
 

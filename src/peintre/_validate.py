@@ -11,7 +11,7 @@ import numpy as np
 from .errors import ArgumentTypeError, ConfigError, ShapeError, UnknownNameError
 
 
-def _not_complex(x: Any, name: str) -> None:
+def refuse_complex(x: Any, name: str) -> None:
     """Refuse complex numbers (ArgumentTypeError) instead of dropping their imaginary part silently."""
     try:
         kind = (x if isinstance(x, np.ndarray) else np.asarray(x)).dtype.kind
@@ -26,7 +26,7 @@ def _not_complex(x: Any, name: str) -> None:
 def joint_array(x: Any, n: int, name: str) -> np.ndarray:
     """Return ``x`` as a float array of shape ``(..., n)``, finite, or raise :class:`ShapeError`
     (:class:`ArgumentTypeError` for complex numbers, never made real silently)."""
-    _not_complex(x, name)
+    refuse_complex(x, name)
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -53,7 +53,7 @@ def broadcast(*named: tuple[str, np.ndarray]) -> tuple[np.ndarray, ...]:
 
 def finite_vector(x: Any, n: int | None, name: str) -> np.ndarray:
     """Return a finite 1-D float vector (of length ``n`` if given); complex numbers are refused."""
-    _not_complex(x, name)
+    refuse_complex(x, name)
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -66,11 +66,17 @@ def finite_vector(x: Any, n: int | None, name: str) -> np.ndarray:
     return a
 
 
-def positive_scalar(x: Any, name: str, *, allow_zero: bool = False) -> float:
-    """Return ``x`` as a positive finite float, or raise a :class:`ShapeError` naming it."""
+def real_number(x: Any, name: str) -> float:
+    """``x`` as a float if it is a real number (an int or float, numpy's too); an ArgumentTypeError naming
+    ``name`` for a string, a bool, a complex or None (which ``float()`` would take or half-take)."""
     if not _real(x) and not (isinstance(x, np.ndarray) and x.ndim == 0 and _real(x.item())):  # "1", 1j, True
         raise ArgumentTypeError(f"expected a number, got {x!r} ({type(x).__name__})", key=name, value=x)
-    v = float(x)
+    return float(x)
+
+
+def positive_scalar(x: Any, name: str, *, allow_zero: bool = False) -> float:
+    """Return ``x`` as a positive finite float, or raise a :class:`ShapeError` naming it."""
+    v = real_number(x, name)
     ok = np.isfinite(v) and (v >= 0 if allow_zero else v > 0)
     if not ok:
         rel = "non-negative" if allow_zero else "positive"

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DamagedFile, OutputPathError
+from .errors import ArgumentTypeError, DamagedFile, OutputPathError
 from .model import LINK_FIELDS, PlanarArm
 from .results import Result
 
@@ -175,6 +175,8 @@ def save_result(result: Result, path: str | os.PathLike[str]) -> Path:
     """
     import io as _io
 
+    if not isinstance(result, Result):
+        raise ArgumentTypeError(f"expected a Result, got {type(result).__name__}", key="result", value=result)
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_suffix(path.suffix + ".npz")

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import refuse_complex
 from .errors import ArgumentTypeError, ConfigError, ShapeError
 
 __all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm", "value_error"]
@@ -214,6 +215,8 @@ class PlanarArm:
     source: str = ""
 
     def __post_init__(self) -> None:
+        for key in LINK_FIELDS:  # complex numbers refused, never made real
+            refuse_complex(getattr(self, key), key)
         try:
             n = len(np.atleast_1d(np.asarray(self.lengths, dtype=float)))
         except (TypeError, ValueError) as exc:
@@ -333,15 +336,25 @@ class PlanarArm:
         >>> float(arm.com[0]), round(float(arm.inertia[0]), 12)
         (0.5, 1.01)
         """
-        l_arr = np.atleast_1d(np.asarray(lengths, dtype=float))
-        m_arr = np.atleast_1d(np.asarray(masses, dtype=float))
+        arrays = []
+        for key, value in (("lengths", lengths), ("masses", masses), ("width", width)):
+            refuse_complex(value, key)
+            try:
+                arrays.append(np.atleast_1d(np.asarray(value, dtype=float)))
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"expected numbers, got {value!r}", key=key, value=value) from exc
+        l_arr, m_arr, width = arrays
         if l_arr.shape != m_arr.shape:
             raise ConfigError(
                 f"lengths has {l_arr.size} values but masses has {m_arr.size}: expected one per link",
                 key="masses",
                 value=masses,
             )
-        w_arr = np.broadcast_to(np.asarray(width, dtype=float), l_arr.shape).copy()
+        try:
+            w_arr = np.broadcast_to(width, l_arr.shape).copy()
+        except ValueError:
+            raise ConfigError(f"width has {width.size} values for {l_arr.size} links: expected one number or one per "
+                              "link", key="width", value=width.tolist()) from None
         inertia = bar_inertia(m_arr, l_arr, w_arr)
         # A massless bar has no inertia; keep it tiny but positive so M stays definite.
         inertia = np.where(inertia > 0, inertia, 1e-12)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .._kernels.codes import Status
 from .._kernels.sweep import METRICS, sweep_batch, want_mask
-from ..errors import ConfigError, OutputPathError, locate
+from ..errors import ArgumentTypeError, ConfigError, OutputPathError, locate
 from ..io import check_output_dir
 from . import storage
 from .binding import STRUCTURAL, batch_arrays, binding
@@ -238,6 +238,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     ``on_chunk(stats)`` is called in the driver after each chunk file is written (a KeyboardInterrupt
     raised there, as from Ctrl-C, cancels the rest: finished chunk files stay, temporaries are removed).
     """
+    if not isinstance(out, (str, os.PathLike)):
+        raise ArgumentTypeError(f"expected a folder path, got {type(out).__name__} {out!r}", key="out", value=out)
     out = Path(out)
     try:  # every refusal before the work names the spec file
         return _run_sweep(spec, out, scheduler, workers, client, chunk_size, progress, on_chunk)

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import real_number
 from ..errors import ArgumentTypeError, ConfigError, ShapeError
 from ..kinematics import forward_kinematics, joint_positions
 from ..model import PlanarArm
@@ -90,8 +91,7 @@ def frame_count(duration: float, fps: float) -> int:
     >>> frame_count(10.0, 25)
     251
     """
-    d = float(duration)
-    f = float(fps)
+    d, f = real_number(duration, "duration"), real_number(fps, "fps")  # "25" is no frame rate
     if not (np.isfinite(f) and f > 0):
         raise ConfigError(f"expected a positive frame rate, got {fps!r}", key="fps", value=fps)
     if not (np.isfinite(d) and d >= 0):
