@@ -299,11 +299,20 @@ SWEEP_VALUES = [
      ["seed:", "got -1"]),
     ("seed-integers-below-0", {"design": "random", "samples": 2, "factors": {"seed": {"integers": [-5, 5]}}},
      ["factors.seed.integers", "low = -5"]),
+    ("payload-1e300-factor", {"factors": {"payload": [0.0, 1e300]}}, ["factors.payload", "1e+300 is refused",
+                                                                     "past the range of a float"]),
+    ("noise-1e300-fixed", {"fixed": {**SHORT, "sensor_noise": 1e300}}, ["sensor_noise: noise levels [1e+300, 0.0] "
+                                                                        "past the divergence guard"]),
+    ("q-start-past-the-guard-factor", {"factors": {"q_start": [[1e300, 0.0, 0.0, 0.0]]}},
+     ["factors.q_start", "1e+300", "divergence guard"]),
+    ("robot-file-impossible", {"robot": "impossible.urdf"}, ["spec.toml: robot:", "impossible.urdf: link 'link1'",
+                                                              "triangle inequality"]),
 ]
 
 
 @pytest.mark.parametrize(("change", "words"), [c[1:] for c in SWEEP_VALUES], ids=[c[0] for c in SWEEP_VALUES])
 def test_a_sweep_refuses_a_value_in_its_preflight_naming_the_file(work: Path, capsys, change, words) -> None:
+    (work / "impossible.urdf").write_text(_urdf_with('ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="3"'))
     spec = _spec(work / "spec.toml", {**SWEEP, **change})
     before = tree(work)
     code, text = cli(capsys, "sweep", spec, "--out", work / "sweep", "--scheduler", "inline", "--quiet")

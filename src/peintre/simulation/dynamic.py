@@ -74,10 +74,17 @@ def grid(duration: float, dt: float, control_dt: float | None) -> tuple[float, i
 _M_RANGE = 1e150
 
 
-def _check_in_range(arm: PlanarArm, q0: np.ndarray, qd0: np.ndarray, sensor_noise: Any, max_abs: float) -> None:
-    """Refuse numbers past their range before the run: the dynamics at the start must be finite (masses of
-    1e300 kg overflow the solve of M qdd = tau - h), and a noise level must lie within the divergence guard."""
+def check_start(arm: PlanarArm, q0: np.ndarray, qd0: np.ndarray, sensor_noise: Any, max_abs: float) -> None:
+    """Refuse numbers past their range before a run (a ConfigError naming them; a sweep's probe asks too): a
+    start past the divergence guard ``max_abs`` (an input, not a blow-up), dynamics at the start that a float
+    cannot solve (masses of 1e300 kg overflow the solve of M qdd = tau - h), a noise level past the guard."""
     from ..dynamics import forward_dynamics, mass_matrix
+
+    for name, x in (("q0", q0), ("qd0", qd0)):
+        if np.max(np.abs(x)) > max_abs:
+            j = int(np.argmax(np.abs(x)))
+            raise ConfigError(f"{name}[{j}] = {x[j]:g}: expected a start within the divergence guard |x| <= "
+                              f"max_abs = {max_abs:g}", key=name, value=float(x[j]))
 
     with np.errstate(all="ignore"):
         m_max = float(np.max(np.abs(mass_matrix(arm, q0))))
@@ -344,12 +351,7 @@ def simulate(
     rtol = positive_scalar(rtol, "rtol")
     atol = positive_scalar(atol, "atol")
     max_abs = positive_scalar(max_abs, "max_abs")
-    for name, x in (("q0", q0a), ("qd0", qd0a)):  # a start past the divergence guard is an input, not a blow-up
-        if np.max(np.abs(x)) > max_abs:
-            j = int(np.argmax(np.abs(x)))
-            raise ConfigError(f"{name}[{j}] = {x[j]:g}: expected a start within the divergence guard |x| <= "
-                              f"max_abs = {max_abs:g}", key=name, value=float(x[j]))
-    _check_in_range(arm, q0a, qd0a, sensor_noise, max_abs)
+    check_start(arm, q0a, qd0a, sensor_noise, max_abs)
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)

@@ -26,13 +26,13 @@ from ..experiments.dynamics import joint_vector
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
 from ..model import PlanarArm
-from ..simulation.dynamic import _noise, grid
+from ..simulation.dynamic import _noise, check_start, grid
 from ..simulation.guard import ENERGY_RATIO, MAX_ABS
 from ..simulation.integrators import ADAPTIVE, check_integrator
 from ..trajectory import JointSpline
 
 __all__ = ["SWEEPABLE", "PART_METRICS", "EXTRA_METRICS", "STRUCTURAL", "Binding", "binding", "batch_arrays",
-           "Batch", "time_grid"]
+           "start_in_range", "Batch", "time_grid"]
 
 #: The experiments a sweep runs in one compiled batch: name -> (controller class, part).
 SWEEPABLE: dict[str, tuple[type[JointController], str]] = {
@@ -200,6 +200,14 @@ def batch_arrays(b: Binding, points: Sequence[Mapping[str, Any]]) -> Batch:
         Ps=Ps, G=G, TL=TL, Q0=Q0, QD0=np.zeros((B, n)), jrefs=_stack(jrefs, (1, 3, n)), jidx=jidx,
         noises=_stack(noises, (n_ticks + 1, 2 * n)), nidx=nidx, elims=elims, n_ticks=n_ticks, nsub=nsub, dt=dt,
         h=h, integ=int(Integrator.from_label(integrator)), max_abs=MAX_ABS)
+
+
+def start_in_range(b: Binding, p: Mapping[str, Any]) -> None:
+    """The checks of :func:`peintre.simulate` on the start of point ``p`` (its plant with the payload, its
+    start, its noise levels against the divergence guard): the same numbers are refused as in a run."""
+    _, q0, _ = _reference(b, p)
+    plant = b.arm.with_payload(float(p["payload"])) if p["payload"] else b.arm
+    check_start(plant, q0, np.zeros(b.arm.n), (float(p["sensor_noise"]), float(p["sensor_noise_qd"])), MAX_ABS)
 
 
 def _ref_key(b: Binding, p: Mapping[str, Any]) -> tuple:

@@ -35,7 +35,7 @@ from .._kernels import packed
 from .._validate import seed_value
 from ..errors import ConfigError
 from ..model import PlanarArm
-from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding
+from .binding import EXTRA_METRICS, PART_METRICS, batch_arrays, binding, start_in_range
 
 __all__ = ["SweepSpec", "Factor", "load_spec", "parse_spec", "DESIGNS", "DISTRIBUTIONS"]
 
@@ -185,7 +185,12 @@ def _arm(robot: Any, source: str) -> PlanarArm:
         return PlanarArm.default()
     from ..robotfile import load_robot
 
-    return load_robot(_typed(source, "robot", robot, str))
+    try:
+        return load_robot(_typed(source, "robot", robot, str))
+    except ConfigError as exc:  # the robot file's own words, after the spec file and its key
+        if exc.source == source:
+            raise
+        raise ConfigError(str(exc), source=source, key="robot", value=robot) from exc
 
 
 def _typed(source: str, key: str, value: Any, kind: type) -> Any:
@@ -367,6 +372,7 @@ def _probe(spec: SweepSpec, b: Any) -> None:
 def _probe_point(spec: SweepSpec, b: Any, p: Mapping[str, Any]) -> None:
     _one_point_fits(spec, b, p)
     batch_arrays(b, [p])
+    start_in_range(b, p)
 
 
 def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> tuple[str, Any] | None:
