@@ -46,6 +46,7 @@ from peintre.metrics.dynamic import settling_time, steady_state_error
 from peintre.mjcf import from_mjcf
 from peintre.results import Result
 from peintre.robotfile import robot_from_toml, robot_to_toml
+from peintre.trajectory import Polyline
 from peintre.urdf import from_urdf, to_urdf
 from test_sweep import _toml  # a sweep spec as TOML text
 
@@ -341,6 +342,15 @@ API_VALUES = [
      "duration: expected a number, got '0.01' (str)"),
     ("simulate-dt-bool", lambda: simulate(ARM, Q, None, 0.01, dt=True), ArgumentTypeError, "dt: expected a number"),
     ("circle-radius-string", lambda: Circle((1.0, 0.5), radius="0.2"), ArgumentTypeError, "radius: expected a number"),
+    ("circle-turns-string", lambda: Circle((1.0, 0.5), 0.2, turns="2"), ArgumentTypeError, "turns: expected a number"),
+    ("circle-turns-nan", lambda: Circle((1.0, 0.5), 0.2, turns=math.nan), ShapeError,
+     "turns: expected a positive finite number, got nan"),
+    ("circle-phi0-inf", lambda: Circle((1.0, 0.5), 0.2, phi0=math.inf), ShapeError, "phi0: expected a finite angle"),
+    ("circle-direction-true", lambda: Circle((1.0, 0.5), 0.2, direction=True), ConfigError,
+     "direction: expected 1 or -1, got True"),
+    ("polyline-complex", lambda: Polyline([(0.0, 0.0), (1j, 1.0)]), ArgumentTypeError,
+     "points: expected real numbers, got complex values"),
+    ("polyline-ragged", lambda: Polyline([(0.0, 0.0), (1.0,)]), ConfigError, "points: expected at least 2 finite"),
     ("experiment-duration-string", lambda: registry.get("reg-pd").parameters(ARM, duration="1"), ConfigError,
      "duration: expected a number"),
     ("experiment-gain-nan", lambda: registry.get("reg-pd").parameters(ARM, omega=math.nan), ShapeError,

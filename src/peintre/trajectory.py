@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import finite_vector, positive_scalar
+from ._validate import finite_vector, positive_scalar, real_number, refuse_complex
 from .errors import ConfigError, ShapeError, UnknownNameError
 
 __all__ = ["TimingLaw", "Circle", "Line", "Polyline", "JointSpline", "TIMING_LAWS"]
@@ -64,7 +64,7 @@ class TimingLaw:
 
     def __post_init__(self) -> None:
         _check_choice(self.kind, TIMING_LAWS, "timing")
-        if not (0.0 < float(self.blend) <= 0.5):
+        if not (0.0 < real_number(self.blend, "blend") <= 0.5):
             raise ConfigError(f"expected 0 < blend <= 0.5, got {self.blend!r}", key="blend", value=self.blend)
 
     def evaluate(self, tau: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -150,7 +150,10 @@ class Circle:
         object.__setattr__(self, "center", finite_vector(self.center, 2, "center"))
         positive_scalar(self.radius, "radius")
         positive_scalar(self.duration, "duration")
-        if self.direction not in (1, -1):
+        positive_scalar(self.turns, "turns")
+        if not np.isfinite(real_number(self.phi0, "phi0")):
+            raise ShapeError(f"phi0: expected a finite angle (rad), got {self.phi0!r}")
+        if isinstance(self.direction, bool) or self.direction not in (1, -1):
             raise ConfigError(f"expected 1 or -1, got {self.direction!r}", key="direction")
         object.__setattr__(self, "timing", _timing(self.timing))
 
@@ -247,7 +250,11 @@ class Polyline:
     _segments: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        pts = np.asarray(self.points, dtype=float)
+        refuse_complex(self.points, "points")
+        try:
+            pts = np.asarray(self.points, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"expected at least 2 finite (x, y) points, got {self.points!r}", key="points") from None
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
             raise ConfigError(f"expected at least 2 finite (x, y) points, got {self.points!r}", key="points")
         T = positive_scalar(self.duration, "duration")
