@@ -223,6 +223,20 @@ def test_an_immutable_folder_exits_2_naming_it(work: Path, immutable: Path, caps
     assert kept(before, work) == [] and set(tree(work)) == set(before)
 
 
+def test_an_immutable_file_to_replace_is_kept_and_named(work: Path, capsys) -> None:
+    target = work / "folder" / "old.urdf"
+    if not _chattr(target, "+i"):
+        pytest.skip("chattr +i is not available here")
+    try:
+        before = tree(work)
+        code, text = cli(capsys, "robot", "urdf", "--out", target)
+    finally:
+        _chattr(target, "-i")
+    assert code == 2, text
+    said(text, f"cannot write {target}", "Operation not permitted", "the file it would replace is kept")
+    assert kept(before, work) == [] and set(tree(work)) == set(before)  # no temporary left beside it
+
+
 @pytest.mark.parametrize("argv", [["run", "reg-pd", "--out", "{R}", *FAST], ["robot", "urdf", "--out", "{R}/a.urdf"]],
                          ids=["run", "robot-urdf"])
 def test_a_read_only_folder_exits_2_naming_it(work: Path, monkeypatch, capsys, argv) -> None:
