@@ -307,7 +307,8 @@ def test_api_allow_lets_a_run_go_and_says_so() -> None:
     assert any("allowed on purpose" in w for w in res.meta["warnings"])
 
 
-@pytest.mark.parametrize(("kw", "match"), [({"max_steps": -1}, "positive size"), ({"max_memory": "x"}, "positive")])
+@pytest.mark.parametrize(("kw", "match"), [({"max_steps": -1}, "integration steps >= 1"),
+                                           ({"max_memory": "x"}, "positive")])
 def test_api_bad_limits_are_config_errors(kw: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         with P.limits(**kw):
@@ -334,8 +335,8 @@ def test_task_space_experiments_refuse_a_circle_out_of_reach_before_their_ik(nam
 @pytest.mark.parametrize(("value", "shown", "expected"), [
     ("0", "got 0", "whole number of samples >= 1"), ("-5", "got -5", "whole number of samples >= 1"),
     # not an integer at all: refused by the experiment's declared type (record_every: int)
-    ("2.5", "got 2.5", "expected an integer"), ('"ten"', "got 'ten'", "expected an integer"),
-    ("true", "got True", "expected an integer")])
+    ("2.5", "got 2.5", "expected an integer"), ('"ten"', "got the str 'ten'", "expected an integer"),
+    ("true", "got the bool True", "expected an integer")])
 def test_cli_record_every_that_is_not_a_whole_positive_number_exits_2(tmp_path, capsys, value: str,
                                                                        shown: str, expected: str) -> None:
     code, text = _cli(capsys, "run", "free-fall", "--set", f"record_every={value}", "--set", "duration=0.1",

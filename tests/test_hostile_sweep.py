@@ -99,7 +99,7 @@ VALUES = [
     ({"duration": [0.0, 0.02]}, "factors.duration", "0.0"),  # the first level: still named, not "fixed"
     ({"dt": [1e-3, -1e-3]}, "factors.dt", "-0.001"),
     ({"control_dt": [1e-3, 0.0]}, "factors.control_dt", "0.0"),
-    ({"omega": [10.0, float("nan")]}, "factors.omega", "nan"),
+    ({"omega": [10.0, float("nan")]}, "factors.omega[1]", "nan"),  # refused by its declared type: the level named
     ({"omega": [10.0, float("inf")]}, "factors.omega", "inf"),
     ({"payload": [0.0, float("-inf")]}, "factors.payload", "-inf"),
     ({"payload": {"uniform": [0.0, float("nan")]}}, "factors.payload.uniform", "nan"),

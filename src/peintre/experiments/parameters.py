@@ -18,11 +18,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import ConfigError
+from .._validate import seed_value
+from ..errors import ConfigError, ShapeError
 
-__all__ = ["Parameters", "as_declared", "type_name", "signature_types", "scalar_type"]
+__all__ = ["Parameters", "Seed", "as_declared", "type_name", "signature_types", "scalar_type"]
 
 _NUMBER = (int, float, np.integer, np.floating)
+
+#: The type of a noise seed: a whole number >= 0 (what :func:`numpy.random.default_rng` takes); an integral
+#: float (``2.0``, as a file may write it) is taken as that whole number.
+Seed = typing.NewType("Seed", int)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,6 +100,8 @@ def type_name(hint: Any) -> str:
     """
     if hint is Any:
         return "any"
+    if hint is Seed:
+        return "seed"
     if hint is type(None):
         return "null"
     args = typing.get_args(hint)
@@ -122,24 +129,28 @@ def scalar_type(hint: Any) -> Any:
 
 
 def _fail(key: str, value: Any, expected: str) -> ConfigError:
-    return ConfigError(f"expected {expected}, got {value!r} ({type(value).__name__})", key=key, value=value)
+    number = isinstance(value, _NUMBER) and not isinstance(value, bool)
+    got = f"{value!r} ({type(value).__name__})" if number else f"the {type(value).__name__} {value!r}"
+    return ConfigError(f"expected {expected}, got {got}", key=key, value=value)
 
 
-def as_declared(key: str, value: Any, hint: Any) -> Any:
-    """``value`` as the type ``hint`` holds (float, int, str, bool, a tuple of them, an optional or a union),
-    or a :class:`~peintre.errors.ConfigError` naming ``key``, the value and what was expected.
+def as_declared(key: str, value: Any, hint: Any, default: Any = None) -> Any:
+    """``value`` as the type ``hint`` holds (float, int, str, bool, :data:`Seed`, a tuple of them, an optional or
+    a union), or a :class:`~peintre.errors.ConfigError` naming ``key``, the value and what was expected (with
+    the ``default``, when given, as an example).
 
-    Numbers stay numbers (a string is refused); an integer field takes integers only (``1.5`` and ``True`` are
-    refused); a list field takes a list or tuple of its item type and returns a tuple.
+    Numbers stay numbers (a string is refused, NaN too); an integer field takes integers only (``1.5`` and
+    ``True`` are refused); a seed a whole number >= 0; a list field takes a list or tuple of its item type and
+    returns a tuple.
 
     Examples
     --------
     >>> as_declared("omega", 10, float), as_declared("q0", [0, 1], tuple[float, ...])
     (10.0, (0.0, 1.0))
-    >>> as_declared("duration", "1", float)
+    >>> as_declared("duration", "1", float, 5.0)
     Traceback (most recent call last):
     ...
-    peintre.errors.ConfigError: duration: expected a number (float), got '1' (str)
+    peintre.errors.ConfigError: duration: expected a number (like the default 5.0), got the str '1'
     """
     if hint is Any:
         return value
@@ -147,25 +158,31 @@ def as_declared(key: str, value: Any, hint: Any) -> Any:
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
-        errors = []
         for option in (a for a in args if a is not type(None)):
             try:
                 return as_declared(key, value, option)
-            except ConfigError as exc:
-                errors.append(exc)
+            except ShapeError:
+                raise  # a NaN: the number is the mistake, not its type
+            except ConfigError:
+                continue
         raise _fail(key, value, type_name(hint))
     if origin in (tuple, list, Sequence):
         if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
             raise _fail(key, value, type_name(hint))
         item = args[0] if args else Any
         return tuple(as_declared(f"{key}[{i}]", v, item) for i, v in enumerate(value))
-    return _scalar(key, value, hint)
+    return _scalar(key, value, hint, default)
 
 
-def _scalar(key: str, value: Any, hint: Any) -> Any:
+def _scalar(key: str, value: Any, hint: Any, default: Any = None) -> Any:
+    like = f" (like the default {default!r})" if default is not None else ""
+    if hint is Seed:
+        return seed_value(value, key)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, _NUMBER):
-            raise _fail(key, value, "a number (float)")
+            raise _fail(key, value, f"a number{like or ' (float)'}")
+        if np.isnan(value):
+            raise ShapeError(f"expected a number, got {value!r}", key=key, value=value)
         return float(value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -173,11 +190,11 @@ def _scalar(key: str, value: Any, hint: Any) -> Any:
         return int(value)
     if hint is bool:
         if not isinstance(value, (bool, np.bool_)):
-            raise _fail(key, value, "true or false")
+            raise _fail(key, value, f"true or false{like}")
         return bool(value)
     if hint is str:
         if not isinstance(value, str):
-            raise _fail(key, value, "a string")
+            raise _fail(key, value, f"a name{like}" if like else "a string")
         return value
     return value  # another type (a user's): handed on as given
 

@@ -145,15 +145,15 @@ sensor_noise, sensor_noise_qd, tau_max, zeta)
         >>> get("reg-pd").check({"seed": 1.5})
         Traceback (most recent call last):
         ...
-        peintre.errors.ConfigError: seed: expected an integer, got 1.5 (float)
+        peintre.errors.ConfigError: seed: expected a whole number >= 0 (a noise seed), got 1.5 (float)
         """
         self.check_names(given, source=source, where=where)
         out = {}
         for k, v in given.items():
             try:
-                out[k] = as_declared(k, v, self.types.get(k, Any))
+                out[k] = as_declared(k, v, self.types.get(k, Any), self.defaults.get(k))
             except ConfigError as exc:
-                raise ConfigError(exc.args[0].split(": ", 1)[-1], source=source, key=f"{where}{k}", value=v) from exc
+                raise type(exc)(exc.args[0].split(": ", 1)[-1], source=source, key=f"{where}{k}", value=v) from exc
         return out
 
     def bind(self, arm: PlanarArm, **params: Any) -> Any:
@@ -289,10 +289,11 @@ def experiment(name: str, *, part: str, title: str, equation: str = "", params: 
     return wrap
 
 
-def load_plugin(ref: str) -> None:
+def load_plugin(ref: str, *, source: str = PLUGINS_ENV) -> None:
     """Import the user's experiment module ``ref``: a dotted module name or a path to a ``.py`` file.
 
-    Its ``@experiment`` decorators register its experiments (once, however often it is named).
+    Its ``@experiment`` decorators register its experiments (once, however often it is named). ``source``
+    names where ``ref`` came from in a message (``--plugin`` on the command line, ``$PEINTRE_PLUGINS`` else).
 
     Raises
     ------
@@ -305,7 +306,8 @@ def load_plugin(ref: str) -> None:
     if ref.endswith(".py"):
         path = Path(ref)
         if not path.is_file():
-            raise ConfigError(f"no experiment file {ref!r}", key=PLUGINS_ENV, value=ref)
+            raise ConfigError(f"no experiment file {ref!r} (expected a .py file defining experiments)", key=source,
+                              value=ref)
         name = f"peintre_plugin_{path.stem}_{abs(hash(key)) % 10**8}"
         spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
@@ -318,7 +320,7 @@ def load_plugin(ref: str) -> None:
         importlib.import_module(ref)
     except ModuleNotFoundError as exc:
         _PLUGINS_LOADED.discard(key)
-        raise ConfigError(f"no experiment module {ref!r} ({exc})", key=PLUGINS_ENV, value=ref) from exc
+        raise ConfigError(f"no experiment module {ref!r} ({exc})", key=source, value=ref) from exc
 
 
 def load_all() -> dict[str, Experiment]:

@@ -20,7 +20,7 @@ from .._kernels.clock import RunClock, run_clock
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec
 from .._kernels.loop import VARIABLES, energy_balance_k, loop_params, make_logs, run_loop
-from .._validate import finite_vector, positive_scalar
+from .._validate import finite_vector, positive_scalar, seed_value
 from ..control import ConstantTorque
 from ..control.state import ControlState
 from ..engine import EngineChoice, Form, check_engine, decide
@@ -68,6 +68,41 @@ def grid(duration: float, dt: float, control_dt: float | None) -> tuple[float, i
             value=duration,
         )
     return h, nsub, n_ticks
+
+
+#: Largest entry of M (kg m^2) a run takes: products of two entries (the solve of M qdd) stay finite.
+_M_RANGE = 1e150
+
+
+def check_start(arm: PlanarArm, q0: np.ndarray, qd0: np.ndarray, sensor_noise: Any, max_abs: float) -> None:
+    """Refuse numbers past their range before a run (a ConfigError naming them; a sweep's probe asks too): a
+    start past the divergence guard ``max_abs`` (an input, not a blow-up), dynamics at the start that a float
+    cannot solve (masses of 1e300 kg overflow the solve of M qdd = tau - h), a noise level past the guard."""
+    from ..dynamics import forward_dynamics, mass_matrix
+
+    for name, x in (("q0", q0), ("qd0", qd0)):
+        if np.max(np.abs(x)) > max_abs:
+            j = int(np.argmax(np.abs(x)))
+            raise ConfigError(f"{name}[{j}] = {x[j]:g}: expected a start within the divergence guard |x| <= "
+                              f"max_abs = {max_abs:g}", key=name, value=float(x[j]))
+
+    with np.errstate(all="ignore"):
+        m_max = float(np.max(np.abs(mass_matrix(arm, q0))))
+        qdd = forward_dynamics(arm, q0, qd0, np.zeros(arm.n))
+    if not (m_max < _M_RANGE and np.all(np.isfinite(qdd))):  # the solve multiplies entries of M together
+        raise ConfigError(f"the dynamics of the arm at q0 are past the range of a float (entries of M up to "
+                          f"{m_max:.3g} kg m^2, masses up to {np.max(arm.masses):g} kg): expected masses and inertias "
+                          f"whose mass matrix stays below {_M_RANGE:.0e} and whose accelerations at q0 are finite "
+                          "(a payload or a robot file past it?)",
+                          key="arm", value=arm.name)
+    try:
+        sig = np.asarray(sensor_noise, dtype=float)
+    except (TypeError, ValueError):
+        return  # refused by name in _noise
+    if np.any(sig > max_abs):
+        raise ConfigError(f"noise levels {sig.tolist()} past the divergence guard max_abs = {max_abs:g}: expected "
+                          "standard deviations (rad, rad/s) that a measured state can have", key="sensor_noise",
+                          value=sensor_noise)
 
 
 def _noise(sensor_noise: Any, seed: int, k: int, n: int) -> np.ndarray:
@@ -303,10 +338,12 @@ def simulate(
     rtol = positive_scalar(rtol, "rtol")
     atol = positive_scalar(atol, "atol")
     max_abs = positive_scalar(max_abs, "max_abs")
+    check_start(arm, q0a, qd0a, sensor_noise, max_abs)
     e_ref = energy_ref(arm)
     e_lim = positive_scalar(energy_ratio, "energy_ratio") * (e_ref if e_ref > 0 else 1.0)
     h, nsub, n_ticks = grid(duration, dt, control_dt)
     rec = check_record_every(record_every)
+    seed = seed_value(seed)  # with or without noise: a seed 1.5 or -1 is refused, not kept for later
     check_engine(engine)
     ctrl = as_controller(controller, arm)
     choice = _controller_choice(ctrl, engine, integrator, "this simulation")  # the engine rule, asked once

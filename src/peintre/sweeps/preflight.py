@@ -34,9 +34,9 @@ import numpy as np
 from .._kernels.planar_dynamics import mass_k
 from .._kernels.sweep import METRICS
 from ..control import ComputedTorque
-from ..errors import ConfigError, Infeasible, RunTooLarge
+from ..errors import ConfigError, Infeasible, RunTooLarge, locate
 from ..simulation import plan as rp
-from .binding import STRUCTURAL, Batch, Binding, batch_arrays, binding, own_tables, time_grid
+from .binding import STRUCTURAL, Batch, Binding, batch_arrays, binding, own_tables, start_in_range, time_grid
 from .design import Design, design_points
 from .spec import SweepSpec
 
@@ -241,7 +241,7 @@ def check_design_size(spec: SweepSpec) -> int:
     ...                 "samples": 10**12, "factors": {"omega": {"uniform": [10.0, 40.0]}}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    peintre.errors.RunTooLarge: samples: refused before starting: 1e+12 points (samples), of at least 6000 ...
+    peintre.errors.RunTooLarge: <spec>: samples: refused before starting: 1e+12 points (samples), of at least 6000 ...
     """
     b = binding(spec.experiment, spec.arm)
     n = design_points(spec)
@@ -382,8 +382,8 @@ def _size_first(spec: SweepSpec) -> None:
     """Refuse a design too large to list or run before probing its values (a probe builds a point's tables)."""
     try:
         check_design_size(spec)
-    except RunTooLarge:
-        raise
+    except RunTooLarge as exc:
+        raise locate(exc, spec.source) from None
     except ConfigError:
         pass  # a bad value: the probe names it with its key
 
@@ -434,6 +434,7 @@ def _probe_point(spec: SweepSpec, b: Any, values: Mapping[str, Any]) -> None:
     p = b.point(values)
     _one_point_fits(spec, b, p)
     batch_arrays(b, [p])
+    start_in_range(b, p)
 
 
 def _culprit(spec: SweepSpec, b: Any, values: Mapping[str, tuple[Any, ...]]) -> tuple[str, Any] | None:

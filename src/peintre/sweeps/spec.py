@@ -32,8 +32,9 @@ from pathlib import Path
 from typing import Any
 
 from .._kernels import packed
+from .._validate import seed_value
 from ..errors import ConfigError
-from ..experiments.parameters import as_declared, scalar_type, type_name
+from ..experiments.parameters import Seed, as_declared, scalar_type, type_name
 from ..experiments.registry import JOINT_VECTOR_PARAMS
 from ..model import PlanarArm
 from .binding import EXTRA_METRICS, PART_METRICS, binding
@@ -162,7 +163,8 @@ def read_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") ->
         raise _err(source, "noise_seeds", "'per-point' seeds and a seed factor exclude each other")
     report = _report(source, data.get("report", {}), factors, metrics)
     spec = SweepSpec(experiment=b.name, design=design, metrics=metrics, factors=factors, fixed=fixed,
-                     samples=samples, seed=_typed(source, "seed", data.get("seed", 0), int), chunk_size=chunk,
+                     samples=samples, seed=seed_value(_typed(source, "seed", data.get("seed", 0), int), source=source),
+                     chunk_size=chunk,
                      noise_seeds=noise_seeds, report=report, arm=arm, source=source)
     return spec
 
@@ -172,7 +174,12 @@ def _arm(robot: Any, source: str) -> PlanarArm:
         return PlanarArm.default()
     from ..description import load_robot
 
-    return load_robot(_typed(source, "robot", robot, str))
+    try:
+        return load_robot(_typed(source, "robot", robot, str))
+    except ConfigError as exc:  # the robot file's own words, after the spec file and its key
+        if exc.source == source:
+            raise
+        raise ConfigError(str(exc), source=source, key="robot", value=robot) from exc
 
 
 def _typed(source: str, key: str, value: Any, kind: type) -> Any:
@@ -202,8 +209,8 @@ def check_value(source: str, key: str, name: str, value: Any, hint: Any, n: int)
     per joint), or a ConfigError naming the spec file and ``key``; lists come back as lists."""
     try:
         v = as_declared(name, value, hint)
-    except ConfigError as exc:
-        raise _err(source, key, str(exc.args[0]).split(": ", 1)[-1], value) from exc
+    except ConfigError as exc:  # the same class (a NaN is a ShapeError), named after the spec file and key
+        raise type(exc)(str(exc.args[0]).split(": ", 1)[-1], source=source, key=key, value=value) from exc
     if isinstance(v, tuple):
         if name in JOINT_VECTOR_PARAMS and len(v) != n:
             raise _err(source, key, f"expected a list of {n} numbers (one per joint), got {value!r}", value)
@@ -254,6 +261,7 @@ def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Fa
         raise _err(source, key, f"unknown range {kind!r} (expected {', '.join(DISTRIBUTIONS + GRID_HELPERS)})", kind)
     if design == "grid":
         raise _err(source, f"{key}.{kind}", "a grid design takes levels (or linspace/logspace), not a range")
+    hint = int if hint is Seed else hint  # a seed ranges over whole numbers
     if hint not in (int, float) or (kind == "integers") != (hint is int):
         raise _err(source, f"{key}.{kind}", f"a {kind} range does not fit {name!r} (of type {type_name(hint)})")
     if not (isinstance(args, list) and len(args) == 2 and all(isinstance(a, (int, float)) for a in args)):
@@ -261,6 +269,8 @@ def _factor(source: str, key: str, name: str, v: Any, b: Any, design: str) -> Fa
     lo, hi = float(args[0]), float(args[1])
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise _err(source, f"{key}.{kind}", f"empty range [{lo:g}, {hi:g}]: expected finite low < high", args)
+    if kind == "integers" and name == "seed" and lo < 0:
+        raise _err(source, f"{key}.{kind}", f"noise seeds are whole numbers >= 0, got low = {lo:g}", args)
     if kind == "loguniform" and lo <= 0:
         raise _err(source, f"{key}.{kind}", f"a loguniform range needs low > 0, got {lo:g}", args)
     return Factor(name, distribution=kind, low=lo, high=hi)

@@ -17,7 +17,7 @@ from ...errors import ConfigError
 from ...model import PlanarArm
 from ...results import Result
 from ...simulation.closed_loop import simulate
-from ..parameters import Parameters
+from ..parameters import Parameters, Seed
 from ..registry import Outcome
 
 #: The forms of the joint gains and of the task gains: a user sets keys of one form of each only.
@@ -44,7 +44,7 @@ class ControlRun(Parameters):
     payload: float = 0.0
     sensor_noise: float = 0.0
     sensor_noise_qd: float = 0.0
-    seed: int = 0
+    seed: Seed = 0
     tau_max: float = math.inf
 
 
