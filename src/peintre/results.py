@@ -12,7 +12,7 @@ import numpy as np
 from .errors import ShapeError, UnknownNameError
 from .model import PlanarArm
 
-__all__ = ["Result", "RunFinding", "record_findings"]
+__all__ = ["Result", "RunFinding", "record_findings", "handed_over"]
 
 
 @dataclass(frozen=True)
@@ -70,11 +70,32 @@ def record_findings(meta: Mapping[str, Any], findings: list[RunFinding]) -> None
 
 
 def _frozen(a: Any) -> np.ndarray | None:
+    """``a`` as a read-only float array: a read-only float64 array is taken as it is (nothing can write it
+    through the Result), anything else is copied."""
     if a is None:
         return None
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and not a.flags.writeable:
+        return a
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
+
+
+def handed_over(*arrays: np.ndarray | None) -> tuple[np.ndarray | None, ...]:
+    """Mark arrays the caller made and will not touch again read-only, so that a :class:`Result` takes them
+    without a copy (the loops hand over their recorded rows this way).
+
+    Examples
+    --------
+    >>> q = np.zeros((3, 2))
+    >>> (q2,) = handed_over(q)
+    >>> q2 is q, q.flags.writeable
+    (True, False)
+    """
+    for a in arrays:
+        if a is not None:
+            a.setflags(write=False)
+    return arrays
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,7 +22,7 @@ from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, Simulati
 from ..kinematics import forward_kinematics, manipulability
 from ..model import PlanarArm
 from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
-from ..results import Result, RunFinding, record_findings
+from ..results import Result, RunFinding, handed_over, record_findings
 from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
 from ..tasks.joint import JointTask
@@ -363,6 +363,7 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
     if integrator in ADAPTIVE:
         meta.update(rtol=float(rtol), atol=float(atol))
     record_findings(meta, found)
+    t, q, qd = handed_over(t, q, qd)  # the loop's own rows: the Result takes them without a copy
     return Result(t=t, q=q, qd=qd, series=series, meta=meta, arm=arm)
 
 

@@ -28,7 +28,7 @@ from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeErr
 from ..kinematics import singular_values
 from ..metrics.control import energy_ref, energy_scale
 from ..model import PlanarArm
-from ..results import Result, RunFinding, record_findings
+from ..results import Result, RunFinding, handed_over, record_findings
 from .clik import SINGULAR_SIGMA
 from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_findings
 from .integrators import ADAPTIVE, check_integrator
@@ -483,7 +483,10 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     found += limit_findings(arm.q_min, arm.q_max, t_rec, q)
     record_findings(meta, found)
     meta.update(t_start.meta())  # wall_time_s (the run) and compile_time_s (kernels compiled or loaded)
-    return Result(t=t_rec, q=q, qd=logs.qd[:k], qdd=logs.qdd[:k], tau=logs.tau[:k], series=series, meta=meta,
+    # the loop's own rows, handed over: the Result takes them without a copy
+    t_rec, q, qd, qdd, tau = handed_over(t_rec, q, logs.qd[:k], logs.qdd[:k], logs.tau[:k])
+    handed_over(*series.values())
+    return Result(t=t_rec, q=q, qd=qd, qdd=qdd, tau=tau, series=series, meta=meta,
                   arm=arm)
 
 
