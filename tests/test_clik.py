@@ -287,3 +287,18 @@ def test_runs_are_bitwise_deterministic():
     a = simulate_kinematic(ARM, tasks, [np.pi / 6] * 4, resolver=TaskAugmentation(switch_to_dls=False), duration=2.0)
     b = simulate_kinematic(ARM, tasks, [np.pi / 6] * 4, resolver=TaskAugmentation(switch_to_dls=False), duration=2.0)
     assert np.array_equal(a.q, b.q) and np.array_equal(a["cond"], b["cond"])
+
+
+def test_a_runs_findings_carry_the_numbers_their_messages_state():
+    """The report reads the structured findings, never the text: each finding's time, joint and value are the
+    numbers its own message writes, and the messages are the run's warnings, in order."""
+    res = simulate_kinematic(ARM, EndEffectorTask(CIRCLE, gain=10.0), [0.0] * 4, duration=1.0)
+    found = res.meta["findings"]
+    assert [f["message"] for f in found] == list(res.meta["warnings"])
+    jump = next(f for f in found if f["kind"] == "unreliable-integration")
+    assert f"q{jump['joint'] + 1} moved" in jump["message"] and f"at t = {jump['time']:g} s" in jump["message"]
+    assert jump["value"] > jump["threshold"] > 0  # a speed over the step above the sampled speed's bound
+    singular = [f for f in found if f["kind"] == "singular"]
+    assert singular and all(f["value"] < f["threshold"] and f"{f['value']:.3g}" in f["message"] for f in singular)
+    assert {f["kind"] for f in found} <= {"unreliable-integration", "singular", "joint-limit", "speed-limit",
+                                          "algorithmic-singularity", "preflight"}

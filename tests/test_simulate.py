@@ -351,3 +351,20 @@ def test_batch_task_space_reference_is_per_robot() -> None:
         for b in range(2):
             single = peintre.simulate(ARM, q0s[b], None, 1.0, controller=ctrl)
             assert np.array_equal(batch.q[b], single.q)
+
+
+def test_the_closed_loops_findings_are_structured() -> None:
+    """Saturation and a joint outside its limits come as findings with their numbers (the report reads these)."""
+    import peintre
+    from peintre.control import PD
+
+    arm = peintre.PlanarArm.default().replace(gravity=(0.0, 0.0), tau_max=[5.0] * 4, q_min=[-0.2] * 4,
+                                              q_max=[0.2] * 4)
+    res = peintre.simulate(arm, [0.0] * 4, [2.0, -2.0, 2.0, -2.0], 0.5, controller=PD([0.0] * 4, gains=(50.0, 10.0)))
+    kinds = {f["kind"]: f for f in res.meta["findings"]}
+    assert kinds["saturation"]["value"] == pytest.approx(res.meta["saturated_fraction"])
+    limit = kinds["joint-limit"]
+    k = int(np.argmax(np.abs(res.q[:, limit["joint"]]) > 0.2))
+    assert limit["time"] == pytest.approx(res.t[k]) and limit["value"] == pytest.approx(res.q[k, limit["joint"]])
+    assert abs(limit["threshold"]) == 0.2
+    assert [f["message"] for f in res.meta["findings"]] == list(res.meta["warnings"])
