@@ -14,13 +14,13 @@ from peintre import io as pio
 from peintre.errors import SimulationDiverged
 from peintre.experiments import registry
 from peintre.kinematics import forward_kinematics, jacobian
+from peintre.metrics.catalogue import MET_DEFINITION, describe
 from peintre.model import PlanarArm
 from peintre.study import load_study, run_experiment
 from peintre.study import reading as rd
-from peintre.study.catalogue import MET_DEFINITION, describe
-from peintre.study.replay import decimate_indices, player_script, run_payload, to_json
 from peintre.study.report import metrics_table, render_report, robot_table
 from peintre.study.runner import ExperimentReport
+from peintre.viz.replay import decimate_indices, player_script, run_payload, to_json
 
 ARM = PlanarArm.default()
 SHORT = {"duration": 0.4, "spline_duration": 0.2}

@@ -13,8 +13,8 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Sequence
 
+from ..metrics.catalogue import MET_DEFINITION
 from ..metrics.kinematic import LOST_TOL
-from .catalogue import MET_DEFINITION
 from .runner import ExperimentReport
 
 __all__ = ["reading_for", "integration_warning", "HOLD_TOL", "REMOVED_TOL", "CONSERVED_REL", "GRACEFUL_RAD",

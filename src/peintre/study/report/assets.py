@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import base64
 import functools
-import html
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import replay
+from ...viz import replay
 from ..runner import ExperimentReport
 
 _CSS = """
@@ -28,12 +27,9 @@ border-left:3px solid #8ab06b;padding:.4em .9em}.small{font-size:.85em;color:#5a
 code{background:#f1f3f7;padding:0 .25em}td.u{text-align:left;color:#5a6577}td.flag{background:#fff4e0}
 td.diff{background:#fdeaea}.legend dt{font-family:ui-monospace,monospace;font-weight:600}
 .legend dd{margin:0 0 .2em 1.5em}
-.legend{font-size:.85em;color:#39414f}.player{border:1px solid #d8dde6;padding:.5em;margin:.8em 0;background:#fff}
-.pp-bar{display:flex;gap:.5em;align-items:center;flex-wrap:wrap}.pp-slider{flex:1;min-width:200px}
-.pp-legend label{margin-right:1em;font-family:ui-monospace,monospace;font-size:.85em}.player canvas{display:block;
-margin-top:.4em;border:1px solid #eef1f6}.math math{font-size:1.05em}.math details{margin:.4em 0}
+.legend{font-size:.85em;color:#39414f}.math math{font-size:1.05em}.math details{margin:.4em 0}
 .math .eqs{overflow-x:auto}.met{font-size:.8em;color:#5a6577}
-"""
+""" + replay.player_css()
 
 
 def _img_data(path: Path) -> str:
@@ -78,10 +74,4 @@ def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Pat
     data = replay.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
     if data is None:
         return ""
-    pid = f"player-{part}"
-    return (f"<div class='player' id='{html.escape(pid)}'><p class='small'>Replay of this part: every run on one "
-            "canvas (dashed: the desired path; thin line: the traced path), the time cursor on the plot below; "
-            "tick runs on and off, ghosts show earlier poses; with the player focused, space plays or pauses and the "
-            "arrows step one frame.</p></div>"
-            f"<script type='application/json' class='peintre-player-data' data-target='{html.escape(pid)}'>"
-            f"{replay.to_json(data)}</script>")
+    return replay.player_block(f"player-{part}", data, replay.CAPTION)

@@ -12,7 +12,7 @@ from typing import Any
 
 from ... import io as pio
 from ...model import PlanarArm
-from .. import replay
+from ...viz import replay
 from ..parts import PARTS, part_of
 from ..reading import reading_for
 from ..runner import ExperimentReport

@@ -8,8 +8,8 @@ from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
+from ...metrics.catalogue import describe
 from ...metrics.kinematic import MET_TOL
-from ..catalogue import describe
 from ..reading import ROBUST_AFTER_WARNING, integration_warning
 from ..runner import ExperimentReport
 from .cells import _fmt, _is_number

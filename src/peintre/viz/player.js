@@ -1,7 +1,9 @@
 // peintre's replay player: one per part of the study, the runs overlaid on one canvas.
-// Data: <script type="application/json" class="peintre-player-data"> (see peintre/study/replay.py).
+// Data: <script type="application/json" class="peintre-player-data"> (see peintre/viz/replay.py).
 // State for tests and teachers: window.peintrePlayers[i] with time(), setTime(t), pose(), frames(),
 // play(), pause(), playing(), drawn().
+// The same script serves the report (one run of it for the page) and a notebook (one run per output cell):
+// each run starts the players not started yet, so a data element never gets two players.
 (function () {
   "use strict";
   var SPEEDS = [0.25, 0.5, 1, 2, 4];
@@ -305,12 +307,17 @@
   };
 
   function init() {
-    window.peintrePlayers = [];
-    var nodes = document.querySelectorAll("script.peintre-player-data");
+    // players whose element left the page (a notebook cell run again) are dropped
+    var players = (window.peintrePlayers || []).filter(function (p) { return p.canvas.isConnected; });
+    window.peintrePlayers = players;
+    var nodes = document.querySelectorAll("script.peintre-player-data:not([data-started])");
     for (var i = 0; i < nodes.length; i++) {
-      var data = JSON.parse(nodes[i].textContent);
       var root = document.getElementById(nodes[i].getAttribute("data-target"));
-      if (root) window.peintrePlayers.push(new Player(root, data));
+      if (!root) continue;
+      nodes[i].setAttribute("data-started", "");
+      var nojs = root.querySelector(".pp-nojs");
+      if (nojs) nojs.parentNode.removeChild(nojs);
+      players.push(new Player(root, JSON.parse(nodes[i].textContent)));
     }
   }
 

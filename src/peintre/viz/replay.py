@@ -1,4 +1,8 @@
-"""The interactive replay of the report: per part, the runs' data as compact JSON for ``player.js``.
+"""The interactive replay: the runs' data as compact JSON for ``player.js``, and the HTML that holds both.
+
+One player, two hosts: the study report (one player per part) and a notebook cell
+(:func:`peintre.viz.replay`) embed the same :func:`player_block`, :func:`player_css` and
+:func:`player_script`, so what a notebook shows is what the report shows.
 
 Each run is decimated to at most ``max_frames`` of its own samples (never interpolated, so a frame is
 exactly a sample of ``data.npz``), rounded to ``digits`` decimals, and carries the joint positions of
@@ -8,6 +12,7 @@ time series for the plot under the canvas.
 
 from __future__ import annotations
 
+import html
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,12 +27,16 @@ from ..kinematics import forward_kinematics, joint_positions
 from ..results import Result
 
 __all__ = ["PlotSeries", "key_series", "decimate_indices", "run_payload", "load_run", "part_payload", "player_script",
-           "MAX_FRAMES", "DIGITS"]
+           "player_css", "player_block", "to_json", "MAX_FRAMES", "DIGITS"]
 
 MAX_FRAMES = 400
 DIGITS = 4
 #: Values below this are drawn at this height on a log-scale plot (a zero error has no logarithm).
 LOG_FLOOR = 1e-16
+#: The player's caption: how to read and drive it.
+CAPTION = ("Every run on one canvas (dashed: the desired path; thin line: the traced path), the time cursor on the "
+           "plot below; tick runs on and off, ghosts show earlier poses; with the player focused, space plays or "
+           "pauses and the arrows step one frame.")
 PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f")
 
 
@@ -158,6 +167,46 @@ def to_json(payload: Any) -> str:
 
 
 def player_script() -> str:
-    """The player's JavaScript (``player.js`` beside this module)."""
-    return (resources.files("peintre.study") / "player.js").read_text(encoding="utf-8")
+    """The player's JavaScript (``player.js`` beside this module), inlinable as is (it holds no ``</``)."""
+    return (resources.files("peintre.viz") / "player.js").read_text(encoding="utf-8")
+
+
+#: The player's style, every rule under ``.peintre-player`` so that a notebook's own style is left alone.
+_PLAYER_CSS = """.peintre-player{border:1px solid #d8dde6;padding:.5em;margin:.8em 0;background:#fff;color:#1d2430;
+max-width:600px}.peintre-player .pp-bar{display:flex;gap:.5em;align-items:center;flex-wrap:wrap}
+.peintre-player .pp-slider{flex:1;min-width:200px}.peintre-player .pp-legend label{margin-right:1em;
+font-family:ui-monospace,monospace;font-size:.85em}.peintre-player canvas{display:block;margin-top:.4em;
+border:1px solid #eef1f6;max-width:100%}.peintre-player .pp-caption{font-size:.85em;color:#5a6577;margin:.2em 0}
+"""
+
+
+def player_css() -> str:
+    """The player's stylesheet (rules scoped to ``.peintre-player``)."""
+    return _PLAYER_CSS
+
+
+def player_block(pid: str, data: dict[str, Any], caption: str) -> str:
+    """The HTML of one player: its element ``pid`` with a caption, and its data for ``player.js``.
+
+    Parameters
+    ----------
+    pid : str
+        The element's id, unique in the page.
+    data : dict
+        The player's data (:func:`part_payload`).
+    caption : str
+        Plain text shown above the controls (escaped here). Until ``player.js`` runs, a line under it
+        says that the replay needs JavaScript (shown where scripts are blocked, e.g. an untrusted notebook).
+
+    Examples
+    --------
+    >>> block = player_block("p1", {"runs": []}, "a <caption>")
+    >>> "id='p1'" in block and "a &lt;caption&gt;" in block and "data-target='p1'" in block
+    True
+    """
+    pid = html.escape(pid)
+    return (f"<div class='player peintre-player' id='{pid}'><p class='pp-caption'>{html.escape(caption)}</p>"
+            "<p class='pp-nojs'>The replay needs JavaScript: in a notebook, trust it (or run its cells again) "
+            "to see the player.</p></div>"
+            f"<script type='application/json' class='peintre-player-data' data-target='{pid}'>{to_json(data)}</script>")
 

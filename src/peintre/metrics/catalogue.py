@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from ..metrics.kinematic import LOST_TOL, MET_FROM_FRACTION, MET_TOL
+from .kinematic import LOST_TOL, MET_FROM_FRACTION, MET_TOL
 
 __all__ = ["MetricInfo", "CATALOGUE", "describe", "MET_DEFINITION"]
 
