@@ -18,6 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "peintre"
 RANKS: dict[str, int] = {
     "errors": 0,
     "_validate": 0,
+    "_display": 0,
     "engine": 0,
     "model": 1,
     "results": 2,
@@ -38,6 +39,7 @@ RANKS: dict[str, int] = {
     "simulation": 7,
     "metrics": 7,
     "experiments": 8,
+    "display": 8,
     "viz": 9,
     "study": 10,
     "sweeps": 10,

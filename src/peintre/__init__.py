@@ -10,6 +10,7 @@ Examples
 
 from __future__ import annotations
 
+from . import display  # noqa: F401 (registers the notebook HTML of PlanarArm, Result and Outcome)
 from .control import (
     PD,
     PID,

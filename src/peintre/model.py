@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _display
 from .errors import ArgumentTypeError, ConfigError, ShapeError
 
 __all__ = ["PlanarArm", "bar_inertia", "check_value", "check_arm", "value_error"]
@@ -416,6 +417,10 @@ class PlanarArm:
         )
 
     __hash__ = None  # type: ignore[assignment]
+
+    def _repr_html_(self) -> str | None:
+        """The arm in a notebook: a drawing at q = 0 and its parameter table (:func:`peintre.display.arm_html`)."""
+        return _display.html(self)
 
     def __repr__(self) -> str:
         def fmt(a: np.ndarray) -> str:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _display
 from .errors import ShapeError, UnknownNameError
 from .model import PlanarArm
 
@@ -108,6 +109,10 @@ class Result:
         if key in ("qdd", "tau"):
             return getattr(self, str(key)) is not None
         return key in self.series
+
+    def _repr_html_(self) -> str | None:
+        """The Result in a notebook: status, a summary with units, warnings (:func:`peintre.display.result_html`)."""
+        return _display.html(self)
 
     def head(self, k: int) -> Result:
         """The first ``k`` samples (a partial result, e.g. up to a divergence)."""

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import _display
 from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm, check_arm
 from ..results import Result
@@ -64,6 +65,10 @@ class Outcome:
     metrics: Mapping[str, float]
     notes: tuple[str, ...] = ()
     params: Mapping[str, Any] = field(default_factory=dict)
+
+    def _repr_html_(self) -> str | None:
+        """The Outcome in a notebook: notes, metrics with units, parameters (:func:`peintre.display.outcome_html`)."""
+        return _display.html(self)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,6 @@
-"""Plots and animations of peintre Results — the only room that imports matplotlib (never pyplot state).
+"""Plots, animations and the replay player of peintre Results — the only room that imports matplotlib.
+
+It never holds pyplot state. :func:`replay` puts the study report's player inline in a notebook cell.
 
 Import it on demand (``import peintre.viz``); ``import peintre`` does not load matplotlib. When no
 matplotlib backend has been chosen, the headless Agg backend is selected.
@@ -25,6 +27,7 @@ from .animation import ArmAnimator, animate  # noqa: E402
 from .compare import plot_band_comparison  # noqa: E402
 from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
 from .encode import gif_palette, quantize, write_gif, write_mp4  # noqa: E402
+from .notebook import Replay, replay  # noqa: E402
 from .plots import (  # noqa: E402
     FIGURE_NAMES,
     figures_for,
@@ -41,6 +44,7 @@ from .plots import (  # noqa: E402
 __all__ = [
     "ArmAnimator",
     "FIGURE_NAMES",
+    "Replay",
     "animate",
     "figures_for",
     "frame_count",
@@ -55,6 +59,7 @@ __all__ = [
     "plot_task_error",
     "plot_torques",
     "quantize",
+    "replay",
     "save_figures",
     "tip_path",
     "uses_log_scale",

@@ -1,0 +1,121 @@
+"""The study report's replay player inline in a notebook cell: :func:`replay`.
+
+The cell holds everything (the runs' data as JSON, the player's script and style from
+:mod:`peintre.viz.replay`, the very code of the report), so JupyterLab, Notebook, VS Code and a page
+exported with nbconvert show it without a server, a widget extension or the network.
+"""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import ArgumentTypeError, ConfigError
+from ..experiments.registry import Outcome
+from ..results import Result
+from . import replay as _player
+
+__all__ = ["Replay", "replay"]
+
+
+@dataclass(frozen=True)
+class Replay:
+    """A replay player as one self-contained piece of HTML; a notebook shows it (``_repr_html_``).
+
+    Parameters
+    ----------
+    html : str
+        The player's element, its data, style and script.
+    runs : tuple of str
+        The names of the runs it overlays, in order.
+    """
+
+    html: str
+    runs: tuple[str, ...]
+
+    def _repr_html_(self) -> str:
+        return self.html
+
+    def save(self, path: str | Path) -> Path:
+        """Write the player as a page of its own (``.html``, no external resource); returns the path."""
+        path = Path(path)
+        names = ", ".join(self.runs)
+        path.write_text(f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>replay: {names}"
+                        f"</title></head><body>{self.html}</body></html>\n", encoding="utf-8")
+        return path
+
+
+def _named(runs: Any) -> list[tuple[str, Result]]:
+    """``(name, Result)`` pairs from a Result, an Outcome, a sequence of them or a mapping name -> one."""
+    if isinstance(runs, (Result, Outcome)):
+        runs = [runs]
+    items = list(runs.items()) if isinstance(runs, Mapping) else [(None, r) for r in runs] \
+        if isinstance(runs, Sequence) and not isinstance(runs, str) else None
+    if items is None:
+        raise ArgumentTypeError(f"expected a Result, an Outcome, a list or a dict of them, got {type(runs).__name__}",
+                                key="results", value=runs)
+    out = []
+    for i, (name, r) in enumerate(items):
+        res = r.result if isinstance(r, Outcome) else r
+        if not isinstance(res, Result):
+            raise ArgumentTypeError(f"expected a Result or an Outcome, got {type(r).__name__}", key=f"results[{i}]",
+                                    value=r)
+        if res.arm is None or res.n_samples < 1:
+            raise ConfigError("cannot be replayed: it has no samples or no arm (give Result(..., arm=arm))",
+                              key=f"results[{i}]")
+        out.append((str(name) if name is not None else str(res.meta.get("experiment", f"run {i + 1}")), res))
+    if not out:
+        raise ConfigError("expected at least one Result to replay, got none", key="results")
+    return out
+
+
+def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX_FRAMES) -> Replay:
+    """The report's replay player for ``results``, to show in a notebook cell.
+
+    Every run is drawn on one canvas (its arm, the traced tip path, the desired path dashed), with a time
+    slider, play/pause, frame steps, speeds, ghosts and the plot of its key series (tip error, joint
+    error or tip height, as in the report) or of its joint angles under it.
+
+    Parameters
+    ----------
+    results : Result, Outcome, sequence of them, or mapping of str to them
+        The runs to overlay; each Result must carry its arm (every simulation's does). Names: the keys of
+        a mapping, else each run's ``meta["experiment"]``, else ``run 1``, ``run 2`` ...
+    title : str, optional
+        Shown in the player's caption.
+    max_frames : int, optional
+        At most this many frames per run: samples spread evenly over the run, never interpolated.
+
+    Returns
+    -------
+    Replay
+        Its ``_repr_html_`` is the player: about 15 kB of script and style plus the runs' data (about
+        ``max_frames * (N + 1) * 16`` bytes per run for an N-joint arm).
+
+    Raises
+    ------
+    ArgumentTypeError
+        Something else than Results or Outcomes.
+    ConfigError
+        A Result without an arm or without samples, or no Result at all.
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm, Result
+    >>> arm = PlanarArm.from_bars([1.0, 0.5], [1.0, 1.0])
+    >>> r = Result(t=[0.0, 0.5, 1.0], q=[[0.0, 0.0], [0.2, 0.1], [0.4, 0.2]], qd=[[0.4, 0.2]] * 3, arm=arm)
+    >>> player = replay({"slow": r})
+    >>> player.runs, player.html.count("<script")
+    (('slow',), 2)
+    """
+    named = _named(results)
+    data = _player.part_payload(
+        "notebook", title, [_player.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
+    pid = f"peintre-replay-{uuid.uuid4().hex[:12]}"
+    caption = f"{title}: " + _player.CAPTION
+    page = (f"<style>{_player.player_css()}</style>" + _player.player_block(pid, data, caption)
+            + f"<script>{_player.player_script()}</script>")
+    return Replay(page, tuple(name for name, _ in named))
