@@ -20,7 +20,7 @@ from peintre.study import load_study, run_experiment
 from peintre.study import reading as rd
 from peintre.study.report import metrics_table, render_report, robot_table
 from peintre.study.runner import ExperimentReport
-from peintre.viz.replay import decimate_indices, player_script, run_payload, to_json
+from peintre.viz.player import decimate_indices, player_script, run_payload, to_json
 
 ARM = PlanarArm.default()
 SHORT = {"duration": 0.4, "spline_duration": 0.2}

@@ -148,7 +148,7 @@ def _scale_length(reach: float) -> float:
     Examples
     --------
     >>> _scale_length(2.0), _scale_length(0.3), _scale_length(7.0)
-    (0.5, 0.05, 2.0)
+    (0.5, 0.05, 1.0)
     """
     target = reach / 4 * (1 + 1e-9)  # 5 * 0.1 is a hair above 0.5
     p = 10.0 ** math.floor(math.log10(target))

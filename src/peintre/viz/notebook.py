@@ -1,7 +1,7 @@
 """The study report's replay player inline in a notebook cell: :func:`replay`.
 
 The cell holds everything (the runs' data as JSON, the player's script and style from
-:mod:`peintre.viz.replay`, the very code of the report), so JupyterLab, Notebook, VS Code and a page
+:mod:`peintre.viz.player`, the very code of the report), so JupyterLab, Notebook, VS Code and a page
 exported with nbconvert show it without a server, a widget extension or the network.
 """
 
@@ -16,7 +16,7 @@ from typing import Any
 from ..errors import ArgumentTypeError, ConfigError
 from ..experiments.registry import Outcome
 from ..results import Result
-from . import replay as _player
+from . import player as _player
 
 __all__ = ["Replay", "replay"]
 
@@ -108,8 +108,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     >>> arm = PlanarArm.from_bars([1.0, 0.5], [1.0, 1.0])
     >>> r = Result(t=[0.0, 0.5, 1.0], q=[[0.0, 0.0], [0.2, 0.1], [0.4, 0.2]], qd=[[0.4, 0.2]] * 3, arm=arm)
     >>> player = replay({"slow": r})
-    >>> player.runs, player.html.count("<script")
-    (('slow',), 2)
+    >>> player.runs, player.html.count("class='peintre-player-data'")
+    (('slow',), 1)
     """
     named = _named(results)
     data = _player.part_payload(

@@ -1,5 +1,5 @@
 // peintre's replay player: one per part of the study, the runs overlaid on one canvas.
-// Data: <script type="application/json" class="peintre-player-data"> (see peintre/viz/replay.py).
+// Data: <script type="application/json" class="peintre-player-data"> (see peintre/viz/player.py).
 // State for tests and teachers: window.peintrePlayers[i] with time(), setTime(t), pose(), frames(),
 // play(), pause(), playing(), drawn().
 // The same script serves the report (one run of it for the page) and a notebook (one run per output cell):

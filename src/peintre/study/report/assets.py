@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ...viz import replay
+from ...viz import player
 from ..runner import ExperimentReport
 
 _CSS = """
@@ -29,7 +29,7 @@ td.diff{background:#fdeaea}.legend dt{font-family:ui-monospace,monospace;font-we
 .legend dd{margin:0 0 .2em 1.5em}
 .legend{font-size:.85em;color:#39414f}.math math{font-size:1.05em}.math details{margin:.4em 0}
 .math .eqs{overflow-x:auto}.met{font-size:.8em;color:#5a6577}
-""" + replay.player_css()
+""" + player.player_css()
 
 
 def _img_data(path: Path) -> str:
@@ -49,7 +49,7 @@ def _run_data(key: tuple[str, int], run_id: str, part: str) -> tuple[tuple[float
     A data file that cannot be read leaves the run out of the replay; the page is still written.
     """
     try:
-        return replay.load_run(key[0], run_id, part)
+        return player.load_run(key[0], run_id, part)
     except (OSError, ValueError, KeyError) as exc:
         warnings.warn(f"{key[0]}: left out of the replay: {exc}", stacklevel=2)
         return (), None
@@ -71,7 +71,7 @@ def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple
 
 def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> str:
     runs = _runs_data(reps, folder)
-    data = replay.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
+    data = player.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
     if data is None:
         return ""
-    return replay.player_block(f"player-{part}", data, replay.CAPTION)
+    return player.player_block(f"player-{part}", data, player.CAPTION)

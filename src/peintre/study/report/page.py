@@ -12,7 +12,7 @@ from typing import Any
 
 from ... import io as pio
 from ...model import PlanarArm
-from ...viz import replay
+from ...viz import player
 from ..parts import PARTS, part_of
 from ..reading import reading_for
 from ..runner import ExperimentReport
@@ -54,7 +54,7 @@ def render_report(
     if versions:
         v = ", ".join(f"{html.escape(k)} {html.escape(val)}" for k, val in sorted(versions.items()))
         body.append(f"<p class='small'>Versions: {v}.</p>")
-    script = replay.player_script()  # holds no "</" (tested): it is inlined as is
+    script = player.player_script()  # holds no "</" (tested): it is inlined as is
     return (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>" + "\n".join(body)
