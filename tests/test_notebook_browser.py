@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 
 import pytest
 
+from browser import CHROMIUM, FLAGS, INK
 from test_notebooks import NOTEBOOKS, execute
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 IN_CI = os.environ.get("CI") == "true"
 
 if not IN_CI:
@@ -28,18 +27,7 @@ if not IN_CI:
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync"]
 
-_INK = """(i) => {  // pixels of a player's arm canvas that differ from its background
-  const c = document.querySelectorAll('canvas.pp-arm')[i];
-  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-  let n = 0;
-  for (let k = 0; k < d.length; k += 4) {
-    if (Math.abs(d[k] - 251) + Math.abs(d[k + 1] - 252) + Math.abs(d[k + 2] - 254) > 30) n++;
-  }
-  return n;
-}"""
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +50,7 @@ def exported(tmp_path_factory):
 
 
 def _check_player(page, i: int) -> None:
-    assert page.evaluate(_INK, i) > 300, f"player {i} draws nothing"
+    assert page.evaluate(INK, i) > 300, f"player {i} draws nothing"
     data = json.loads(page.evaluate(f"document.querySelectorAll('script.peintre-player-data')[{i}].textContent"))
     run = data["runs"][0]
     k = len(run["t"]) // 2

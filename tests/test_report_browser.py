@@ -10,13 +10,12 @@ not a skip: `.ci/run` installs chromium.
 from __future__ import annotations
 
 import os
-import shutil
 
 import pytest
 
+from browser import CHROMIUM, FLAGS, INK
 from peintre.cli import main
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 IN_CI = os.environ.get("CI") == "true"
 
 if not IN_CI:
@@ -26,8 +25,6 @@ if not IN_CI:
 
 pytestmark = pytest.mark.browser
 
-FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync"]
 
 
 def test_report_loads_in_a_real_browser(tmp_path):
@@ -68,15 +65,6 @@ def test_report_loads_in_a_real_browser(tmp_path):
     assert len(headings) >= 2
 
 
-_INK = """(i) => {  // pixels of the arm canvas that differ from its background
-  const c = document.querySelectorAll('canvas.pp-arm')[i];
-  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-  let n = 0;
-  for (let k = 0; k < d.length; k += 4) {
-    if (Math.abs(d[k] - 251) + Math.abs(d[k + 1] - 252) + Math.abs(d[k + 2] - 254) > 30) n++;
-  }
-  return n;
-}"""
 
 
 def _check_players(page, out):
@@ -87,7 +75,7 @@ def _check_players(page, out):
     n = page.evaluate("window.peintrePlayers.length")
     assert n == page.evaluate("document.querySelectorAll('script.peintre-player-data').length") >= 2
     for i in range(n):
-        assert page.evaluate(_INK, i) > 300, f"player {i} draws nothing"
+        assert page.evaluate(INK, i) > 300, f"player {i} draws nothing"
         # the slider, moved as a user does, redraws the pose data.npz holds at that time
         t_target = 0.37 * page.evaluate(f"window.peintrePlayers[{i}].data.duration")
         before = page.evaluate(f"window.peintrePlayers[{i}].drawn()")
@@ -120,7 +108,7 @@ def _check_players(page, out):
         # the plot switched to the joint angles of the first run still draws (and logs no error)
         page.evaluate(f"""() => {{ const s = document.querySelectorAll('select.pp-series')[{i}];
             s.value = '0'; s.dispatchEvent(new Event('change')); }}""")
-        assert page.evaluate(_INK.replace("canvas.pp-arm", "canvas.pp-plot"), i) > 300
+        assert page.evaluate(INK.replace("canvas.pp-arm", "canvas.pp-plot"), i) > 300
 
 
 def test_report_opens_without_animations(tmp_path):
@@ -139,7 +127,7 @@ def test_report_opens_without_animations(tmp_path):
             page.goto((out / "report.html").resolve().as_uri())
             page.wait_for_load_state("load")
             assert page.evaluate("window.peintrePlayers.length") == 1
-            assert page.evaluate(_INK, 0) > 300
+            assert page.evaluate(INK, 0) > 300
             assert page.evaluate("document.querySelectorAll('math').length") > 10
         finally:
             browser.close()
