@@ -21,16 +21,17 @@ SNIPPETS = [code for lang, code in BLOCKS if lang == "python" and not FILE.match
 
 def test_the_doc_has_four_recipes():
     assert len(re.findall(r"^## Recipe \d", DOC.read_text(), flags=re.M)) == 4
-    assert len(SNIPPETS) == 3 and any(FILE.match(code) for _, code in BLOCKS)
+    # the opening example and three recipes in this process; the fourth recipe is a file run from the shell
+    assert len(SNIPPETS) == 4 and any(FILE.match(code) for _, code in BLOCKS)
 
 
-@pytest.mark.parametrize("k", range(len(SNIPPETS)), ids=lambda k: f"recipe-{k + 1}")
+@pytest.mark.parametrize("k", range(len(SNIPPETS)), ids=lambda k: f"recipe-{k}" if k else "opening")
 def test_recipe_runs(k, capsys, monkeypatch):
     module = types.ModuleType(f"extending_recipe_{k + 1}")  # a real module: dataclasses look their module up
     monkeypatch.setitem(sys.modules, module.__name__, module)
     exec(compile(SNIPPETS[k], f"{DOC}:recipe-{k + 1}", "exec"), module.__dict__)
     out = capsys.readouterr().out
-    assert "python" in out or "overrides" in out  # each recipe prints which engine ran and why
+    assert "python" in out or "overrides" in out  # each block prints which engine ran and why
 
 
 def test_the_experiment_recipe_runs_from_the_command_line(tmp_path):
