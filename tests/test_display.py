@@ -119,3 +119,17 @@ def test_replay_refuses_what_it_cannot_draw(tmp_path):
     path = replay(bare.__class__(t=bare.t, q=bare.q, qd=bare.qd, arm=PlanarArm.from_bars([1.0], [1.0]))).save(
         tmp_path / "r.html")
     assert path.read_text().startswith("<!DOCTYPE html>") and "peintre-player-data" in path.read_text()
+
+
+def test_a_study_run_shows_its_status_error_metrics_and_files(tmp_path):
+    from peintre.study import load_study, run_experiment
+
+    spec = next(s for s in load_study().experiments if s.name == "ik-pinv")
+    ok = run_experiment(dataclasses.replace(spec, params={**spec.params, "duration": 0.3}), ARM, tmp_path,
+                        video=(), figures=False)
+    page = ok._repr_html_()
+    assert f"<b>{ok.id}</b>: <b style='color:#1b7a33'>ok</b>" in page and "data.npz" in page
+    assert "<td class='k' title=" in page and f"parameters ({len(ok.parameters)})" in page
+    bad = run_experiment(dataclasses.replace(spec, params={"radius": 5.0}), ARM, tmp_path, video=(), figures=False)
+    page = bad._repr_html_()
+    assert bad.status == "failed" and ">failed</b>" in page and "<b>Infeasible</b>: " in page

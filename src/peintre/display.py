@@ -31,7 +31,7 @@ from .metrics.catalogue import describe
 from .model import LINK_FIELDS, PlanarArm
 from .results import Result
 
-__all__ = ["arm_svg", "arm_html", "result_html", "outcome_html", "status_of"]
+__all__ = ["arm_svg", "arm_table", "arm_html", "result_html", "outcome_html", "report_html", "status_of"]
 
 #: Fields always shown in an arm's table; the others only where they differ from their default.
 _ALWAYS = ("lengths", "masses", "com", "inertia")
@@ -297,6 +297,18 @@ def _metrics_table(metrics: Mapping[str, Any]) -> str:
     return f"<table><tr><th class='k'>metric</th><th>value</th><th class='k'>unit</th></tr>{''.join(rows)}</table>"
 
 
+def _experiment(name: str, status: str, metrics: Mapping[str, Any], notes: Iterable[str], params: Mapping[str, Any],
+                warnings: Iterable[Any], more: str) -> str:
+    """One experiment's run: name and status, notes, metrics with units, warnings, parameters, then ``more``."""
+    notes = "".join(f"<li>{html.escape(str(n))}</li>" for n in notes)
+    rows = "".join(f"<tr><td class='k'>{html.escape(k)}</td><td style='text-align:left'>{_cell(v)}</td></tr>"
+                   for k, v in params.items())
+    return _wrap(
+        f"<p><b>{html.escape(name)}</b>: {_badge(status)}, {len(metrics)} metrics</p>"
+        + (f"<ul>{notes}</ul>" if notes else "") + _metrics_table(metrics) + _warnings(warnings)
+        + f"<details><summary>parameters ({len(params)})</summary><table>{rows}</table></details>" + more)
+
+
 def outcome_html(outcome: Outcome) -> str:
     """An experiment's Outcome in a notebook: its notes, its metrics with units, its parameters and its Result.
 
@@ -309,16 +321,24 @@ def outcome_html(outcome: Outcome) -> str:
     >>> "<b>probe</b>" in page and "a note" in page and "<td class='u'>m</td>" in page
     True
     """
-    name = html.escape(str(outcome.result.meta.get("experiment", "experiment")))
-    notes = "".join(f"<li>{html.escape(n)}</li>" for n in outcome.notes)
-    params = "".join(f"<tr><td class='k'>{html.escape(k)}</td><td style='text-align:left'>{_cell(v)}</td></tr>"
-                     for k, v in outcome.params.items())
-    return _wrap(
-        f"<p><b>{name}</b>: {_badge(status_of(outcome.result))}, {len(outcome.metrics)} metrics</p>"
-        + (f"<ul>{notes}</ul>" if notes else "") + _metrics_table(outcome.metrics)
-        + _warnings(outcome.result.meta.get("warnings", ()))
-        + f"<details><summary>parameters ({len(outcome.params)})</summary><table>{params}</table></details>"
-        + f"<details><summary>the Result</summary>{_result_body(outcome.result)}</details>")
+    r = outcome.result
+    return _experiment(str(r.meta.get("experiment", "experiment")), status_of(r), outcome.metrics, outcome.notes,
+                       outcome.params, r.meta.get("warnings", ()),
+                       f"<details><summary>the Result</summary>{_result_body(r)}</details>")
+
+
+def report_html(report: Any) -> str:
+    """A study's run of one experiment (:class:`~peintre.study.runner.ExperimentReport`) in a notebook.
+
+    Its status (``ok``, ``warning``, ``failed``, ``interrupted``), the error if it failed, its notes, metrics
+    with units, warnings, every parameter it ran with, and the files it wrote.
+    """
+    error = (f"<div class='warn'><b>{html.escape(report.error_type or 'error')}</b>: {html.escape(report.error)}"
+             "</div>") if report.error else ""
+    files = [f for f in (report.data, *report.figures, *report.animations) if f]
+    listed = f"<p class='small'>files: <code>{html.escape(', '.join(files))}</code></p>" if files else ""
+    return _experiment(report.id, report.status, report.metrics, report.notes, report.parameters, report.warnings,
+                       error + listed)
 
 
 _display.register(PlanarArm, arm_html)

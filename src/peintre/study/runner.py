@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .. import errors
+from .. import display, errors
 from .. import io as pio
 from ..errors import Infeasible, PeintreError, RunTooLarge, UnknownNameError
 from ..experiments import registry
@@ -95,6 +95,10 @@ class ExperimentReport:
         """
         cls = getattr(errors, self.error_type, None) if self.error_type else None
         return isinstance(cls, type) and issubclass(cls, (errors.ConfigError, errors.ArgumentTypeError))
+
+    def _repr_html_(self) -> str:
+        """The run in a notebook: status, error, notes, metrics with units, parameters, files."""
+        return display.report_html(self)
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
