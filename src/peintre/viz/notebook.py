@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import uuid
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +33,8 @@ class Replay:
         The names of the runs it overlays, in order.
     """
 
-    html: str
-    runs: tuple[str, ...]
+    html: str = field(repr=False)  # ~100 kB: a terminal shows the runs, a notebook the player
+    runs: tuple[str, ...] = ()
 
     def _repr_html_(self) -> str:
         return self.html
@@ -110,6 +110,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     >>> player = replay({"slow": r})
     >>> player.runs, player.html.count("class='peintre-player-data'")
     (('slow',), 1)
+    >>> player
+    Replay(runs=('slow',))
     """
     named = _named(results)
     data = _player.part_payload(
