@@ -82,3 +82,13 @@ html_static_path: list[str] = []
 html_extra_path = [p for p in [os.environ.get("PEINTRE_DOCS_EXTRA", "")] if p and Path(p).is_dir()]
 html_show_sourcelink = False
 html_last_updated_fmt = None
+
+
+def setup(app):  # noqa: ANN001, ANN201 (Sphinx's hook)
+    """Say so when the study report the front page links is missing (``make docs`` runs the study first)."""
+    if not html_extra_path:
+        from sphinx.util import logging
+
+        logging.getLogger("peintre.docs").warning(
+            "PEINTRE_DOCS_EXTRA names no folder: index links study-report/report.html, which this build lacks "
+            "(make docs runs the default study and sets it)")

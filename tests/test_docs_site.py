@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from peintre.cli import main
+from test_notebooks import NOTEBOOKS, check_executed
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -37,7 +38,23 @@ REMOTE = re.compile(r"<(?:script|link|img|iframe|source)\b[^>]*\b(?:src|href)\s*
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("site")
+    """The site, built once per test run: xdist workers share it through a lock (a build writes docs/api)."""
+    import fcntl
+
+    shared = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = shared.parent  # pytest-N/, the same folder for every worker of this run (and of no other)
+    with open(shared / "docs-site.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        tmp = shared / "docs-site"
+        if not (tmp / "built").is_file():
+            shutil.rmtree(tmp, ignore_errors=True)
+            _build(tmp)
+            (tmp / "built").touch()
+    return tmp / "html"
+
+
+def _build(tmp: Path) -> None:
     assert main(["study", "--only", "ik-pinv", "--no-video", "--no-figures", "--jobs", "1",
                  "--out", str(tmp / "study")]) == 0
     (tmp / "extra" / "study-report").mkdir(parents=True)
@@ -50,7 +67,6 @@ def site(tmp_path_factory) -> Path:
     assert out.returncode == 0, f"the site does not build:\n{out.stderr[-6000:]}"
     assert "WARNING:" not in out.stderr, out.stderr[-6000:]  # Sphinx's (the kernels' TCP notice says "WARNING |")
     print(f"site built in {time.perf_counter() - start:.0f} s")
-    return tmp / "html"
 
 
 def test_make_docs_builds_offline_with_warnings_as_errors():
@@ -66,8 +82,16 @@ def test_every_guide_is_a_page_of_the_site(site):
         assert page.is_file(), f"{guide.name} is not on the site (add it to a toctree in docs/index.md)"
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_notebook_executes_cleanly_and_shows_what_it_teaches(site, path):
+    nbformat = pytest.importorskip("nbformat")
+    executed = site.parent / "jupyter_execute" / "notebooks" / path.name
+    assert executed.is_file(), f"the site's build did not execute {path.name}"
+    check_executed(nbformat.read(executed, as_version=4), path.name)
+
+
 def test_every_notebook_is_rendered_with_its_outputs(site):
-    for nb in sorted((ROOT / "examples").glob("*.ipynb")):
+    for nb in NOTEBOOKS:
         page = (site / "notebooks" / f"{nb.stem}.html").read_text(encoding="utf-8")
         source = nb.read_text(encoding="utf-8")
         assert "cell_output" in page, f"{nb.name}: rendered without outputs"

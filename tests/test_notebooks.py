@@ -1,8 +1,10 @@
 """The worked notebooks of examples/: committed without outputs, and each executes cleanly (nbclient).
 
-Each runs in a kernel of this interpreter, in a temporary folder, and must show what it teaches: the
-arm's drawing, the Results' and Outcomes' HTML, the replay player; no cell may fail or write to stderr
-(a warning in a tutorial is a tutorial gone stale).
+An executed notebook must show what it teaches (:func:`check_executed`): the arm's drawing, the Results'
+and Outcomes' HTML, the replay player; no cell may fail or write to stderr (a warning in a tutorial is a
+tutorial gone stale). Every notebook is executed once per test run, by the documentation site's build
+(myst-nb, over nbclient), and checked there (tests/test_docs_site.py); here one runs in a plain kernel, and
+tests/test_notebook_browser.py runs the first one again to open it in a browser.
 """
 
 from __future__ import annotations
@@ -65,22 +67,27 @@ def test_notebooks_are_committed_without_outputs(path):
             assert cell.outputs == [] and cell.execution_count is None, f"{path.name}: clear the outputs"
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_executes_and_shows_what_it_teaches(path, tmp_path):
-    nb = execute(path, tmp_path)
+def check_executed(nb: nbformat.NotebookNode, name: str) -> None:
+    """What an executed notebook must show: no error, nothing on stderr, each drawing and player it asks for."""
     outs = _outputs(nb)
-    assert not [o for o in outs if o["output_type"] == "error"]
+    assert not [o for o in outs if o["output_type"] == "error"], f"{name}: a cell failed"
     stderr = [o["text"] for o in outs if o["output_type"] == "stream" and o["name"] == "stderr"]
-    assert not stderr, f"{path.name} wrote to stderr: {stderr}"
+    assert not stderr, f"{name} wrote to stderr: {stderr}"
     for cell in (c for c in nb.cells if c.cell_type == "code"):
         last = cell.source.strip().splitlines()[-1]
         html = "".join(str(o["data"].get("text/html", "")) for o in cell.outputs if "data" in o)
         if last == "arm":
-            assert "<svg" in html and "<td class='k'>lengths</td>" in html, f"{path.name}: the arm is not drawn"
+            assert "<svg" in html and "<td class='k'>lengths</td>" in html, f"{name}: the arm is not drawn"
         if last.startswith("viz.replay("):
-            assert html.count("class='peintre-player-data'") == 1, f"{path.name}: a replay cell shows no player"
+            assert html.count("class='peintre-player-data'") == 1, f"{name}: a replay cell shows no player"
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
     if ".run(" in code:
-        assert any("<td class='k' title=" in h for h in _html(nb)), f"{path.name}: no Outcome shown"
-    assert any(o["output_type"] == "stream" and o["name"] == "stdout" for o in outs), f"{path.name} prints nothing"
+        assert any("<td class='k' title=" in h for h in _html(nb)), f"{name}: no Outcome shown"
+    assert any(o["output_type"] == "stream" and o["name"] == "stdout" for o in outs), f"{name} prints nothing"
+
+
+@pytest.mark.slow
+def test_a_notebook_executes_in_a_kernel_of_this_interpreter(tmp_path):
+    """nbclient, as a user's Jupyter runs it; every notebook is executed by the site's build too (test_docs_site)."""
+    path = next(p for p in NOTEBOOKS if p.stem.endswith("imported-robot"))
+    check_executed(execute(path, tmp_path), path.name)
