@@ -39,11 +39,11 @@ study: $(STAMP)
 	$(VENV)/bin/peintre study --out $(OUT)
 
 test: $(TSTAMP)
-	$(PY) -m ruff check src tests benchmarks examples
+	$(PY) -m ruff check src tests benchmarks examples docs
 	$(PY) -m pytest -n 2 -q
 
 lint: $(TSTAMP)
-	$(PY) -m ruff check src tests benchmarks examples
+	$(PY) -m ruff check src tests benchmarks examples docs
 
 # The site, offline, warnings as errors: the guides, the notebooks executed, the API from the docstrings,
 # and the default study's report (run here without animations) linked as study-report/report.html.
