@@ -79,7 +79,9 @@ autodoc_typehints = "none"  # numpydoc's Parameters say the types, shapes and un
 html_theme = "furo"
 html_title = f"peintre {release}"
 html_static_path: list[str] = []
-html_extra_path = [p for p in [os.environ.get("PEINTRE_DOCS_EXTRA", "")] if p and Path(p).is_dir()]
+_EXTRA = os.environ.get("PEINTRE_DOCS_EXTRA", "")
+_EXTRA_DIR = ROOT / _EXTRA  # a relative path is read from the repository's root, where make runs
+html_extra_path = [str(_EXTRA_DIR)] if _EXTRA and _EXTRA_DIR.is_dir() else []
 html_show_sourcelink = False
 html_last_updated_fmt = None
 
