@@ -10,7 +10,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCANNED = ("README.md", "docs", "src", "examples", "benchmarks", "tests", "Makefile", "pyproject.toml")
 TEXT = {".md", ".py", ".toml", ".txt", ".cfg", ".ini", ".html", ".css", ".js", ".yml", ".yaml", ""}
-SKIP = {"__pycache__", ".venv", "results", "build", "dist", ".pytest_cache", ".ruff_cache"}
+SKIP = {"__pycache__", ".venv", "results", "build", "dist", ".pytest_cache", ".ruff_cache", "_build"}
+#: folders the documentation build writes into docs/ (gitignored): the API pages and the notebooks' copies
+BUILT = ("docs/api", "docs/notebooks")
 #: ``something.md``: a path made of name characters, slashes and dots, ending in .md
 MD = re.compile(r"(?<![\w/.-])((?:\.{1,2}/|[\w-]+/)*[\w.-]*\w\.md)\b")
 #: markdown links to a relative file: ``[text](path)``
@@ -24,7 +26,8 @@ def _files() -> list[Path]:
     for name in SCANNED:
         p = ROOT / name
         paths = [p] if p.is_file() else sorted(p.rglob("*")) if p.is_dir() else []
-        out += [f for f in paths if f.is_file() and f.suffix in TEXT and not SKIP & set(f.relative_to(ROOT).parts)]
+        out += [f for f in paths if f.is_file() and f.suffix in TEXT and not SKIP & set(f.relative_to(ROOT).parts)
+                and not str(f.relative_to(ROOT)).startswith(BUILT)]
     return out
 
 
