@@ -36,7 +36,8 @@ __all__ = ["arm_svg", "arm_table", "arm_html", "result_html", "outcome_html", "r
 #: Fields always shown in an arm's table; the others only where they differ from their default.
 _ALWAYS = ("lengths", "masses", "com", "inertia")
 _STATUS_COLOUR = {"ok": "#1b7a33", "warning": "#9a6700", "failed": "#b00020"}
-_STYLE = ("<style>.peintre-html{color:#1d2430;background:#fff;padding:.2em .4em;overflow-x:auto}"  # readable in a dark theme too
+# its own colours (readable in a dark theme too); a wide table scrolls inside its cell
+_STYLE = ("<style>.peintre-html{color:#1d2430;background:#fff;padding:.2em .4em;overflow-x:auto}"
           ".peintre-html table{border-collapse:collapse;font-size:.9em;margin:.3em 0}"
           ".peintre-html th,.peintre-html td{border:1px solid #d8dde6;padding:.15em .5em;text-align:right}"
           ".peintre-html th{background:#eef1f6}.peintre-html .k{text-align:left;font-family:ui-monospace,monospace}"
