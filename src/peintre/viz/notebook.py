@@ -92,8 +92,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     Returns
     -------
     Replay
-        Its ``_repr_html_`` is the player: about 15 kB of script and style plus the runs' data (about
-        ``max_frames * (N + 1) * 16`` bytes per run for an N-joint arm).
+        Its ``_repr_html_`` is the player: 14 kB of script and style plus the runs' data, about 50 kB per
+        run of a 4-joint arm at 400 frames (measured: one run 66 kB, two runs 117 kB).
 
     Raises
     ------
