@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import replay
+from ...viz import player
 from ..runner import ExperimentReport
 
 _CSS = """
@@ -27,12 +27,9 @@ border-left:3px solid #8ab06b;padding:.4em .9em}.small{font-size:.85em;color:#5a
 code{background:#f1f3f7;padding:0 .25em}td.u{text-align:left;color:#5a6577}td.flag{background:#fff4e0}
 td.diff{background:#fdeaea}.legend dt{font-family:ui-monospace,monospace;font-weight:600}
 .legend dd{margin:0 0 .2em 1.5em}
-.legend{font-size:.85em;color:#39414f}.player{border:1px solid #d8dde6;padding:.5em;margin:.8em 0;background:#fff}
-.pp-bar{display:flex;gap:.5em;align-items:center;flex-wrap:wrap}.pp-slider{flex:1;min-width:200px}
-.pp-legend label{margin-right:1em;font-family:ui-monospace,monospace;font-size:.85em}.player canvas{display:block;
-margin-top:.4em;border:1px solid #eef1f6}.math math{font-size:1.05em}.math details{margin:.4em 0}
+.legend{font-size:.85em;color:#39414f}.math math{font-size:1.05em}.math details{margin:.4em 0}
 .math .eqs{overflow-x:auto}.met{font-size:.8em;color:#5a6577}
-"""
+""" + player.player_css()
 
 
 def _img_data(path: Path) -> str:
@@ -52,7 +49,7 @@ def _run_data(key: tuple[str, int], run_id: str, part: str) -> tuple[tuple[float
     A data file that cannot be read leaves the run out of the replay; the page is still written.
     """
     try:
-        return replay.load_run(key[0], run_id, part)
+        return player.load_run(key[0], run_id, part)
     except (OSError, ValueError, KeyError) as exc:
         warnings.warn(f"{key[0]}: left out of the replay: {exc}", stacklevel=2)
         return (), None
@@ -72,10 +69,11 @@ def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple
     return {k: v[0] for k, v in _runs_data(reps, folder).items() if v[0]}
 
 
-def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> dict[str, str] | None:
-    """The replay of a part: the player's element id and its data as JSON (safe inside ``<script>``), or None."""
+def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> str:
+    """The replay of a part: the player's block (:func:`peintre.viz.player.player_block`, the one a notebook
+    cell shows), or "" when no run has data."""
     runs = _runs_data(reps, folder)
-    data = replay.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
+    data = player.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
     if data is None:
-        return None
-    return {"id": f"player-{part}", "json": replay.to_json(data)}
+        return ""
+    return player.player_block(f"player-{part}", data, player.CAPTION)

@@ -12,7 +12,7 @@ from typing import Any
 from ... import io as pio
 from ...model import PlanarArm
 from ...pages import render
-from .. import replay
+from ...viz import player
 from ..parts import PARTS
 from ..reading import reading_for
 from ..runner import ExperimentReport
@@ -52,7 +52,7 @@ def render_report(
         robot_section=robot_section(arm, robot_file), summary=summary, warned=warned,
         parts=[part_view(k, by_part[k], readings.get(k), starts, folder) for k in order],
         versions=", ".join(f"{k} {v}" for k, v in sorted((versions or {}).items())), css=_CSS,
-        script=replay.player_script())  # the script holds no "</" (tested): it is inlined as is
+        script=player.player_script())  # the script holds no "</" (tested): it is inlined as is
 
 
 def write_report(reports: Sequence[ExperimentReport], folder: str | Path, **kw: Any) -> Path:

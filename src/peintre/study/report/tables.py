@@ -9,9 +9,9 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ...metrics.catalogue import describe
 from ...metrics.resolution import MET_TOL
 from ...pages import macro
-from ..catalogue import describe
 from ..reading import ROBUST_AFTER_WARNING, integration_warning
 from ..runner import ExperimentReport
 from .cells import _fmt, _is_number
