@@ -1,4 +1,6 @@
-"""Strict hierarchies with inequalities: properties on random hierarchies, an independent cascade, the resolvers."""
+"""Strict hierarchies with inequalities: properties on random hierarchies, the resolvers and loops.
+
+The exactness of the cascade against independent references is in tests/test_hqp_exact.py."""
 
 from __future__ import annotations
 
@@ -8,9 +10,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.optimize import minimize
 
 import peintre
+from hqp_cases import hierarchy
 from peintre.errors import ConfigError, ShapeError
 from peintre.redundancy import (
     HierarchicalQP,
@@ -26,76 +28,8 @@ from peintre.redundancy.hierarchy import HierarchySession, level_violation
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True)
 
 
-def random_levels(seed: int, n: int, n_levels: int, feasible: bool) -> list[Level]:
-    """Random equalities and inequalities (some one-sided); ``feasible``: all hold at one common point."""
-    rng = np.random.default_rng(seed)
-    x0 = rng.normal(size=n)
-    levels = []
-    for _ in range(n_levels):
-        me, mi = int(rng.integers(0, 4)), int(rng.integers(0, 5))
-        if me + mi == 0:
-            me = 1
-        kw = {}
-        if me:
-            A = rng.normal(size=(me, n))
-            kw.update(A=A, b=A @ x0 if feasible else rng.normal(size=me))
-        if mi:
-            C = rng.normal(size=(mi, n))
-            c = C @ x0 if feasible else rng.normal(size=mi)
-            lo, up = c - rng.uniform(0.0, 1.0, mi), c + rng.uniform(0.0, 1.0, mi)
-            lo[rng.uniform(size=mi) < 0.3] = -np.inf
-            kw.update(C=C, lower=lo, upper=up)
-        levels.append(Level(**kw))
-    return levels
-
-
-hierarchies = st.builds(random_levels, st.integers(0, 2**31 - 1), st.integers(2, 12), st.integers(1, 5),
-                        st.booleans())
-
-
-# -- an independent cascade: every level a QP in (x, w) solved by scipy's SLSQP (not quadprog) --------------
-def _slsqp(H, Ceq, deq, C, lo, up, z0):
-    cons = []
-    if Ceq.shape[0]:
-        cons.append({"type": "eq", "fun": lambda z: Ceq @ z - deq, "jac": lambda z: Ceq})
-    fl, fu = np.isfinite(lo), np.isfinite(up)
-    if fl.any():
-        cons.append({"type": "ineq", "fun": lambda z: C[fl] @ z - lo[fl], "jac": lambda z: C[fl]})
-    if fu.any():
-        cons.append({"type": "ineq", "fun": lambda z: up[fu] - C[fu] @ z, "jac": lambda z: -C[fu]})
-    res = minimize(lambda z: 0.5 * z @ H @ z, z0, jac=lambda z: H @ z, constraints=cons, method="SLSQP",
-                   options={"ftol": 1e-16, "maxiter": 2000})
-    return res.x
-
-
-def slsqp_cascade(levels: list[Level]) -> np.ndarray:
-    """Level k: min ||w||^2 over (x, w) with the levels above held at their optimal residual/violation."""
-    n = levels[0].n
-    Ch, lh, uh = np.zeros((0, n)), np.zeros(0), np.zeros(0)
-    x = np.zeros(n)
-    pad = 1e-10
-    for lev in levels:
-        me, mi = lev.m_eq, lev.m_ineq
-        nz = n + me + mi
-        H = np.zeros((nz, nz))
-        H[n:, n:] = np.eye(me + mi)
-        Ceq = np.hstack([lev.A, -np.eye(me), np.zeros((me, mi))]) if me else np.zeros((0, nz))
-        deq = lev.b if me else np.zeros(0)
-        rows = [np.hstack([Ch, np.zeros((Ch.shape[0], me + mi))])]
-        if mi:
-            rows.append(np.hstack([lev.C, np.zeros((mi, me)), -np.eye(mi)]))
-        C = np.vstack(rows)
-        lo = np.concatenate([lh] + ([lev.lower] if mi else []))
-        up = np.concatenate([uh] + ([lev.upper] if mi else []))
-        z0 = np.concatenate([x, lev.A @ x - lev.b if me else [], np.zeros(mi)])
-        if mi:
-            c = lev.C @ x
-            z0[n + me:] = c - np.clip(c, lev.lower, lev.upper)
-        x = _slsqp(H, Ceq, deq, C, lo, up, z0)[:n]
-        for M, lo_k, up_k in ([(lev.A, lev.A @ x, lev.A @ x)] if me else []) + (
-                [(lev.C, np.minimum(lev.lower, lev.C @ x), np.maximum(lev.upper, lev.C @ x))] if mi else []):
-            Ch, lh, uh = np.vstack([Ch, M]), np.concatenate([lh, lo_k - pad]), np.concatenate([uh, up_k + pad])
-    return _slsqp(np.eye(n), np.zeros((0, n)), np.zeros(0), Ch, lh, uh, x)
+hierarchies = st.builds(lambda seed, n, L, feasible: hierarchy(seed, n, L, 2.0, feasible, row_scales=False),
+                        st.integers(0, 2**31 - 1), st.integers(2, 12), st.integers(1, 5), st.booleans())
 
 
 # -- properties -------------------------------------------------------------------------------------------
@@ -111,20 +45,12 @@ def test_higher_slacks_unchanged_when_lower_levels_are_added(levels):
 @SETTINGS
 @given(st.integers(0, 2**31 - 1), st.integers(2, 12), st.integers(1, 5))
 def test_feasible_hierarchies_hold_every_level(seed, n, n_levels):
-    levels = random_levels(seed, n, n_levels, feasible=True)
+    levels = hierarchy(seed, n, n_levels, 2.0, feasible=True, row_scales=False)
     res = solve_hierarchy(levels)
     for lev in levels:
         r, v = level_violation(lev, res.x)
         assert np.all(np.abs(r) <= 1e-9) and np.all(v <= 1e-9)
     assert max(res.slack_norms) <= 1e-9
-
-
-@SETTINGS
-@given(hierarchies)
-def test_equals_an_independent_cascade_of_slsqp_qps(levels):
-    res = solve_hierarchy(levels)
-    ref = slsqp_cascade(levels)
-    assert np.max(np.abs(res.x - ref)) <= 1e-7
 
 
 @SETTINGS
@@ -155,29 +81,11 @@ def test_an_infeasible_inequality_level_minimises_its_violation():
     assert res.slack_norms[0] == pytest.approx(math.sqrt(0.5), abs=1e-9)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(hierarchies)
-def test_the_compiled_cascade_equals_the_quadprog_cascade(levels):
-    a, b = solve_hierarchy(levels), solve_hierarchy(levels, solver="quadprog")
-    sa, sb = np.asarray(a.slack_norms), np.asarray(b.slack_norms)
-    assert np.all(np.abs(sa - sb) <= 1e-9 * (1.0 + np.abs(sb)))
-    # x is unique (the least-norm point of a convex set)
-    assert np.max(np.abs(a.x - b.x)) <= 1e-9 * (1.0 + np.max(np.abs(b.x)))
-
-
-@pytest.mark.parametrize("solver", ["daqp", "proxqp", "quadprog"])
-def test_the_other_solvers_agree_on_a_hierarchy(solver):
-    pytest.importorskip({"daqp": "daqp", "proxqp": "proxsuite", "quadprog": "quadprog"}[solver])
-    levels = random_levels(3, 6, 4, feasible=False)
-    a, b = solve_hierarchy(levels), solve_hierarchy(levels, solver=solver)
-    assert np.max(np.abs(a.x - b.x)) <= 1e-6
-
-
 def test_warm_start_gives_the_same_solution():
-    levels = random_levels(11, 5, 3, feasible=False)
+    levels = hierarchy(11, 5, 3, 2.0, feasible=False, row_scales=False)
     cold = solve_hierarchy(levels)
     session = HierarchySession()
-    session.solve(random_levels(12, 5, 3, feasible=False))
+    session.solve(hierarchy(12, 5, 3, 2.0, feasible=False, row_scales=False))
     warm = session.solve(levels)
     assert np.max(np.abs(cold.x - warm.x)) <= 1e-8
     assert len(session.solve_times) == 2 and session.timing()["solves"] == 2.0
@@ -188,11 +96,11 @@ def test_bad_levels_are_refused_by_name():
         Level(A=[[1.0]])
     with pytest.raises(ShapeError, match="columns"):
         solve_hierarchy([Level(A=[[1.0, 0.0]], b=[1.0]), Level(A=[[1.0]], b=[1.0])])
-    with pytest.raises(ShapeError, match="non-finite"):
+    with pytest.raises(ShapeError, match=r"A\[0, 0\] is nan"):
         Level(A=[[np.nan]], b=[1.0])
     with pytest.raises(ConfigError, match="solver"):
         solve_hierarchy([Level(A=[[1.0]], b=[1.0])], solver="cplex")
-    assert QPSolver("quadprog") is QPSolver.QUADPROG
+    assert QPSolver("compiled") is QPSolver.COMPILED
 
 
 # -- the velocity-level resolver -----------------------------------------------------------------------------
@@ -217,13 +125,15 @@ def _limits_stack():
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
-def test_the_compiled_loop_equals_the_python_loop_over_quadprog(integrator):
-    # the study's 4-level stack from 1.5 m off the circle: the limits bind, the circle gives way
+def test_the_compiled_loop_equals_the_python_loop(integrator):
+    # the study's 4-level stack from 1.5 m off the circle: the limits bind, the circle gives way. The Python
+    # loop builds the levels with the tasks' own Python code and solves them through solve_hierarchy.
     arm, tasks = _limits_stack()
     q0 = [math.pi / 6] * 4
-    fast, ref = HierarchicalQP(), HierarchicalQP(solver="quadprog")
+    fast, ref = HierarchicalQP(), HierarchicalQP()
     a = peintre.simulate_kinematic(arm, tasks, q0, resolver=fast, duration=0.05, integrator=integrator)
-    b = peintre.simulate_kinematic(arm, tasks, q0, resolver=ref, duration=0.05, integrator=integrator)
+    b = peintre.simulate_kinematic(arm, tasks, q0, resolver=ref, duration=0.05, integrator=integrator,
+                                   engine="python")
     assert (a.meta["engine"], b.meta["engine"]) == ("compiled", "python")
     assert np.max(np.abs(a.q - b.q)) <= 1e-9 and np.max(np.abs(a.qd - b.qd)) <= 1e-9
     solves = a.n_samples if integrator == "euler" else None
@@ -231,6 +141,8 @@ def test_the_compiled_loop_equals_the_python_loop_over_quadprog(integrator):
         assert len(fast.session.slacks) == len(ref.session.slacks) == solves
         assert np.max(np.abs(np.array(fast.session.slacks) - np.array(ref.session.slacks))) <= 1e-9
         assert max(np.array(fast.session.slacks)[:, 1]) > 1e-3  # the circle did give way: the cascade was tested
+        assert fast.session.statuses == ref.session.statuses
+        assert fast.session.status_counts()["level2_infeasible_fraction"] > 0.5
     for key in ("task_error", "sigma_min", "cond"):
         assert np.allclose(a[key], b[key], rtol=1e-9, atol=1e-12)
     assert fast.timing()["solves"] == a.n_samples and fast.timing()["solve_wall_time_median_us"] > 0
@@ -239,9 +151,8 @@ def test_the_compiled_loop_equals_the_python_loop_over_quadprog(integrator):
 def test_the_engine_rule_for_the_hqp_resolver():
     arm = peintre.PlanarArm.default()
     task = peintre.EndEffectorTask(peintre.Circle(), gain=10.0)
-    with pytest.raises(ConfigError, match="quadprog.*Python"):
-        peintre.simulate_kinematic(arm, task, [0.5] * 4, resolver=HierarchicalQP(solver="quadprog"),
-                                   duration=0.01, engine="compiled")
+    with pytest.raises(ConfigError, match="second copy"):
+        HierarchicalQP(solver="quadprog")
 
     class Frozen(HierarchicalQP):
         def velocity(self, levels, *, qd0=None):
@@ -291,7 +202,7 @@ def test_hqp_task_space_keeps_the_torque_limits():
     assert len(ctrl.slacks) == res.n_samples
 
 
-def test_the_compiled_torque_tick_equals_the_python_levels_over_quadprog():
+def test_the_compiled_torque_tick_equals_the_python_levels():
     arm = peintre.PlanarArm.default()
     circle = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
     from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle
@@ -304,13 +215,12 @@ def test_the_compiled_torque_tick_equals_the_python_levels_over_quadprog():
             return super().levels(t, q, qd)
 
     runs = {}
-    for name, cls, solver in (("tick", peintre.control.HQPTaskSpace, "compiled"), ("levels", PythonLevels, "compiled"),
-                              ("quadprog", peintre.control.HQPTaskSpace, "quadprog")):
-        ctrl = cls(circle, model=arm, dt=1e-3, tau_max=lim, solver=solver)
+    for name, cls in (("tick", peintre.control.HQPTaskSpace), ("levels", PythonLevels)):
+        ctrl = cls(circle, model=arm, dt=1e-3, tau_max=lim)
         runs[name] = (peintre.simulate(arm, q0, None, 0.05, controller=ctrl), ctrl)
     assert runs["tick"][1].compiled_tick() and not runs["levels"][1].compiled_tick()
     tick = runs["tick"][0]
-    for name in ("levels", "quadprog"):
+    for name in ("levels",):
         other = runs[name][0]
         assert np.all(np.abs(tick.tau - other.tau) <= 1e-9 * (1.0 + np.abs(other.tau)))
         assert np.allclose(np.array(runs["tick"][1].slacks), np.array(runs[name][1].slacks), rtol=1e-9, atol=1e-9)
@@ -331,3 +241,17 @@ def test_the_compiled_hqp_loop_records_every_rth_step_as_the_clik_loop():
     assert np.array_equal(thin.q, full.q[ticks]) and np.array_equal(thin.qd, full.qd[ticks])
     assert np.array_equal(thin["task_error"], full["task_error"][ticks])
     assert np.array_equal(py.q, thin.q)
+
+
+def test_an_arm_without_torque_limits_gets_unbounded_torque_rows_not_nan():
+    # tau_max = inf: the torque rows' bounds are -inf / +inf by construction (never -inf + inf = NaN), in the
+    # compiled tick and in the Python levels alike; the hierarchy is then the task, then the damping
+    arm = peintre.PlanarArm.default().replace(q_min=[-math.inf] * 4, q_max=[math.inf] * 4, qd_max=[math.inf] * 4)
+    circle = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
+    ctrl = peintre.control.HQPTaskSpace(circle, model=arm, dt=1e-3, tau_max=math.inf)
+    levels, _, _ = ctrl.levels(0.0, np.array([0.3, 0.4, 0.5, 0.6]), np.zeros(4))
+    assert not np.any(np.isnan(levels[0].lower)) and np.all(np.isinf(levels[0].lower[:4]))
+    res = peintre.simulate(arm, [0.3, 0.4, 0.5, 0.6], None, 0.05, controller=ctrl)
+    assert np.all(np.isfinite(res.tau))
+    counts = ctrl.session.status_counts()
+    assert counts["level1_solved_fraction"] == 1.0 and counts["levels_not_optimal_fraction"] == 0.0

@@ -1,4 +1,10 @@
-"""Time spent compiling (or loading from numba's cache) the kernels, apart from the time of a run.
+"""Clocks: a portable monotonic clock read from compiled code, and the time spent compiling kernels.
+
+:func:`ticks` reads the operating system's monotonic clock from inside a numba kernel (``clock_gettime``
+with ``CLOCK_MONOTONIC`` on POSIX systems, ``QueryPerformanceCounter`` on Windows) through a named
+external symbol registered with LLVM at import, so the kernels that call it stay cacheable and contain no
+processor-specific instruction (a cycle counter such as ``llvm.readcyclecounter`` traps in user space on
+Linux aarch64). One tick is :data:`TICK_SECONDS` seconds.
 
 A numba event listener adds up the outermost holds of numba's global compiler lock: every compilation
 and every load of a cached kernel happens under it, and it is taken only then. :func:`run_clock` starts
@@ -8,12 +14,73 @@ start) and ``wall_time_s`` (the rest of the elapsed time: the run itself).
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import sys
 import threading
 import time
 
+from llvmlite import binding as _llvm
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
 from numba.core import event as _ev
+from numba.extending import intrinsic
 
-__all__ = ["compile_seconds", "run_clock", "RunClock"]
+__all__ = ["compile_seconds", "run_clock", "RunClock", "ticks", "TICK_SECONDS"]
+
+#: The name under which the operating system's clock function is known to the compiled code.
+_SYMBOL = "peintre_os_monotonic_clock"
+_WINDOWS = sys.platform == "win32"
+if _WINDOWS:  # pragma: no cover - not the test platform
+    _k32 = ctypes.WinDLL("kernel32")
+    _freq = ctypes.c_int64()
+    _k32.QueryPerformanceFrequency(ctypes.byref(_freq))
+    _FN, TICK_SECONDS, _CLOCK_ID = _k32.QueryPerformanceCounter, 1.0 / _freq.value, 0
+else:
+    _libc = ctypes.CDLL(ctypes.util.find_library("c") or None)
+    #: Seconds per tick of :func:`ticks`.
+    TICK_SECONDS = 1e-9
+    _FN, _CLOCK_ID = _libc.clock_gettime, int(time.CLOCK_MONOTONIC)
+    if ctypes.sizeof(ctypes.c_long) != 8:  # pragma: no cover - a 32-bit platform
+        raise ImportError("peintre's compiled clock expects a 64-bit platform (struct timespec of two int64)")
+_llvm.add_symbol(_SYMBOL, ctypes.cast(_FN, ctypes.c_void_p).value)
+
+
+@intrinsic
+def _os_ticks(typingctx):  # pragma: no cover - compiled
+    """The OS monotonic clock (ns on POSIX, performance-counter counts on Windows) as an int64."""
+    del typingctx
+
+    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
+        i64, i32 = ir.IntType(64), ir.IntType(32)
+        if _WINDOWS:
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i64.as_pointer()]), _SYMBOL)
+            slot = cgutils.alloca_once(builder, i64)
+            builder.call(fn, [slot])
+            return builder.load(slot)
+        spec = ir.ArrayType(i64, 2)  # struct timespec {time_t tv_sec; long tv_nsec;} on a 64-bit platform
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32, spec.as_pointer()]), _SYMBOL)
+        slot = cgutils.alloca_once(builder, spec)
+        builder.call(fn, [ir.Constant(i32, _CLOCK_ID), slot])
+        sec = builder.load(builder.gep(slot, [ir.Constant(i32, 0), ir.Constant(i32, 0)]))
+        nsec = builder.load(builder.gep(slot, [ir.Constant(i32, 0), ir.Constant(i32, 1)]))
+        return builder.add(builder.mul(sec, ir.Constant(i64, 1_000_000_000)), nsec)
+
+    return types.int64(), codegen
+
+
+@njit(cache=True)
+def ticks():  # pragma: no cover - compiled
+    """The monotonic clock, read from compiled code (int64 ticks of :data:`TICK_SECONDS` s).
+
+    Examples
+    --------
+    >>> a = ticks(); b = ticks()
+    >>> 0 <= (b - a) * TICK_SECONDS < 1.0
+    True
+    """
+    return _os_ticks()
 
 
 class _CompileListener(_ev.Listener):

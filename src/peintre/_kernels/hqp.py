@@ -4,18 +4,36 @@ One name for three modules, each with one job:
 
 * :mod:`peintre._kernels.qp` -- :func:`qp_gi`, a dense Goldfarb-Idnani dual active-set QP (the algorithm of
   quadprog: Goldfarb and Idnani 1983), and the small dense linear algebra the cascade needs;
-* :mod:`peintre._kernels.cascade` -- :func:`cascade`, the same lexicographic cascade as
-  :func:`peintre.redundancy.hierarchy.solve_hierarchy` (same branches, tolerances, SVD elimination of the
-  equalities and proximal iterations on singular levels), with its QPs solved by :func:`qp_gi`;
+* :mod:`peintre._kernels.cascade` -- :func:`cascade`, the lexicographic cascade (the one definition of the
+  law; :func:`peintre.redundancy.hierarchy.solve_hierarchy` validates and calls it), with its QPs solved by
+  :func:`qp_gi` and each singular level finished by an exact solve on its active set;
 * :mod:`peintre._kernels.hqp_loop` -- :func:`hqp_loop`, the whole closed-loop inverse kinematics run with a
   strict hierarchy, and :func:`torque_tick`, one control tick of the acceleration-level hierarchy.
 """
 
 from __future__ import annotations
 
-from .cascade import PROX_MAX, PROX_MU, PROX_TOL, RELAX_TOL, cascade
-from .hqp_loop import EqRows, HQPLogs, HQPParams, cycles_now, hqp_loop, torque_tick
-from .qp import ACTIVE_TOL, CascadeStatus, qp_gi
+from .cascade import (
+    ACTIVE_SET_MAX,
+    I_DAMPING,
+    I_QPS,
+    I_RANK,
+    I_SCALE,
+    I_SIGMA_MAX,
+    I_SIGMA_MIN,
+    ILL_BAND,
+    N_INFO,
+    PROX_MU,
+    SLACK_RTOL,
+    CascadeOut,
+    LevelStatus,
+    Packed,
+    cascade,
+)
+from .hqp_loop import EqRows, HQPLogs, HQPParams, cascade_out, hqp_loop, level_diag, torque_tick
+from .qp import CascadeStatus, qp_gi
 
-__all__ = ["CascadeStatus", "EqRows", "HQPParams", "HQPLogs", "cascade", "qp_gi", "hqp_loop", "cycles_now",
-           "torque_tick", "PROX_MU", "PROX_TOL", "PROX_MAX", "ACTIVE_TOL", "RELAX_TOL"]
+__all__ = ["CascadeStatus", "LevelStatus", "Packed", "CascadeOut", "EqRows", "HQPParams", "HQPLogs", "cascade",
+           "cascade_out", "level_diag", "qp_gi", "hqp_loop", "torque_tick", "PROX_MU", "ACTIVE_SET_MAX",
+           "ILL_BAND", "SLACK_RTOL", "I_RANK", "I_SIGMA_MIN", "I_SIGMA_MAX", "I_SCALE", "I_QPS", "I_DAMPING",
+           "N_INFO"]

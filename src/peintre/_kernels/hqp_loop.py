@@ -7,20 +7,16 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
-from .cascade import cascade
+from .cascade import I_DAMPING, I_RANK, I_SIGMA_MAX, I_SIGMA_MIN, N_INFO, CascadeOut, Packed, cascade
 from .clik import HUGE, _all_below, _task_rows
+from .clock import ticks
 from .codes import Integrator, Status
 from .dynamics import bias_k, friction_k, mass_k
 from .kinematics import fk_k, jac_k, jdot_qd_k
-from .linalg import svd_small
-from .qp import _SOLVED
 
-__all__ = ["EqRows", "HQPParams", "HQPLogs", "hqp_loop", "cycles_now", "torque_tick"]
+__all__ = ["EqRows", "HQPParams", "HQPLogs", "hqp_loop", "torque_tick", "cascade_out"]
 
 _EULER = int(Integrator.EULER)
 _COMPLETED = int(Status.COMPLETED)
@@ -57,8 +53,9 @@ class HQPParams(NamedTuple):
     bv: np.ndarray       #: (mC,) speed limit (rad/s, tightened; inf: none)
     elo: np.ndarray      #: (mC,) the bounds the level's error is measured from (rad)
     ehi: np.ndarray      #: (mC,)
+    damping: np.ndarray  #: (L,) per-level damping (the level's units; 0: none)
     rcond: float
-    warm: bool           #: start each solve from the previous one
+    warm: bool           #: start each solve from the previous one (its points and active sets)
 
 
 class HQPLogs(NamedTuple):
@@ -66,31 +63,21 @@ class HQPLogs(NamedTuple):
 
     q: np.ndarray       #: (K, N)
     qd: np.ndarray      #: (K, N)
-    diag: np.ndarray    #: (K, L, 6) per level: slack norm, sigma_min, rank, 0, cond, 0
+    diag: np.ndarray    #: (K, L, 6) per level: slack norm, sigma_min of J_k Z, rank, damping, cond, 0
     err: np.ndarray     #: (K, L) task error norms
     slack: np.ndarray   #: (K, L) slack norms
-    cycles: np.ndarray  #: (K,) int64 processor cycles of the sample's cascade solve
+    ticks: np.ndarray   #: (K,) int64 clock ticks (:data:`~peintre._kernels.clock.TICK_SECONDS`) of the solve
     qps: np.ndarray     #: (K,) int64 QPs of the sample's solve
+    status: np.ndarray  #: (K, L) int64 :class:`~peintre._kernels.cascade.LevelStatus` of each level
     tick: np.ndarray    #: (1,) int64 the step reached (for a progress display)
 
 
-@intrinsic
-def _cycles(typingctx):  # pragma: no cover - compiled
-    """The processor's cycle counter (``llvm.readcyclecounter``); converted to seconds by the caller."""
-    del typingctx
-
-    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
-        fnty = ir.FunctionType(ir.IntType(64), [])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.readcyclecounter")
-        return builder.call(fn, [])
-
-    return types.int64(), codegen
-
-
 @njit(cache=True)
-def cycles_now():  # pragma: no cover - compiled
-    """The cycle counter read from compiled code (to calibrate :attr:`HQPLogs.cycles` against a clock)."""
-    return _cycles()
+def cascade_out(n, L, mA, mC):  # pragma: no cover - compiled
+    """A zeroed :class:`~peintre._kernels.cascade.CascadeOut` for L levels, mA / mC rows, N unknowns."""
+    return CascadeOut(np.zeros(n), np.zeros((L, n)), np.zeros(L), np.zeros(mA), np.zeros(mC),
+                      np.zeros(mC, dtype=np.int64), np.zeros(mC), np.zeros((L, N_INFO)), np.zeros(L, dtype=np.int64),
+                      np.zeros((L, mC), dtype=np.int64))
 
 
 @njit(cache=True)
@@ -121,53 +108,47 @@ def _hqp_levels(p, q, idx, x, Jee, A, b, C, lo, up, err_eq, err):  # pragma: no 
 
 
 @njit(cache=True)
-def _level_diag(p, A, slack, diag):  # pragma: no cover - compiled
-    """The resolver's diagnostics per level (as :meth:`HierarchicalQP.velocity` writes them)."""
-    n = A.shape[1]
-    for k in range(p.eq_of.shape[0]):
-        diag[k, 0] = slack[k]
-        diag[k, 3] = 0.0
+def level_diag(out, diag):  # pragma: no cover - compiled
+    """The resolver's diagnostics per level from a cascade's output: slack norm, the smallest singular value
+    of ``J_k Z_{k-1}`` (inf for an inequality level), its rank, the damping, ``sigma_max / sigma_min`` (1 for
+    an inequality level), 0."""
+    for k in range(out.slack.shape[0]):
+        smin, smax = out.info[k, I_SIGMA_MIN], out.info[k, I_SIGMA_MAX]
+        diag[k, 0] = out.slack[k]
+        diag[k, 1], diag[k, 2], diag[k, 3] = smin, out.info[k, I_RANK], out.info[k, I_DAMPING]
+        if smin == math.inf:
+            diag[k, 4] = 1.0
+        else:
+            diag[k, 4] = smax / smin if smin > 0.0 else (math.inf if smax > 0.0 else math.nan)
         diag[k, 5] = 0.0
-        if p.eq_of[k] < 0:
-            diag[k, 1], diag[k, 2], diag[k, 4] = math.inf, p.kc[k + 1] - p.kc[k], 1.0
-            continue
-        rows = A[p.ka[k]:p.ka[k + 1]]
-        s = svd_small(rows)[1]
-        sig = s[s.shape[0] - 1] if rows.shape[0] <= n else 0.0
-        rank = 0
-        for v in s:
-            if v > p.rcond * max(1.0, s[0]):
-                rank += 1
-        diag[k, 1], diag[k, 2] = sig, rank
-        diag[k, 4] = s[0] / sig if sig > 0.0 else math.inf
 
 
 @njit(cache=True)
 def _hqp_solve(p, q, idx, ws, log_k, logs):  # pragma: no cover - compiled
     """``qd = f(t_idx, q)``: the levels and the cascade; with ``log_k >= 0`` the sample's logs. Returns
     ``(qd, status)``."""
-    x, Jee, A, b, C, lo, up, err_eq, err, has_a, has_c, centers, use, saved, slack, res, vio, act = ws
+    x, Jee, P, err_eq, err, centers, use, out = ws
     n = q.shape[0]
     L = p.eq_of.shape[0]
-    _hqp_levels(p, q, idx, x, Jee, A, b, C, lo, up, err_eq, err)
-    qd = np.empty(n)
-    c0 = _cycles()
-    st, nqp = cascade(A, b, p.ka, has_a, C, lo, up, p.kc, has_c, centers, use, p.rcond, qd, saved, slack, res,
-                      vio, act)
-    c1 = _cycles()
+    _hqp_levels(p, q, idx, x, Jee, P.A, P.b, P.C, P.lo, P.up, err_eq, err)
+    c0 = ticks()
+    failed, nqp = cascade(P, centers, use, p.rcond, out, p.warm and use[0])
+    c1 = ticks()
+    qd = out.x.copy()
     if p.warm:
         for k in range(L):
             use[k] = True
             for j in range(n):
-                centers[k, j] = saved[k, j]
+                centers[k, j] = out.saved[k, j]
     if log_k >= 0:
-        logs.cycles[log_k] = c1 - c0
+        logs.ticks[log_k] = c1 - c0
         logs.qps[log_k] = nqp
         for k in range(L):
-            logs.slack[log_k, k] = slack[k]
+            logs.slack[log_k, k] = out.slack[k]
             logs.err[log_k, k] = err[k]
-        _level_diag(p, A, slack, logs.diag[log_k])
-    return qd, st
+            logs.status[log_k, k] = out.status[k]
+        level_diag(out, logs.diag[log_k])
+    return qd, failed
 
 
 @njit(cache=True)
@@ -175,8 +156,8 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     """Integrate ``qd = f(t, q)`` (the strict hierarchy at each evaluation) from ``q0`` over ``nsteps``.
 
     ``integ``: :class:`~peintre._kernels.codes.Integrator` RK4 or EULER. Returns ``(samples, status,
-    cascade_status)``: ``status`` a :class:`~peintre._kernels.codes.Status`, ``cascade_status`` a
-    :class:`CascadeStatus` (not SOLVED: the run stopped at that sample).
+    failed)``: ``status`` a :class:`~peintre._kernels.codes.Status`; ``failed`` True when a level's QP
+    failed at the last sample (``logs.status`` says which; the run stopped there).
     """
     n = q0.shape[0]
     L = p.eq_of.shape[0]
@@ -186,10 +167,10 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
     for k in range(L):
         has_a[k] = p.eq_of[k] >= 0
         has_c[k] = not has_a[k]
-    ws = (np.empty(3), np.empty((3, n)), np.zeros((mA, n)), np.zeros(mA), np.zeros((mC, n)), np.zeros(mC),
-          np.zeros(mC), np.zeros(max(1, p.eq.kinds.shape[0])), np.zeros(L), has_a, has_c, np.zeros((L, n)),
-          np.zeros(L, dtype=np.bool_),
-          np.zeros((L, n)), np.zeros(L), np.zeros(mA), np.zeros(mC), np.zeros(mC, dtype=np.bool_))
+    P = Packed(np.zeros((mA, n)), np.zeros(mA), p.ka, has_a, np.zeros((mC, n)), np.zeros(mC), np.zeros(mC), p.kc,
+               has_c, p.damping)
+    ws = (np.empty(3), np.empty((3, n)), P, np.zeros(max(1, p.eq.kinds.shape[0])), np.zeros(L), np.zeros((L, n)),
+          np.zeros(L, dtype=np.bool_), cascade_out(n, L, mA, mC))
     q = q0.copy()
     qs = np.empty(n)
     acc = np.empty(n)
@@ -202,12 +183,12 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
         for j in range(n):
             logs.q[k, j] = q[j]
         k1, st = _hqp_solve(p, q, 2 * k, ws, k, logs)
-        if st != _SOLVED:
-            return k, _COMPLETED, st
+        if st:
+            return k, _COMPLETED, True
         for j in range(n):
             logs.qd[k, j] = k1[j]
         if not _all_below(k1, HUGE):
-            return k, _VEL_DIVERGED, _SOLVED
+            return k, _VEL_DIVERGED, False
         if k == nsteps:
             break
         if integ == _EULER:
@@ -227,14 +208,13 @@ def hqp_loop(p, q0, dt, nsteps, integ, logs):  # pragma: no cover - compiled
             k4, st4 = _hqp_solve(p, qs, 2 * k + 2, ws, -1, logs)
             for i in range(n):
                 q[i] += (h / 6.0) * (acc[i] + k4[i])
-            for s in (st, st3, st4):
-                if s != _SOLVED:
-                    return k + 1, _COMPLETED, s
+            if st or st3 or st4:
+                return k + 1, _COMPLETED, True
         if not _all_below(q, HUGE):
             for j in range(n):
                 logs.q[k + 1, j] = q[j]
-            return k + 1, _DIVERGED, _SOLVED
-    return nsteps + 1, _COMPLETED, _SOLVED
+            return k + 1, _DIVERGED, False
+    return nsteps + 1, _COMPLETED, False
 
 
 
@@ -250,18 +230,21 @@ def _qdd_bounds(q, qd, qdd_max, qd_max, q_min, q_max, h, lo, up):  # pragma: no 
 
 
 @njit(cache=True)
-def torque_tick(P, q, qd, r, rd, rdd, gains, lim, margin_rel, rcond, warm, tau, slack):  # pragma: no cover
-    """One tick of the torque-level hierarchy on ``qdd``; writes ``tau`` (N,) and ``slack`` (3,).
+def torque_tick(P, q, qd, r, rd, rdd, gains, lim, margin_rel, rcond, warm, tau, slack, lstat):  # pragma: no cover
+    """One tick of the torque-level hierarchy on ``qdd``; writes ``tau`` (N,), ``slack`` (3,) and the levels'
+    :class:`~peintre._kernels.cascade.LevelStatus` ``lstat`` (3,).
 
     Level 0 ``tau_min - h <= M qdd <= tau_max - h`` (tightened by ``margin_rel (1 + tau_max + |h|)``) and
     the joint bounds of :func:`_qdd_bounds`; level 1 ``J qdd = rdd + kd (rd - J qd) + kp (r - f(q)) - Jdot qd``;
     level 2 ``qdd = -k_null qd``; ``tau = M qdd + h`` with ``h = C qd + G + tau_f``. ``gains`` = (kp, kd,
-    k_null, h); ``lim`` (5, N) = tau_max, qdd_max, qd_max, q_min, q_max; ``warm`` = (centers (3, N), use
-    (3,), saved (3, N)) carried between ticks. Returns ``(status, qp_solves)``.
+    k_null, h); ``lim`` (5, N) = tau_max, qdd_max, qd_max, q_min, q_max (inf: no limit; the torque rows of
+    a joint without a torque limit are then unbounded by construction, never ``-inf + inf``); ``warm`` =
+    (centers (3, N), use (3,), out) carried between ticks (``out`` a :func:`cascade_out` (N, 3, 2 + N, 2N)).
+    Returns ``(failed, qp_solves)``.
     """
     n = q.shape[0]
     kp, kd, kn, h = gains[0], gains[1], gains[2], gains[3]
-    centers, use, saved = warm
+    centers, use, out = warm
     M = np.empty((n, n))
     mass_k(P, q, M)
     hb = np.empty(n)
@@ -274,9 +257,12 @@ def torque_tick(P, q, qd, r, rd, rdd, gains, lim, margin_rel, rcond, warm, tau, 
     C = np.zeros((2 * n, n))
     for i in range(n):
         hb[i] += fr[i]
-        margin = margin_rel * (1.0 + lim[0, i] + abs(hb[i]))
-        lo[i] = -lim[0, i] + margin - hb[i]
-        up[i] = lim[0, i] - margin - hb[i]
+        if math.isfinite(lim[0, i]):
+            margin = margin_rel * (1.0 + lim[0, i] + abs(hb[i]))
+            lo[i] = -lim[0, i] + margin - hb[i]
+            up[i] = lim[0, i] - margin - hb[i]
+        else:
+            lo[i], up[i] = -math.inf, math.inf
         for j in range(n):
             C[i, j] = M[i, j]
         C[n + i, i] = 1.0
@@ -301,17 +287,19 @@ def torque_tick(P, q, qd, r, rd, rdd, gains, lim, margin_rel, rcond, warm, tau, 
     kc = np.array([0, 2 * n, 2 * n, 2 * n], dtype=np.int64)
     has_a = np.array([False, True, True])
     has_c = np.array([True, False, False])
-    qdd = np.empty(n)
-    st, nqp = cascade(A, b, ka, has_a, C, lo, up, kc, has_c, centers, use, rcond, qdd, saved, slack,
-                      np.empty(2 + n), np.empty(2 * n), np.zeros(2 * n, dtype=np.bool_))
+    failed, nqp = cascade(Packed(A, b, ka, has_a, C, lo, up, kc, has_c, np.zeros(3)), centers, use, rcond, out,
+                          use[0])
+    qdd = out.x
     for k in range(3):
         use[k] = True
+        slack[k] = out.slack[k]
+        lstat[k] = out.status[k]
         for j in range(n):
-            centers[k, j] = saved[k, j]
+            centers[k, j] = out.saved[k, j]
     for i in range(n):
         s = hb[i]
         for j in range(n):
             s += M[i, j] * qdd[j]
         tau[i] = s
-    return st, nqp
+    return failed, nqp
 

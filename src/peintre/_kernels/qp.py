@@ -15,11 +15,10 @@ from numba import njit
 
 from .linalg import svd_small
 
-__all__ = ["CascadeStatus", "qp_gi", "ACTIVE_TOL", "VIOL_TOL", "DEP_TOL"]
+__all__ = ["CascadeStatus", "qp_gi", "VIOL_TOL", "DEP_TOL"]
 
-#: A bound within this of the solution counts as active (relative to 1 + |bound|).
-ACTIVE_TOL = 1e-9
-#: A row counts as violated by the QP's iterate beyond this, relative to ``1 + |bound| + sum |g_j x_j|``.
+#: A row counts as violated by the QP's iterate beyond this, relative to ``|bound| + sum |g_j x_j|`` (the
+#: size of the terms of the row's value: no absolute part, so that a scaled problem decides alike).
 VIOL_TOL = 1e-14
 #: A new row is linearly dependent on the active rows when the part of ``J' n`` outside them is below this
 #: (relative to ``|J' n|``).
@@ -35,8 +34,6 @@ class CascadeStatus(IntEnum):
     MAX_ITER = 3     #: the active-set iterations did not end (cycling on round-off)
 
 
-#: Machine epsilon (numpy's least-squares cut-off is ``eps max(m, n) s_max``).
-_EPS = 2.220446049250313e-16
 _SOLVED = int(CascadeStatus.SOLVED)
 _INFEASIBLE = int(CascadeStatus.INFEASIBLE)
 _NOT_CONVEX = int(CascadeStatus.NOT_CONVEX)
@@ -133,13 +130,13 @@ def _svd(A):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _lstsq(U, s, V, r):  # pragma: no cover - compiled
-    """Least-norm least squares ``A^+ r`` with numpy's default cut-off ``eps max(m, n) s_max``."""
+def _pinv_solve(U, s, V, r, rtol):  # pragma: no cover - compiled
+    """``A^+ r`` from the thin SVD ``A = U diag(s) V'``, the singular values below ``rtol * s_max`` cut off."""
     m, p = U.shape[0], V.shape[0]
     y = np.zeros(p)
     if s.shape[0] == 0:
         return y
-    tol = _EPS * max(m, p) * s[0]
+    tol = rtol * s[0]
     for k in range(s.shape[0]):
         if s[k] > tol:
             c = 0.0
@@ -294,30 +291,32 @@ def _most_violated(G, lo, up, x, is_act):  # pragma: no cover - compiled
         if math.isfinite(lo[i]) and not is_act[i]:
             v, a = _row_value(G, i, 1.0, x)
             s = v - lo[i]
-            if s < -VIOL_TOL * (1.0 + abs(lo[i]) + a) and s < best:
+            if s < -VIOL_TOL * (abs(lo[i]) + a) and s < best:
                 best, p = s, i
         if math.isfinite(up[i]) and not is_act[m + i]:
             v, a = _row_value(G, i, -1.0, x)
             s = v + up[i]
-            if s < -VIOL_TOL * (1.0 + abs(up[i]) + a) and s < best:
+            if s < -VIOL_TOL * (abs(up[i]) + a) and s < best:
                 best, p = s, m + i
     return p
 
 
 @njit(cache=True)
-def qp_gi(H, f, G, lo, up, x):  # pragma: no cover - compiled
+def qp_gi(H, f, G, lo, up, x, act_out, u_out):  # pragma: no cover - compiled
     """``x = argmin 1/2 x'Hx + f'x`` subject to ``lo <= G x <= up`` (H positive definite; +-inf: no bound).
 
     Goldfarb-Idnani: start from the unconstrained minimum, add the most violated row, step in the primal
     and the dual spaces, drop rows whose multiplier would turn negative. ``J = L^{-T} Q`` and the upper
     triangular ``R`` (``J' N = [R; 0]`` for the active normals ``N``) are updated by Givens rotations.
-    Returns a :class:`CascadeStatus`.
+    Writes the final active set into ``act_out[:q]`` (``i`` for the lower bound of row i, ``m + i`` for its
+    upper bound) and its multipliers (>= 0) into ``u_out[:q]`` (both of length >= n + 1).
+    Returns ``(status, q)``: a :class:`CascadeStatus` and the size of the active set.
     """
     n = H.shape[0]
     m = G.shape[0]
     J = np.empty((n, n))
     if not _inv_chol_t(H, J):
-        return _NOT_CONVEX
+        return _NOT_CONVEX, 0
     t = _mtv(J, f)
     xu = _mv(J, t)
     for i in range(n):
@@ -336,7 +335,9 @@ def qp_gi(H, f, G, lo, up, x):  # pragma: no cover - compiled
     while True:
         p = _most_violated(G, lo, up, x, is_act)
         if p < 0:
-            return _SOLVED
+            for j in range(q):
+                act_out[j], u_out[j] = act[j], u[j]
+            return _SOLVED, q
         sign = 1.0 if p < m else -1.0
         row = p if p < m else p - m
         bp = lo[row] if p < m else -up[row]
@@ -346,7 +347,7 @@ def qp_gi(H, f, G, lo, up, x):  # pragma: no cover - compiled
         while True:
             it += 1
             if it > it_max:
-                return _MAX_ITER
+                return _MAX_ITER, 0
             for j in range(n):  # d = J' n
                 s = 0.0
                 for i in range(n):
@@ -379,7 +380,7 @@ def qp_gi(H, f, G, lo, up, x):  # pragma: no cover - compiled
                     s += nv[i] * x[i]
                 t2 = max(0.0, -(s - bp) / d2)
             if t1 == math.inf and t2 == math.inf:
-                return _INFEASIBLE
+                return _INFEASIBLE, 0
             if t2 == math.inf:  # a step in the dual space only
                 for j in range(q):
                     u[j] -= t1 * r[j]

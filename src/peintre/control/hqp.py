@@ -29,7 +29,7 @@ from ..dynamics import bias_forces, friction_torque, mass_matrix
 from ..engine import python_reason
 from ..errors import ConfigError
 from ..model import PlanarArm
-from ..redundancy.hierarchy import CascadeStatus, HierarchySession, Level, QPFailed, QPSolver
+from ..redundancy.hierarchy import HierarchySession, Level, LevelStatus, QPFailed, QPSolver
 from ..redundancy.linalg import RCOND
 from ..tasks.end_effector import EndEffectorTask
 
@@ -120,7 +120,7 @@ class HQPTaskSpace:
         m = self.model
         self._gains = np.array([self.kp, self.kd, self.k_null, self.dt], dtype=float)
         self._lims = np.ascontiguousarray(np.vstack([self._tau, self._qdd, m.qd_max, m.q_min, m.q_max]), dtype=float)
-        self._warm = (np.zeros((3, n)), np.zeros(3, dtype=bool), np.zeros((3, n)))
+        self._warm = (np.zeros((3, n)), np.zeros(3, dtype=bool), KH.cascade_out(n, 3, 2 + n, 2 * n))
         self._block: tuple | None = None
 
     def joint_bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -137,11 +137,15 @@ class HQPTaskSpace:
         hb = bias_forces(self.model, q, qd) + friction_torque(self.model, qd)
         lo, up = self.joint_bounds(q, qd)
         n = q.shape[0]
-        # the solver's rounding in M qdd (relative to |tau| + |h|) never reaches the limit itself
-        margin = TORQUE_MARGIN * (1.0 + self._tau + np.abs(hb))
+        # the solver's rounding in M qdd (relative to |tau| + |h|) never reaches the limit itself; a joint
+        # without a torque limit has unbounded torque rows by construction (never -inf + inf)
+        fin = np.isfinite(self._tau)
+        margin = np.where(fin, TORQUE_MARGIN * (1.0 + np.where(fin, self._tau, 0.0) + np.abs(hb)), 0.0)
+        t_lo = np.where(fin, -self._tau + margin - hb, -math.inf)
+        t_up = np.where(fin, self._tau - margin - hb, math.inf)
         # built from the model's own finite arrays: no validation needed (a NaN bound cannot arise: see joint_bounds)
-        limits = Level.trusted(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([-self._tau + margin - hb, lo]),
-                               upper=np.concatenate([self._tau - margin - hb, up]))
+        limits = Level.trusted(C=np.vstack([M, np.eye(n)]), lower=np.concatenate([t_lo, lo]),
+                               upper=np.concatenate([t_up, up]))
         J, jdqd, ref = self._task.acceleration_level(self.model, t, q, qd, kp=self.kp, kd=self.kd)
         task = Level.trusted(A=np.asarray(J, float), b=np.asarray(ref, float) - np.asarray(jdqd, float))
         null = Level.trusted(A=np.eye(n), b=-self.k_null * qd)
@@ -150,7 +154,7 @@ class HQPTaskSpace:
     def compiled_tick(self) -> bool:
         """Whether a tick runs as one compiled call (:func:`peintre._kernels.hqp.torque_tick`): with
         ``solver="compiled"`` and no override of :attr:`MATHS` (see :mod:`peintre.engine`)."""
-        return self.session.solver is QPSolver.COMPILED and python_reason(self, self.MATHS, "compiled_tick") is None
+        return python_reason(self, self.MATHS, "compiled_tick") is None
 
     def _references(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``r, rd, rdd`` at ``t``: from a block evaluated on the control grid ``k dt`` when ``t`` is on it."""
@@ -170,15 +174,15 @@ class HQPTaskSpace:
 
     def _tick(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         r, rd, rdd = self._references(t)
-        tau, slack = np.empty(q.shape[0]), np.empty(3)
+        tau, slack, lstat = np.empty(q.shape[0]), np.empty(3), np.zeros(3, dtype=np.int64)
         c0, t0 = compile_seconds(), time.perf_counter()
-        status, nqp = KH.torque_tick(packed(self.model), q, qd, r, rd, rdd, self._gains, self._lims,
-                                     TORQUE_MARGIN, float(RCOND), self._warm, tau, slack)
+        failed, nqp = KH.torque_tick(packed(self.model), q, qd, r, rd, rdd, self._gains, self._lims,
+                                     TORQUE_MARGIN, float(RCOND), self._warm, tau, slack, lstat)
         # the tick's own time: a first call's compilation (or load from numba's cache) is not counted
-        self.session.record([time.perf_counter() - t0 - (compile_seconds() - c0)], [nqp], [slack])
-        status = CascadeStatus(status)
-        if status is not CascadeStatus.SOLVED:
-            raise QPFailed(f"HQPTaskSpace: the compiled cascade failed at t = {t:g} s ({status.name})")
+        self.session.record([time.perf_counter() - t0 - (compile_seconds() - c0)], [nqp], [slack], [lstat])
+        if failed:
+            names = [LevelStatus(int(s)).name for s in lstat]
+            raise QPFailed(f"HQPTaskSpace: the compiled cascade failed at t = {t:g} s (levels: {names})")
         self.slacks.append(self.session.slacks[-1])
         return tau
 
@@ -189,6 +193,9 @@ class HQPTaskSpace:
             return self._tick(float(t), qa, qda)
         levels, M, hb = self.levels(float(t), qa, qda)
         res = self.session.solve(levels)
+        if not all(s < LevelStatus.FAILED for s in res.statuses):
+            why = "; ".join(r for r in res.reasons if r)
+            raise QPFailed(f"HQPTaskSpace: the cascade failed at t = {t:g} s: {why}")
         self.slacks.append(res.slack_norms)
         return M @ res.x + hb
 

@@ -15,8 +15,6 @@ limits at every sample whenever the limit level is feasible: ``q+ - q_max <= (1 
 
 from __future__ import annotations
 
-import math
-import time
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
@@ -25,12 +23,13 @@ import numpy as np
 from .._kernels import hqp as KH
 from .._kernels import linalg as K
 from .._kernels import packed
+from .._kernels.clock import TICK_SECONDS
 from .._kernels.codes import Integrator, Status, TaskKind
 from ..engine import python_reason
 from ..errors import ConfigError
 from ..model import PlanarArm
 from ..tasks.base import Task
-from .hierarchy import CascadeStatus, HierarchySession, Level, QPFailed, QPInfeasible, QPSolver
+from .hierarchy import HierarchySession, Level, LevelStatus, QPFailed, QPSolver
 from .inequalities import TIGHTEN, BoundsForm, InequalityTask, JointBand, JointLimits
 from .resolvers import Diagnostics, Resolver
 
@@ -51,12 +50,13 @@ def _as_level(lev: Any, k: int) -> Level:
 
 
 class HQPForm(NamedTuple):
-    """The compiled form of :class:`HierarchicalQP`: the cut-off, the warm start, and where a compiled run
-    records its slacks, per-solve times and QP counts (the resolver's session)."""
+    """The compiled form of :class:`HierarchicalQP`: the cut-off, the warm start, the per-level damping, and
+    where a compiled run records its slacks, statuses, per-solve times and QP counts (the resolver's session)."""
 
     rcond: float
     warm: bool
     session: HierarchySession
+    damping: float = 0.0
 
 
 class HQPRun(NamedTuple):
@@ -74,18 +74,15 @@ class HQPRun(NamedTuple):
         K_, n, L = t_grid.shape[0], arm.n, self.params.eq_of.shape[0]
         logs = KH.HQPLogs(np.zeros((K_, n)), np.zeros((K_, n)), np.zeros((K_, L, K.N_DIAG)), np.zeros((K_, L)),
                           np.zeros((K_, L)), np.zeros(K_, dtype=np.int64), np.zeros(K_, dtype=np.int64),
-                          np.zeros(1, dtype=np.int64) if tick is None else tick)
-        c0, t0 = KH.cycles_now(), time.perf_counter()
-        done, status, cstat = KH.hqp_loop(self.params, np.ascontiguousarray(q0, dtype=float), float(dt), K_ - 1,
-                                          int(integrator), logs)
-        c1, t1 = KH.cycles_now(), time.perf_counter()
-        per_cycle = (t1 - t0) / max(c1 - c0, 1)
-        self.session.record(logs.cycles[:done] * per_cycle, logs.qps[:done], logs.slack[:done])
-        cstat = CascadeStatus(cstat)
-        if cstat is not CascadeStatus.SOLVED:
-            exc = QPInfeasible if cstat is CascadeStatus.INFEASIBLE else QPFailed
+                          np.zeros((K_, L), dtype=np.int64), np.zeros(1, dtype=np.int64) if tick is None else tick)
+        done, status, failed = KH.hqp_loop(self.params, np.ascontiguousarray(q0, dtype=float), float(dt), K_ - 1,
+                                           int(integrator), logs)
+        kept = min(int(done) + (1 if failed else 0), K_)
+        self.session.record(logs.ticks[:kept] * TICK_SECONDS, logs.qps[:kept], logs.slack[:kept], logs.status[:kept])
+        if failed:
             at = float(t_grid[min(int(done), K_ - 1)])
-            raise exc(f"compiled HQP loop: the cascade failed at t = {at:g} s ({cstat.name})")
+            which = [k for k in range(L) if logs.status[min(int(done), K_ - 1), k] == int(LevelStatus.FAILED)]
+            raise QPFailed(f"compiled HQP loop: level {which} of the cascade FAILED at t = {at:g} s")
         # row r holds step min(r rec, the last step written), as the CLIK loop's rows do
         n_rows = -(-(K_ - 1) // rec) + 1  # ceil(steps / rec) + 1
         rows = np.minimum(np.arange(n_rows) * rec, min(int(done), K_ - 1))
@@ -159,7 +156,7 @@ def hqp_run_form(arm: PlanarArm, tasks: Sequence[Task], objectives: Sequence[Any
 
     params = KH.HQPParams(eq_rows, eq_of, ka.astype(np.int64), kc.astype(np.int64), gains, cat("joints", np.int64),
                           cat("lower"), cat("upper"), cat("speed"), cat("error_lower"), cat("error_upper"),
-                          float(form.rcond), bool(form.warm))
+                          np.where(is_eq, float(form.damping), 0.0), float(form.rcond), bool(form.warm))
     return HQPRun(params, form.session), []
 
 
@@ -169,12 +166,13 @@ class HierarchicalQP(Resolver):
     Parameters
     ----------
     solver : QPSolver or str, optional
-        ``"compiled"`` (default): the cascade in compiled code, and :func:`peintre.simulate_kinematic`
-        runs the whole tick compiled (task rows, Jacobians, velocity-damper bounds, cascade) when every
-        task has a compiled form; ``"quadprog"``, ``"daqp"``, ``"proxqp"``: the cascade in Python over
-        that QP solver (the Python loop).
+        ``"compiled"`` (the only one): :func:`peintre.simulate_kinematic` runs the whole tick compiled
+        (task rows, Jacobians, velocity-damper bounds, cascade) when every task has a compiled form.
     warm_start : bool, optional
-        Start each solve from the previous one (the previous control tick). Default True.
+        Start each solve from the previous one (the previous control tick): its points and active sets.
+        Default True.
+    damping : float, optional
+        Damping of every equality level (the damped variant of :class:`Level`; task units). Default 0.
 
     Notes
     -----
@@ -195,9 +193,11 @@ class HierarchicalQP(Resolver):
 
     name = "hqp"
 
-    def __init__(self, *, solver: QPSolver | str = QPSolver.COMPILED, warm_start: bool = True):
+    def __init__(self, *, solver: QPSolver | str = QPSolver.COMPILED, warm_start: bool = True,
+                 damping: float = 0.0):
         super().__init__()
         self.session = HierarchySession(solver, warm_start=warm_start)
+        self.damping = Level(A=[[1.0]], b=[0.0], damping=damping).damping  # validated as a Level's
         self._last: tuple[list[bytes], np.ndarray, np.ndarray] | None = None
 
     @property
@@ -223,12 +223,10 @@ class HierarchicalQP(Resolver):
         del n_levels
         if self.engine_reason():
             return None
-        return HQPForm(float(self.rcond), self.session.warm_start, self.session)
+        return HQPForm(float(self.rcond), self.session.warm_start, self.session, self.damping)
 
     def engine_reason(self) -> str:
         """Why this resolver runs in Python ("" when it has its compiled form)."""
-        if self.solver is not QPSolver.COMPILED:
-            return f"HierarchicalQP(solver={self.solver.value!r}) is a cascade of QPs solved in Python"
         return python_reason(self, self.MATHS) or ""
 
     def _key(self, levels: list[Level], qd0: np.ndarray | None) -> list[bytes]:
@@ -253,8 +251,8 @@ class HierarchicalQP(Resolver):
         -------
         qd : ndarray, shape (N,)
         diag : ndarray, shape (L, 6)
-            Per level: slack norm, smallest singular value of ``J_k`` (inf for inequality levels), rank,
-            0, condition number, 0.
+            Per level: slack norm, smallest singular value of ``J_k Z_{k-1}`` (the level in the null space
+            of the levels above; inf for inequality levels), its rank, the damping, ``sigma_max / sigma_min``, 0.
         """
         levs = [_as_level(lev, k) for k, lev in enumerate([levels] if isinstance(levels, Level) else levels)]
         n = levs[0].n
@@ -264,18 +262,17 @@ class HierarchicalQP(Resolver):
         key = self._key(levs, z)
         if self._last is not None and self._last[0] == key:
             return self._last[1].copy(), self._last[2].copy()
+        if self.damping:
+            levs = [lev if lev.A is None else lev.damped(self.damping) for lev in levs]
         stack = levs + ([Level(A=np.eye(n), b=z)] if z is not None else [])
         res = self.session.solve(stack)
+        if any(s >= LevelStatus.FAILED for s in res.statuses):
+            raise QPFailed("HierarchicalQP: " + "; ".join(r for r in res.reasons if r))
         diag = np.zeros((len(levs), K.N_DIAG))
-        for k, lev in enumerate(levs):
-            diag[k, K.D_RESIDUAL] = res.slack_norms[k]
-            if lev.A is not None:
-                s = np.linalg.svd(lev.A, compute_uv=False)
-                diag[k, K.D_SIGMA] = s[-1] if lev.A.shape[0] <= n else 0.0
-                diag[k, K.D_RANK] = int(np.sum(s > self.rcond * max(1.0, s[0])))
-                diag[k, K.D_COND] = s[0] / diag[k, K.D_SIGMA] if diag[k, K.D_SIGMA] > 0 else math.inf
-            else:
-                diag[k, K.D_SIGMA], diag[k, K.D_RANK], diag[k, K.D_COND] = math.inf, lev.m_ineq, 1.0
+        for k in range(len(levs)):
+            smin, smax = res.sigma_min[k], res.sigma_max[k]
+            cond = 1.0 if smin == np.inf else (smax / smin if smin > 0 else (np.inf if smax > 0 else np.nan))
+            diag[k] = (res.slack_norms[k], smin, res.ranks[k], res.damping[k], cond, 0.0)
         self._last = (key, res.x.copy(), diag.copy())
         return res.x.copy(), diag
 
