@@ -3,7 +3,7 @@
 :func:`ticks` reads the operating system's monotonic clock from inside a numba kernel (``clock_gettime``
 with ``CLOCK_MONOTONIC`` on POSIX systems, ``QueryPerformanceCounter`` on Windows) through a named
 external symbol registered with LLVM at import, so the kernels that call it stay cacheable and contain no
-processor-specific instruction (a cycle counter such as ``llvm.readcyclecounter`` traps in user space on
+processor-specific instruction (the LLVM cycle-counter intrinsic, for one, traps in user space on
 Linux aarch64). One tick is :data:`TICK_SECONDS` seconds.
 
 A numba event listener adds up the outermost holds of numba's global compiler lock: every compilation
