@@ -7,14 +7,16 @@
   ``task-space-hqp-torque`` (3 levels on qdd) solve at every tick are recorded, then solved again by
   each candidate, interleaved (problem by problem, every candidate in turn, in the same process):
   peintre's compiled cascade (the kernel alone on packed arrays, and through ``solve_hierarchy``, cold
-  and warm-started), the same cascade in Python over quadprog (cold and warm), over DAQP and over
-  ProxQP, and DAQP's own hierarchical mode (one call with break points). Per solve: median and mean
-  time, failures, and the largest difference of ``x`` and of the slacks from the quadprog cascade; for
-  DAQP's hierarchical mode also how often its slacks are lexicographically worse (> 1e-6 at the first
+  and warm-started from the previous active sets), one weighted QP on the same rows solved by quadprog
+  (what pink and mink solve: the inequality levels hard, the equality levels weighted), and DAQP's own
+  hierarchical mode (one call with break points); plus hierarchies of the size of a 7-joint arm (limits
+  on every joint, a 6-row pose, a band, a 7-row posture: :func:`arm7_problems`). Per solve: median and
+  mean time, the ratio to quadprog's weighted QP, failures, the largest difference of ``x`` from the
+  compiled cascade and how often a candidate's slacks are lexicographically worse (> 1e-6 at the first
   differing level).
 * **Whole runs.** The 10 s circle at 1 kHz of ``ik-hqp-limits`` and ``ik-hqp-band``: the compiled loop
-  (``simulate_kinematic``, ``HierarchicalQP()``) against the Python loop over quadprog (1 s, times 10),
-  interleaved; wall time and per-solve median.
+  (``simulate_kinematic``, ``HierarchicalQP()``; per-solve times from the OS clock read inside the loop)
+  against the Python loop (1 s, times 10), interleaved; wall time and per-solve median.
 * **Peers** (``pin-pink``, ``mink``: one weighted QP per tick with hard limits, both built from
   peintre's URDF, ``peintre.to_urdf``): the ``ik-hqp-limits`` problem (limits +-150 deg on q2..q4 and
   3 rad/s as hard limits, the circle as a frame task, the joint targets as a low-weight posture task)
@@ -46,7 +48,7 @@ from peintre._kernels import hqp as KH  # noqa: E402
 from peintre.control import HQPTaskSpace  # noqa: E402
 from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle  # noqa: E402
 from peintre.redundancy import HierarchicalQP, JointBand, JointLimits, Level, solve_hierarchy  # noqa: E402
-from peintre.redundancy.hierarchy import HierarchySession, _pack, level_violation  # noqa: E402
+from peintre.redundancy.hierarchy import HierarchySession, _cascade_out, _pack, level_violation  # noqa: E402
 from peintre.tasks import EndEffectorTask, JointTask  # noqa: E402
 
 LIMIT = math.radians(150.0)
@@ -86,7 +88,11 @@ def record(duration: float) -> dict[str, list[list[Level]]]:
     path = peintre.Circle((0.5, 0.5), 0.5, 10.0, timing="quintic")
     qs = _start_on_circle(arm, path, TASK_Q_GUESS)
     free = peintre.simulate(arm, qs, None, 10.0, controller=peintre.TaskSpaceOneLayer(path, model=arm))
-    ctrl = HQPTaskSpace(path, model=arm, dt=1e-3, tau_max=0.6 * np.max(np.abs(free.tau), axis=0))
+    class PythonLevels(HQPTaskSpace):  # the levels in Python: the session sees every hierarchy
+        def levels(self, t, q, qd):  # noqa: ANN001, ANN202
+            return super().levels(t, q, qd)
+
+    ctrl = PythonLevels(path, model=arm, dt=1e-3, tau_max=0.99 * np.max(np.abs(free.tau), axis=0))
     rec = _Recorder()
     ctrl.session = rec
     peintre.simulate(arm, qs, None, duration, controller=ctrl)
@@ -115,8 +121,55 @@ def daqp_hierarchical(levels: list[Level]) -> np.ndarray:
     return np.asarray(x)
 
 
+def quadprog_weighted(levels: list[Level]) -> np.ndarray:
+    """What pink and mink solve: one QP on the same rows, the inequality levels hard, the equality levels as
+    weighted least squares (weight 1e-3 per level down, the order of the hierarchy) plus 1e-9 |x|^2."""
+    import quadprog
+
+    n = levels[0].n
+    H, f = 1e-9 * np.eye(n), np.zeros(n)
+    G, h = [], []
+    w = 1.0
+    for lev in levels:
+        if lev.A is not None:
+            H += w * lev.A.T @ lev.A
+            f += w * lev.A.T @ lev.b
+            w *= 1e-3
+        if lev.C is not None:
+            fl, fu = np.isfinite(lev.lower), np.isfinite(lev.upper)
+            G += [lev.C[fl], -lev.C[fu]]
+            h += [lev.lower[fl], -lev.upper[fu]]
+    Cq = np.vstack(G).T if G else np.zeros((n, 0))
+    return quadprog.solve_qp(H, f, np.ascontiguousarray(Cq), np.concatenate(h) if h else np.zeros(0), 0)[0]
+
+
 def _slacks(levels: list[Level], x: np.ndarray) -> np.ndarray:
     return np.array([np.linalg.norm(np.concatenate(level_violation(lev, x))) for lev in levels])
+
+
+def arm7_problems(count: int, seed: int = 0) -> list[list[Level]]:
+    """Hierarchies of the size of a 7-joint arm's velocity-level control, along a random walk of ``q``: joint
+    position limits (velocity damper, K = 50 1/s) and speed limits (2 rad/s) on every joint; a 6-row pose
+    task (a 6 x 7 Jacobian of singular values 1 to 0.05, turning slowly); a band on joints 1 and 3 (+-0.3 rad);
+    a 7-row posture."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.0, 1.0, 7)
+    U0, V0 = np.linalg.qr(rng.normal(size=(6, 6)))[0], np.linalg.qr(rng.normal(size=(7, 7)))[0]
+    W = rng.normal(size=(7, 7)) * 0.02
+    K, vmax, qmax = 50.0, 2.0, 2.5
+    probs = []
+    for i in range(count):
+        V = V0 @ np.linalg.qr(np.eye(7) + (i % 200) * 1e-3 * (W - W.T))[0]
+        J = (U0 * np.linspace(1.0, 0.05, 6)) @ V[:, :6].T
+        lim = Level(C=np.eye(7), lower=np.maximum(-vmax, K * (-qmax - q)), upper=np.minimum(vmax, K * (qmax - q)))
+        pose = Level(A=J, b=2.0 * np.sin(0.01 * i + np.arange(6)))
+        band = Level(C=np.eye(7)[[1, 3]], lower=np.clip(K * (-0.3 - q[[1, 3]]), -vmax, vmax),
+                     upper=np.clip(K * (0.3 - q[[1, 3]]), -vmax, vmax))  # a damper, within the speed limits
+        posture = Level(A=np.eye(7), b=-10.0 * q)
+        probs.append([lim, pose, band, posture])
+        x = solve_hierarchy(probs[-1]).x
+        q = q + 1e-3 * x
+    return probs
 
 
 #: The candidate whose arrays are packed before the clock starts: only the compiled call is timed.
@@ -124,31 +177,28 @@ KERNEL_ALONE = "compiled cascade, kernel alone (cold)"
 
 
 def _packed_call(levels: list[Level]) -> tuple:
-    n = levels[0].n
-    A, b, ka, has_a, C, lo, up, kc, has_c = _pack(levels, n)
+    P = _pack(levels, levels[0].n)
     L = len(levels)
-    out = (np.empty(n), np.zeros((L, n)), np.empty(L), np.empty(A.shape[0]), np.empty(C.shape[0]),
-           np.zeros(C.shape[0], dtype=bool))
-    return (A, b, ka, has_a, C, lo, up, kc, has_c, np.zeros((L, n)), np.zeros(L, dtype=bool), 1e-10) + out
+    out = _cascade_out(levels[0].n, L, P.A.shape[0], P.C.shape[0])
+    return P, np.zeros((L, levels[0].n)), np.zeros(L, dtype=bool), 1e-10, out, False
 
 
 def solver_table(problems: dict[str, list[list[Level]]]) -> list[dict]:
-    """Every candidate on every recorded problem, interleaved: per solve median/mean (us), failures, agreement."""
+    """Every candidate on every recorded problem, interleaved: per solve median/mean (us), failures, and against
+    the compiled cascade's solution: the largest difference of ``x``, and how often a candidate's slacks are
+    lexicographically worse (> 1e-6 relative at the first differing level)."""
     rows = []
     for name, probs in problems.items():
-        ref = [solve_hierarchy(p, solver="quadprog") for p in probs]
-        warm_c, warm_q = HierarchySession("compiled"), HierarchySession("quadprog")
+        ref = [solve_hierarchy(p) for p in probs]
+        warm_c = HierarchySession("compiled")
         cands = {
             KERNEL_ALONE: None,
-            "compiled cascade via solve_hierarchy (cold)": lambda p: solve_hierarchy(p, solver="compiled").x,
-            "compiled cascade (warm, as in the runs)": lambda p, s=warm_c: s.solve(p).x,
-            "cascade + quadprog (cold)": lambda p: solve_hierarchy(p, solver="quadprog").x,
-            "cascade + quadprog (warm)": lambda p, s=warm_q: s.solve(p).x,
-            "cascade + DAQP": lambda p: solve_hierarchy(p, solver="daqp").x,
-            "cascade + ProxQP": lambda p: solve_hierarchy(p, solver="proxqp").x,
+            "solve_hierarchy (cold)": lambda p: solve_hierarchy(p).x,
+            "solve_hierarchy (warm: previous active sets)": lambda p, s=warm_c: s.solve(p).x,
+            "quadprog, one weighted QP on the same rows": quadprog_weighted,
             "DAQP hierarchical mode": daqp_hierarchical,
         }
-        stats = {c: {"times": [], "fails": 0, "dx": 0.0, "ds": 0.0, "worse": 0} for c in cands}
+        stats = {c: {"times": [], "fails": 0, "dx": 0.0, "worse": 0} for c in cands}
         names = list(cands)
         for i, (p, r) in enumerate(zip(probs, ref, strict=True)):
             for cname in names[i % len(names):] + names[:i % len(names)]:  # a rotating order
@@ -158,11 +208,11 @@ def solver_table(problems: dict[str, list[list[Level]]]) -> list[dict]:
                     if fn is None:
                         args = _packed_call(p)
                         t0 = time.perf_counter()
-                        status, _ = KH.cascade(*args)
+                        failed, _ = KH.cascade(*args)
                         st["times"].append(time.perf_counter() - t0)
-                        if status != 0:
-                            raise RuntimeError(f"status {status}")
-                        x = args[12]
+                        if failed:
+                            raise RuntimeError("a level FAILED")
+                        x = args[4].x
                     else:
                         t0 = time.perf_counter()
                         x = fn(p)
@@ -171,15 +221,15 @@ def solver_table(problems: dict[str, list[list[Level]]]) -> list[dict]:
                     st["fails"] += 1
                     continue
                 st["dx"] = max(st["dx"], float(np.max(np.abs(x - r.x))))
-                d = _slacks(p, x) - np.asarray(r.slack_norms)
-                st["ds"] = max(st["ds"], float(np.max(np.abs(d) / (1.0 + np.asarray(r.slack_norms)))))
+                d = (_slacks(p, x) - np.asarray(r.slack_norms)) / (1.0 + np.asarray(r.slack_norms))
                 k = np.nonzero(np.abs(d) > 1e-6)[0]
                 st["worse"] += int(k.size > 0 and d[k[0]] > 0)
+        base = np.median(stats["quadprog, one weighted QP on the same rows"]["times"] or [math.nan])
         for cname, st in stats.items():
             us = 1e6 * np.asarray(st["times"]) if st["times"] else np.array([math.nan])
             rows.append({"problem": name, "solver": cname, "solves": len(probs), "median_us": float(np.median(us)),
-                         "mean_us": float(np.mean(us)), "failures": st["fails"], "max_dx": st["dx"],
-                         "max_dslack_rel": st["ds"], "lex_worse": st["worse"]})
+                         "mean_us": float(np.mean(us)), "ratio_to_quadprog": float(np.median(us) / (1e6 * base)),
+                         "failures": st["fails"], "max_dx": st["dx"], "lex_worse": st["worse"]})
     return rows
 
 
@@ -193,17 +243,19 @@ def _stacks() -> dict[str, tuple[peintre.PlanarArm, list]]:
 
 
 def run_table(repeats: int) -> list[dict]:
-    """The 10 s runs: the compiled loop (``repeats`` times) and the Python loop over quadprog (1 s, x 10)."""
+    """The 10 s runs: the compiled loop (``repeats`` times) and the Python loop (the tasks' Python code around
+    the same compiled cascade; 1 s, x 10)."""
     q0 = np.array([math.pi / 6] * 4)
     rows = []
     for name, (arm, tasks) in _stacks().items():
-        walls = {"compiled loop (solver='compiled'), 10 s": [], "Python loop over quadprog, 1 s x 10": []}
+        walls = {"compiled loop, 10 s": [], "Python loop, 1 s x 10": []}
         meds = {k: [] for k in walls}
         for _ in range(repeats):
-            for label, solver, dur, scale in (("compiled loop (solver='compiled'), 10 s", "compiled", 10.0, 1.0),
-                                              ("Python loop over quadprog, 1 s x 10", "quadprog", 1.0, 10.0)):
-                res = HierarchicalQP(solver=solver)
-                out = peintre.simulate_kinematic(arm, tasks, q0, resolver=res, duration=dur, integrator="euler")
+            for label, engine, dur, scale in (("compiled loop, 10 s", "compiled", 10.0, 1.0),
+                                              ("Python loop, 1 s x 10", "python", 1.0, 10.0)):
+                res = HierarchicalQP()
+                out = peintre.simulate_kinematic(arm, tasks, q0, resolver=res, duration=dur, integrator="euler",
+                                                 engine=engine)
                 walls[label].append(scale * out.meta["wall_time_s"])
                 meds[label].append(res.timing()["solve_wall_time_median_us"])
         for label in walls:
@@ -353,11 +405,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="0.5 s of recorded problems, 2 s peer runs")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
-    problems = record(0.5 if args.quick else 2.0)
-    solvers = solver_table(problems)
     print(f"load average before: {os.getloadavg()}")
-    print(_table(solvers, ["problem", "solver", "solves", "median_us", "mean_us", "failures", "max_dx",
-                           "max_dslack_rel", "lex_worse"]))
+    problems = record(0.5 if args.quick else 2.0)
+    problems["7-joint arm (4 levels: limits, 6-row pose, band, posture)"] = arm7_problems(500 if args.quick else 2000)
+    solvers = solver_table(problems)
+    print(_table(solvers, ["problem", "solver", "solves", "median_us", "mean_us", "ratio_to_quadprog", "failures",
+                           "max_dx", "lex_worse"]))
     runs = run_table(1 if args.quick else 3)
     print(_table(runs, ["problem", "run", "wall_s_median", "wall_s_min", "per_solve_median_us"]))
     peers = peer_table(2.0 if args.quick else 10.0)

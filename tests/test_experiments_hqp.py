@@ -24,7 +24,12 @@ def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
     assert m["band_fraction_after_entry"] == 1.0
     assert m["task_error_max_tracking"] <= 1e-6
     assert m["band_excess_after_entry_max"] <= 1e-9
-    assert m["slack_level1_max"] <= 1e-9  # the circle never gives way to the band
+    # the entry is a motion: the speed limit (the top level) holds at every sample
+    assert m["slack_level1_max"] <= 1e-9 and m["speed_max"] <= 3.0 + 1e-9
+    # the circle gives way only while the speed limit binds on the approach, never to the band: it is met
+    # at every sample after its first 0.5 s
+    assert m["top_task_give_way_fraction"] < 0.05 and m["levels_not_optimal_fraction"] == 0.0
+    assert np.all(out.result["slack_level2"][out.result.t > 0.5] <= 1e-9)
     assert m["band_fraction"] > m["nullspace_band_fraction"]
     assert m["solve_wall_time_median_us"] > 0 and "hqp_solve_wall_time" in out.result.meta
     import peintre.viz as viz
@@ -50,7 +55,17 @@ def test_task_space_hqp_torque_stays_within_its_limits(reg):
     out = reg["task-space-hqp-torque"].run(peintre.PlanarArm.default(), duration=0.5)
     m = out.metrics
     assert m["torque_violation_max"] <= 1e-9
+    assert m["top_task_give_way_fraction"] == 0.0 and not out.result.meta.get("warnings")
     lim = np.asarray(out.result.meta["tau_limit"])
     assert np.all(np.abs(out.result.tau) <= lim + 1e-9)
     assert m["clipped_saturated_fraction"] > 0  # the clipped law did hit the same limits
     assert {"slack_level1_max", "slack_level2_max", "slack_level3_max", "gravity_over_limit_fraction"} <= set(m)
+
+
+def test_the_infeasible_torque_variant_warns_that_the_top_task_was_lost(reg):
+    # at 60 % of the peak gravity alone exceeds the limits: the circle gives way most of the time
+    out = reg["task-space-hqp-torque"].run(peintre.PlanarArm.default(), duration=3.0, torque_fraction=0.6)
+    m = out.metrics
+    assert m["torque_violation_max"] <= 1e-9
+    assert m["top_task_give_way_fraction"] > 0.25
+    assert any("the top task was lost" in w for w in out.result.meta["warnings"])

@@ -1,11 +1,17 @@
 """Strict hierarchies with inequalities (HQP): the study's band, joint limits and torque limits made hard.
 
-- ``ik-hqp-band``: the circle, then q1 and q4 in +-10 deg as a hard inequality (beside ``ik-nullspace``,
-  whose gradient keeps them in the band only part of the time);
+- ``ik-hqp-band``: joint speed limits, the circle, then q1 and q4 in +-10 deg as a hard inequality
+  (beside ``ik-nullspace``, whose gradient keeps them in the band only part of the time); the speed limits
+  make the entry into the band a motion an arm can make;
 - ``ik-hqp-limits``: joint position limits (velocity damper) and a joint speed limit as level 0, then
   the circle, q4 = pi/2 and q1 = 0 (the ``ik-priority`` stack);
-- ``task-space-hqp-torque``: the task-space circle on the dynamic robot with torque limits at 60 % of
-  the unconstrained run's peak, against clipping the unconstrained law's torque.
+- ``task-space-hqp-torque``: the task-space circle on the dynamic robot with torque limits at 99 % of
+  the unconstrained run's peak (they bind, the circle stays feasible), against clipping the unconstrained
+  law's torque; the study's variant at 60 % (gravity alone exceeds the limits: no controller can hold the
+  path) ends with status ``warning``: the top task was lost.
+
+A run whose top task gives way on more than :data:`TOP_GIVE_WAY_SHARE` of its samples, or where a level
+ended without reaching its optimum (an iteration limit, a failure), carries a warning (status ``warning``).
 
 The kinematic runs use the explicit Euler step at 1 kHz: with it the velocity damper keeps every
 sample inside the limits (``K dt <= 1``).
@@ -26,6 +32,7 @@ from ..metrics.dynamic import task_space_metrics
 from ..metrics.kinematic import kinematic_metrics
 from ..model import PlanarArm
 from ..redundancy import HierarchicalQP, JointBand, JointLimits, NullSpaceProjection
+from ..redundancy.hierarchy import LevelStatus
 from ..results import Result
 from ..simulation.dynamic import simulate
 from ..simulation.kinematic import simulate_kinematic
@@ -35,13 +42,52 @@ from .control import TASK_Q_GUESS, _start_on_circle
 from .kinematic import STUDY_Q0, _from_base, _joint_tasks, _start
 from .registry import Outcome, experiment
 
-__all__ = ["BAND_TOL", "band_metrics", "limit_metrics", "slack_metrics"]
+__all__ = ["BAND_TOL", "TOP_GIVE_WAY_SHARE", "band_metrics", "limit_metrics", "slack_metrics", "hierarchy_warnings"]
 
 #: A joint within this of its band (rad) counts as inside (the damper approaches the edge from outside
 #: exponentially, and the solver's tolerance is 1e-10).
 BAND_TOL = 1e-9
 #: A level whose slack exceeds this (task units) at a sample has given way there.
 GIVE_WAY_TOL = 1e-9
+#: A run whose top task gives way on more than this share of its samples has lost it: status ``warning``.
+TOP_GIVE_WAY_SHARE = 0.25
+
+
+def hierarchy_warnings(statuses: Sequence[Sequence[int]], slacks: np.ndarray, top_task: int,
+                       label: str) -> tuple[dict[str, float], list[str]]:
+    """Status metrics of a run's solves (``level{k}_{status}_fraction``, ``levels_not_optimal_fraction``) and
+    its warnings: the top task (level index ``top_task``, from 0) gave way on more than TOP_GIVE_WAY_SHARE of
+    the samples, or a level ended without its optimum on some solve.
+
+    Examples
+    --------
+    >>> m, w = hierarchy_warnings([(0, 1), (0, 1)], np.array([[0.0, 0.5], [0.0, 0.2]]), 1, "the circle")
+    >>> m["level2_infeasible_fraction"], w
+    (1.0, ['the top task was lost: the circle gave way on 100 % of the samples (more than 25 %)'])
+    """
+    st = np.asarray(statuses, dtype=np.int64).reshape(len(statuses), -1)
+    metrics: dict[str, float] = {}
+    for k in range(st.shape[1]):
+        for s in LevelStatus:
+            frac = float(np.mean(st[:, k] == int(s))) if st.size else 0.0
+            if frac > 0.0:
+                metrics[f"level{k + 1}_{s.name.lower()}_fraction"] = frac
+    bad = np.any(st >= int(LevelStatus.ITERATION_LIMIT), axis=1) if st.size else np.zeros(0, bool)
+    metrics["levels_not_optimal_fraction"] = float(bad.mean()) if bad.size else 0.0
+    gave = float(np.mean(slacks[:, top_task] > GIVE_WAY_TOL)) if slacks.size else 0.0
+    metrics["top_task_give_way_fraction"] = gave
+    warnings = []
+    if gave > TOP_GIVE_WAY_SHARE:
+        warnings.append(f"the top task was lost: {label} gave way on {100 * gave:.0f} % of the samples (more than "
+                        f"{100 * TOP_GIVE_WAY_SHARE:.0f} %)")
+    if bad.any():
+        warnings.append(f"a level of the hierarchy ended without its optimum on {100 * bad.mean():.2g} % of the "
+                        "solves (iteration limit or failure; see level*_*_fraction)")
+    return metrics, warnings
+
+
+def _with_warnings(res: Result, warnings: list[str]) -> Result:
+    return res.with_meta(warnings=list(res.meta.get("warnings", [])) + warnings) if warnings else res
 
 
 def _check_positive(value: Any, key: str) -> float:
@@ -144,17 +190,18 @@ def _timing_note(timing: dict[str, float], solver: str, wall_time_s: float) -> s
 # The signatures below repeat on purpose: an experiment's keyword-only parameters and their defaults ARE its
 # parameter list (the registry reads them for --set, the study TOML and metrics.json).
 @experiment("ik-hqp-band", part="redundancy",
-            title="Strict hierarchy (HQP): the circle, then q1 and q4 in +-10 deg as a hard inequality",
-            equation="lex min (||J qd - (rd_d + K e)||, ||viol(K (-h - q_i) <= qd_i <= K (h - q_i))||), "
-                     "then min ||qd||")
+            title="Strict hierarchy (HQP): speed limits, the circle, then q1 and q4 in +-10 deg as a hard inequality",
+            equation="lex min (||viol(|qd| <= qd_max)||, ||J qd - (rd_d + K e)||, "
+                     "||viol(K (-h - q_i) <= qd_i <= K (h - q_i))||), then min ||qd||")
 def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: float = 300.0,
                 center: Sequence[float] = [0.5, 0.5], radius: float = 0.5, timing: str = "linear",
                 start: str = "initial-error", q0: Sequence[float] = STUDY_Q0, band_deg: float = 10.0,
                 band_joints: Sequence[int] = [0, 3], band_gain: float = 50.0, band_margin: float = 1e-8,
-                compare: bool = True,
+                speed_limit: float = 3.0, compare: bool = True,
                 objective_gain: float = 1.0, solver: str = "compiled") -> Outcome:
-    """The band as the second level of a strict hierarchy (velocity damper ``band_gain``, 1/s, aiming
-    ``band_margin`` rad inside the edges so that the joints enter the band in finite time).
+    """The band as the third level of a strict hierarchy (velocity damper ``band_gain``, 1/s, aiming
+    ``band_margin`` rad inside the edges so that the joints enter the band in finite time), below joint speed
+    limits ``|qd| <= speed_limit`` (rad/s; inf: none) and the circle: the entry is a motion, not a jump.
 
     With ``compare`` the null-space projection of ``ik-nullspace`` (RK4, gain 10, ``objective_gain``) is run
     from the same start and its joints are kept as the series ``q_nullspace`` (shown on one figure).
@@ -162,22 +209,32 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     half = math.radians(_check_positive(band_deg, "band_deg"))
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(arm, circle, start, q0)
-    tasks = [EndEffectorTask(circle, gain=gain), JointBand(list(band_joints), half_width=half, gain=band_gain,
-                                                             margin=band_margin)]
+    vmax = float(speed_limit) if speed_limit == math.inf else _check_positive(speed_limit, "speed_limit")
+    tasks = [JointLimits(qd_max=np.full(arm.n, vmax), n=arm.n), EndEffectorTask(circle, gain=gain),
+             JointBand(list(band_joints), half_width=half, gain=band_gain, margin=band_margin)]
     res, resolver = _hqp_run("ik-hqp-band", arm, tasks, qs, dt=dt, duration=duration, solver=solver)
-    res = res.with_meta(band_deg=float(band_deg), band_joints=[int(j) for j in band_joints], start=start)
+    res = res.with_meta(band_deg=float(band_deg), band_joints=[int(j) for j in band_joints], start=start,
+                        speed_limit=vmax)
     metrics: dict[str, Any] = dict(kinematic_metrics(res, band_joints=list(band_joints), band_deg=band_deg))
     metrics.update(band_metrics(res.t, res.q, band_joints, half, res["task_error"]))
-    metrics.update(slack_metrics(np.column_stack([res["slack_level1"], res["slack_level2"]]), ["circle", "band"]))
+    slacks = np.column_stack([res[f"slack_level{k + 1}"] for k in range(3)])
+    metrics.update(slack_metrics(slacks, ["speed limits", "circle", "band"]))
     metrics.update(_timing_metrics(resolver.timing()))
+    metrics["speed_max"] = float(np.max(np.abs(res.qd)))
+    status_m, warns = hierarchy_warnings(resolver.session.statuses, slacks, 1, "the circle")
+    metrics.update(status_m)
+    res = _with_warnings(res, warns)
     watched = " and ".join(f"q{int(j) + 1}" for j in band_joints)
     notes = [f"{watched} inside +-{band_deg:g} deg (to {BAND_TOL:g} rad) on {100 * metrics['band_fraction']:.1f} % of "
              f"the samples; from t = {metrics['band_entry_time']:.3g} s (the entry transient from the start "
              f"outside the band) on {100 * metrics['band_fraction_after_entry']:.2f} %",
              f"circle error over the second half {metrics['task_error_max_tracking']:.3g} m at most (goal <= 1e-6 m; "
              f"Euler, 1 kHz, K = {gain:g} 1/s; {metrics['task_error_max_after_entry']:.3g} m from the band entry, "
-             f"still in the circle's own transient); the band level gave way on "
-             f"{100 * metrics['slack_level2_fraction']:.1f} % of the samples (its approach from outside)",
+             f"still in the circle's own transient); the circle gave way on "
+             f"{100 * metrics['slack_level2_fraction']:.1f} % of the samples (the speed limit during the approach), "
+             f"the band on "
+             f"{100 * metrics['slack_level3_fraction']:.1f} % (its approach from outside); joint speeds "
+             f"{metrics['speed_max']:.3g} rad/s at most (limit {vmax:g})",
              _timing_note(resolver.timing(), solver, res.meta["wall_time_s"])]
     if compare:
         ns = simulate_kinematic(arm, [EndEffectorTask(circle, gain=10.0)], qs, resolver=NullSpaceProjection(),
@@ -229,6 +286,9 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     slacks = np.column_stack([res[f"slack_level{k + 1}"] for k in range(len(tasks))])
     metrics.update(slack_metrics(slacks, [t.label for t in tasks]))
     metrics.update(_timing_metrics(resolver.timing()))
+    status_m, warns = hierarchy_warnings(resolver.session.statuses, slacks, 1, "the circle")
+    metrics.update(status_m)
+    res = _with_warnings(res, warns)
     gave = slacks[:, 1] > GIVE_WAY_TOL
     notes = [f"limits: worst excess {metrics['position_limit_violation_max']:.3g} rad over the position limits and "
              f"{metrics['speed_limit_violation_max']:.3g} rad/s over {vmax:g} rad/s at any sample (goal <= 1e-9)"]
@@ -257,15 +317,17 @@ def _torque_run(arm: PlanarArm, q0: np.ndarray, duration: float, controller: Any
 
 
 @experiment("task-space-hqp-torque", part="task-space",
-            title="Task space as a strict hierarchy: torque limits at 60 % of the peak, then the circle",
+            title="Task space as a strict hierarchy: torque limits at 99 % of the peak, then the circle",
             equation="level 0: tau_min - h <= M(q) qdd <= tau_max - h; level 1: J qdd = rdd_d + Kd edot + Kp e "
                      "- Jdot qd; level 2: qdd = -K_N qd; tau = M qdd + h")
 def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5], radius: float = 0.5,
                           duration: float = 10.0, timing: str = "quintic",
                           q_guess: Sequence[float] = TASK_Q_GUESS, kp_task: float = 100.0, kd_task: float = 20.0,
-                          k_null: float = 10.0, torque_fraction: float = 0.6, dt: float = 1e-3,
+                          k_null: float = 10.0, torque_fraction: float = 0.99, dt: float = 1e-3,
                           control_dt: float = 1e-3, solver: str = "compiled") -> Outcome:
-    """The one-layer law's run sets the peak torque per joint; limits are ``torque_fraction`` of it."""
+    """The one-layer law's run sets the peak torque per joint; limits are ``torque_fraction`` of it (0.99: they
+    bind and the circle stays feasible; 0.6, the study's variant: gravity alone exceeds them, the circle is
+    lost and the run ends with status ``warning``)."""
     frac = _check_positive(torque_fraction, "torque_fraction")
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     q0 = _start_on_circle(arm, circle, q_guess)
@@ -297,6 +359,9 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
     metrics["clipped_saturated_fraction"] = float(clipped.meta.get("saturated_fraction", 0.0))
     metrics.update(slack_metrics(slacks, ["torque limits", "circle", "null-space damping"]))
     metrics.update(_timing_metrics(ctrl.session.timing()))
+    status_m, warns = hierarchy_warnings(ctrl.session.statuses, slacks, 1, "the circle")
+    metrics.update(status_m)
+    res = _with_warnings(res, warns)
     res = res.with_series(task_error_clipped=clipped["task_error"], tau_clipped=clipped.tau, tau_free=free.tau)
     notes = [f"torque limits {', '.join(f'{x:.3g}' for x in tau_lim)} N m ({100 * frac:g} % of the unconstrained "
              f"run's peak per joint); the HQP torque exceeds them by {metrics['torque_violation_max']:.3g} N m at most "
@@ -309,8 +374,9 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
              "limits cannot produce its acceleration); clipping instead distorts every level at once",
              f"why: the unconstrained peak torque is up to {100 * metrics['gravity_share_of_peak_max']:.0f} % gravity; "
              f"along the unconstrained run gravity alone exceeds these limits on "
-             f"{100 * metrics['gravity_over_limit_fraction']:.0f} % of the ticks, so at {100 * frac:g} % no "
-             "controller can hold that path (a fraction near 1 leaves the circle feasible)",
+             f"{100 * metrics['gravity_over_limit_fraction']:.0f} % of the ticks"
+             + (" (none: the limits bind, the circle stays feasible)" if metrics["gravity_over_limit_fraction"] == 0
+                else f", so at {100 * frac:g} % no controller can hold that path"),
              _timing_note(ctrl.session.timing(), solver, res.meta["wall_time_s"])]
     notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
     return Outcome(res, metrics, tuple(notes))

@@ -76,25 +76,36 @@ def _check_levels(levels: Sequence[Level]) -> int:
     return int(n)
 
 
-def _stack(parts: list, n: int, rows: bool) -> np.ndarray:
-    if not parts:
-        return np.zeros((0, n)) if rows else np.zeros(0)
-    return np.ascontiguousarray(np.vstack(parts) if rows else np.concatenate(parts))
-
-
 def _pack(levels: list[Level], n: int) -> KH.Packed:
-    """The levels as the compiled cascade's :class:`~peintre._kernels.cascade.Packed` arrays."""
-    ka = np.zeros(len(levels) + 1, dtype=np.int64)
-    kc = np.zeros(len(levels) + 1, dtype=np.int64)
+    """The levels as the compiled cascade's :class:`~peintre._kernels.cascade.Packed` arrays (one allocation
+    per array: this is on the path of every call)."""
+    L = len(levels)
+    me = [lev.m_eq for lev in levels]
+    mi = [lev.m_ineq for lev in levels]
+    ka = np.zeros(L + 1, dtype=np.int64)
+    kc = np.zeros(L + 1, dtype=np.int64)
+    np.cumsum(me, out=ka[1:])
+    np.cumsum(mi, out=kc[1:])
+    A, b = np.empty((int(ka[-1]), n)), np.empty(int(ka[-1]))
+    C, lo, up = np.empty((int(kc[-1]), n)), np.empty(int(kc[-1])), np.empty(int(kc[-1]))
+    has_a, has_c, damping = np.empty(L, dtype=bool), np.empty(L, dtype=bool), np.empty(L)
     for k, lev in enumerate(levels):
-        ka[k + 1] = ka[k] + lev.m_eq
-        kc[k + 1] = kc[k] + lev.m_ineq
-    eq = [lev for lev in levels if lev.A is not None]
-    ineq = [lev for lev in levels if lev.C is not None]
-    return KH.Packed(_stack([lev.A for lev in eq], n, True), _stack([lev.b for lev in eq], n, False), ka,
-                     np.array([lev.A is not None for lev in levels]), _stack([lev.C for lev in ineq], n, True),
-                     _stack([lev.lower for lev in ineq], n, False), _stack([lev.upper for lev in ineq], n, False), kc,
-                     np.array([lev.C is not None for lev in levels]), np.array([lev.damping for lev in levels]))
+        has_a[k], has_c[k], damping[k] = lev.A is not None, lev.C is not None, lev.damping
+        if me[k]:
+            A[ka[k]:ka[k + 1]], b[ka[k]:ka[k + 1]] = lev.A, lev.b
+        if mi[k]:
+            C[kc[k]:kc[k + 1]], lo[kc[k]:kc[k + 1]], up[kc[k]:kc[k + 1]] = lev.C, lev.lower, lev.upper
+    return KH.Packed(A, b, ka, has_a, C, lo, up, kc, has_c, damping)
+
+
+def _cascade_out(n: int, L: int, mA: int, mC: int) -> KH.CascadeOut:
+    """A fresh :class:`~peintre._kernels.cascade.CascadeOut` (numpy: no compiled call for it)."""
+    return KH.CascadeOut(np.empty(n), np.empty((L, n)), np.empty(L), np.empty(mA), np.empty(mC),
+                         np.zeros(mC, dtype=np.int64), np.zeros(mC), np.zeros((L, KH.N_INFO)),
+                         np.zeros(L, dtype=np.int64), np.zeros((L, mC), dtype=np.int64))
+
+
+_STATUSES = tuple(LevelStatus)
 
 
 def _reason(status: LevelStatus, k: int, out: KH.CascadeOut, rcond: float) -> str:
@@ -116,21 +127,21 @@ def _reason(status: LevelStatus, k: int, out: KH.CascadeOut, rcond: float) -> st
 
 
 def _result(P: KH.Packed, out: KH.CascadeOut, nqp: int, rcond: float, t0: float) -> HierarchyResult:
-    L = P.ka.shape[0] - 1
-    ka, kc = P.ka, P.kc
-    statuses = tuple(LevelStatus(int(s)) for s in out.status)
-    mult = tuple(out.mult[kc[k]:kc[k + 1]].copy() for k in range(L))
-    active = tuple(np.flatnonzero(out.active[kc[k]:kc[k + 1]]) for k in range(L))
+    ka, kc = P.ka.tolist(), P.kc.tolist()
+    ea = list(zip(ka[:-1], ka[1:], strict=True))  # (start, end) of each level's rows
+    ec = list(zip(kc[:-1], kc[1:], strict=True))
+    statuses = tuple(_STATUSES[s] for s in out.status.tolist())
+    act = out.active
+    info = out.info.tolist()
     return HierarchyResult(
-        x=out.x.copy(), slack_norms=tuple(out.slack.tolist()), active=active,
-        residuals=tuple(out.res[ka[k]:ka[k + 1]].copy() for k in range(L)),
-        violations=tuple(out.vio[kc[k]:kc[k + 1]].copy() for k in range(L)),
-        solve_time_s=time.perf_counter() - t0, qp_solves=int(nqp), statuses=statuses,
-        reasons=tuple(_reason(s, k, out, rcond) for k, s in enumerate(statuses)),
-        ranks=tuple(int(r) for r in out.info[:, KH.I_RANK]), sigma_min=tuple(out.info[:, KH.I_SIGMA_MIN].tolist()),
-        sigma_max=tuple(out.info[:, KH.I_SIGMA_MAX].tolist()),
-        multipliers=mult, damping=tuple(out.info[:, KH.I_DAMPING].tolist()),
-        warm={"levels": out.saved.copy(), "active": out.warm_act.copy()})
+        x=out.x, slack_norms=tuple(out.slack.tolist()),
+        active=tuple(np.flatnonzero(act[a:b]) for a, b in ec), residuals=tuple(out.res[a:b] for a, b in ea),
+        violations=tuple(out.vio[a:b] for a, b in ec), solve_time_s=time.perf_counter() - t0, qp_solves=int(nqp),
+        statuses=statuses,
+        reasons=tuple("" if s is LevelStatus.SOLVED else _reason(s, k, out, rcond) for k, s in enumerate(statuses)),
+        ranks=tuple(int(r[KH.I_RANK]) for r in info), sigma_min=tuple(r[KH.I_SIGMA_MIN] for r in info),
+        sigma_max=tuple(r[KH.I_SIGMA_MAX] for r in info), multipliers=tuple(out.mult[a:b] for a, b in ec),
+        damping=tuple(r[KH.I_DAMPING] for r in info), warm={"levels": out.saved, "active": out.warm_act})
 
 
 def _warm_arrays(warm: dict | None, L: int, n: int, mc: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -191,7 +202,7 @@ def solve_hierarchy(levels: Sequence[Level], *, solver: QPSolver | str = QPSolve
     _as_solver(solver)
     P = _pack(levels, n)
     L, mc = len(levels), P.C.shape[0]
-    out = KH.cascade_out(n, L, P.A.shape[0], mc)
+    out = _cascade_out(n, L, P.A.shape[0], mc)
     cen, use, act = _warm_arrays(warm_start, L, n, mc)
     if act is not None:
         out.warm_act[:] = act

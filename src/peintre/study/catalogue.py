@@ -118,6 +118,11 @@ CATALOGUE: dict[str, MetricInfo] = {
     # time and provenance
     "wall_time_s": MetricInfo("s", "wall-clock time of the run (without compilation when compile_time_s is "
                                    "given)"),
+    "levels_not_optimal_fraction": MetricInfo("fraction", "fraction of the hierarchy's solves where some level "
+                                                           "ended without its optimum (iteration limit, failure)"),
+    "top_task_give_way_fraction": MetricInfo("fraction", "fraction of the samples where the hierarchy's top task "
+                                                          "gave way (slack above 1e-9); above 25 % the run warns"),
+    "speed_max": MetricInfo("rad/s", "largest joint speed at any sample"),
     "compile_time_s": MetricInfo("s", "time spent compiling the kernels before the run (numba JIT, first use "
                                       "in a process)"),
 }
@@ -135,6 +140,9 @@ _PATTERNS: tuple[tuple[re.Pattern[str], str, str], ...] = (
      "largest slack of level {0} of the strict hierarchy (how far that level gave way)"),
     (re.compile(r"^slack_level(\d+)_fraction$"), "fraction",
      "fraction of the samples where level {0} gave way (slack above 1e-9)"),
+    (re.compile(r"^level(\d+)_(solved|infeasible|ill_posed|iteration_limit|failed|not_reached)_fraction$"),
+     "fraction", "fraction of the hierarchy's solves where level {0} ended with status {1} "
+                 "(peintre.redundancy.LevelStatus)"),
     (re.compile(r"^band_fraction_(\w+)$"), "fraction",
      "fraction of the samples with every joint of {0} inside the ±10° band (angles wrapped)"),
 )
