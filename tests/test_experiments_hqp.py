@@ -30,7 +30,9 @@ def test_ik_hqp_band_keeps_the_band_after_entry_and_the_circle_first(reg):
     # at every sample after its first 0.5 s
     assert m["top_task_give_way_fraction"] < 0.05 and m["levels_not_optimal_fraction"] == 0.0
     assert np.all(out.result["slack_level2"][out.result.t > 0.5] <= 1e-9)
-    assert m["band_fraction"] > m["nullspace_band_fraction"]
+    # once in the band it stays there, which the null-space gradient does not (the speed limit makes the HQP's
+    # entry slower than the null-space run's, which has none: compare after each run's own entry)
+    assert m["band_fraction_after_entry"] > m["nullspace_band_fraction_after_entry"]
     assert m["solve_wall_time_median_us"] > 0 and "hqp_solve_wall_time" in out.result.meta
     import peintre.viz as viz
 

@@ -42,8 +42,9 @@ else:
     #: Seconds per tick of :func:`ticks`.
     TICK_SECONDS = 1e-9
     _FN, _CLOCK_ID = _libc.clock_gettime, int(time.CLOCK_MONOTONIC)
-    if ctypes.sizeof(ctypes.c_long) != 8:  # pragma: no cover - a 32-bit platform
-        raise ImportError("peintre's compiled clock expects a 64-bit platform (struct timespec of two int64)")
+#: The width of a field of ``struct timespec`` (``time_t tv_sec; long tv_nsec``: two C longs on the LP64 and
+#: ILP32 POSIX platforms), bits.
+_FIELD_BITS = 8 * ctypes.sizeof(ctypes.c_long)
 _llvm.add_symbol(_SYMBOL, ctypes.cast(_FN, ctypes.c_void_p).value)
 
 
@@ -59,12 +60,15 @@ def _os_ticks(typingctx):  # pragma: no cover - compiled
             slot = cgutils.alloca_once(builder, i64)
             builder.call(fn, [slot])
             return builder.load(slot)
-        spec = ir.ArrayType(i64, 2)  # struct timespec {time_t tv_sec; long tv_nsec;} on a 64-bit platform
+        field = ir.IntType(_FIELD_BITS)
+        spec = ir.ArrayType(field, 2)  # struct timespec {time_t tv_sec; long tv_nsec;}
         fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32, spec.as_pointer()]), _SYMBOL)
         slot = cgutils.alloca_once(builder, spec)
         builder.call(fn, [ir.Constant(i32, _CLOCK_ID), slot])
         sec = builder.load(builder.gep(slot, [ir.Constant(i32, 0), ir.Constant(i32, 0)]))
         nsec = builder.load(builder.gep(slot, [ir.Constant(i32, 0), ir.Constant(i32, 1)]))
+        if _FIELD_BITS < 64:  # pragma: no cover - a 32-bit platform
+            sec, nsec = builder.sext(sec, i64), builder.sext(nsec, i64)
         return builder.add(builder.mul(sec, ir.Constant(i64, 1_000_000_000)), nsec)
 
     return types.int64(), codegen
