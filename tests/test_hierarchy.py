@@ -255,3 +255,19 @@ def test_an_arm_without_torque_limits_gets_unbounded_torque_rows_not_nan():
     assert np.all(np.isfinite(res.tau))
     counts = ctrl.session.status_counts()
     assert counts["level1_solved_fraction"] == 1.0 and counts["levels_not_optimal_fraction"] == 0.0
+
+
+def test_the_damped_resolver_runs_compiled_as_in_python_and_records_its_damping():
+    arm = peintre.PlanarArm.default()
+    tasks = [peintre.EndEffectorTask(peintre.Circle((0.5, 0.5), 0.5, 10.0), gain=10.0),
+             peintre.JointTask(3, math.pi / 2, gain=10.0)]
+    q0 = [math.pi / 6] * 4
+    a = peintre.simulate_kinematic(arm, tasks, q0, resolver=HierarchicalQP(damping=0.05), duration=0.03,
+                                   integrator="euler")
+    b = peintre.simulate_kinematic(arm, tasks, q0, resolver=HierarchicalQP(damping=0.05), duration=0.03,
+                                   integrator="euler", engine="python")
+    plain = peintre.simulate_kinematic(arm, tasks, q0, resolver=HierarchicalQP(), duration=0.03, integrator="euler")
+    assert a.meta["engine"] == "compiled" and np.max(np.abs(a.q - b.q)) <= 1e-9
+    assert np.max(np.abs(a.qd - plain.qd)) > 1e-6  # the damping changed the motion
+    with pytest.raises(ConfigError, match="damping"):
+        HierarchicalQP(damping=-1.0)
