@@ -1,5 +1,6 @@
 """The whole closed-loop inverse kinematics run with a strict hierarchy, and one control tick of the
-acceleration-level hierarchy (internal; :mod:`peintre.redundancy.hqp` and :mod:`peintre.control.hqp`)."""
+acceleration-level hierarchy (internal; :mod:`peintre.redundancy.hqp_resolver` and
+:mod:`peintre.control.hqp_task_space`)."""
 
 from __future__ import annotations
 

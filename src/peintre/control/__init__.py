@@ -12,7 +12,7 @@ limits as its first level).
 from __future__ import annotations
 
 from .gains import PRESETS, Gains, joint_inertia
-from .hqp import HQPTaskSpace
+from .hqp_task_space import HQPTaskSpace
 from .joint_space import (
     DEFAULT_OMEGA,
     PD,

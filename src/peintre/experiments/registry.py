@@ -38,7 +38,7 @@ EXPERIMENT_MODULES: tuple[str, ...] = (
     "peintre.experiments.resolution",
     "peintre.experiments.free_motion",
     "peintre.experiments.control",
-    "peintre.experiments.hqp",
+    "peintre.experiments.hqp_runs",
     "peintre.experiments.planning",
 )
 

@@ -7,14 +7,14 @@
   the joint velocity (or acceleration) and :class:`Diagnostics`;
 - :mod:`~peintre.redundancy.hierarchy`: :class:`Level` (equalities and/or inequalities) and
   :func:`solve_hierarchy`, a strict hierarchy of any depth (HQP);
-- :mod:`~peintre.redundancy.hqp`: :class:`HierarchicalQP`, the velocity-level HQP resolver, with the
+- :mod:`~peintre.redundancy.hqp_resolver`: :class:`HierarchicalQP`, the velocity-level HQP resolver, with the
   inequality tasks :class:`JointLimits` (velocity damper, speed limits) and :class:`JointBand`.
 """
 
 from __future__ import annotations
 
 from .hierarchy import HierarchyResult, HierarchySession, Level, QPFailed, QPSolver, solve_hierarchy
-from .hqp import HierarchicalQP, InequalityTask, JointBand, JointLimits
+from .hqp_resolver import HierarchicalQP, InequalityTask, JointBand, JointLimits
 from .linalg import condition_number, dls, nullspace_projector, pinv, smallest_singular_value, variable_damping
 from .resolvers import (
     RESOLVERS,

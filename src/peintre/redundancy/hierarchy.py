@@ -19,8 +19,8 @@ from enum import Enum
 
 import numpy as np
 
-from .._kernels import hqp as KH
-from .._kernels.hqp import ACTIVE_SET_MAX, ILL_BAND, CascadeStatus, LevelStatus
+from .._kernels import strict_hierarchy as KH
+from .._kernels.strict_hierarchy import ACTIVE_SET_MAX, ILL_BAND, CascadeStatus, LevelStatus
 from ..errors import ConfigError, PeintreError, ShapeError
 from .levels import HierarchyResult, Level, level_violation
 from .linalg import RCOND

@@ -17,7 +17,7 @@ from .._kernels.codes import Integrator, Status, TaskKind
 from .._kernels.linalg import N_DIAG
 from ..engine import overridden
 from ..errors import ConfigError
-from ..redundancy.hqp import HQPForm, HQPRun, hqp_run_form
+from ..redundancy.hqp_resolver import HQPForm, HQPRun, hqp_run_form
 from ..redundancy.resolvers import Resolver
 from ..tasks.base import Objective, ObjectiveForm, Task, TaskForm
 from .integrators import _SCIPY_NAMES, ADAPTIVE, euler_step, rk4_step
@@ -53,7 +53,7 @@ def compiled_forms(arm, tasks: Sequence[Task], objectives: Sequence[Objective], 
     """The compiled forms (references on the half-step grid ``half``), or None and why not."""
     reasons: list[str] = []
     rform = resolver.compiled_form(len(tasks))
-    if isinstance(rform, HQPForm):  # a strict hierarchy: its own compiled loop (peintre._kernels.hqp)
+    if isinstance(rform, HQPForm):  # a strict hierarchy: its own compiled loop (peintre._kernels.strict_hierarchy)
         return hqp_run_form(arm, tasks, objectives, rform, half)
     if rform is None:
         reasons.append(resolver.engine_reason() or f"{type(resolver).__name__} has no compiled form")

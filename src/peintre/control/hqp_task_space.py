@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from .._kernels import hqp as KH
 from .._kernels import packed
+from .._kernels import strict_hierarchy as KH
 from .._kernels.clock import compile_seconds
 from ..dynamics import bias_forces, friction_torque, mass_matrix
 from ..engine import python_reason
@@ -152,7 +152,7 @@ class HQPTaskSpace:
         return [limits, task, null], M, hb
 
     def compiled_tick(self) -> bool:
-        """Whether a tick runs as one compiled call (:func:`peintre._kernels.hqp.torque_tick`): with
+        """Whether a tick runs as one compiled call (:func:`peintre._kernels.strict_hierarchy.torque_tick`): with
         ``solver="compiled"`` and no override of :attr:`MATHS` (see :mod:`peintre.engine`)."""
         return python_reason(self, self.MATHS, "compiled_tick") is None
 

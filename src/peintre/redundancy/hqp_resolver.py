@@ -20,9 +20,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._kernels import hqp as KH
 from .._kernels import linalg as K
 from .._kernels import packed
+from .._kernels import strict_hierarchy as KH
 from .._kernels.clock import TICK_SECONDS
 from .._kernels.codes import Integrator, Status, TaskKind
 from ..engine import python_reason
@@ -67,7 +67,7 @@ class HQPRun(NamedTuple):
 
     def run(self, arm: PlanarArm, q0: np.ndarray, t_grid: np.ndarray, dt: float, integrator: Integrator,
             rec: int = 1, tick: np.ndarray | None = None) -> tuple:
-        """Run :func:`peintre._kernels.hqp.hqp_loop`; the outputs of the CLIK engines
+        """Run :func:`peintre._kernels.strict_hierarchy.hqp_loop`; the outputs of the CLIK engines
         ``(q, qd, diag, err, samples, status)`` with one row per recorded step (every ``rec`` steps and the
         last, as the CLIK loop writes them; ``tick[0]``, if given, the step reached); the session gets the
         slacks and per-solve times of every step."""
