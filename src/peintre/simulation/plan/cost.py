@@ -177,7 +177,7 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
     --------
     >>> p = plan_dynamic(PlanarArm.default(), 10.0, 1e-3, 1e-3, 1, 10_000)
     >>> p.steps, p.samples, p.bytes // 10_001
-    (10000, 10001, 640)
+    (10000, 10001, 384)
     """
     n, k = arm.n, n_ticks + 1
     d = 8  # bytes per double
@@ -191,7 +191,7 @@ def plan_dynamic(arm: PlanarArm, duration: float, dt: float, h: float, nsub: int
         series += [(f"q, qd, qdd, tau, tau_cmd, integral ({x} x N each)", 6 * d * kr * n),
                    (f"reference q_d, qd_d, qdd_d ({x} x 3 x N)", 3 * d * kr * n),
                    (f"energy, r, r_d, task_error ({x} x 6)", 6 * d * kr),
-                   (f"working copies ({x} x 9N)", 9 * d * kr * n)]
+                   (f"working rows of the Result ({x} x N)", d * kr * n)]  # the loop's rows: no copies
     if noise:
         series.append(("sensor noise (K x 2N)", 2 * d * k * n))
     if reference == "joint":
