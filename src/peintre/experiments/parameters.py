@@ -25,9 +25,16 @@ __all__ = ["Parameters", "Seed", "as_declared", "type_name", "signature_types", 
 
 _NUMBER = (int, float, np.integer, np.floating)
 
-#: The type of a noise seed: a whole number >= 0 (what :func:`numpy.random.default_rng` takes); an integral
-#: float (``2.0``, as a file may write it) is taken as that whole number.
-Seed = typing.NewType("Seed", int)
+class Seed(int):
+    """The declared type of a noise seed: a whole number >= 0 (what :func:`numpy.random.default_rng` takes); an
+    integral float (``2.0``, as a file may write it) is taken as that whole number. A field typed ``Seed`` is
+    checked by :func:`peintre._validate.seed_value` (its values are plain ints).
+
+    Examples
+    --------
+    >>> as_declared("seed", 2.0, Seed), type_name(Seed)
+    (2, 'seed')
+    """
 
 
 @dataclasses.dataclass(frozen=True)

@@ -25,7 +25,7 @@ from ..errors import ConfigError, PeintreError, ShapeError
 from .levels import HierarchyResult, Level, level_violation
 from .linalg import RCOND
 
-__all__ = ["Level", "HierarchyResult", "HierarchySession", "LevelStatus", "QPSolver", "QPFailed", "QPInfeasible",
+__all__ = ["Level", "HierarchyResult", "HierarchySession", "QPSolver", "QPFailed", "QPInfeasible",
            "solve_hierarchy", "level_violation", "CascadeStatus"]
 
 

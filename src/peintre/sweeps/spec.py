@@ -1,4 +1,5 @@
-"""The sweep specification (TOML): its keys, types and names (the values are probed by :mod:`.preflight`).
+"""The sweep specification (TOML): its keys, types and names (the values are probed by
+:func:`peintre.sweeps.preflight.probe`).
 
 ::
 
