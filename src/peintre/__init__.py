@@ -57,6 +57,9 @@ from .kinematics import (
     com_jacobians,
     com_positions,
     forward_kinematics,
+    frame_jacobian,
+    frame_jdot_qd,
+    frame_pose,
     jacobian,
     jacobian_dot,
     jacobian_dot_qd,
@@ -67,6 +70,7 @@ from .kinematics import (
 )
 from .metrics import kinematic_metrics
 from .model import PlanarArm, bar_inertia
+from .model_spatial import Frame, SpatialArm
 from .redundancy import (
     Diagnostics,
     HierarchicalQP,
@@ -121,6 +125,8 @@ __all__ = [
     "PID",
     "PeintreError",
     "PlanarArm",
+    "SpatialArm",
+    "Frame",
     "Polyline",
     "PseudoInverse",
     "REFERENCE_ROBOT",
@@ -144,6 +150,9 @@ __all__ = [
     "dls",
     "forward_dynamics",
     "forward_kinematics",
+    "frame_jacobian",
+    "frame_jdot_qd",
+    "frame_pose",
     "friction_torque",
     "from_urdf",
     "gravity_vector",

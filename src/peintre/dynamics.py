@@ -1,6 +1,9 @@
-"""Rigid-body dynamics of a planar arm (Lagrange form), fast and broadcasting over batch axes ``(..., N)``.
+"""Rigid-body dynamics of a serial arm (Lagrange form), fast and broadcasting over batch axes ``(..., N)``.
 
-The equation of motion is
+The arm is a :class:`~peintre.PlanarArm` or a :class:`~peintre.model_spatial.SpatialArm`; each function
+dispatches on the model's kind here, at the boundary (a spatial arm runs :mod:`peintre._spatial`, its
+kernels the spatial recursions: composite rigid bodies, Newton-Euler, articulated bodies, and a Coriolis
+matrix in Pinocchio's ``computeCoriolisMatrix`` convention, Christoffel-consistent). The equation of motion is
 
     ``M(q) qdd + C(q, qd) qd + G(q) + tau_f(qd) = tau``
 
@@ -20,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _spatial
 from ._kernels import FAST_MISS as _FAST_MISS
 from ._kernels import Entry
 from ._kernels import arm_params as _arm
@@ -44,6 +48,7 @@ from ._kernels.batch import (
 from ._validate import broadcast, joint_array
 from .kinematics import com_jacobians
 from .model import PlanarArm
+from .model_spatial import SpatialArm
 
 __all__ = [
     "mass_matrix",
@@ -79,12 +84,12 @@ def _slow(n: int, named: tuple[tuple[str, Any], ...]) -> tuple[list[np.ndarray],
     return [np.ascontiguousarray(a).reshape(-1, n) for a in arrs], shape
 
 
-def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
+def mass_matrix(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
     """Joint-space inertia matrix ``M(q)``.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
         The robot.
     q : array_like, shape (..., N)
         Joint angles (rad).
@@ -116,6 +121,8 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.mass_matrix(arm, q)
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty((Q.shape[0], n, n))
@@ -123,12 +130,12 @@ def mass_matrix(arm: PlanarArm, q: Any) -> np.ndarray:
     return out.reshape((*shape, n, n))
 
 
-def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+def coriolis_matrix(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     """Coriolis and centrifugal matrix ``C(q, qd)`` in Christoffel form.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s), broadcast together.
 
@@ -160,6 +167,8 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.coriolis_matrix(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty((Q.shape[0], n, n))
@@ -167,12 +176,12 @@ def coriolis_matrix(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     return out.reshape((*shape, n, n))
 
 
-def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
+def gravity_vector(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
     """Gravity torque ``G(q) = dU/dq``.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q : array_like, shape (..., N)
         Joint angles (rad).
 
@@ -201,6 +210,8 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.gravity_vector(arm, q)
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty(Q.shape)
@@ -208,12 +219,12 @@ def gravity_vector(arm: PlanarArm, q: Any) -> np.ndarray:
     return out.reshape((*shape, n))
 
 
-def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+def bias_forces(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     """Bias torque ``C(q, qd) qd + G(q)`` (no friction): the torque needed for ``qdd = 0``.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s).
 
@@ -242,6 +253,8 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.bias_forces(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty(Q.shape)
@@ -249,12 +262,12 @@ def bias_forces(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     return out.reshape((*shape, n))
 
 
-def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
+def friction_torque(arm: PlanarArm | SpatialArm, qd: Any) -> np.ndarray:
     """Joint friction torque, which opposes the motion.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     qd : array_like, shape (..., N)
         Joint velocities (rad/s).
 
@@ -282,6 +295,8 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.friction_torque(arm, qd)
     P, n = _arm(arm)
     (QD,), shape = _slow(n, (("qd", qd),))
     out = np.empty(QD.shape)
@@ -289,12 +304,12 @@ def friction_torque(arm: PlanarArm, qd: Any) -> np.ndarray:
     return out.reshape((*shape, n))
 
 
-def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
+def inverse_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     """Joint torques that produce the acceleration ``qdd`` at the state ``(q, qd)``.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd, qdd : array_like, shape (..., N)
         Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), broadcast together.
 
@@ -324,6 +339,8 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.inverse_dynamics(arm, q, qd, qdd)
     P, n = _arm(arm)
     (Q, QD, QDD), shape = _slow(n, (("q", q), ("qd", qd), ("qdd", qdd)))
     out = np.empty(Q.shape)
@@ -331,12 +348,12 @@ def inverse_dynamics(arm: PlanarArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     return out.reshape((*shape, n))
 
 
-def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
+def forward_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     """Joint accelerations under the torques ``tau`` at the state ``(q, qd)``.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s).
     tau : array_like, shape (..., N)
@@ -368,6 +385,8 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.forward_dynamics(arm, q, qd, tau)
     P, n = _arm(arm)
     (Q, QD, TAU), shape = _slow(n, (("q", q), ("qd", qd), ("tau", tau)))
     out = np.empty(Q.shape)
@@ -375,7 +394,7 @@ def forward_dynamics(arm: PlanarArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     return out.reshape((*shape, n))
 
 
-def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
+def _energies(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q), _arr(qd)
@@ -385,6 +404,8 @@ def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
                 return out[0], out[1]
     except _FAST_MISS:
         pass
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.energies(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     kin, pot = np.empty(Q.shape[0]), np.empty(Q.shape[0])
@@ -392,12 +413,12 @@ def _energies(arm: PlanarArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
     return kin.reshape(shape), pot.reshape(shape)
 
 
-def kinetic_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+def kinetic_energy(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     """Kinetic energy of the arm.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s).
 
@@ -419,12 +440,12 @@ def kinetic_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
     return _energies(arm, q, qd)[0]
 
 
-def potential_energy(arm: PlanarArm, q: Any) -> np.ndarray:
+def potential_energy(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
     """Gravitational potential energy of the arm (zero at the base height).
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q : array_like, shape (..., N)
         Joint angles (rad).
 
@@ -443,17 +464,18 @@ def potential_energy(arm: PlanarArm, q: Any) -> np.ndarray:
     >>> float(potential_energy(arm, [np.pi / 2]).round(12))  # m g l / 2, pointing up
     9.81
     """
-    _arm(arm)
+    if type(arm) is not SpatialArm:
+        _arm(arm)
     qa = joint_array(q, arm.n, "q")
     return _energies(arm, qa, np.zeros(qa.shape))[1]
 
 
-def total_energy(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
+def total_energy(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     """Total mechanical energy ``T + U`` (J), conserved without torque and friction.
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s).
 
@@ -481,7 +503,7 @@ def mass_matrix_dot(arm: PlanarArm, q: Any, qd: Any) -> np.ndarray:
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm (a planar chain only: its closed form)
     q, qd : array_like, shape (..., N)
         Joint angles (rad) and velocities (rad/s).
 

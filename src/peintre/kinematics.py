@@ -1,4 +1,8 @@
-"""Forward and differential kinematics of a planar arm, broadcasting over batch axes ``(..., N)``.
+"""Forward and differential kinematics of a serial arm, broadcasting over batch axes ``(..., N)``.
+
+The frame functions (:func:`frame_pose`, :func:`frame_jacobian`, :func:`frame_jdot_qd`) take either kind of
+model, a :class:`~peintre.model_spatial.SpatialArm` or a :class:`~peintre.PlanarArm` (as the same chain in
+the plane z = 0); the others are the planar chain's closed forms.
 
 With the absolute angles ``theta_i = beta + (q_1 + o_1) + ... + (q_i + o_i)`` (base angle ``beta``,
 joint offsets ``o_i``; both zero on the reference arm) the tip is
@@ -12,12 +16,14 @@ from typing import Any
 
 import numpy as np
 
+from . import _spatial
 from ._kernels import FAST_MISS as _FAST_MISS
 from ._kernels import Entry
 from ._kernels import arm_params as _packed
 from ._kernels.batch import fk_one, jac_one, jdot_qd_one
 from ._validate import broadcast, joint_array
 from .model import PlanarArm, check_arm
+from .model_spatial import SpatialArm
 
 _F64 = np.float64
 _F64D = np.dtype(_F64)  #: the fast paths take float64 arrays only (ints, complex: the checked path)
@@ -36,6 +42,9 @@ __all__ = [
     "com_jacobians",
     "manipulability",
     "singular_values",
+    "frame_pose",
+    "frame_jacobian",
+    "frame_jdot_qd",
 ]
 
 
@@ -407,3 +416,113 @@ def manipulability(arm: PlanarArm, q: Any, *, orientation: bool = False) -> np.n
     0.0
     """
     return np.prod(singular_values(arm, q, orientation=orientation), axis=-1)
+
+
+_TWIN = "_peintre_spatial_twin"  # the SpatialArm of a PlanarArm, cached on the (frozen) planar instance
+
+
+def _as_spatial(arm: PlanarArm | SpatialArm) -> SpatialArm:
+    """``arm`` itself if spatial, else its planar chain as a :class:`SpatialArm` (cached), else ArgumentTypeError."""
+    if type(arm) is SpatialArm:
+        return arm
+    check_arm(arm)
+    try:
+        return arm.__dict__[_TWIN]
+    except KeyError:
+        twin = SpatialArm.from_planar(arm)
+        object.__setattr__(arm, _TWIN, twin)
+        return twin
+
+
+def frame_pose(arm: PlanarArm | SpatialArm, q: Any, frame: str | None = None) -> np.ndarray:
+    """World pose of a frame of the arm (the tip by default).
+
+    Parameters
+    ----------
+    arm : SpatialArm or PlanarArm
+        The robot (a planar arm is its chain in the plane z = 0, with the frames ``base``, ``link1`` ..
+        ``linkN`` and ``tip``).
+    q : array_like, shape (..., N)
+        Joint positions (rad, or m for a prismatic joint).
+    frame : str, optional
+        A name of ``arm.frame_names``; default ``arm.tip``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        The homogeneous transform ``T = [[R, p], [0, 1]]`` of the frame in the world (m).
+
+    Notes
+    -----
+    ``T = B X_1 J_1(q_1) X_2 J_2(q_2) ... X_k J_k(q_k) F`` with ``B`` the base pose, ``X_i`` joint i's
+    placement, ``J_i`` its motion (a rotation about, or a translation along, its axis) and ``F`` the frame's
+    placement in body k.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0, 1.0], [1.0, 1.0])
+    >>> frame_pose(arm, [np.pi / 2, 0.0])[:3, 3].round(12).tolist()
+    [0.0, 2.0, 0.0]
+    """
+    return _spatial.frame_pose(_as_spatial(arm), q, frame)
+
+
+def frame_jacobian(arm: PlanarArm | SpatialArm, q: Any, frame: str | None = None) -> np.ndarray:
+    """Jacobian of a frame (the tip by default): its origin's velocity, then its angular velocity, in world axes.
+
+    Parameters
+    ----------
+    arm : SpatialArm or PlanarArm
+    q : array_like, shape (..., N)
+        Joint positions (rad, or m).
+    frame : str, optional
+        A name of ``arm.frame_names``; default ``arm.tip``.
+
+    Returns
+    -------
+    ndarray, shape (..., 6, N)
+        ``J`` with ``(pdot, omega) = J qd``: rows 0..2 in m/rad (m/s per rad/s), rows 3..5 dimensionless;
+        Pinocchio's ``LOCAL_WORLD_ALIGNED`` Jacobian.
+
+    Notes
+    -----
+    Column j of a joint below the frame's body: ``(a_j x (p - o_j), a_j)`` for a revolute joint of world axis
+    ``a_j`` through ``o_j``, ``(a_j, 0)`` for a prismatic one; zero for the joints beyond the frame.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0, 1.0], [1.0, 1.0])
+    >>> frame_jacobian(arm, [0.0, 0.0])[[1, 5]].tolist()  # y velocity, z angular velocity
+    [[2.0, 1.0], [1.0, 1.0]]
+    """
+    return _spatial.frame_jacobian(_as_spatial(arm), q, frame)
+
+
+def frame_jdot_qd(arm: PlanarArm | SpatialArm, q: Any, qd: Any, frame: str | None = None) -> np.ndarray:
+    """``Jdot(q, qd) qd`` of a frame: its acceleration when ``qdd = 0``.
+
+    Parameters
+    ----------
+    arm : SpatialArm or PlanarArm
+    q, qd : array_like, shape (..., N)
+        Joint positions (rad, or m) and velocities (rad/s, or m/s), broadcast together.
+    frame : str, optional
+        A name of ``arm.frame_names``; default ``arm.tip``.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        The classical linear acceleration of the frame's origin (m/s^2), then the angular acceleration
+        (rad/s^2), world axes, at ``qdd = 0``.
+
+    Notes
+    -----
+    ``(pddot, omegadot) = J qdd + Jdot qd``, with :func:`frame_jacobian`'s ``J``.
+
+    Examples
+    --------
+    >>> arm = PlanarArm.from_bars([1.0], [1.0])
+    >>> frame_jdot_qd(arm, [0.0], [2.0])[:3].round(12).tolist()  # centripetal: -l w^2 along x
+    [-4.0, 0.0, 0.0]
+    """
+    return _spatial.frame_jdot_qd(_as_spatial(arm), q, qd, frame)
