@@ -282,9 +282,9 @@ def _joint_limits(
     rd: _Reader, j: ET.Element, where: str, fields: dict[str, list[float]], notes: list[str], own: bool
 ) -> None:
     lim = j.find("limit")
-    revolute = j.get("type") == "revolute"
+    revolute = j.get("type") in ("revolute", "prismatic")  # URDF: both need a <limit>
     if revolute and lim is None:
-        raise rd.error("a revolute joint needs a <limit> (use type continuous for no limits)", where)
+        raise rd.error(f"a {j.get('type')} joint needs a <limit> (use type continuous for no limits)", where)
     lo, hi = -math.inf, math.inf
     effort = velocity = math.inf
     if lim is not None:
