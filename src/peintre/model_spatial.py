@@ -183,9 +183,9 @@ class SpatialArm:
 
     def __post_init__(self) -> None:
         n = self._check_chain()
+        self._check_names(n)  # first: the other checks name the joint or the link
         self._check_bodies(n)
         self._check_joint_fields(n)
-        self._check_names(n)
 
     # -- the checks of the constructor ----------------------------------------------------------
     def _set(self, key: str, value: Any) -> None:
