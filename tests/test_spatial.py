@@ -339,3 +339,18 @@ def test_a_tip_on_the_fingers_chain_moves_the_finger():
     assert arm.n == 8 and bool(arm.prismatic[-1]) and arm.q_max[-1] == pytest.approx(0.04)
     T0, T1 = kin.frame_pose(arm, np.zeros(8)), kin.frame_pose(arm, np.r_[np.zeros(7), 0.03])
     assert np.linalg.norm(T1[:3, 3] - T0[:3, 3]) == pytest.approx(0.03, abs=1e-15)
+
+
+# -- load_robot: planar or spatial by what the file holds -------------------------------------------------
+def test_load_robot_reads_a_spatial_file_as_a_spatial_arm_and_a_planar_one_as_planar(tmp_path):
+    with pytest.warns(UserWarning, match="arm7_finger_joint1"):
+        arm = peintre.load_robot(ROBOTS / "arm7_hand.urdf", tip="arm7_hand_tcp")
+    assert isinstance(arm, SpatialArm) and arm.n == 7
+    mj = peintre.load_robot(MJCF, tip="attachment_site")
+    assert isinstance(mj, SpatialArm) and mj.joint_names[0] == "shoulder_pan"
+    planar = tmp_path / "spatial_name.urdf"  # a planar chain stays planar, whatever the file's name
+    planar.write_text(to_urdf(peintre.PlanarArm.default()))
+    assert peintre.load_robot(planar) == peintre.PlanarArm.default()
+    with pytest.warns(UserWarning, match="tip: 'tool', the only leaf"):
+        yaw_pitch_pitch = peintre.load_robot(ROBOTS / "spatial3_refused.urdf")  # refused by the planar reader
+    assert isinstance(yaw_pitch_pitch, SpatialArm) and yaw_pitch_pitch.n == 3 and yaw_pitch_pitch.tip == "tool"

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 from pathlib import Path
 from typing import Any
 
 from ..errors import ArgumentTypeError, ConfigError
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from .toml_read import robot_from_toml
 
 __all__ = ["ROBOTS_DIR", "REFERENCE_ROBOT", "shipped_robots", "load_robot", "robot_file_kind"]
@@ -32,7 +34,7 @@ def shipped_robots() -> dict[str, Path]:
 
 
 # Alike on purpose: the numpydoc Returns/Raises sections of robot_from_toml (text and files, one contract).
-def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
+def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm | SpatialArm:
     """Load a robot file (TOML, URDF or MJCF, told apart by content), or a shipped robot by name.
 
     Parameters
@@ -47,7 +49,12 @@ def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
 
     Returns
     -------
-    PlanarArm
+    PlanarArm or SpatialArm
+        A planar chain (revolute joints with parallel axes) is a :class:`PlanarArm`; any other serial
+        chain of a URDF or MJCF a :class:`~peintre.model_spatial.SpatialArm`
+        (:func:`~peintre.description.urdf.spatial.spatial_from_urdf`,
+        :func:`~peintre.description.mjcf_spatial.spatial_from_mjcf`: the chain from the base to ``tip=``,
+        the joints off it locked at zero, named in a warning).
 
     Raises
     ------
@@ -87,6 +94,10 @@ def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
     except OSError as exc:
         raise ConfigError(f"cannot read: {exc.strerror or exc}", source=str(p)) from exc
     kind = robot_file_kind(text)
+    if kind in ("urdf", "mjcf"):
+        spatial = _spatial_chain(p, kind, kwargs)
+        if spatial is not None:
+            return spatial
     if kind == "urdf":
         from .urdf import from_urdf
 
@@ -107,6 +118,26 @@ def load_robot(path: str | os.PathLike[str], **kwargs: Any) -> PlanarArm:
             source=str(p),
         )
     return robot_from_toml(text, source=str(p), name=p.stem)
+
+
+def _spatial_chain(p: Path, kind: str, kwargs: dict[str, Any]) -> SpatialArm | None:
+    """The file's chain as a :class:`SpatialArm` if its axes are not all parallel (else None: a planar arm).
+
+    The notes of the import (the joints locked, the tip chosen) are warned, as the planar readers do.
+    """
+    from .mjcf import MjcfWarning
+    from .mjcf_spatial import mjcf_tree, spatial_from_mjcf
+    from .spatial_tree import is_planar_tree
+    from .urdf import UrdfWarning
+    from .urdf.spatial import spatial_from_urdf, urdf_tree
+
+    tree = urdf_tree(p)[0] if kind == "urdf" else mjcf_tree(p)[0]
+    if is_planar_tree(tree, kwargs.get("tip")):
+        return None
+    arm = (spatial_from_urdf if kind == "urdf" else spatial_from_mjcf)(p, **kwargs)
+    for note in arm.notes:
+        warnings.warn(f"{p}: {note}", UrdfWarning if kind == "urdf" else MjcfWarning, stacklevel=3)
+    return arm
 
 
 _XML_ROOT = re.compile(r"<\s*([A-Za-z_][\w.-]*)")

@@ -13,6 +13,7 @@ Sites are frames of the body they sit on. ``armature`` becomes the armature, ``d
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 
@@ -87,7 +88,7 @@ def _model_name(model) -> str:  # noqa: ANN001
     return model.names[: model.names.find(b"\0")].decode() or "arm"
 
 
-def spatial_from_mjcf(path_or_xml: str | os.PathLike[str], *, tip: str | None = None,
+def spatial_from_mjcf(path_or_xml: str | os.PathLike[str], *, tip: str | None = None, gravity: Any = None,
                       name: str | None = None) -> SpatialArm:
     """Import the chain from an MJCF's world body to ``tip`` (a body or a site) as a
     :class:`~peintre.model_spatial.SpatialArm`.
@@ -98,6 +99,8 @@ def spatial_from_mjcf(path_or_xml: str | os.PathLike[str], *, tip: str | None = 
         An MJCF file, or MJCF text.
     tip : str, optional
         The body or site at the end of the chain; default the tree's only leaf (several are refused, named).
+    gravity : array_like, shape (3,), optional
+        Gravity in the world (m/s^2); default the model's ``<option gravity>``.
     name : str, optional
         The arm's name; default the ``<mujoco model>``.
 
@@ -116,5 +119,5 @@ def spatial_from_mjcf(path_or_xml: str | os.PathLike[str], *, tip: str | None = 
     >>> arm.n, float(arm.armature[0]), arm.is_planar
     (2, 0.1, False)
     """
-    tree, model_name, gravity = mjcf_tree(path_or_xml)
-    return spatial_arm(tree, tip, name=model_name if name is None else name, gravity=gravity)
+    tree, model_name, g = mjcf_tree(path_or_xml)
+    return spatial_arm(tree, tip, name=model_name if name is None else name, gravity=g if gravity is None else gravity)

@@ -18,7 +18,7 @@ from ..errors import ConfigError, UnknownNameError, locate
 from ..model_spatial import Frame, SpatialArm
 from .chain3d import Body
 
-__all__ = ["TreeJoint", "Tree", "spatial_arm"]
+__all__ = ["TreeJoint", "Tree", "spatial_arm", "is_planar_tree"]
 
 MOVING_KINDS = ("revolute", "continuous", "prismatic")
 
@@ -61,6 +61,39 @@ class Tree:
             path.append(by_child[link])
             link = by_child[link].parent
         return path[::-1]
+
+
+def _world_axes(tree: Tree) -> dict[str, tuple[str, np.ndarray]]:
+    """Each moving joint's ``(kind, axis in the root's frame at q = 0)``."""
+    pose = {tree.root: np.eye(4)}
+    out = {}
+    stack = [tree.root]
+    while stack:
+        link = stack.pop()
+        for j in tree.children(link):
+            pose[j.child] = pose[link] @ j.placement
+            if j.kind in MOVING_KINDS:
+                out[j.name] = (j.kind, pose[j.child][:3, :3] @ j.axis)
+            stack.append(j.child)
+    return out
+
+
+def is_planar_tree(tree: Tree, tip: str | None) -> bool:
+    """True if the file is a planar chain: what decides between a :class:`~peintre.PlanarArm` and a
+    :class:`SpatialArm` (what the file holds, never its name).
+
+    With ``tip``, the moving joints of the chain to it must all be revolute with parallel axes. Without it,
+    the revolute joints of the whole tree must have parallel axes (a slider or a free body off the arm, as
+    in a scene, does not make the arm spatial: the planar reader leaves them out, named).
+    """
+    axes = _world_axes(tree)
+    if tip is not None and tip in tree.bodies:
+        names = {j.name for j in tree.path_to(tip)}
+        axes = {k: v for k, v in axes.items() if k in names}
+        if any(kind == "prismatic" for kind, _ in axes.values()):
+            return False
+    units = [a / np.linalg.norm(a) for kind, a in axes.values() if kind != "prismatic"]
+    return all(np.linalg.norm(np.cross(units[0], u)) < 1e-9 for u in units)
 
 
 def _choose_tip(tree: Tree, tip: str | None) -> str:
