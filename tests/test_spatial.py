@@ -354,3 +354,14 @@ def test_load_robot_reads_a_spatial_file_as_a_spatial_arm_and_a_planar_one_as_pl
     with pytest.warns(UserWarning, match="tip: 'tool', the only leaf"):
         yaw_pitch_pitch = peintre.load_robot(ROBOTS / "spatial3_refused.urdf")  # refused by the planar reader
     assert isinstance(yaw_pitch_pitch, SpatialArm) and yaw_pitch_pitch.n == 3 and yaw_pitch_pitch.tip == "tool"
+
+
+def test_robot_show_prints_the_chain_the_locked_joints_and_the_frames(capsys):
+    from peintre.cli import main
+
+    assert main(["robot", "show", str(ROBOTS / "arm7_hand.urdf"), "--tip", "arm7_hand_tcp"]) == 0
+    out = capsys.readouterr().out
+    assert "7 joints" in out and "tip 'arm7_hand_tcp'" in out
+    assert "  4  arm7_joint4          revolute" in out and "-3.072" in out  # its limits
+    assert "note: joint 'arm7_finger_joint1' (prismatic) is off the chain: locked at zero" in out
+    assert "frames: arm7_link0, arm7_link1" in out

@@ -298,6 +298,9 @@ def cmd_robot(args: argparse.Namespace) -> int:
     _out_file(args.out, "--out")
     arm = _arm(args.file, args.tip)
     if args.action == "show":
+        if hasattr(arm, "summary"):  # a spatial chain: its joints, locked joints and frames
+            print(arm.summary())
+            return EXIT_OK
         print(arm)
         print(f"reach {arm.reach:.6g} m, total mass {float(arm.masses.sum()):.6g} kg")
         return EXIT_OK

@@ -355,6 +355,32 @@ class SpatialArm:
             world.append(R @ a)
         return bool(all(np.linalg.norm(np.cross(world[0], w)) < 1e-9 for w in world))
 
+    def summary(self) -> str:
+        """The chain as text: each joint (kind, world axis at ``q = 0``, limits, armature, friction), the joints
+        locked and the links merged by the importer (the notes), the frames.
+
+        Examples
+        --------
+        >>> print(SpatialArm.from_planar(PlanarArm.from_bars([1.0], [2.0])).summary().splitlines()[1])
+        1 joint, 2 kg; base frame 'base', tip 'tip'
+        """
+        lines = [f"SpatialArm {self.name!r}" + (f" from {self.source}" if self.source else ""),
+                 f"{self.n} joint{'s' if self.n > 1 else ''}, {float(self.masses.sum()):.6g} kg; "
+                 f"base frame {self.base_name!r}, tip {self.tip!r}",
+                 "  #  joint                kind       axis (world, q = 0)       q_min     q_max    qd_max   "
+                 "tau_max  armature  viscous  coulomb"]
+        R = self.base[:3, :3].copy()
+        for i in range(self.n):
+            R = R @ self.placements[i][:3, :3]
+            axis = " ".join(f"{v:+.3f}" for v in R @ self.axes[i])
+            kind = "prismatic" if self.prismatic[i] else "revolute"
+            nums = " ".join(f"{float(getattr(self, k)[i]):9.4g}" for k in ("q_min", "q_max", "qd_max", "tau_max",
+                                                                             "armature", "viscous", "coulomb"))
+            lines.append(f"{i + 1:3d}  {self.joint_names[i]:<20} {kind:<10} {axis:<24} {nums}")
+        lines += [f"note: {note}" for note in self.notes]
+        lines.append("frames: " + ", ".join(self.frame_names))
+        return "\n".join(lines)
+
     # -- constructors ---------------------------------------------------------------------------
     @classmethod
     def from_planar(cls, arm: PlanarArm) -> SpatialArm:
