@@ -59,6 +59,11 @@ def _run(arm: SpatialArm, driver: Callable[..., None], named: tuple[tuple[str, A
          *extra: Any) -> np.ndarray:
     """Validate and broadcast the joint arrays ``named``, run ``driver`` over the batch, shape ``(..., *tail)``."""
     n = arm.n
+    if all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,) for _, v in named) \
+            and all(np.isfinite(v).all() for _, v in named):  # one state, already valid: no broadcasting
+        one = np.empty((1, *tail))
+        driver(packed_spatial(arm), *(np.ascontiguousarray(v).reshape(1, n) for _, v in named), *extra, one)
+        return one[0]
     arrs = broadcast(*((name, joint_array(v, n, name)) for name, v in named))
     shape = arrs[0].shape[:-1]
     flat = [np.ascontiguousarray(a).reshape(-1, n) for a in arrs]
