@@ -365,3 +365,15 @@ def test_robot_show_prints_the_chain_the_locked_joints_and_the_frames(capsys):
     assert "  4  arm7_joint4          revolute" in out and "-3.072" in out  # its limits
     assert "note: joint 'arm7_finger_joint1' (prismatic) is off the chain: locked at zero" in out
     assert "frames: arm7_link0, arm7_link1" in out
+
+
+def test_joint_arrays_are_checked_at_the_boundary(arm7):
+    with pytest.raises(ShapeError, match=r"q: expected shape \(\.\.\., 7\) for a 7-joint arm, got \(6,\)"):
+        dyn.mass_matrix(arm7, np.zeros(6))
+    with pytest.raises(ShapeError, match="qd"):
+        dyn.bias_forces(arm7, np.zeros(7), np.r_[np.zeros(6), np.nan])
+    with pytest.raises(peintre.errors.ArgumentTypeError):
+        kin.frame_pose(arm7, np.zeros(7, dtype=complex))
+    with pytest.raises(peintre.errors.ArgumentTypeError, match="expected a PlanarArm, got SpatialArm"):
+        kin.forward_kinematics(arm7, np.zeros(7))  # the planar closed forms say so, by name
+    assert rel(dyn.gravity_vector(arm7, np.zeros(7, dtype=int)), dyn.gravity_vector(arm7, np.zeros(7))) == 0.0
