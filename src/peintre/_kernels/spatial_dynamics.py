@@ -216,12 +216,14 @@ def spatial_aba_k(P, q, qd, tau, out):  # noqa: ANN001, ANN201
 def spatial_energy_k(P, q, qd, out):  # noqa: ANN001, ANN201
     """``out = (T, U)``: ``T = sum_i 1/2 V_i . I_i V_i + 1/2 A_i qd_i^2``, ``U = -sum_i m_i g . c_i`` (J)."""
     n = q.shape[0]
-    S, V, I6 = _state(P, q, qd)
+    R, p, S, V = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
+    motion_k(P, q, qd, R, p, S, V)
+    I6 = np.empty((n, 6, 6))
+    _inertias(P, R, p, I6)
     kin = pot = 0.0
-    g = P[n, 0:3]
     for i in range(n):
         kin += 0.5 * (V[i] @ (I6[i] @ V[i]) + P[i, 31] * qd[i] * qd[i])
-        # m c = the linear momentum's moment part: I6[3:6, 0:3] = m [c]x^T, so m c is read from its entries
-        mc0, mc1, mc2 = I6[i, 4, 2], I6[i, 5, 0], I6[i, 3, 1]
-        pot -= g[0] * mc0 + g[1] * mc1 + g[2] * mc2
+        for a in range(3):  # the centre of mass c_i = p_i + R_i com_i
+            c = p[i, a] + R[i, a, 0] * P[i, 19] + R[i, a, 1] * P[i, 20] + R[i, a, 2] * P[i, 21]
+            pot -= P[i, 18] * P[n, a] * c
     out[0], out[1] = kin, pot
