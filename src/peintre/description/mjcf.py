@@ -225,7 +225,7 @@ def _path(t: _Mj, b: int) -> list[int]:
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
-# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in chain3d.
 def read_mjcf(
     path_or_xml: str | os.PathLike[str],
     *,
@@ -357,7 +357,7 @@ def _gravity(source: str, model: Any, gravity: Any) -> tuple[np.ndarray | None, 
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
-# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in chain3d.
 def from_mjcf(
     path_or_xml: str | os.PathLike[str],
     *,

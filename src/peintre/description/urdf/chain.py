@@ -67,7 +67,7 @@ def _choose_tip(doc: _Urdf, tip: str | None, notes: list[str], quiet: bool) -> s
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
-# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in chain3d.
 def read_urdf(
     path_or_xml: str | os.PathLike[str],
     *,
@@ -191,7 +191,7 @@ def _chain_body(doc: _Urdf, path: list[ET.Element], k: int, nxt: ET.Element | No
 
 
 # Alike on purpose: read_urdf/from_urdf and read_mjcf/from_mjcf take the same keywords (tip=, gravity=,
-# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in _chain3d.
+# name=) with the same numpydoc text, since load_robot passes them to either; the shared work is in chain3d.
 def from_urdf(
     path_or_xml: str | os.PathLike[str],
     *,
