@@ -44,7 +44,7 @@ if str(ROOT / "src") not in sys.path:
     sys.path.insert(0, str(ROOT / "src"))
 
 import peintre  # noqa: E402
-from peintre._kernels import hqp as KH  # noqa: E402
+from peintre._kernels import strict_hierarchy as KH  # noqa: E402
 from peintre.control import HQPTaskSpace  # noqa: E402
 from peintre.experiments.control import TASK_Q_GUESS, _start_on_circle  # noqa: E402
 from peintre.redundancy import HierarchicalQP, JointBand, JointLimits, Level, solve_hierarchy  # noqa: E402
