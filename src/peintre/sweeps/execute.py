@@ -399,8 +399,10 @@ class _Engine:
                     bar.update(stats[-1])
                     if on_chunk is not None:
                         on_chunk(stats[-1])
-            except BaseException:
+            except BaseException as exc:
                 self.client.cancel(list(futures))
+                if _interrupted(exc):  # Ctrl-C, however deep in Dask's waiting it landed
+                    raise KeyboardInterrupt from None
                 raise
         return stats
 
@@ -409,3 +411,16 @@ class _Engine:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is a Ctrl-C: a KeyboardInterrupt, or an error raised while one was being handled (the
+    interrupt can land inside ``as_completed``'s condition variable, whose exit then fails with "cannot release
+    un-acquired lock": the user pressed Ctrl-C, the sweep must exit 130, not report a crash)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__context__
+    return False
