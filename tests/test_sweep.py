@@ -374,14 +374,15 @@ def test_the_sweeps_own_cluster_is_quiet_and_warms_its_workers() -> None:
 def test_a_ctrl_c_that_lands_inside_dasks_waiting_is_still_an_interrupt() -> None:
     """Ctrl-C inside ``as_completed``'s condition variable surfaces as "cannot release un-acquired lock" (a
     RuntimeError while the KeyboardInterrupt is handled): the sweep reads it as the interrupt it is (exit 130)."""
-    from peintre.sweeps.execute import _interrupted
+    from peintre.sweeps.execute import _interrupt_of
 
+    ctrl_c = KeyboardInterrupt()
     try:
         try:
-            raise KeyboardInterrupt
+            raise ctrl_c
         except KeyboardInterrupt:
             raise RuntimeError("cannot release un-acquired lock") from None
     except RuntimeError as exc:
         landed = exc
-    assert _interrupted(landed) and _interrupted(KeyboardInterrupt())
-    assert not _interrupted(RuntimeError("a real failure")) and not _interrupted(ValueError())
+    assert _interrupt_of(landed) is ctrl_c and _interrupt_of(ctrl_c) is ctrl_c
+    assert _interrupt_of(RuntimeError("a real failure")) is None and _interrupt_of(ValueError()) is None

@@ -401,8 +401,9 @@ class _Engine:
                         on_chunk(stats[-1])
             except BaseException as exc:
                 self.client.cancel(list(futures))
-                if _interrupted(exc):  # Ctrl-C, however deep in Dask's waiting it landed
-                    raise KeyboardInterrupt from None
+                interrupt = _interrupt_of(exc)
+                if interrupt is not None:  # Ctrl-C, however deep in Dask's waiting it landed: the user's own
+                    raise interrupt from None
                 raise
         return stats
 
@@ -413,14 +414,15 @@ class _Engine:
             self.cluster.close()
 
 
-def _interrupted(exc: BaseException) -> bool:
-    """Whether ``exc`` is a Ctrl-C: a KeyboardInterrupt, or an error raised while one was being handled (the
-    interrupt can land inside ``as_completed``'s condition variable, whose exit then fails with "cannot release
-    un-acquired lock": the user pressed Ctrl-C, the sweep must exit 130, not report a crash)."""
+def _interrupt_of(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C behind ``exc``: ``exc`` itself, or the KeyboardInterrupt that was being handled when it was
+    raised (the interrupt can land inside ``as_completed``'s condition variable, whose exit then fails with
+    "cannot release un-acquired lock": the user pressed Ctrl-C, the sweep must exit 130, not report a crash);
+    None for any other error."""
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
-            return True
+            return exc
         seen.add(id(exc))
         exc = exc.__context__
-    return False
+    return None
