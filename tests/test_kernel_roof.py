@@ -20,6 +20,7 @@ from peintre._kernels import (
     clik,
     codes,
     control,
+    kinds,
     linalg,
     loop,
     objectives,
@@ -51,10 +52,13 @@ def arm() -> PlanarArm:
         (control, "fk_k", planar_kinematics),
         (control, "jac_k", planar_kinematics),
         (control, "jdot_qd_k", planar_kinematics),
-        (loop, "fk_k", planar_kinematics),
-        (plant, "forward_dynamics_aba_k", articulated),
-        (tick, "forward_dynamics_energy_k", articulated),
-        (loop, "forward_dynamics_energy_k", articulated),
+        (kinds, "fk_k", planar_kinematics),
+        (kinds, "forward_dynamics_aba_k", articulated),
+        (kinds, "forward_dynamics_energy_k", articulated),
+        (loop, "tip_m", kinds),
+        (plant, "fd_m", kinds),
+        (tick, "fd_energy_tip_m", kinds),
+        (loop, "fd_energy_tip_m", kinds),
         (clik, "pose_jac_k", objectives),
         (clik, "resolve_augmented", linalg),
     ],
@@ -72,7 +76,7 @@ def test_python_dynamic_loop_uses_the_compiled_plant() -> None:
     pyloop = importlib.import_module("peintre.simulation.python_loop")
     for name in ("tick_sense", "tick_apply", "tick_advance", "tick_finish", "tick_control"):
         assert getattr(pyloop, name) is getattr(loop, name)
-    assert pyloop.forward_dynamics_aba_k is articulated.forward_dynamics_aba_k
+    assert pyloop.fd_of is kinds.fd_of
     assert not hasattr(pyloop, "forward_dynamics_k")  # the Cholesky forward dynamics is not a second plant
 
 

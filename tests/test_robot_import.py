@@ -28,7 +28,8 @@ from peintre.errors import ConfigError
 from peintre.model import PlanarArm
 
 ROBOTS = Path(__file__).parent / "robots"
-URDFS = ["pendulum2_sw_hanging", "pendulum2_sw_rotated", "pendulum2_sw_across", "arm3_ros_xacro", "arm3_onshape"]
+URDFS = ["pendulum2_sw_hanging", "pendulum2_sw_rotated", "pendulum2_sw_across", "pendulum2_sw_bare", "arm3_ros_xacro",
+         "arm3_onshape"]
 MJCFS = ["arm3_mujoco"]
 STATES = 20
 TOL = 1e-9

@@ -155,7 +155,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = dict(parse_override(s) for s in args.set or [])
     exp.check_names(params, source="--set")  # by name and form before anything runs (types: when it binds)
     out = _out_dir(args.out)
-    arm = _arm(args.robot)
+    arm = _arm(args.robot, args.tip)
     video = () if args.no_video else ("gif",)
     from .simulation.plan import observe
     from .simulation.progress import reporting
@@ -208,7 +208,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     study = load_study(args.study)
     robot = args.robot or (str(study.robot) if study.robot else None)
     out = _out_dir(args.out)
-    arm = _arm(robot)
+    arm = _arm(robot, args.tip)
     video = () if args.no_video else tuple(args.video.split(","))
     for v in video:
         if v not in ("gif", "mp4"):
@@ -402,6 +402,7 @@ def _add_run(sub: Any) -> None:
     s.add_argument("name", help="experiment name (see `peintre list`)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (TOML value)")
     s.add_argument("--robot", metavar="FILE", help="robot file, TOML, URDF or MJCF (default: the reference arm)")
+    s.add_argument("--tip", metavar="NAME", help="URDF link or MJCF site/body taken as the tip of --robot")
     s.add_argument("--out", default="peintre-out", metavar="DIR", help="output folder (default peintre-out)")
     s.add_argument("--json", action="store_true", help="print the report as JSON")
     s.add_argument("--no-video", action="store_true", help="skip the animation")
@@ -419,6 +420,7 @@ def _add_study(sub: Any) -> None:
     s.add_argument(
         "--robot", metavar="FILE", help="robot file (TOML, URDF or MJCF) replacing the default arm everywhere"
     )
+    s.add_argument("--tip", metavar="NAME", help="URDF link or MJCF site/body taken as the tip of --robot")
     s.add_argument("--study", metavar="FILE", help="a study TOML file (default: the shipped study)")
     s.add_argument("--only", nargs="+", metavar="NAME", help="run only these experiments (ids or names)")
     s.add_argument("--no-video", action="store_true", help="skip the animations")

@@ -142,7 +142,8 @@ class PlanarArm:
     Parameters
     ----------
     lengths : array_like, shape (N,)
-        Link lengths l_i (m), joint i to joint i+1.
+        Link lengths l_i (m), joint i to joint i+1 (the last: joint N to the tip), positive; the last may be 0
+        (the tip at the last joint, as a file whose last link carries no tool point).
     masses : array_like, shape (N,)
         Link masses m_i (kg).
     com : array_like, shape (N,)
@@ -243,7 +244,7 @@ class PlanarArm:
                     value=raw,
                 )
             for i, v in enumerate(arr):
-                msg = check_value(float(v), rule)
+                msg = check_value(float(v), "nonnegative" if key == "lengths" and i == n - 1 else rule)
                 if msg:
                     raise value_error(v)(msg, key=f"{key}[{i}]", value=float(v))
             arr.setflags(write=False)

@@ -338,6 +338,21 @@ class SpatialArm:
                                key="frame", value=name)
 
     @property
+    def reach(self) -> float:
+        """An upper bound of the tip's distance from the first joint (m): the lengths of the offsets between
+        consecutive joints (prismatic joints at their upper limit, when finite) plus the tip frame's offset.
+
+        Examples
+        --------
+        >>> SpatialArm.from_planar(PlanarArm.default()).reach
+        2.0
+        """
+        offsets = float(np.linalg.norm(self.placements[1:, :3, 3], axis=1).sum())
+        travel = np.where(self.prismatic, np.abs(np.where(np.isfinite(self.q_max), self.q_max, 0.0)), 0.0)
+        parent, X = self.frame(None)
+        return offsets + float(travel.sum()) + (float(np.linalg.norm(X[:3, 3])) if parent >= 0 else 0.0)
+
+    @property
     def is_planar(self) -> bool:
         """True if every joint is revolute and all axes are parallel in the world at ``q = 0``.
 
@@ -429,3 +444,18 @@ class SpatialArm:
             joint_names=tuple(f"joint{i + 1}" for i in range(n)), link_names=tuple(f"link{i + 1}" for i in range(n)),
             frames=(Frame("tip", n - 1, tip),), name=arm.name, source=arm.source,
         )
+
+
+def check_chain(arm: Any, name: str = "arm") -> None:
+    """Raise :class:`~peintre.errors.ArgumentTypeError` unless ``arm`` is a PlanarArm or a SpatialArm.
+
+    Examples
+    --------
+    >>> check_chain({"n": 4})
+    Traceback (most recent call last):
+    ...
+    peintre.errors.ArgumentTypeError: arm: expected a PlanarArm or a SpatialArm, got dict
+    """
+    if not isinstance(arm, (PlanarArm, SpatialArm)):
+        raise ArgumentTypeError(f"expected a PlanarArm or a SpatialArm, got {type(arm).__name__}", key=name,
+                                value=arm)

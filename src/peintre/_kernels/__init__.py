@@ -105,9 +105,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model_spatial import SpatialArm
+
 # The kernels under one roof, alike on purpose: the same names as the drivers of batch.py import and
 # dynamics.py lists in its __all__ (a list of names, not logic).
 from .articulated import forward_dynamics_aba_k, forward_dynamics_energy_k
+from .kinds import loop_model
 from .planar_dynamics import (
     bias_k,
     cholesky_solve_k,
@@ -185,8 +188,13 @@ def pack_arm(arm) -> np.ndarray:
     return P
 
 
-def packed(arm) -> np.ndarray:
-    """The packed parameters of ``arm``, computed once and cached on the (frozen) instance.
+def packed(arm):  # noqa: ANN001, ANN201
+    """The compiled model of ``arm``, the form every compiled loop takes (:mod:`peintre._kernels.kinds`).
+
+    A :class:`~peintre.model.PlanarArm`: its packed array ``P`` (:func:`pack_arm`), computed once and cached on
+    the (frozen) instance. A :class:`~peintre.model_spatial.SpatialArm`: a
+    :class:`~peintre._kernels.kinds.SpatialModel` (its packed parameters cached, a new workspace on each call:
+    one per run). Anything else is refused by name.
 
     :class:`~peintre.model.PlanarArm` is frozen and unhashable, so the cache is a private attribute set
     with ``object.__setattr__`` (holding ``(P, N)``); it is never part of equality or ``repr``, and a
@@ -199,6 +207,8 @@ def packed(arm) -> np.ndarray:
     >>> packed(arm) is packed(arm)
     True
     """
+    if isinstance(arm, SpatialArm):
+        return loop_model(arm)
     return packed_n(arm)[0]
 
 

@@ -24,9 +24,10 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from .codes import ControlKind, UnknownKind
-from .planar_dynamics import gravity_k, inverse_dynamics_k
+from .kinds import gravity_m, inverse_dynamics_m, is_planar, is_spatial
 from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 
 __all__ = [
@@ -106,6 +107,24 @@ def resolve_acc_k(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out): 
         out[i] = J[0, i] * y0 + J[1, i] * y1 - k_null * qd[i]
 
 
+def resolve_acc_m(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN201
+    """:func:`resolve_acc_k` for a planar model (the task-space laws are planar-only: a spatial model raises)."""
+    raise NotImplementedError("resolve_acc_m is called from compiled code; from Python call resolve_acc_k")
+
+
+@overload(resolve_acc_m, jit_options={"cache": True, "_nrt": False})
+def _resolve_acc_m(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN202
+    if is_planar(P):
+        return lambda P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out: resolve_acc_k(
+            P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out)
+    if is_spatial(P):
+        def impl(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN202, ARG001
+            raise UnknownKind("resolve_acc_m: the task-space laws drive a planar tip; a spatial model has no compiled "
+                              "form of them (peintre.simulate refuses them on a SpatialArm)")
+        return impl
+    return None
+
+
 @njit(cache=True)
 def make_scratch(n):  # noqa: ANN001, ANN201
     """Scratch arrays of the laws for N joints: ``v, g, J (2, N), r (2,), jdq (2,), qs, vs, k2, k3, k4, acc``."""
@@ -129,21 +148,21 @@ def reference_step(Pm, tref, k, fpar, qr, vr, ar, h, qs, vs, k2, k3, k4, acc, J,
     for i in range(n):
         qs[i] = qr[i] + 0.5 * h * vr[i]
         vs[i] = vr[i] + 0.5 * h * ar[i]
-    resolve_acc_k(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k2)
+    resolve_acc_m(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k2)
     for i in range(n):
         acc[i] = vs[i]  # v2
         qs[i] = qr[i] + 0.5 * h * vs[i]
         vs[i] = vr[i] + 0.5 * h * k2[i]
-    resolve_acc_k(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k3)
+    resolve_acc_m(Pm, qs, vs, tref, j + 1, kp_t, kd_t, k_null, lam2, J, r, jdq, k3)
     for i in range(n):
         acc[i] = vr[i] + 2.0 * acc[i] + 2.0 * vs[i]  # v1 + 2 v2 + 2 v3
         qs[i] = qr[i] + h * vs[i]
         vs[i] = vr[i] + h * k3[i]
-    resolve_acc_k(Pm, qs, vs, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, k4)
+    resolve_acc_m(Pm, qs, vs, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, k4)
     for i in range(n):
         qr[i] = qr[i] + h / 6.0 * (acc[i] + vs[i])
         vr[i] = vr[i] + h / 6.0 * (ar[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    resolve_acc_k(Pm, qr, vr, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, ar)
+    resolve_acc_m(Pm, qr, vr, tref, j + 2, kp_t, kd_t, k_null, lam2, J, r, jdq, ar)
 
 
 @njit(cache=True, _nrt=False)  # allocation-free: no reference counting in the hot loop
@@ -176,24 +195,24 @@ def control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, q, qd, z, tau
             for i in range(n):
                 tau[i] += gains[2, i] * z[i]
         elif kind == _PDG:
-            gravity_k(Pm, q, g)
+            gravity_m(Pm, q, g)
             for i in range(n):
                 tau[i] += g[i]
         return
     if kind == _FFW:
         # tau = M(q_d) qdd_d + C(q_d, qd_d) qd_d + G(q_d) + Kp e + Kd edot
-        inverse_dynamics_k(Pm, qr, vr, ar, tau)
+        inverse_dynamics_m(Pm, qr, vr, ar, tau)
         for i in range(n):
             tau[i] += gains[0, i] * (qr[i] - q[i]) + gains[1, i] * (vr[i] - qd[i])
         return
     if kind == _CT:
         ct_acceleration_k(gains, qr, vr, ar, q, qd, v)
     elif kind == _TASK1:  # computed torque on the resolved acceleration
-        resolve_acc_k(Pm, q, qd, tref, 2 * k, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, v)
+        resolve_acc_m(Pm, q, qd, tref, 2 * k, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, v)
     else:
         raise UnknownKind("control_law: the kind is not a ControlKind (ZERO, CONST, PD, PID, PDG, FFW, CT, TASK1)")
     # tau = M(q) v + C(q, qd) qd + G(q) (+ the model's friction)
-    inverse_dynamics_k(Pm, q, qd, v, tau)
+    inverse_dynamics_m(Pm, q, qd, v, tau)
 
 
 @njit(cache=True)
@@ -204,7 +223,7 @@ def generate_reference(Pm, tref, fpar, q0, qd0, n_ticks, h, out):  # noqa: ANN00
     qr = q0.copy()
     vr = qd0.copy()
     ar = np.zeros(n)
-    resolve_acc_k(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, ar)
+    resolve_acc_m(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r, jdq, ar)
     for k in range(n_ticks + 1):
         for i in range(n):
             out[k, 0, i] = qr[i]

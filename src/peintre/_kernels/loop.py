@@ -37,11 +37,20 @@ import numpy as np
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-from .articulated import aba_from_angles_k, forward_dynamics_energy_k, tick_angles_k
 from .codes import ControlKind, Integrator, Status
-from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_k
-from .planar_dynamics import energy_k, inverse_dynamics_angles_k
-from .planar_kinematics import fk_k
+from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_m
+from .kinds import (
+    aba_from_angles_m,
+    energy_m,
+    fd_energy_tip_m,
+    fresh_m,
+    inverse_dynamics_angles_m,
+    same_dynamics_m,
+    shares_angles_m,
+    tick_angles_m,
+    tip_dim,
+    tip_m,
+)
 from .plant import NO_RT, make_stages, plant_advance, rhs
 
 # the steps of one tick, re-exported (``from peintre._kernels.loop import ...`` as before the split)
@@ -111,10 +120,10 @@ _NROWS = NROWS  # the sweep batch (peintre._kernels.sweep) sizes its work arrays
 class LoopParams(NamedTuple):
     """What the compiled dynamic loop simulates: the plant, the built-in controller, the grid and the guard."""
 
-    P: np.ndarray         #: the plant, packed (see :mod:`peintre._kernels`)
+    P: object             #: the plant's compiled model (:func:`peintre._kernels.packed`: planar or spatial)
     kind: int             #: :class:`~peintre._kernels.codes.ControlKind`
     gains: np.ndarray     #: (3, N) Kp, Kd, Ki
-    Pm: np.ndarray        #: the controller's model, packed
+    Pm: object            #: the controller's model, the same kind
     jref: np.ndarray      #: (Kj, 3, N) joint reference
     tref: np.ndarray      #: (Kt, 3, 2) task reference on the half-tick grid
     fpar: np.ndarray      #: (8,) task gains
@@ -142,17 +151,18 @@ class LoopLogs(NamedTuple):
     energy: np.ndarray  #: (Kr,)
     ref: np.ndarray     #: (Kr, 3, N) q_d, qd_d, qdd_d
     z: np.ndarray       #: (Kr, N) PID integral
-    r: np.ndarray       #: (Kr, 4) tip and desired tip
+    r: np.ndarray       #: (Kr, 2 d) tip and desired tip (d = 2 planar, 3 spatial)
     sat: np.ndarray     #: (N,) int64 saturated samples per joint
     info: np.ndarray    #: (5,) int64
     fout: np.ndarray    #: (4, N)
 
-def make_logs(k: int, n: int) -> LoopLogs:
-    """:class:`LoopLogs` for ``k`` samples of ``n`` joints (every log): ``sat``, ``info``, ``fout`` zeroed, the
-    per-sample logs uninitialised (the loops write every row up to the last tick reached, and the Result
-    reads no other; zeroing ~1.6 MB for a 5 s run at 1 kHz cost ~5 % of the closed loop)."""
+def make_logs(k: int, n: int, d: int = 2) -> LoopLogs:
+    """:class:`LoopLogs` for ``k`` samples of ``n`` joints (every log), a tip of ``d`` coordinates (2 planar, 3
+    spatial: ``r`` is (k, 2 d)): ``sat``, ``info``, ``fout`` zeroed, the per-sample logs uninitialised (the loops
+    write every row up to the last tick reached, and the Result reads no other; zeroing ~1.6 MB for a 5 s run at
+    1 kHz cost ~5 % of the closed loop)."""
     return LoopLogs(np.empty((k, n)), np.empty((k, n)), np.empty((k, n)), np.empty((k, n)), np.empty((k, n)),
-                    np.empty(k), np.empty((k, 3, n)), np.empty((k, n)), np.empty((k, 4)),
+                    np.empty(k), np.empty((k, 3, n)), np.empty((k, n)), np.empty((k, 2 * d)),
                     np.zeros(n, dtype=np.int64), np.zeros(5, dtype=np.int64), np.zeros((4, n)))
 
 def loop_params(P: np.ndarray, spec, noise: np.ndarray, n_ticks: int, nsub: int, dt: float,  # noqa: ANN001
@@ -179,9 +189,9 @@ def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
     ``fout[0, 0]`` the energy change for an energy stop).
     """
     W, tip = make_work(q0, qd0)
-    _loop_flat(p.P, p.kind, p.gains, p.Pm, p.jref, p.tref, p.fpar, p.tau_c, p.tau_lim, p.flags, p.noise, p.n_ticks,
-               p.nsub, p.dt, p.integ, p.max_abs, p.e_lim, p.rec, p.full, logs.q, logs.qd, logs.qdd, logs.tau,
-               logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat, logs.info, logs.fout, W, tip,
+    _loop_flat(fresh_m(p.P), p.kind, p.gains, fresh_m(p.Pm), p.jref, p.tref, p.fpar, p.tau_c, p.tau_lim, p.flags,
+               p.noise, p.n_ticks, p.nsub, p.dt, p.integ, p.max_abs, p.e_lim, p.rec, p.full, logs.q, logs.qd, logs.qdd,
+               logs.tau, logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat, logs.info, logs.fout, W, tip,
                make_scratch(q0.shape[0]), make_stages(q0.shape[0]))
 
 @njit(**NO_RT)
@@ -218,8 +228,9 @@ def _loop_flat(  # noqa: ANN202, PLR0913
     has_noise = noise.shape[0] > 0
     kj = jref.shape[0]
     h = nsub * dt
-    share = shares_angles(kind, P, Pm, noise)
-    exact = share and same_dynamics(P, Pm)
+    share = shares_angles_m(kind, P, Pm, noise)
+    exact = share and same_dynamics_m(P, Pm)
+    d = tip_dim(P)
     kin = 0.0
     pot = 0.0
     om = 0.0
@@ -227,8 +238,8 @@ def _loop_flat(  # noqa: ANN202, PLR0913
         for i in range(n):
             qr[i] = q[i]
             vr[i] = qd[i]
-        resolve_acc_k(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r2, jdq, ar)
-    ke0, pe0 = energy_k(P, q, qd)
+        resolve_acc_m(Pm, qr, vr, tref, 0, fpar[0], fpar[1], fpar[2], fpar[3], J, r2, jdq, ar)
+    ke0, pe0 = energy_m(P, q, qd)
     e0 = ke0 + pe0
     en = e0
     status = _COMPLETED
@@ -259,9 +270,9 @@ def _loop_flat(  # noqa: ANN202, PLR0913
                 qm[i] = q[i]
                 qdm[i] = qd[i]
         if share:  # the law's inverse dynamics and the plant's first stage: one angle pass (see tick_control)
-            kin, pot, om = tick_angles_k(P, q, qd, fw, tip)
+            kin, pot, om = tick_angles_m(P, q, qd, fw, tip)
             ct_acceleration_k(gains, qr, vr, ar, qm, qdm, qdd)  # v, in qdd (see below)
-            inverse_dynamics_angles_k(Pm, fw, qdm, qdd, tcmd)
+            inverse_dynamics_angles_m(Pm, fw, qdm, qdd, tcmd)
         else:
             control_law(kind, gains, Pm, qr, vr, ar, tref, fpar, tau_c, k, qm, qdm, z, tcmd, v, g, J, r2, jdq)
         b = first_bad(tcmd, max_abs)
@@ -276,10 +287,10 @@ def _loop_flat(  # noqa: ANN202, PLR0913
                     SAT[i] += 1
         if share:
             if not (exact and mask == 0):  # else the plant's first stage is qdd = M^-1 (M v + h - h) = v, in qdd
-                aba_from_angles_k(P, qd, tau, fw, qdd, om)
+                aba_from_angles_m(P, qd, tau, fw, qdd, om)
             ke, pe = kin, pot
         else:
-            ke, pe = forward_dynamics_energy_k(P, q, qd, tau, fw, qdd, tip)  # qdd, energy, tip: one cos/sin per link
+            ke, pe = fd_energy_tip_m(P, q, qd, tau, fw, qdd, tip)  # qdd, energy, tip (planar: one cos/sin per link)
         b = first_bad(qdd, max_abs)
         if b >= 0:
             status, var, joint = _DIVERGED, VAR_QDD, b
@@ -304,15 +315,15 @@ def _loop_flat(  # noqa: ANN202, PLR0913
                     REF[row, 0, i] = qr[i]
                     REF[row, 1, i] = vr[i]
                     REF[row, 2, i] = ar[i]
-                R[row, 0] = tip[0]
-                R[row, 1] = tip[1]
+                for a in range(d):
+                    R[row, a] = tip[a]
                 if task:
                     R[row, 2] = tref[2 * k, 0, 0]
                     R[row, 3] = tref[2 * k, 0, 1]
                 else:
-                    fk_k(P, qr, tip)
-                    R[row, 2] = tip[0]
-                    R[row, 3] = tip[1]
+                    tip_m(P, qr, tip)
+                    for a in range(d):
+                        R[row, d + a] = tip[a]
         if k == n_ticks:
             k += 1
             break

@@ -1,8 +1,9 @@
 """The plant of the compiled loops over one control period: fixed-step integrators, torque held (numba).
 
 :func:`plant_advance` takes ``nsub`` steps of ``dt`` of RK4, semi-implicit Euler or Euler with the
-articulated-body forward dynamics (``forward_dynamics_aba_k``), the torque held (zero-order hold);
-:func:`rhs` is the same plant's ``dx/dt`` for the adaptive solvers. Every loop (compiled, batch, sweep,
+model kind's forward dynamics (:func:`~peintre._kernels.kinds.fd_m`: the articulated-body algorithm of a
+planar or a spatial chain), the torque held (zero-order hold); :func:`rhs` is the same plant's ``dx/dt`` for
+the adaptive solvers. Every loop (compiled, batch, sweep,
 Python) advances its plant with these, so every path does the same arithmetic.
 """
 
@@ -11,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .articulated import forward_dynamics_aba_k
 from .codes import Integrator, UnknownKind
+from .kinds import fd_m
 
 __all__ = ["NO_RT", "make_stages", "plant_advance", "rhs"]
 
@@ -41,7 +42,8 @@ def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd0,  # 
     ``z' = zmask (zq - q)``. ``qdd0``: the acceleration at the entry state (the caller has it). Stage
     arrays from :func:`make_stages`. ``integ``: :class:`~peintre._kernels.codes.Integrator` RK4,
     SEMI_IMPLICIT_EULER (``qd += h qdd; q += h qd``) or EULER; another value raises
-    :class:`~peintre._kernels.codes.UnknownKind`. Forward dynamics: the articulated-body kernel.
+    :class:`~peintre._kernels.codes.UnknownKind`. Forward dynamics: the model kind's (``P``: a planar packed array
+    or a :class:`~peintre._kernels.kinds.SpatialModel`).
     """
     n = q.shape[0]
     h = dt
@@ -52,23 +54,23 @@ def plant_advance(P, q, qd, z, tau, zq, zmask, has_z, nsub, dt, integ, qdd0,  # 
             for i in range(n):
                 a1[i] = qdd0[i]
         else:
-            forward_dynamics_aba_k(P, q, qd, tau, fw, a1)
+            fd_m(P, q, qd, tau, fw, a1)
         if integ == _RK4:
             for i in range(n):
                 zs[i] = zq[i] - q[i]
                 qs[i] = q[i] + 0.5 * h * qd[i]
                 v2[i] = qd[i] + 0.5 * h * a1[i]
-            forward_dynamics_aba_k(P, qs, v2, tau, fw, a2)
+            fd_m(P, qs, v2, tau, fw, a2)
             for i in range(n):
                 zs[i] += 2.0 * (zq[i] - qs[i])
                 qs[i] = q[i] + 0.5 * h * v2[i]
                 v3[i] = qd[i] + 0.5 * h * a2[i]
-            forward_dynamics_aba_k(P, qs, v3, tau, fw, a3)
+            fd_m(P, qs, v3, tau, fw, a3)
             for i in range(n):
                 zs[i] += 2.0 * (zq[i] - qs[i])
                 qs[i] = q[i] + h * v3[i]
                 v4[i] = qd[i] + h * a3[i]
-            forward_dynamics_aba_k(P, qs, v4, tau, fw, a4)
+            fd_m(P, qs, v4, tau, fw, a4)
             for i in range(n):
                 zs[i] += zq[i] - qs[i]
                 q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
@@ -92,7 +94,7 @@ def rhs(P, x, tau, zq, zmask, has_z, fw, out):  # noqa: ANN001, ANN201
     n = tau.shape[0]
     q = x[:n]
     qd = x[n : 2 * n]
-    forward_dynamics_aba_k(P, q, qd, tau, fw, out[n : 2 * n])
+    fd_m(P, q, qd, tau, fw, out[n : 2 * n])
     for i in range(n):
         out[i] = qd[i]
         if has_z:

@@ -19,11 +19,21 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .articulated import aba_from_angles_k, forward_dynamics_energy_k, tick_angles_k
 from .codes import ControlKind, Status, Variable
-from .control import control_law, ct_acceleration_k, reference_step, resolve_acc_k
-from .planar_dynamics import energy_k, inverse_dynamics_angles_k
-from .planar_kinematics import fk_k
+from .control import control_law, ct_acceleration_k, reference_step, resolve_acc_m
+from .kinds import (
+    aba_from_angles_m,
+    energy_m,
+    fd_energy_tip_m,
+    inverse_dynamics_angles_m,
+    same_dynamics,
+    same_dynamics_m,
+    shares_angles,
+    shares_angles_m,
+    tick_angles_m,
+    tip_dim,
+    tip_m,
+)
 from .plant import NO_RT, plant_advance
 
 __all__ = [
@@ -49,7 +59,6 @@ __all__ = [
 VARIABLES = tuple(v.name.lower() for v in Variable)
 VAR_Q, VAR_QD, VAR_QDD, VAR_TAU, VAR_E = (int(v) for v in Variable)
 _PID = int(ControlKind.PID)
-_CT = int(ControlKind.CT)
 _COMPLETED = int(Status.COMPLETED)
 _DIVERGED = int(Status.DIVERGED)
 #: Rows of the per-run work array ``W`` (one vector of N each).
@@ -92,32 +101,6 @@ def integral_mask(qr, qm, tcmd, tau_lim, aw, zmask):  # noqa: ANN001, ANN201
             if (tcmd[i] > tau_lim[i] and e > 0.0) or (tcmd[i] < -tau_lim[i] and e < 0.0):
                 zmask[i] = 0.0
 
-@njit(**NO_RT)
-def shares_angles(kind, P, Pm, noise):  # noqa: ANN001, ANN201
-    """True when the built-in law and the plant can share the tick's angle pass (one cos/sin per link).
-
-    Computed torque only (its inverse dynamics runs at the tick's state, as the plant's first RK4 stage),
-    without measurement noise (the law sees the plant's ``q``) and with a model whose joint offsets and
-    axis signs (``P`` rows 8, 12: all the angles depend on) equal the plant's. The shared pass gives the
-    same numbers bit for bit (tests/test_fused_tick.py).
-    """
-    if kind != _CT or noise.shape[0] > 0:
-        return False
-    for j in range(P.shape[1]):
-        if Pm[8, j] != P[8, j] or Pm[12, j] != P[12, j]:
-            return False
-    return True
-
-@njit(**NO_RT)
-def same_dynamics(P, Pm):  # noqa: ANN001, ANN201
-    """True when the model ``Pm`` has the plant's dynamics: every row of ``P`` the dynamics read (all but
-    the torque limits, row 6, and the base position, row 11) equal."""
-    for r in (0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 12):
-        for j in range(P.shape[1]):
-            if Pm[r, j] != P[r, j]:
-                return False
-    return True
-
 class TickAngles(NamedTuple):
     """What :func:`tick_control` hands :func:`tick_apply` when the law and the plant share the angle pass."""
 
@@ -132,14 +115,15 @@ NO_ANGLES = TickAngles(False, False, 0.0, 0.0, 0.0)
 
 @njit(cache=True)
 def make_work(q0, qd0):  # noqa: ANN001, ANN201
-    """The per-run work array ``W`` (13, N) (rows :data:`ROWS`: q, qd from the start, zmask = 1) and ``tip`` (2,)."""
+    """The per-run work array ``W`` (13, N) (rows :data:`ROWS`: q, qd from the start, zmask = 1) and ``tip`` (3,)
+    (a planar tip uses its first two entries)."""
     n = q0.shape[0]
     W = np.zeros((NROWS, n))
     for i in range(n):
         W[0, i] = q0[i]
         W[1, i] = qd0[i]
         W[3, i] = 1.0  # zmask
-    return W, np.zeros(2)
+    return W, np.zeros(3)
 
 @njit(**NO_RT)
 def tick_start(p, W, scratch):  # noqa: ANN001, ANN201
@@ -150,8 +134,8 @@ def tick_start(p, W, scratch):  # noqa: ANN001, ANN201
         for i in range(n):
             W[10, i] = W[0, i]
             W[11, i] = W[1, i]
-        resolve_acc_k(p.Pm, W[10], W[11], p.tref, 0, p.fpar[0], p.fpar[1], p.fpar[2], p.fpar[3], J, r2, jdq, W[12])
-    ke, pe = energy_k(p.P, W[0], W[1])
+        resolve_acc_m(p.Pm, W[10], W[11], p.tref, 0, p.fpar[0], p.fpar[1], p.fpar[2], p.fpar[3], J, r2, jdq, W[12])
+    ke, pe = energy_m(p.P, W[0], W[1])
     return ke + pe
 
 @njit(**NO_RT)
@@ -187,11 +171,11 @@ def tick_control(p, k, W, scratch, fw, tip):  # noqa: ANN001, ANN201
     its own controller instead). Returns the :class:`TickAngles` for :func:`tick_apply` (when
     :func:`shares_angles`: the angle pass into ``fw``, the tip into ``tip``)."""
     v, g, J, r2, jdq, rs, vs, k2, k3, k4, acc = scratch
-    if shares_angles(p.kind, p.P, p.Pm, p.noise):
-        kin, pot, om = tick_angles_k(p.P, W[0], W[1], fw, tip)
+    if shares_angles_m(p.kind, p.P, p.Pm, p.noise):
+        kin, pot, om = tick_angles_m(p.P, W[0], W[1], fw, tip)
         ct_acceleration_k(p.gains, W[10], W[11], W[12], W[5], W[6], W[9])  # v, in qdd's row (see tick_apply)
-        inverse_dynamics_angles_k(p.Pm, fw, W[6], W[9], W[7])
-        return TickAngles(True, same_dynamics(p.P, p.Pm), kin, pot, om)
+        inverse_dynamics_angles_m(p.Pm, fw, W[6], W[9], W[7])
+        return TickAngles(True, same_dynamics_m(p.P, p.Pm), kin, pot, om)
     control_law(p.kind, p.gains, p.Pm, W[10], W[11], W[12], p.tref, p.fpar, p.tau_c, k, W[5], W[6], W[2], W[7],
                 v, g, J, r2, jdq)
     return NO_ANGLES
@@ -213,10 +197,10 @@ def tick_apply(p, logs, k, W, tip, fw, e0, angles):  # noqa: ANN001, ANN201
                 logs.sat[i] += 1
     if angles.shared:
         if not (angles.exact and mask == 0):  # else qdd = M^-1 (M v + h - h) = v, already in W[9]
-            aba_from_angles_k(p.P, W[1], W[8], fw, W[9], angles.om)
+            aba_from_angles_m(p.P, W[1], W[8], fw, W[9], angles.om)
         ke, pe = angles.kin, angles.pot
     else:
-        ke, pe = forward_dynamics_energy_k(p.P, W[0], W[1], W[8], fw, W[9], tip)  # one cos/sin per link
+        ke, pe = fd_energy_tip_m(p.P, W[0], W[1], W[8], fw, W[9], tip)  # one cos/sin per link
     b = first_bad(W[9], p.max_abs)
     if b >= 0:
         return VAR_QDD, b, 0.0
@@ -245,15 +229,16 @@ def _log(p, logs, row, k, W, tip, en):  # noqa: ANN001, ANN202
         logs.ref[row, 0, i] = W[10, i]
         logs.ref[row, 1, i] = W[11, i]
         logs.ref[row, 2, i] = W[12, i]
-    logs.r[row, 0] = tip[0]
-    logs.r[row, 1] = tip[1]
+    d = tip_dim(p.P)  # the tip and the desired tip: (x, y) planar, (x, y, z) spatial
+    for a in range(d):
+        logs.r[row, a] = tip[a]
     if p.tref.shape[0] > 1:
         logs.r[row, 2] = p.tref[2 * k, 0, 0]
         logs.r[row, 3] = p.tref[2 * k, 0, 1]
     else:
-        fk_k(p.P, W[10], tip)
-        logs.r[row, 2] = tip[0]
-        logs.r[row, 3] = tip[1]
+        tip_m(p.P, W[10], tip)
+        for a in range(d):
+            logs.r[row, d + a] = tip[a]
 
 @njit(**NO_RT)
 def tick_advance(p, k, W, scratch, stages, plant):  # noqa: ANN001, ANN201

@@ -14,19 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from .._kernels import mass_k, packed
 from .._validate import finite_vector, joint_array, positive_scalar
+from ..dynamics import mass_matrix
 from ..errors import ConfigError, ShapeError, UnknownNameError
-from ..model import PlanarArm, check_arm
+from ..model import PlanarArm
+from ..model_spatial import SpatialArm, check_chain
 
 __all__ = ["Gains", "PRESETS", "INERTIA_MODES", "joint_inertia"]
 
 
-def _mass(arm: PlanarArm, q: np.ndarray) -> np.ndarray:
-    """M(q) for one configuration (compiled kernel)."""
-    m = np.empty((arm.n, arm.n))
-    mass_k(packed(arm), np.ascontiguousarray(q, dtype=float), m)
-    return m
+def _mass(arm: PlanarArm | SpatialArm, q: np.ndarray) -> np.ndarray:
+    """M(q) for one configuration (or a batch (B, N)), planar or spatial (:func:`peintre.dynamics.mass_matrix`)."""
+    return mass_matrix(arm, np.ascontiguousarray(q, dtype=float))
 
 #: Named gain sets. ``"report"``: the course report's PD/PID gains (very stiff for the light last
 #: links of the reference arm at 1 kHz).
@@ -84,7 +83,7 @@ def joint_inertia(arm: PlanarArm, q: Any = None, *, mode: str = "diagonal", samp
     >>> bool(np.all(joint_inertia(arm, mode="effective") <= m))
     True
     """
-    check_arm(arm)
+    check_chain(arm)
     if mode not in INERTIA_MODES:
         raise UnknownNameError(f"expected one of {', '.join(INERTIA_MODES)}, got {mode!r}", key="inertia")
     n = arm.n
@@ -97,7 +96,7 @@ def joint_inertia(arm: PlanarArm, q: Any = None, *, mode: str = "diagonal", samp
         return 1.0 / np.diagonal(np.linalg.inv(_mass(arm, q0)))
     rng = np.random.default_rng(12345)
     qs = np.vstack([q0[None, :], rng.uniform(-math.pi, math.pi, (int(samples), n))])
-    minv = np.linalg.inv(np.stack([_mass(arm, qi) for qi in qs]))
+    minv = np.linalg.inv(_mass(arm, qs))
     return np.min(1.0 / np.diagonal(minv, axis1=-2, axis2=-1), axis=0)
 
 

@@ -239,6 +239,10 @@ def _planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy,
     lengths, theta = [], []
     for i, d in enumerate(seg):
         length = math.hypot(float(d[0]), float(d[1]))
+        if not length > 1e-12 and i == nj - 1:  # the tip at the last joint: a last link of zero length, which
+            lengths.append(0.0)                 # continues the direction of the link before it
+            theta.append(theta[-1] if theta else 0.0)
+            continue
         if not length > 1e-12:
             raise ConfigError(
                 f"joint {joints[i].name!r} and {ends[i]!r} are at the same point of the plane: expected a "

@@ -13,9 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .. import _display
 from ..errors import ConfigError, UnknownNameError
-from ..model import PlanarArm, check_arm
+from ..model import PlanarArm
+from ..model_spatial import check_chain
 from ..results import Result
 from .parameters import Parameters, as_declared, signature_types
 
@@ -32,6 +35,8 @@ _PLUGINS_LOADED: set[str] = set()
 #: 4-joint arm; :meth:`Experiment.run` adapts those defaults (never a value the user gave) to another N.
 JOINT_VECTOR_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess", "limit_deg")
 JOINT_INDEX_PARAMS = ("band_joints", "target_joints")
+#: The joint vectors that are poses (rad): moved inside a file's joint limits when their default is outside.
+POSE_PARAMS = ("q0", "q_d", "q_start", "q_end", "q_guess")
 DEFAULT_N = 4
 
 EXPERIMENT_MODULES: tuple[str, ...] = (
@@ -169,8 +174,8 @@ sensor_noise, sensor_noise_qd, tau_max, zeta)
         the forms the user wrote (e.g. ``omega``, ``zeta``) into what runs (the ``kp``, ``kd``, ``ki`` arrays).
         """
         given = self.check(params)
-        check_arm(arm)
-        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params), **given}
+        check_chain(arm)
+        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params, limits=_limits(arm)), **given}
         bound: Any = self.params.of(full) if self.params is not None else full
         return self.resolve(arm, bound) if self.resolve is not None else bound
 
@@ -192,11 +197,12 @@ sensor_noise, sensor_noise_qd, tau_max, zeta)
         bound = self.bind(arm, **params)
         outcome = self.fn(arm, bound) if self.params is not None else self.fn(arm, **bound)
         notes = tuple(outcome.notes)
-        adapted = adapt_defaults(self.defaults, arm.n, given=params)
+        adapted = adapt_defaults(self.defaults, arm.n, given=params, limits=_limits(arm))
         if adapted:
             what = ", ".join(f"{k} = {_short(v)}" for k, v in adapted.items())
             notes += (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "
-                      f"(extra joints take the last joint's value; joint 4 maps to the last joint): {what}",)
+                      f"(extra joints take the last joint's value; joint 4 maps to the last joint; an angle outside "
+                      f"its joint's limits moves 10 % of the range inside): {what}",)
         record = bound.record() if isinstance(bound, Parameters) else bound
         return Outcome(outcome.result, outcome.metrics, notes, {**record, **outcome.params})
 
@@ -228,18 +234,26 @@ def check_forms(forms: Sequence[Sequence[Sequence[str]]], given: Mapping[str, An
                               source=source, key=", ".join(f"{where}{k}" for k in used[:2]), value=used[:2])
 
 
+def _limits(arm: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The arm's joint limits ``(q_min, q_max)`` (rad), which adapted defaults keep inside."""
+    return np.asarray(arm.q_min, dtype=float), np.asarray(arm.q_max, dtype=float)
+
+
 def _short(v: Any) -> str:
     if isinstance(v, list):
         return "[" + ", ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in v) + "]"
     return repr(v)
 
 
-def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, Any] = ()) -> dict[str, Any]:
-    """Joint-vector and joint-index defaults of the 4-joint study, adapted to an ``n``-joint arm.
+def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, Any] = (),
+                   limits: tuple[Any, Any] | None = None) -> dict[str, Any]:
+    """Joint-vector and joint-index defaults of the 4-joint study, adapted to an ``n``-joint arm and its limits.
 
     A vector keeps its first ``min(n, 4)`` values and repeats its last one for the extra joints; an index
-    ``3`` (q4, the last joint of the reference arm) becomes ``n - 1``. Parameters in ``given`` (set by the
-    user) are never touched; for ``n == 4`` nothing changes.
+    ``3`` (q4, the last joint of the reference arm) becomes ``n - 1``. With ``limits = (q_min, q_max)`` (rad), a
+    joint angle of a pose (``q0``, ``q_d``, ``q_start``, ``q_end``, ``q_guess``) outside its joint's limits is
+    moved inside, to 10 % of the range from the limit it passed. Parameters in ``given`` (set by the user) are
+    never touched; for ``n == 4`` with every default inside the limits nothing changes.
 
     Examples
     --------
@@ -247,18 +261,32 @@ def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, A
     {'q0': [0.0, -0.5, -0.5, -0.5, -0.5, -0.5], 'band_joints': [0, 5]}
     >>> adapt_defaults({"q0": [0.0, 1.0, 2.0, 3.0]}, 2)
     {'q0': [0.0, 1.0]}
+    >>> adapt_defaults({"q_d": [0.5, 0.5]}, 2, limits=([-1.0, 1.0], [1.0, 3.0]))
+    {'q_d': [0.5, 1.2]}
     """
-    if n == DEFAULT_N:
-        return {}
     out: dict[str, Any] = {}
     for k, v in defaults.items():
         if k in given or not isinstance(v, (list, tuple)):
             continue
         if k in JOINT_VECTOR_PARAMS and len(v) == DEFAULT_N:
             vals = list(v)
-            out[k] = vals[:n] + [vals[-1]] * max(0, n - DEFAULT_N)
-        elif k in JOINT_INDEX_PARAMS and all(isinstance(i, int) for i in v):
+            vals = vals[:n] + [vals[-1]] * max(0, n - DEFAULT_N)
+            if limits is not None and k in POSE_PARAMS:
+                vals = _inside(vals, limits)
+            if vals != list(v):
+                out[k] = vals
+        elif k in JOINT_INDEX_PARAMS and all(isinstance(i, int) for i in v) and n != DEFAULT_N:
             out[k] = [n - 1 if i == DEFAULT_N - 1 else min(i, n - 1) for i in v]
+    return out
+
+
+def _inside(vals: list[float], limits: tuple[Any, Any]) -> list[float]:
+    """``vals`` with each angle outside ``[q_min, q_max]`` moved 10 % of the range inside the limit it passed."""
+    out = []
+    for x, lo, hi in zip(vals, *(np.broadcast_to(np.asarray(b, dtype=float), (len(vals),)) for b in limits),
+                         strict=True):
+        margin = 0.1 * (hi - lo) if np.isfinite(hi - lo) else 0.0
+        out.append(float(lo + margin) if x < lo else float(hi - margin) if x > hi else x)
     return out
 
 

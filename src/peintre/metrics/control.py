@@ -315,14 +315,15 @@ def wall_time_s(result: Result) -> float:
 
 
 def energy_ref(arm: PlanarArm) -> float:
-    """Energy scale ``E_ref = sum m_i |g| sum l_i`` (J), used to normalise energy errors.
+    """Energy scale ``E_ref = sum m_i |g| reach`` (J), used to normalise energy errors (``reach``: the sum of the
+    link lengths of a planar arm, its bound of the tip's distance for a spatial one).
 
     Examples
     --------
     >>> round(energy_ref(PlanarArm.default()), 9)
     196.2
     """
-    return float(np.sum(arm.masses) * np.linalg.norm(arm.gravity) * np.sum(arm.lengths))
+    return float(np.sum(arm.masses) * np.linalg.norm(arm.gravity) * arm.reach)
 
 
 def energy_scale(arm: PlanarArm, energy: Any = None) -> float:

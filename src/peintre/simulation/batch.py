@@ -16,11 +16,12 @@ from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator
 from .._kernels.loop import VARIABLES, batch_logs, loop_params, run_batch
 from .._validate import joint_array, positive_scalar
-from ..errors import ArgumentTypeError, ConfigError, ShapeError, SimulationDiverged
+from ..errors import ConfigError, ShapeError, SimulationDiverged
 from ..metrics.control import energy_ref
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm, check_chain
 from ..results import Result
-from .closed_loop import compiled_controller, grid
+from .closed_loop import check_kind, compiled_controller, grid
 from .guard import ENERGY_RATIO, MAX_ABS, limit_findings
 from .integrators import ADAPTIVE, check_integrator
 from .plan import preflight_dynamic
@@ -54,7 +55,7 @@ class BatchResult:
     diverged: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
 
-    def result(self, b: int, arm: PlanarArm | None = None) -> Result:
+    def result(self, b: int, arm: PlanarArm | SpatialArm | None = None) -> Result:
         """Robot ``b`` as a :class:`Result` (its valid samples)."""
         k = int(self.n_valid[b])
         warnings = [m for m in self.meta.get("messages", []) if m.startswith(f"robot {b} ")]
@@ -69,7 +70,7 @@ class BatchResult:
 
 
 def simulate_batch(
-    arm: PlanarArm,
+    arm: PlanarArm | SpatialArm,
     q0s: Any,
     qd0s: Any,
     duration: float,
@@ -87,7 +88,7 @@ def simulate_batch(
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
     q0s, qd0s : array_like, shape (B, N)
         Initial states (rad, rad/s); ``qd0s=None``: at rest.
     duration : float
@@ -127,8 +128,7 @@ def simulate_batch(
     (3, 11, 4)
     """
     t_start = run_clock()
-    if not isinstance(arm, PlanarArm):
-        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
+    check_chain(arm)
     n = arm.n
     q0b = np.ascontiguousarray(joint_array(q0s, n, "q0s"), dtype=float)
     if q0b.ndim != 2:
@@ -146,6 +146,7 @@ def simulate_batch(
         raise ConfigError(f"expected record_every >= 1, got {record_every!r}", key="record_every")
     h, nsub, n_ticks = grid(duration, dt, control_dt)
     ctrl, choice = compiled_controller(controller, arm, "simulate_batch")  # the engine rule
+    check_kind(ctrl, arm)
     pre = preflight_dynamic(arm, ctrl, q0b, duration, dt, h, nsub, n_ticks, what="simulate_batch", choice=choice,
                             record_every=rec)  # refuses before anything is allocated
     times = np.arange(n_ticks + 1) * h

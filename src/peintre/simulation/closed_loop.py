@@ -19,6 +19,7 @@ from .._kernels import packed
 from .._kernels.clock import RunClock, run_clock
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec
+from .._kernels.kinds import tip_size
 from .._kernels.loop import VARIABLES, energy_balance_k, loop_params, make_logs, run_loop
 from .._validate import finite_vector, positive_scalar, seed_value
 from ..control import ConstantTorque
@@ -28,6 +29,7 @@ from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, ShapeErr
 from ..kinematics import singular_values
 from ..metrics.control import energy_ref, energy_scale
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm, check_chain
 from ..results import Result, RunFinding, handed_over, record_findings
 from .clik import SINGULAR_SIGMA
 from .guard import ENERGY_RATIO, MAX_ABS, ControllerFailed, divergence_message, limit_findings
@@ -160,6 +162,19 @@ def compiled_controller(controller: Any, arm: PlanarArm, what: str) -> tuple[Any
     return ctrl, choice
 
 
+def check_kind(ctrl: Any, arm: PlanarArm | SpatialArm) -> None:
+    """Refuse, by name, a controller whose law is written for a planar tip given a spatial arm (the task-space
+    controllers and the HQP task-space controller take a 2-D tip path; a spatial arm's tasks are 3-D)."""
+    from ..control.hqp_task_space import HQPTaskSpace
+    from ..control.task_space import _TaskBase
+
+    if isinstance(arm, SpatialArm) and isinstance(ctrl, (_TaskBase, HQPTaskSpace)):
+        raise ConfigError(f"{type(ctrl).__name__} drives a planar arm's 2-D tip along a planar path; {arm.name!r} "
+                          "is a SpatialArm: expected a joint-space controller (PD, PID, PDGravity, PDFeedforward, "
+                          "ComputedTorque) or a Python controller(t, q, qd) -> tau",
+                          key="controller", value=type(ctrl).__name__)
+
+
 class _Plan(NamedTuple):
     """What runs: the loop's spec, the Python law (or callable) and its state, the two-layer reference law."""
 
@@ -197,7 +212,7 @@ def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.nd
                   n_ticks: int, nsub: int, dt: float, integrator: str, max_abs: float, e_lim: float,
                   rec: int = 1, attach: Any = None) -> Logs:
     n = q0.shape[0]
-    logs = make_logs(recorded_rows(n_ticks, rec), n)
+    logs = make_logs(recorded_rows(n_ticks, rec), n, tip_size(P))
     if attach is not None:
         attach(logs)
     run_loop(loop_params(P, spec, noise, n_ticks, nsub, dt, Integrator.from_label(integrator), max_abs, e_lim,
@@ -208,7 +223,7 @@ def _run_compiled(P: np.ndarray, spec: ControlSpec, noise: np.ndarray, q0: np.nd
 # Alike on purpose: simulate, simulate_kinematic and Gains.from_frequency end their signatures with the same
 # keyword-only run options (integrator, tolerances, engine, record_every): one vocabulary across the loops.
 def simulate(
-    arm: PlanarArm,
+    arm: PlanarArm | SpatialArm,
     q0: Any,
     qd0: Any,
     duration: float,
@@ -231,8 +246,9 @@ def simulate(
 
     Parameters
     ----------
-    arm : PlanarArm
-        The simulated robot (the plant).
+    arm : PlanarArm or SpatialArm
+        The simulated robot (the plant). A spatial arm runs the same loop on its own compiled kernels, with the
+        joint-space controllers or a Python controller.
     q0, qd0 : array_like, shape (N,)
         Initial joint angles (rad) and velocities (rad/s); ``qd0=None`` is at rest.
     duration : float
@@ -288,8 +304,8 @@ def simulate(
         ``t`` (K,) on the control grid ``t_k = k control_dt``, K = T / control_dt + 1 (with
         ``record_every``: the recorded ticks); ``q, qd, qdd, tau``
         (K, N), ``tau`` the torque applied over ``[t_k, t_k+1)`` and ``qdd`` the acceleration just after
-        ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m); with a reference ``q_d, qd_d, qdd_d``
-        (K, N) and ``r_d`` (K, 2), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
+        ``t_k``. Series: ``energy`` (K,) (J), ``r`` (K, 2) tip (m) (K, 3 for a spatial arm); with a reference ``q_d,
+        qd_d, qdd_d`` (K, N) and ``r_d`` (K, 2 or 3), ``task_error`` (K,) (m); ``integral`` (K, N) for PID; ``tau_cmd``
         (K, N) when torques are limited. Meta: ``integrator, dt, control_dt, n_substeps, controller,
         compiled, engine`` (``"compiled"`` or ``"python"``), ``engine_reason`` (why Python, e.g. ``"MyPD
         overrides torque()"``), ``wall_time_s, compile_time_s, success, message, warnings, record_every``,
@@ -327,8 +343,7 @@ def simulate(
     (11, True)
     """
     t_start = run_clock()
-    if not isinstance(arm, PlanarArm):
-        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
+    check_chain(arm)
     n = arm.n
     q0a = np.ascontiguousarray(finite_vector(q0, n, "q0"))
     qd0a = np.zeros(n) if qd0 is None else np.ascontiguousarray(finite_vector(qd0, n, "qd0"))
@@ -346,6 +361,7 @@ def simulate(
     seed = seed_value(seed)  # with or without noise: a seed 1.5 or -1 is refused, not kept for later
     check_engine(engine)
     ctrl = as_controller(controller, arm)
+    check_kind(ctrl, arm)
     choice = _controller_choice(ctrl, engine, integrator, "this simulation")  # the engine rule, asked once
     pre = preflight_dynamic(arm, ctrl, q0a, duration, dt, h, nsub, n_ticks, noise=sensor_noise, choice=choice,
                             record_every=rec)  # refuses before allocating
@@ -426,13 +442,15 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     k_ticks, k = k, ticks.shape[0]  # ticks reached, rows recorded
     t_rec = times[ticks]
     q = logs.q[:k]
-    r = logs.r[:k, :2]
+    d = logs.r.shape[1] // 2  # the tip's coordinates: 2 planar, 3 spatial
+    r = logs.r[:k, :d]
     series: dict[str, np.ndarray] = {"energy": logs.energy[:k], "r": r}
     found: list[RunFinding] = []
     if spec is not None and spec.kind not in (ControlKind.ZERO, ControlKind.CONST):
         series["q_d"], series["qd_d"], series["qdd_d"] = (logs.ref[:k, i] for i in range(3))
-        series["r_d"] = logs.r[:k, 2:]
-        series["task_error"] = np.hypot(series["r_d"][:, 0] - r[:, 0], series["r_d"][:, 1] - r[:, 1])
+        series["r_d"] = logs.r[:k, d:]
+        e = series["r_d"] - r
+        series["task_error"] = np.hypot(e[:, 0], e[:, 1]) if d == 2 else np.linalg.norm(e, axis=1)
     if spec is not None and spec.kind == ControlKind.PID:
         series["integral"] = logs.z[:k]
     meta: dict[str, Any] = {

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernels import energy_k, fk_k, forward_dynamics_aba_k
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec, make_scratch
+from .._kernels.kinds import energy_of, fd_of, tip_of, tip_size
 from .._kernels.loop import (  # alike on purpose: the tick's pieces by name, as loop.py re-exports them
     NO_ANGLES,
     VARIABLES,
@@ -72,13 +72,14 @@ class ControllerRaised(Exception):
 
 def _log_tip(P: np.ndarray, logs: Logs, row: int, k: int, q: np.ndarray, qr: np.ndarray,
              spec: ControlSpec | None, tip: np.ndarray) -> None:
-    fk_k(P, q, tip)
-    logs.r[row, :2] = tip
+    d = tip_size(P)
+    tip_of(P, q, tip)
+    logs.r[row, :d] = tip[:d]
     if spec is not None and spec.tref.shape[0] > 1:
         logs.r[row, 2:] = spec.tref[2 * k, 0]
     else:
-        fk_k(P, qr, tip)
-        logs.r[row, 2:] = tip
+        tip_of(P, qr, tip)
+        logs.r[row, d:] = tip[:d]
 
 
 def _neutral_spec(P: np.ndarray, n: int, tau_lim: np.ndarray) -> ControlSpec:
@@ -167,7 +168,7 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     integ = Integrator.RK4 if adaptive else Integrator.from_label(integrator)
     base = spec if spec is not None else _neutral_spec(P, n, tau_lim)
     p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim, rec)._replace(tau_lim=tau_lim)
-    logs = make_logs(recorded_rows(k_total - 1, rec), n)
+    logs = make_logs(recorded_rows(k_total - 1, rec), n, tip_size(P))
     if attach is not None:
         attach(logs)
     W, tip = make_work(q0, qd0)
@@ -220,7 +221,7 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
     """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks (rows
     as :func:`run_python` writes them)."""
     n = q0.shape[0]
-    logs = make_logs(recorded_rows(times.shape[0] - 1, rec), n)
+    logs = make_logs(recorded_rows(times.shape[0] - 1, rec), n, tip_size(P))
     if attach is not None:
         attach(logs)
     tau = np.zeros(n)
@@ -228,7 +229,7 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
     mask = saturate(tcmd, spec.tau_lim, tau)
     fw = np.zeros((n, n + 1))
     dummy = np.zeros(n)
-    tip = np.zeros(2)
+    tip = np.zeros(3)
 
     def f(_t: float, x: np.ndarray) -> np.ndarray:
         out = np.empty_like(x)
@@ -242,7 +243,7 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
     m = sol.y.shape[1]
     stop = None if sol.success else Stop("integration", m, f"{integrator} failed before t = "
                                          f"{float(times[min(m, len(times) - 1)]):g} s: {sol.message}")
-    ke, pe = energy_k(P, q0, qd0)
+    ke, pe = energy_of(P, q0, qd0)
     e0 = ke + pe
     qdd = np.zeros(n)
     for k in range(m):
@@ -252,11 +253,11 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
             b = first_bad(arr, max_abs)
             if b >= 0:
                 return logs, Stop("diverged", k, "", VARIABLES[var], b)
-        forward_dynamics_aba_k(P, q, qd, tau, fw, qdd)
+        fd_of(P, q, qd, tau, fw, qdd)
         b = first_bad(qdd, max_abs)
         if b >= 0:
             return logs, Stop("diverged", k, "", "qdd", b)
-        ke, pe = energy_k(P, q, qd)
+        ke, pe = energy_of(P, q, qd)
         if not abs(ke + pe - e0) <= e_lim:
             logs.fout[0, 0] = ke + pe - e0
             return logs, Stop("diverged", k, "", "energy", None)

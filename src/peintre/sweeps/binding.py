@@ -96,7 +96,7 @@ def binding(name: str, arm: PlanarArm) -> Binding:
             "the task-space experiments generate their start by IK and are left to `peintre run`",
             key="experiment", value=name)
     cls, part = SWEEPABLE[name]
-    defaults = {**exp.defaults, **adapt_defaults(exp.defaults, arm.n)}
+    defaults = {**exp.defaults, **adapt_defaults(exp.defaults, arm.n, limits=(arm.q_min, arm.q_max))}
     return Binding(name, cls, part, arm, defaults, exp.types, exp.params)
 
 

@@ -97,7 +97,7 @@ def read_urdf(
     joints = _moving_joints(doc, path, moving_idx, own, notes)
     tip_T = _through(doc, path[moving_idx[-1] + 1 :])
     if tip is None and tip_link == doc.child(path[moving_idx[-1]]):
-        tip_T[:3, 3] = _box_end(rd, doc.links[tip_link], notes)
+        tip_T[:3, 3] = _box_end(rd, doc.links[tip_link], notes, path[moving_idx[-1]].get("name"))
     g3, g2 = _gravity(rd, gravity, own)
     red = reduce_chain(source, base, joints, tip_T[:3, 3], tip_link, g3, g2)
     notes += red.notes

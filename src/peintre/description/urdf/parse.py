@@ -226,16 +226,15 @@ def _joint_fields(rd: _Reader, j: ET.Element, notes: list[str], own: bool) -> di
     return {k: v[0] for k, v in fields.items()}
 
 
-def _box_end(rd: _Reader, link: ET.Element, notes: list[str]) -> np.ndarray:
-    """The end of the last link's visual box along its x axis, when nothing is fixed after it."""
+def _box_end(rd: _Reader, link: ET.Element, notes: list[str], joint: str) -> np.ndarray:
+    """The tip of a last link that nothing is fixed to: the end of its visual box along its x axis, or, without
+    a box, the link's own origin (joint ``joint``): a last link of zero length, which the dynamics need no more."""
     where = f"link {link.get('name')!r}"
     box = link.find("visual/geometry/box")
     if box is None:
-        raise rd.error(
-            "is the last link and nothing is fixed to it: cannot tell where the tip is; expected tip=NAME "
-            "(a link), a fixed child link, or a visual <box> along the link's x axis",
-            where,
-        )
+        notes.append(f"{where} is the last link and nothing is fixed to it: the tip is taken at its joint "
+                     f"{joint!r} (a last link of zero length; give tip=NAME, or fix a child link, for a tool point)")
+        return np.zeros(3)
     length = rd.triple(box, "size", where, "0 0 0")[0]
     notes.append(f"{where}: the tip taken at the end of its visual box, x = {length!r} m")
     return np.array([length, 0.0, 0.0])
