@@ -4,7 +4,12 @@ Internal: no validation. Every quantity is in the world frame, and the spatial v
 Plücker coordinates) are taken at the world origin, angular part first: a motion ``(w, v_O)`` is the
 angular velocity and the velocity of the body point at the world origin; a force ``(n_O, f)`` the moment
 about the origin and the force. With everything in one frame, the recursions need no change of
-coordinates between bodies. The kernels allocate their small scratch arrays (unlike the planar ones).
+coordinates between bodies (measured: cheaper than local frames for M, RNEA and ABA of a 7-joint arm).
+
+The ``*_w`` kernels never allocate: their scratch is a workspace, :func:`spatial_workspace` ``(n)`` (or
+:func:`workspace_views` over a flat buffer of :func:`workspace_size` floats), so they can be called from a
+function compiled with ``_nrt=False``. A workspace holds no state between calls (every entry a kernel
+reads, it wrote first in the same call); one workspace serves any kernel of an arm of ``n`` joints.
 
 Packed parameters
 -----------------
@@ -20,14 +25,24 @@ Packed parameters
 row N: ``0:3`` gravity (m/s^2). A joint is a rotation by ``q`` about its angular axis followed by a
 translation ``q`` times its linear axis: one of the two is zero, so no kind code is read.
 
+Workspace
+---------
+A tuple ``(R, p, S, V, I, F, A, U, d, M6)``: body rotations ``R`` (N, 3, 3), origins ``p`` (N, 3), world
+motion axes ``S`` (N, 6), body velocities ``V`` (N, 6), spatial inertias at the world origin in the compact
+form ``I`` (N, 10) ``(m, m c, Ixx, Iyy, Izz, Ixy, Ixz, Iyz)`` (``c`` the world CoM, the rotational inertia
+about the origin), and the dynamics' scratch ``F``, ``A``, ``U`` (N, 6), ``d`` (N, 2), ``M6`` (4, 6, 6).
+
 Kernels::
 
-    motion_k(P, q, qd, R, p, S, V)          body rotations R (N, 3, 3), origins p (N, 3), world motion
-                                            axes S (N, 6) and body velocities V (N, 6)
-    frame_pose_k(P, q, parent, X, out)      out (4, 4): the pose of frame X fixed to body ``parent``
-    frame_jacobian_k(P, q, parent, X, out)  out (6, N): d(origin)/dq then angular, world axes
-    frame_jdot_qd_k(P, q, qd, parent, X, out)
+    motion_w(P, q, qd, m, vel, R, p, S, V)  bodies 0..m-1: R, p, S, and V if ``vel``
+    frame_pose_w(P, q, parent, X, ws, out)  out (4, 4): the pose of frame X fixed to body ``parent``
+    frame_jacobian_w(P, q, parent, X, ws, out)
+                                            out (6, N): d(origin)/dq then angular, world axes
+    frame_jdot_qd_w(P, q, qd, parent, X, ws, out)
                                             out (6,): Jdot qd, the frame's classical acceleration at qdd = 0
+
+and ``frame_pose_k(P, q, parent, X, out)`` (and ``_jacobian_k``, ``_jdot_qd_k``): the same with a fresh
+workspace, for a caller that does not keep one.
 """
 
 from __future__ import annotations
@@ -37,9 +52,24 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["ROW", "pack_spatial", "motion_k", "frame_pose_k", "frame_jacobian_k", "frame_jdot_qd_k"]
+__all__ = [
+    "ROW",
+    "pack_spatial",
+    "workspace_size",
+    "workspace_views",
+    "spatial_workspace",
+    "motion_w",
+    "frame_pose_w",
+    "frame_jacobian_w",
+    "frame_jdot_qd_w",
+    "frame_pose_k",
+    "frame_jacobian_k",
+    "frame_jdot_qd_k",
+]
 
 ROW = 32
+#: the kernels' options: no fastmath (bit-reproducible), numpy's error model (no division checks)
+KOPTS = {"cache": True, "error_model": "numpy"}
 
 
 def pack_spatial(arm) -> np.ndarray:  # noqa: ANN001
@@ -79,151 +109,234 @@ def pack_spatial(arm) -> np.ndarray:  # noqa: ANN001
     return P
 
 
-@njit(cache=True)
-def _axis_rotation(P, i, qi, K):  # noqa: ANN001, ANN202
-    """``K = Rot(axis_i, qi)`` (Rodrigues), the identity for a zero angular axis (a prismatic joint)."""
-    kx, ky, kz = P[i, 12], P[i, 13], P[i, 14]
-    c, s = math.cos(qi), math.sin(qi)
-    if kx == 0.0 and ky == 0.0 and kz == 0.0:
-        c, s = 1.0, 0.0
-    t = 1.0 - c
-    K[0, 0] = c + t * kx * kx
-    K[0, 1] = t * kx * ky - s * kz
-    K[0, 2] = t * kx * kz + s * ky
-    K[1, 0] = t * kx * ky + s * kz
-    K[1, 1] = c + t * ky * ky
-    K[1, 2] = t * ky * kz - s * kx
-    K[2, 0] = t * kx * kz - s * ky
-    K[2, 1] = t * ky * kz + s * kx
-    K[2, 2] = c + t * kz * kz
-
 
 @njit(cache=True)
-def _cross(a, b, out):  # noqa: ANN001, ANN202
-    x = a[1] * b[2] - a[2] * b[1]
-    y = a[2] * b[0] - a[0] * b[2]
-    z = a[0] * b[1] - a[1] * b[0]
-    out[0], out[1], out[2] = x, y, z
+def workspace_size(n):  # noqa: ANN001, ANN201
+    """The number of float64 a workspace of ``n`` joints holds: ``54 n + 144``."""
+    return 54 * n + 144
 
 
-@njit(cache=True)
-def motion_cross_k(v, m, out):  # noqa: ANN001, ANN201
-    """``out = v x m`` for motion vectors (angular first): ``(w x a, u x a + w x b)``."""
-    t = np.empty(3)
-    _cross(v[0:3], m[0:3], out[0:3])
-    _cross(v[3:6], m[0:3], t)
-    _cross(v[0:3], m[3:6], out[3:6])
-    out[3:6] += t
+@njit(**KOPTS)
+def workspace_views(buf, n):  # noqa: ANN001, ANN201
+    """The workspace tuple (see the module doc) as views of ``buf`` (>= ``workspace_size(n)`` floats, C);
+    allocates nothing, so it can run in an ``_nrt=False`` function."""
+    R = buf[0:9 * n].reshape((n, 3, 3))
+    o = 9 * n
+    p = buf[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    S = buf[o:o + 6 * n].reshape((n, 6))
+    V = buf[o + 6 * n:o + 12 * n].reshape((n, 6))
+    o += 12 * n
+    inertia = buf[o:o + 10 * n].reshape((n, 10))
+    o += 10 * n
+    F = buf[o:o + 6 * n].reshape((n, 6))
+    A = buf[o + 6 * n:o + 12 * n].reshape((n, 6))
+    U = buf[o + 12 * n:o + 18 * n].reshape((n, 6))
+    o += 18 * n
+    d = buf[o:o + 2 * n].reshape((n, 2))
+    o += 2 * n
+    M6 = buf[o:o + 144].reshape((4, 6, 6))
+    return (R, p, S, V, inertia, F, A, U, d, M6)
 
 
 @njit(cache=True)
-def force_cross_k(v, f, out):  # noqa: ANN001, ANN201
-    """``out = v x* f`` for a motion ``v`` and a force ``f``: ``(w x n + u x f, w x f)``."""
-    t = np.empty(3)
-    _cross(v[0:3], f[0:3], out[0:3])
-    _cross(v[3:6], f[3:6], t)
-    out[0:3] += t
-    _cross(v[0:3], f[3:6], out[3:6])
+def spatial_workspace(n):  # noqa: ANN001, ANN201
+    """A fresh workspace for an arm of ``n`` joints (a tuple of 10 float64 arrays; see the module doc).
 
+    Parameters
+    ----------
+    n : int
+        The number of joints.
 
-@njit(cache=True)
-def motion_k(P, q, qd, R, p, S, V):  # noqa: ANN001, ANN201
-    """Body rotations ``R``, origins ``p``, world motion axes ``S`` and spatial velocities ``V`` of every body.
+    Returns
+    -------
+    tuple of ndarray
+        ``(R, p, S, V, I, F, A, U, d, M6)``, zero-filled, views of one buffer.
 
-    Joint i's frame in the world is ``Rj = R_{i-1} Rplace_i`` at ``p_{i-1} + R_{i-1} pplace_i``; body i is
-    ``R_i = Rj Rot(axis, q_i)`` at that point plus ``Rj d q_i`` (``d`` the linear axis). Its motion axis is
-    ``S_i = (Rj a, p_i x Rj a + Rj d)`` and ``V_i = V_{i-1} + S_i qd_i``.
+    Examples
+    --------
+    >>> [a.shape for a in spatial_workspace(2)][:4]
+    [(2, 3, 3), (2, 3), (2, 6), (2, 6)]
     """
-    n = q.shape[0]
-    Rprev = np.eye(3)
-    pprev = np.zeros(3)
-    Rj, K, t = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
-    for i in range(n):
-        for a in range(3):
-            for b in range(3):
-                Rj[a, b] = Rprev[a, 0] * P[i, b] + Rprev[a, 1] * P[i, 3 + b] + Rprev[a, 2] * P[i, 6 + b]
-        _axis_rotation(P, i, q[i], K)
-        for a in range(3):
-            p[i, a] = pprev[a]
-            S[i, a] = 0.0
-            S[i, 3 + a] = 0.0
-            for b in range(3):
-                R[i, a, b] = Rj[a, 0] * K[0, b] + Rj[a, 1] * K[1, b] + Rj[a, 2] * K[2, b]
-                p[i, a] += Rprev[a, b] * P[i, 9 + b] + Rj[a, b] * P[i, 15 + b] * q[i]
-                S[i, a] += Rj[a, b] * P[i, 12 + b]
-                S[i, 3 + a] += Rj[a, b] * P[i, 15 + b]
-        _cross(p[i], S[i, 0:3], t)
-        for a in range(3):
-            S[i, 3 + a] += t[a]
-        for a in range(6):
-            V[i, a] = (V[i - 1, a] if i else 0.0) + S[i, a] * qd[i]
-        Rprev = R[i]
-        pprev = p[i]
+    return workspace_views(np.zeros(workspace_size(n)), n)
 
 
-@njit(cache=True)
+@njit(**KOPTS)
+def _rot_axis(kx, ky, kz, qi):  # noqa: ANN001, ANN202
+    """``Rot(k, qi)`` row-major (Rodrigues), the identity for a zero angular axis (a prismatic joint)."""
+    if kx == 0.0 and ky == 0.0 and kz == 0.0:
+        return 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    c, s = math.cos(qi), math.sin(qi)
+    t = 1.0 - c
+    return (c + t * kx * kx, t * kx * ky - s * kz, t * kx * kz + s * ky,
+            t * kx * ky + s * kz, c + t * ky * ky, t * ky * kz - s * kx,
+            t * kx * kz - s * ky, t * ky * kz + s * kx, c + t * kz * kz)
+
+
+@njit(**KOPTS)
+def cross3(ax, ay, az, bx, by, bz):  # noqa: ANN001, ANN201
+    """``a x b`` of two 3-vectors given by their entries."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(**KOPTS)
+def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
+    """Rotations ``R``, origins ``p``, world motion axes ``S`` and (if ``vel``) velocities ``V`` of bodies 0..m-1.
+
+    Joint i's frame in the world is ``Rj = R_{i-1} Rplace_i`` at ``o = p_{i-1} + R_{i-1} pplace_i``; body i
+    is ``R_i = Rj Rot(axis, q_i)`` at ``p_i = o + Rj d q_i`` (``d`` the linear axis). Its motion axis is
+    ``S_i = (w, p_i x w + Rj d)``, ``w = Rj a``, and ``V_i = V_{i-1} + S_i qd_i``.
+    """
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    px = py = pz = 0.0
+    v0 = v1 = v2 = v3 = v4 = v5 = 0.0
+    for i in range(m):
+        Pi = P[i]
+        j0 = r0 * Pi[0] + r1 * Pi[3] + r2 * Pi[6]
+        j1 = r0 * Pi[1] + r1 * Pi[4] + r2 * Pi[7]
+        j2 = r0 * Pi[2] + r1 * Pi[5] + r2 * Pi[8]
+        j3 = r3 * Pi[0] + r4 * Pi[3] + r5 * Pi[6]
+        j4 = r3 * Pi[1] + r4 * Pi[4] + r5 * Pi[7]
+        j5 = r3 * Pi[2] + r4 * Pi[5] + r5 * Pi[8]
+        j6 = r6 * Pi[0] + r7 * Pi[3] + r8 * Pi[6]
+        j7 = r6 * Pi[1] + r7 * Pi[4] + r8 * Pi[7]
+        j8 = r6 * Pi[2] + r7 * Pi[5] + r8 * Pi[8]
+        qi = q[i]
+        lx = j0 * Pi[15] + j1 * Pi[16] + j2 * Pi[17]
+        ly = j3 * Pi[15] + j4 * Pi[16] + j5 * Pi[17]
+        lz = j6 * Pi[15] + j7 * Pi[16] + j8 * Pi[17]
+        px += r0 * Pi[9] + r1 * Pi[10] + r2 * Pi[11] + lx * qi
+        py += r3 * Pi[9] + r4 * Pi[10] + r5 * Pi[11] + ly * qi
+        pz += r6 * Pi[9] + r7 * Pi[10] + r8 * Pi[11] + lz * qi
+        wx = j0 * Pi[12] + j1 * Pi[13] + j2 * Pi[14]
+        wy = j3 * Pi[12] + j4 * Pi[13] + j5 * Pi[14]
+        wz = j6 * Pi[12] + j7 * Pi[13] + j8 * Pi[14]
+        k0, k1, k2, k3, k4, k5, k6, k7, k8 = _rot_axis(Pi[12], Pi[13], Pi[14], qi)
+        r0, r1, r2 = j0 * k0 + j1 * k3 + j2 * k6, j0 * k1 + j1 * k4 + j2 * k7, j0 * k2 + j1 * k5 + j2 * k8
+        r3, r4, r5 = j3 * k0 + j4 * k3 + j5 * k6, j3 * k1 + j4 * k4 + j5 * k7, j3 * k2 + j4 * k5 + j5 * k8
+        r6, r7, r8 = j6 * k0 + j7 * k3 + j8 * k6, j6 * k1 + j7 * k4 + j8 * k7, j6 * k2 + j7 * k5 + j8 * k8
+        Ri = R[i]
+        Ri[0, 0], Ri[0, 1], Ri[0, 2] = r0, r1, r2
+        Ri[1, 0], Ri[1, 1], Ri[1, 2] = r3, r4, r5
+        Ri[2, 0], Ri[2, 1], Ri[2, 2] = r6, r7, r8
+        p[i, 0], p[i, 1], p[i, 2] = px, py, pz
+        tx, ty, tz = cross3(px, py, pz, wx, wy, wz)
+        Si = S[i]
+        Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = wx, wy, wz, tx + lx, ty + ly, tz + lz
+        if vel:
+            u = qd[i]
+            v0 += Si[0] * u
+            v1 += Si[1] * u
+            v2 += Si[2] * u
+            v3 += Si[3] * u
+            v4 += Si[4] * u
+            v5 += Si[5] * u
+            Vi = V[i]
+            Vi[0], Vi[1], Vi[2], Vi[3], Vi[4], Vi[5] = v0, v1, v2, v3, v4, v5
+
+
+@njit(**KOPTS)
 def _frame_world(R, p, parent, X, out):  # noqa: ANN001, ANN202
     """``out = T_parent @ X`` (4, 4), with the base's pose folded into body 0 (parent -1: X itself)."""
-    out[:, :] = 0.0
-    out[3, 3] = 1.0
     if parent < 0:
-        out[:, :] = X
+        for a in range(4):
+            for b in range(4):
+                out[a, b] = X[a, b]
         return
+    Rp = R[parent]
     for a in range(3):
-        out[a, 3] = p[parent, a]
-        for b in range(3):
-            out[a, b] = R[parent, a, 0] * X[0, b] + R[parent, a, 1] * X[1, b] + R[parent, a, 2] * X[2, b]
-            out[a, 3] += R[parent, a, b] * X[b, 3]
+        ra0, ra1, ra2 = Rp[a, 0], Rp[a, 1], Rp[a, 2]
+        for b in range(4):
+            out[a, b] = ra0 * X[0, b] + ra1 * X[1, b] + ra2 * X[2, b]
+        out[a, 3] += p[parent, a]
+    out[3, 0] = out[3, 1] = out[3, 2] = 0.0
+    out[3, 3] = 1.0
 
 
+@njit(**KOPTS)
+def _frame_origin(R, p, parent, X):  # noqa: ANN001, ANN202
+    """The world position of the frame's origin (the translation of :func:`_frame_world`)."""
+    if parent < 0:
+        return X[0, 3], X[1, 3], X[2, 3]
+    Rp = R[parent]
+    x = Rp[0, 0] * X[0, 3] + Rp[0, 1] * X[1, 3] + Rp[0, 2] * X[2, 3] + p[parent, 0]
+    y = Rp[1, 0] * X[0, 3] + Rp[1, 1] * X[1, 3] + Rp[1, 2] * X[2, 3] + p[parent, 1]
+    z = Rp[2, 0] * X[0, 3] + Rp[2, 1] * X[1, 3] + Rp[2, 2] * X[2, 3] + p[parent, 2]
+    return x, y, z
+
+
+@njit(**KOPTS)
+def frame_pose_w(P, q, parent, X, ws, out):  # noqa: ANN001, ANN201
+    """``out`` (4, 4): the world pose of the frame placed by ``X`` in body ``parent`` (``-1``: the base, X in
+    the world). Only the bodies up to ``parent`` are placed."""
+    R, p, S, V = ws[0], ws[1], ws[2], ws[3]
+    motion_w(P, q, q, parent + 1, False, R, p, S, V)
+    _frame_world(R, p, parent, X, out)
+
+
+@njit(**KOPTS)
+def frame_jacobian_w(P, q, parent, X, ws, out):  # noqa: ANN001, ANN201
+    """``out`` (6, N): the velocity of the frame's origin ``x`` (rows 0..2) and its angular velocity, world
+    axes; column j ``<= parent``: ``(S_j lin + w_j x x, w_j)``, the others zero."""
+    R, p, S, V = ws[0], ws[1], ws[2], ws[3]
+    motion_w(P, q, q, parent + 1, False, R, p, S, V)
+    x, y, z = _frame_origin(R, p, parent, X)
+    for j in range(q.shape[0]):
+        if j > parent:
+            for a in range(6):
+                out[a, j] = 0.0
+            continue
+        Sj = S[j]
+        tx, ty, tz = cross3(Sj[0], Sj[1], Sj[2], x, y, z)  # v_point = v_O + w x point
+        out[0, j], out[1, j], out[2, j] = Sj[3] + tx, Sj[4] + ty, Sj[5] + tz
+        out[3, j], out[4, j], out[5, j] = Sj[0], Sj[1], Sj[2]
+
+
+@njit(**KOPTS)
+def frame_jdot_qd_w(P, q, qd, parent, X, ws, out):  # noqa: ANN001, ANN201
+    """``out`` (6,): ``Jdot qd``, the classical acceleration of the frame's origin and its angular one at
+    qdd = 0: the body's spatial acceleration ``sum_j (V_j x S_j) qd_j`` made classical at the point."""
+    R, p, S, V = ws[0], ws[1], ws[2], ws[3]
+    motion_w(P, q, qd, parent + 1, True, R, p, S, V)
+    for a in range(6):
+        out[a] = 0.0
+    if parent < 0:
+        return
+    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
+    for j in range(parent + 1):  # (V_j x S_j) qd_j = V_{j-1} x S_j qd_j: (w x s, u x s + w x t)
+        Vj, Sj, u = V[j], S[j], qd[j]
+        c0, c1, c2 = cross3(Vj[0], Vj[1], Vj[2], Sj[0], Sj[1], Sj[2])
+        e0, e1, e2 = cross3(Vj[3], Vj[4], Vj[5], Sj[0], Sj[1], Sj[2])
+        f0, f1, f2 = cross3(Vj[0], Vj[1], Vj[2], Sj[3], Sj[4], Sj[5])
+        a0 += c0 * u
+        a1 += c1 * u
+        a2 += c2 * u
+        a3 += (e0 + f0) * u
+        a4 += (e1 + f1) * u
+        a5 += (e2 + f2) * u
+    x, y, z = _frame_origin(R, p, parent, X)
+    v = V[parent]
+    tx, ty, tz = cross3(a0, a1, a2, x, y, z)
+    wx, wy, wz = cross3(v[0], v[1], v[2], x, y, z)
+    ux, uy, uz = cross3(v[0], v[1], v[2], v[3] + wx, v[4] + wy, v[5] + wz)
+    out[0], out[1], out[2] = a3 + tx + ux, a4 + ty + uy, a5 + tz + uz
+    out[3], out[4], out[5] = a0, a1, a2
+
+
+# -- the allocating forms (a fresh workspace per call), for callers outside a compiled loop -------------
 @njit(cache=True)
 def frame_pose_k(P, q, parent, X, out):  # noqa: ANN001, ANN201
-    """The world pose (4, 4) of the frame placed by ``X`` in body ``parent`` (``-1``: the base, X in the world)."""
-    n = q.shape[0]
-    R, p, S, V = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
-    motion_k(P, q, q, R, p, S, V)
-    _frame_world(R, p, parent, X, out)
+    """:func:`frame_pose_w` with a fresh workspace."""
+    frame_pose_w(P, q, parent, X, spatial_workspace(q.shape[0]), out)
 
 
 @njit(cache=True)
 def frame_jacobian_k(P, q, parent, X, out):  # noqa: ANN001, ANN201
-    """``out (6, N)``: the velocity of the frame's origin (rows 0..2) and its angular velocity, world axes."""
-    n = q.shape[0]
-    R, p, S, V = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
-    motion_k(P, q, q, R, p, S, V)
-    T = np.empty((4, 4))
-    _frame_world(R, p, parent, X, T)
-    out[:, :] = 0.0
-    t = np.empty(3)
-    for j in range(parent + 1):
-        _cross(S[j, 0:3], T[0:3, 3], t)  # v_point = v_O + w x point
-        for a in range(3):
-            out[a, j] = S[j, 3 + a] + t[a]
-            out[3 + a, j] = S[j, a]
+    """:func:`frame_jacobian_w` with a fresh workspace."""
+    frame_jacobian_w(P, q, parent, X, spatial_workspace(q.shape[0]), out)
 
 
 @njit(cache=True)
 def frame_jdot_qd_k(P, q, qd, parent, X, out):  # noqa: ANN001, ANN201
-    """``out (6,)``: ``Jdot qd``, the classical acceleration of the frame's origin and its angular one at qdd = 0."""
-    n = q.shape[0]
-    R, p, S, V = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
-    motion_k(P, q, qd, R, p, S, V)
-    T = np.empty((4, 4))
-    _frame_world(R, p, parent, X, T)
-    acc = np.zeros(6)
-    sd = np.empty(6)
-    for j in range(parent + 1):
-        motion_cross_k(V[j], S[j], sd)
-        acc += sd * qd[j]
-    out[:] = 0.0
-    if parent < 0:
-        return
-    v = V[parent]
-    t, vp, u = np.empty(3), np.empty(3), np.empty(3)
-    _cross(acc[0:3], T[0:3, 3], t)
-    _cross(v[0:3], T[0:3, 3], vp)
-    vp += v[3:6]
-    _cross(v[0:3], vp, u)
-    for a in range(3):
-        out[a] = acc[3 + a] + t[a] + u[a]
-        out[3 + a] = acc[a]
+    """:func:`frame_jdot_qd_w` with a fresh workspace."""
+    frame_jdot_qd_w(P, q, qd, parent, X, spatial_workspace(q.shape[0]), out)

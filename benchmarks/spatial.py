@@ -1,0 +1,190 @@
+"""Per-call speed of the spatial kinematics and dynamics (issue 22) against Pinocchio's Python bindings.
+
+Run: ``PYTHONPATH=src python benchmarks/spatial.py [--quick] [--out FILE]``. The arm is the Panda-like
+7-joint fixture ``tests/robots/arm7_hand.urdf`` (tip ``arm7_hand_tcp``), read by ``peintre.load_robot``;
+Pinocchio's model is the same file with the finger joints locked at zero (``buildReducedModel``), as
+tests/test_spatial.py builds it. Both are first checked to agree to 1e-9 on random states; then every
+call is timed in interleaved rounds in this one process (:func:`timing.per_call_interleaved`), so that a
+change of the machine's load hits both alike. Only the ratios peintre / Pinocchio are to be read.
+
+Rows (peintre's public call, then Pinocchio's thinnest call for the same number):
+
+* ``mass``: ``peintre.mass_matrix(arm, q)``; ``pin.crba`` (upper triangle only: Pinocchio leaves the
+  lower one unset).
+* ``rnea``: ``peintre.inverse_dynamics(arm, q, qd, qdd)``; ``pin.rnea``.
+* ``aba``: ``peintre.forward_dynamics(arm, q, qd, tau)``; ``pin.aba``.
+* ``jacobian``: ``peintre.frame_jacobian(arm, q)`` (the tip, world axes); ``pin.computeFrameJacobian``
+  (LOCAL_WORLD_ALIGNED).
+* ``fk``: ``peintre.frame_pose(arm, q)``; ``pin.framesForwardKinematics`` + ``data.oMf[tip]`` (the pose of
+  every frame, Pinocchio's thinnest frame call), and ``pin.forwardKinematics`` + ``updateFramePlacement``.
+* ``batch``: ``peintre.mass_matrix(arm, Q)`` with ``Q`` (1000, 7) against a Python loop of ``pin.crba``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import peintre  # noqa: E402
+from benchmarks import timing  # noqa: E402
+
+URDF = ROOT / "tests" / "robots" / "arm7_hand.urdf"
+TIP = "arm7_hand_tcp"
+TOL = 1e-9
+BATCH = 1000
+CALLS = ("mass", "rnea", "aba", "jacobian", "fk")
+
+__all__ = ["build", "states", "agreement", "calls", "per_call", "batch", "main"]
+
+
+def build():  # noqa: ANN201
+    """``(arm, pin, model, data, fid)``: peintre's arm and Pinocchio's reduced model of the fixture."""
+    import pinocchio as pin
+
+    arm = peintre.load_robot(URDF, tip=TIP)
+    full = pin.buildModelFromXML(URDF.read_text())
+    lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in arm.joint_names]
+    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+    if list(model.names[1:]) != list(arm.joint_names):
+        raise RuntimeError(f"Pinocchio's joints {list(model.names[1:])} are not peintre's {arm.joint_names}")
+    if any(j.nq != 1 for j in model.joints[1:]):
+        raise RuntimeError("the fixture's joints are expected to be revolute or prismatic (nq = 1)")
+    return arm, pin, model, model.createData(), model.getFrameId(TIP)
+
+
+def states(n: int, seed: int = 11) -> tuple[np.ndarray, ...]:
+    """One random state ``(q, qd, qdd, tau)``, each (n,) float64."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1.5, 1.5, n), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n) * 5.0
+
+
+def _rel(ours: np.ndarray, theirs: np.ndarray) -> float:
+    return float(np.abs(ours - theirs).max() / max(np.abs(theirs).max(), 1e-300))
+
+
+def agreement(samples: int = 10) -> dict[str, float]:
+    """The largest relative difference of each row's numbers, peintre against Pinocchio; raises beyond 1e-9."""
+    arm, pin, model, data, fid = build()
+    worst = dict.fromkeys(CALLS, 0.0)
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    for s in range(samples):
+        q, qd, qdd, tau = states(arm.n, s)
+        fric = peintre.friction_torque(arm, qd)
+        M = pin.crba(model, data, q)
+        pairs = {
+            "mass": (np.triu(peintre.mass_matrix(arm, q)), np.triu(M)),
+            "rnea": (peintre.inverse_dynamics(arm, q, qd, qdd) - fric, pin.rnea(model, data, q, qd, qdd)),
+            "aba": (peintre.forward_dynamics(arm, q, qd, tau + fric), pin.aba(model, data, q, qd, tau)),
+            "jacobian": (peintre.frame_jacobian(arm, q), pin.computeFrameJacobian(model, data, q, fid, lwa)),
+        }
+        pin.framesForwardKinematics(model, data, q)
+        pairs["fk"] = (peintre.frame_pose(arm, q), data.oMf[fid].homogeneous)
+        for key, (ours, theirs) in pairs.items():
+            worst[key] = max(worst[key], _rel(ours, theirs))
+    bad = {k: v for k, v in worst.items() if not v <= TOL}
+    if bad:
+        raise RuntimeError(f"peintre and Pinocchio disagree beyond {TOL}: {bad}")
+    return worst
+
+
+def calls() -> dict[tuple[str, str], Callable[[], object]]:
+    """The timed calls, keyed ``(library, row)``; one fixed state."""
+    arm, pin, model, data, fid = build()
+    q, qd, qdd, tau = states(arm.n)
+    lwa, crba, rnea, aba = pin.LOCAL_WORLD_ALIGNED, pin.crba, pin.rnea, pin.aba
+    fjac, ffk, fk, ufp = pin.computeFrameJacobian, pin.framesForwardKinematics, pin.forwardKinematics, \
+        pin.updateFramePlacement
+    mm, idyn, fdyn = peintre.mass_matrix, peintre.inverse_dynamics, peintre.forward_dynamics
+    fj, fp = peintre.frame_jacobian, peintre.frame_pose
+
+    def pin_fk_all() -> object:
+        ffk(model, data, q)
+        return data.oMf[fid]
+
+    def pin_fk_one() -> object:
+        fk(model, data, q)
+        return ufp(model, data, fid)
+
+    return {
+        ("peintre", "mass"): lambda: mm(arm, q),
+        ("pinocchio", "mass"): lambda: crba(model, data, q),
+        ("peintre", "rnea"): lambda: idyn(arm, q, qd, qdd),
+        ("pinocchio", "rnea"): lambda: rnea(model, data, q, qd, qdd),
+        ("peintre", "aba"): lambda: fdyn(arm, q, qd, tau),
+        ("pinocchio", "aba"): lambda: aba(model, data, q, qd, tau),
+        ("peintre", "jacobian"): lambda: fj(arm, q),
+        ("pinocchio", "jacobian"): lambda: fjac(model, data, q, fid, lwa),
+        ("peintre", "fk"): lambda: fp(arm, q),
+        ("pinocchio", "fk"): pin_fk_all,
+        ("pinocchio", "fk_one_frame"): pin_fk_one,
+    }
+
+
+def per_call(quick: bool = False) -> dict[str, dict]:
+    """Median seconds per call of each row for both libraries, and the ratio peintre / Pinocchio."""
+    repeat, target = (3, 0.02) if quick else (9, 0.05)
+    t = timing.per_call_interleaved(calls(), repeat=repeat, target=target)
+    out: dict[str, dict] = {}
+    for row in CALLS:
+        ours, theirs = t[("peintre", row)]["median"], t[("pinocchio", row)]["median"]
+        out[row] = {"peintre": ours, "pinocchio": theirs, "ratio": ours / theirs}
+    out["fk"]["pinocchio_one_frame"] = t[("pinocchio", "fk_one_frame")]["median"]
+    return out
+
+
+def batch(size: int = BATCH, quick: bool = False) -> dict[str, float]:
+    """``peintre.mass_matrix(arm, Q)`` on ``Q`` (size, N) against a Python loop of ``pin.crba`` (s per batch)."""
+    arm, pin, model, data, _ = build()
+    Q = np.random.default_rng(5).uniform(-1.5, 1.5, (size, arm.n))
+    crba = pin.crba
+
+    def pin_loop() -> None:
+        for q in Q:
+            crba(model, data, q)
+
+    t = timing.wall_interleaved({"peintre": lambda: peintre.mass_matrix(arm, Q), "pinocchio": pin_loop},
+                                repeat=5 if quick else 21)
+    ours, theirs = t["peintre"]["median"], t["pinocchio"]["median"]
+    return {"size": size, "peintre": ours, "pinocchio": theirs, "ratio": ours / theirs}
+
+
+def _table(res: dict) -> str:
+    lines = ["| call | peintre | Pinocchio | ratio |", "|---|---|---|---|"]
+    for row in (*CALLS, "batch"):
+        r = res[row]
+        unit, scale = ("ms", 1e3) if row == "batch" else ("us", 1e6)
+        name = f"batch M ({r['size']} states)" if row == "batch" else row
+        lines.append(f"| {name} | {r['peintre'] * scale:.2f} {unit} | {r['pinocchio'] * scale:.2f} {unit} "
+                     f"| {r['ratio']:.2f}x |")
+    one = res["fk"]["pinocchio_one_frame"] * 1e6
+    lines.append(f"\n(fk: Pinocchio's forwardKinematics + updateFramePlacement of the tip alone: {one:.2f} us)")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer, shorter rounds")
+    ap.add_argument("--out", type=Path, help="write the results as JSON here")
+    args = ap.parse_args(argv)
+    load = os.getloadavg()
+    res = {"agreement": agreement(), **per_call(args.quick), "batch": batch(quick=args.quick)}
+    res["load"] = [load, os.getloadavg()]
+    print(_table(res))
+    print(f"load average before / after: {load[0]:.2f} / {res['load'][1][0]:.2f}")
+    if args.out:
+        args.out.write_text(json.dumps(res, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
