@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import peintre
-from peintre.control import PD, PID, ComputedTorque, OneLayerTaskSpace, PDFeedforward, PDGravity
+from peintre.control import PD, PID, ComputedTorque, PDFeedforward, PDGravity, TaskSpaceOneLayer
 from peintre.errors import ConfigError
 from peintre.model_spatial import SpatialArm
 
@@ -89,19 +89,21 @@ def test_pd_gravity_on_a_spatial_arm_is_the_loop_written_with_pinocchio(arm7):
     res = peintre.simulate(arm7, q0, None, 0.5, controller=ctrl)
     assert res.meta["engine"] == "compiled" and res.series["r"].shape == (501, 3)
 
-    def law(model, data, q, v):  # noqa: ANN001, ANN202
-        return 40.0 * (target - q) - 6.0 * v + pin.computeGeneralizedGravity(model, data, q)
+    def law(model, data, q, v):  # noqa: ANN001, ANN202 - saturated at the file's effort limits, as the loop does
+        tau = 40.0 * (target - q) - 6.0 * v + pin.computeGeneralizedGravity(model, data, q)
+        return np.clip(tau, -arm7.tau_max, arm7.tau_max)
 
     ref = _pin_run(pin, arm7, q0, law, 0.5, 1e-3)
     assert np.abs(res.q - ref).max() <= 1e-9 * max(1.0, np.abs(ref).max())
 
 
 def test_computed_torque_tracks_its_target_and_the_tip_is_the_frame_pose(arm7):
-    q0, target = _start(arm7), _target(arm7)
-    res = peintre.simulate(arm7, q0, None, 2.0, controller=ComputedTorque(target))
+    arm = arm7.replace(tau_max=np.full(7, np.inf))  # no saturation: the exact model cancels the dynamics
+    q0, target = _start(arm), _target(arm)
+    res = peintre.simulate(arm, q0, None, 2.0, controller=ComputedTorque(target))
     assert np.abs(res.q[-1] - target).max() < 1e-3
-    assert np.abs(res.series["r"] - peintre.frame_pose(arm7, res.q)[:, :3, 3]).max() <= 1e-12
-    assert np.abs(res.series["r_d"][-1] - peintre.frame_pose(arm7, target)[:3, 3]).max() <= 1e-12
+    assert np.abs(res.series["r"] - peintre.frame_pose(arm, res.q)[:, :3, 3]).max() <= 1e-12
+    assert np.abs(res.series["r_d"][-1] - peintre.frame_pose(arm, target)[:3, 3]).max() <= 1e-12
 
 
 def test_free_motion_without_friction_keeps_its_energy(arm7):
@@ -143,8 +145,8 @@ def test_the_batch_runs_each_robot_as_simulate_does(arm7):
 
 
 def test_a_task_space_controller_on_a_spatial_arm_is_refused_by_name(arm7):
-    with pytest.raises(ConfigError, match=r"OneLayerTaskSpace drives a planar arm's 2-D tip.*SpatialArm"):
-        peintre.simulate(arm7, _start(arm7), None, 0.1, controller=OneLayerTaskSpace(path=peintre.Circle((0.5, 0.0),
+    with pytest.raises(ConfigError, match=r"TaskSpaceOneLayer drives a planar arm's 2-D tip.*SpatialArm"):
+        peintre.simulate(arm7, _start(arm7), None, 0.1, controller=TaskSpaceOneLayer(path=peintre.Circle((0.5, 0.0),
                                                                                                          0.1)))
 
 

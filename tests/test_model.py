@@ -67,8 +67,16 @@ def raises(match: str, **changes) -> ConfigError:
 
 @pytest.mark.parametrize("bad", [0.0, -0.5, float("nan"), float("inf"), -float("inf")])
 def test_non_positive_or_non_finite_length(bad):
-    e = raises(r"lengths\[1\]: expected a positive finite number", lengths=[0.5, bad])
-    assert e.key == "lengths[1]" and (e.value == bad or math.isnan(e.value))
+    e = raises(r"lengths\[0\]: expected a positive finite number", lengths=[bad, 0.5])
+    assert e.key == "lengths[0]" and (e.value == bad or math.isnan(e.value))
+
+
+@pytest.mark.parametrize("bad", [-0.5, float("nan"), float("inf")])
+def test_the_last_link_may_have_zero_length_but_no_less(bad):
+    arm = PlanarArm.from_bars([0.5, 0.0], [1.0, 1.0]).replace(com=[0.25, 0.1], inertia=[0.02, 0.01])
+    assert arm.lengths.tolist() == [0.5, 0.0] and arm.reach == 0.5
+    e = raises(r"lengths\[1\]: expected a non-negative finite number", lengths=[0.5, bad])
+    assert e.key == "lengths[1]"
 
 
 @pytest.mark.parametrize("bad", [-1e-9, -2.0, float("nan"), float("inf")])

@@ -274,10 +274,19 @@ def test_missing_required_keys(tmp_path, missing):
     ],
 )
 def test_bad_length_values(tmp_path, line, key, got):
-    e = load_error(tmp_path, f"[[link]]\n{line}\nmass = 1.0\n")
+    e = load_error(tmp_path, f"[[link]]\n{line}\nmass = 1.0\n[[link]]\nlength = 1.0\nmass = 1.0\n")
     assert e.key == key
     assert "expected a positive finite number" in str(e) and got in str(e) and "unit m" in str(e)
     assert "(line 2)" in str(e)
+
+
+def test_the_last_link_may_have_zero_length(tmp_path):
+    """The tip at the last joint (a file whose last link carries no tool point); a negative length is refused."""
+    path = tmp_path / "robot.toml"
+    path.write_text("[[link]]\nlength = 1.0\nmass = 1.0\n[[link]]\nlength = 0.0\nmass = 0.5\ncom = 0.0\n")
+    assert robot_from_toml(path.read_text()).lengths.tolist() == [1.0, 0.0]
+    e = load_error(tmp_path, "[[link]]\nlength = 1.0\nmass = 1.0\n[[link]]\nlength = -0.1\nmass = 0.5\n")
+    assert e.key == "link[1].length" and "expected a non-negative finite number" in str(e)
 
 
 @pytest.mark.parametrize(

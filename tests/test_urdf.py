@@ -317,7 +317,6 @@ def orphan(root):
         (set_attr("inertial/mass", "value", "-1", which=link), "link 'link2'", "mass: expected a non-negative"),
         (set_attr("inertial/mass", "value", "nan", which=link), "link 'link2'", "expected a number, got nan"),
         (add_branch, "link 'link2'", "branches into joints 'joint3' (continuous), 'extra' (continuous)"),
-        (no_tip, "link 'link4'", "cannot tell where the tip is"),
         (orphan, None, "expected one root link (a tree), found 2: base_link, floating_thing"),
     ],
     ids=lambda v: v if isinstance(v, str) and len(v) < 20 else None,
@@ -329,6 +328,15 @@ def test_import_refusals_name_the_joint_or_link(edit, key, words):
     e = exc.value
     assert e.source == "<urdf string>" and e.key == key
     assert words in str(e), str(e)
+
+
+def test_a_last_link_that_nothing_is_fixed_to_has_its_tip_at_its_joint():
+    """Dynamics need no tip: the last link has length 0, said in a note; its mass and CoM are kept."""
+    with pytest.warns(UrdfWarning, match=r"link 'link4' is the last link and nothing is fixed to it: the tip is taken "
+                                         r"at its joint 'joint4'"):
+        arm = from_urdf(edited(no_tip))
+    assert arm.lengths[-1] == 0.0 and arm.lengths[:-1].tolist() == ARM.lengths[:-1].tolist()
+    assert np.allclose(forward_kinematics(arm, np.zeros(4)), [ARM.lengths[:-1].sum(), 0.0])
 
 
 def test_what_the_old_importer_refused_is_now_a_general_chain():

@@ -14,6 +14,7 @@ import numpy as np
 
 from .errors import ArgumentTypeError, DamagedFile, OutputPathError
 from .model import LINK_FIELDS, PlanarArm
+from .model_spatial import SpatialArm
 from .results import Result
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "save_result", "load_result", "save_json", "to_jsonable",
@@ -149,7 +150,9 @@ def save_json(path: str | os.PathLike[str], obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=True) + "\n")
 
 
-def _arm_dict(arm: PlanarArm) -> dict[str, Any]:
+def _arm_dict(arm: PlanarArm | SpatialArm) -> dict[str, Any]:
+    if isinstance(arm, SpatialArm):
+        return {"kind": "spatial", **arm.to_dict()}
     d: dict[str, Any] = {k: getattr(arm, k).tolist() for k in LINK_FIELDS}
     d["gravity"] = arm.gravity.tolist()
     d["base_position"] = arm.base_position.tolist()
@@ -228,7 +231,9 @@ def _result_of(z: Any) -> Result:
     header = json.loads(bytes(z["__header__"]).decode())
     series = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("series/")}
     arm = None
-    if header.get("arm"):
+    if header.get("arm") and header["arm"].get("kind") == "spatial":
+        arm = SpatialArm.from_dict({k: v for k, v in header["arm"].items() if k != "kind"})
+    elif header.get("arm"):
         a = header["arm"]
         plain = ("name", "source", "base_angle")
         arm = PlanarArm(

@@ -18,6 +18,7 @@ Frames and conventions (those of URDF and Pinocchio):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -100,6 +101,13 @@ def _stack(value: Any, n: int, tail: tuple[int, ...], key: str, what: str) -> np
     if not np.all(np.isfinite(a)):
         raise ShapeError(f"expected finite numbers ({what}), got {a.tolist()}", key=key)
     return a
+
+
+def _jsonable(x: Any) -> Any:
+    """A number for JSON: ``inf``/``-inf`` as strings (JSON has no infinity), bools as 0/1."""
+    if isinstance(x, bool):
+        return float(x)
+    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -395,6 +403,57 @@ class SpatialArm:
         lines += [f"note: {note}" for note in self.notes]
         lines.append("frames: " + ", ".join(self.frame_names))
         return "\n".join(lines)
+
+    def replace(self, **changes: Any) -> SpatialArm:
+        """A copy with some fields changed (validated again).
+
+        Examples
+        --------
+        >>> arm = SpatialArm.from_planar(PlanarArm.default()).replace(viscous=[0.1] * 4)
+        >>> arm.viscous.tolist()
+        [0.1, 0.1, 0.1, 0.1]
+        """
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The arm as plain JSON-able data (lists, strings; ``inf`` limits as ``"inf"``), for a Result's file.
+
+        Examples
+        --------
+        >>> arm = SpatialArm.from_planar(PlanarArm.default())
+        >>> SpatialArm.from_dict(arm.to_dict()).placements.tolist() == arm.placements.tolist()
+        True
+        """
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                out[f.name] = [_jsonable(x) for x in v.reshape(-1).tolist()] + [list(v.shape)]
+            elif f.name == "frames":
+                out[f.name] = [[fr.name, fr.parent, fr.placement.reshape(-1).tolist()] for fr in v]
+            else:
+                out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SpatialArm:
+        """The arm :meth:`to_dict` wrote (validated again)."""
+        kw: dict[str, Any] = {}
+        for f in dataclasses.fields(cls):
+            if f.name not in data:
+                continue
+            v = data[f.name]
+            if f.name == "frames":
+                kw[f.name] = tuple(Frame(name, int(parent), np.reshape(np.array(flat, dtype=float), (4, 4)))
+                                   for name, parent, flat in v)
+            elif isinstance(v, list) and v and isinstance(v[-1], list):  # an array: its values, then its shape
+                kw[f.name] = np.array([float(x) for x in v[:-1]]).reshape(v[-1])
+            elif isinstance(v, list):
+                kw[f.name] = tuple(v)
+            else:
+                kw[f.name] = v
+        kw["prismatic"] = np.asarray(kw["prismatic"]) > 0.5
+        return cls(**kw)
 
     # -- constructors ---------------------------------------------------------------------------
     @classmethod

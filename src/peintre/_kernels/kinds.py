@@ -7,9 +7,9 @@ types the loop, by the TYPE of the model it is given, to that kind's kernel:
 * a planar chain's model is its packed array ``P`` (:func:`peintre._kernels.packed`, a 2-D float64 array): the
   planar kernels (:mod:`~peintre._kernels.articulated`, :mod:`~peintre._kernels.planar_dynamics`,
   :mod:`~peintre._kernels.planar_kinematics`);
-* a spatial chain's model is a :class:`SpatialModel` (its packed ``P``, friction, tip frame, and a workspace for
-  the allocation-free spatial kernels of :mod:`~peintre._kernels.spatial_dynamics` and
-  :mod:`~peintre._kernels.spatial_kinematics`).
+* a spatial chain's model is a :class:`SpatialPlant` (its packed ``P``, friction and tip frame), which each run
+  binds to a workspace of its own (:func:`bind_m`: a :class:`SpatialModel`) for the allocation-free spatial
+  kernels of :mod:`~peintre._kernels.spatial_dynamics` and :mod:`~peintre._kernels.spatial_kinematics`.
 
 So one loop definition is compiled once per kind (numba specialises it on the argument types) and kept in the
 on-disk cache per kind (tests/test_loop_kinds.py checks both are cache hits in a fresh process); no kind code is
@@ -32,7 +32,8 @@ Names (``M``: the model, ``fw``: the planar forward-dynamics scratch, unused by 
     shares_angles_m(kind, P, Pm, noise) -> bool      the fused computed-torque tick applies (planar only)
     same_dynamics_m(P, Pm) -> bool
     tick_angles_m, inverse_dynamics_angles_m, aba_from_angles_m          the fused tick's steps (planar only)
-    fresh_m(M)                                       the model with a workspace of its own (a batch's worker)
+    bind_m(M)                                        the model bound to a workspace of its own (one per run)
+    model_at(Ps, b)                                  point b's plant among a sweep's stacked plants
 """
 
 from __future__ import annotations
@@ -51,8 +52,13 @@ from .spatial_dynamics import spatial_aba_w, spatial_energy_w, spatial_gravity_w
 from .spatial_kinematics import frame_pose_w, pack_spatial, spatial_workspace
 
 __all__ = [
+    "SpatialPlant",
     "SpatialModel",
-    "spatial_model",
+    "SpatialPlants",
+    "stack_plants",
+    "bind_m",
+    "bind",
+    "model_at",
     "loop_model",
     "tip_size",
     "fd_m",
@@ -71,7 +77,6 @@ __all__ = [
     "tick_angles_m",
     "inverse_dynamics_angles_m",
     "aba_from_angles_m",
-    "fresh_m",
     "fd_of",
     "energy_of",
     "tip_of",
@@ -81,67 +86,87 @@ _OPTS = {"cache": True, "_nrt": False}  # the overloads' implementations: alloca
 _CT = int(ControlKind.CT)
 
 
-class SpatialModel(NamedTuple):
-    """A spatial chain as the compiled loops take it (:func:`spatial_model`); its fields are read by the kernels.
+class SpatialPlant(NamedTuple):
+    """A spatial chain's compiled model as Python holds it (:func:`loop_model`): immutable, shared by runs.
 
-    ``ws`` and the scratch ``net``, ``T`` belong to one run: a batch gives each worker its own (:func:`fresh_m`).
+    A loop binds it to a workspace of its own at its entry (:func:`bind_m`): the kernels take the bound
+    :class:`SpatialModel`.
     """
 
     P: np.ndarray         #: (N + 1, 32) :func:`~peintre._kernels.spatial_kinematics.pack_spatial`
     friction: np.ndarray  #: (2, N) viscous (N m s/rad), Coulomb (N m)
     tip_parent: int       #: the tip frame's body (-1: the base)
     tip_X: np.ndarray     #: (4, 4) its placement in that body (the base's pose folded in for -1)
+
+
+class SpatialModel(NamedTuple):
+    """A :class:`SpatialPlant` bound to one run's workspace: what the spatial kernels below read and write."""
+
+    P: np.ndarray
+    friction: np.ndarray
+    tip_parent: int
+    tip_X: np.ndarray
     ws: tuple             #: the spatial kernels' workspace (``spatial_kinematics.spatial_workspace``)
     net: np.ndarray       #: (N,) scratch: the torque net of friction
     T: np.ndarray         #: (4, 4) scratch: the tip's pose
 
 
-def spatial_model(P: np.ndarray, friction: np.ndarray, tip_parent: int, tip_X: np.ndarray) -> SpatialModel:
-    """A :class:`SpatialModel` with a new workspace (one per run: a workspace is written by every kernel call).
+class SpatialPlants(NamedTuple):
+    """The plants of a sweep's points, stacked (:func:`model_at` gives point b's :class:`SpatialPlant`)."""
 
-    Examples
-    --------
-    >>> from peintre import PlanarArm
-    >>> from peintre.model_spatial import SpatialArm
-    >>> from peintre._kernels.spatial_kinematics import pack_spatial
-    >>> arm = SpatialArm.from_planar(PlanarArm.default())
-    >>> M = spatial_model(pack_spatial(arm), np.zeros((2, 4)), 3, np.eye(4))
-    >>> M.net.shape, M.tip_parent
-    ((4,), 3)
-    """
-    n = P.shape[0] - 1
-    return SpatialModel(np.ascontiguousarray(P), np.ascontiguousarray(friction, dtype=float), int(tip_parent),
-                        np.ascontiguousarray(tip_X, dtype=float), spatial_workspace(n), np.zeros(n), np.zeros((4, 4)))
+    P: np.ndarray         #: (B, N + 1, 32)
+    friction: np.ndarray  #: (B, 2, N)
+    tip_parent: int
+    tip_X: np.ndarray     #: (4, 4)
 
 
 _CACHE = "_peintre_loop_model"
 
 
-def loop_model(arm) -> SpatialModel:  # noqa: ANN001
-    """The :class:`SpatialModel` of a :class:`~peintre.model_spatial.SpatialArm`: its packed parameters (cached on
-    the frozen instance), its friction and its tip frame, with a new workspace (one per run).
+def loop_model(arm) -> SpatialPlant:  # noqa: ANN001
+    """The :class:`SpatialPlant` of a :class:`~peintre.model_spatial.SpatialArm`, computed once and cached on the
+    frozen instance.
 
     Examples
     --------
     >>> from peintre import PlanarArm
     >>> from peintre.model_spatial import SpatialArm
     >>> arm = SpatialArm.from_planar(PlanarArm.default())
-    >>> a, b = loop_model(arm), loop_model(arm)
-    >>> a.P is b.P, a.ws[0] is b.ws[0]
-    (True, False)
+    >>> loop_model(arm) is loop_model(arm), loop_model(arm).tip_parent
+    (True, 3)
     """
     try:
-        P, friction, parent, X = arm.__dict__[_CACHE]
+        return arm.__dict__[_CACHE]
     except KeyError:
         parent, X = arm.frame(None)
         X = arm.base @ X if parent < 0 else X
-        P, friction = pack_spatial(arm), np.ascontiguousarray(np.stack([arm.viscous, arm.coulomb]), dtype=float)
-        object.__setattr__(arm, _CACHE, (P, friction, int(parent), np.ascontiguousarray(X, dtype=float)))
-    return spatial_model(P, friction, parent, X)
+        friction = np.ascontiguousarray(np.stack([arm.viscous, arm.coulomb]), dtype=float)
+        friction.setflags(write=False)
+        X = np.ascontiguousarray(X, dtype=float)
+        X.setflags(write=False)
+        plant = SpatialPlant(pack_spatial(arm), friction, int(parent), X)
+        object.__setattr__(arm, _CACHE, plant)
+        return plant
+
+
+def stack_plants(plants: list[SpatialPlant]) -> SpatialPlants:
+    """The :class:`SpatialPlants` of a sweep's points (one tip frame for all: the points differ in their bodies).
+
+    Examples
+    --------
+    >>> from peintre import PlanarArm
+    >>> from peintre.model_spatial import SpatialArm
+    >>> one = loop_model(SpatialArm.from_planar(PlanarArm.default()))
+    >>> stack_plants([one, one]).P.shape
+    (2, 5, 32)
+    """
+    return SpatialPlants(np.ascontiguousarray(np.stack([p.P for p in plants])),
+                         np.ascontiguousarray(np.stack([p.friction for p in plants])), plants[0].tip_parent,
+                         plants[0].tip_X)
 
 
 def tip_size(M) -> int:  # noqa: ANN001
-    """The tip's number of coordinates for a model given from Python: 3 for a :class:`SpatialModel`, else 2.
+    """The tip's number of coordinates for a model given from Python: 3 for a spatial one, else 2.
 
     Examples
     --------
@@ -150,7 +175,7 @@ def tip_size(M) -> int:  # noqa: ANN001
     >>> tip_size(packed(PlanarArm.default()))
     2
     """
-    return 3 if isinstance(M, SpatialModel) else 2
+    return 3 if isinstance(M, (SpatialPlant, SpatialModel)) else 2
 
 
 def is_planar(M) -> bool:  # noqa: ANN001
@@ -357,21 +382,36 @@ def _same_dynamics_m(P, Pm):  # noqa: ANN001, ANN202
     return None
 
 
-def fresh_m(M):  # noqa: ANN001, ANN201
-    """The model with a workspace of its own (planar: ``M`` itself; it has none)."""
-    raise NotImplementedError("fresh_m is called from compiled code")
+def bind_m(M):  # noqa: ANN001, ANN201
+    """The model a loop runs: planar ``M`` itself; a :class:`SpatialPlant` bound to a new workspace (a
+    :class:`SpatialModel`, one per run); a :class:`SpatialModel` itself."""
+    raise NotImplementedError("bind_m is called from compiled code; from Python call bind")
 
 
-@overload(fresh_m, jit_options={"cache": True})
-def _fresh_m(M):  # noqa: ANN001, ANN202
-    if is_planar(M):
+@overload(bind_m, jit_options={"cache": True})
+def _bind_m(M):  # noqa: ANN001, ANN202
+    if is_planar(M) or is_spatial(M):
         return lambda M: M
-    if is_spatial(M):
+    if isinstance(M, types.BaseNamedTuple) and M.instance_class is SpatialPlant:
         def impl(M):  # noqa: ANN001, ANN202
-            n = M.net.shape[0]
+            n = M.P.shape[0] - 1
             return SpatialModel(M.P, M.friction, M.tip_parent, M.tip_X, spatial_workspace(n), np.zeros(n),
                                 np.zeros((4, 4)))
         return impl
+    return None
+
+
+def model_at(Ps, b):  # noqa: ANN001, ANN201
+    """Point ``b``'s plant among a sweep's stacked plants: ``Ps[b]`` (planar), a :class:`SpatialPlant` (spatial)."""
+    raise NotImplementedError("model_at is called from compiled code")
+
+
+@overload(model_at, jit_options={"cache": True})
+def _model_at(Ps, b):  # noqa: ANN001, ANN202
+    if isinstance(Ps, types.Array):
+        return lambda Ps, b: Ps[b]
+    if isinstance(Ps, types.BaseNamedTuple) and Ps.instance_class is SpatialPlants:
+        return lambda Ps, b: SpatialPlant(Ps.P[b], Ps.friction[b], Ps.tip_parent, Ps.tip_X)
     return None
 
 
@@ -386,8 +426,10 @@ def _tick_angles_m(P, q, qd, fw, tip):  # noqa: ANN001, ANN202
         return lambda P, q, qd, fw, tip: tick_angles_k(P, q, qd, fw, tip)
     if is_spatial(P):
         def impl(P, q, qd, fw, tip):  # noqa: ANN001, ANN202, ARG001
-            raise UnknownKind("tick_angles_m: the fused computed-torque tick is planar; a spatial model "
-                              "has no compiled form of it (shares_angles_m is False for it)")
+            if q.shape[0] >= 0:  # always: the return below only types the call as tick_angles_k's (T, U, omega)
+                raise UnknownKind("tick_angles_m: the fused computed-torque tick is planar; a spatial model "
+                                  "has no compiled form of it (shares_angles_m is False for it)")
+            return 0.0, 0.0, 0.0
         return impl
     return None
 
@@ -427,6 +469,12 @@ def _aba_from_angles_m(P, qd, tau, fw, qdd, om):  # noqa: ANN001, ANN202
 
 
 # ------------------------------------------------------------------- the same names, callable from Python
+@njit(cache=True)
+def bind(M):  # noqa: ANN001, ANN201
+    """:func:`bind_m`, callable from Python (the Python loop binds its plant and its controller's model)."""
+    return bind_m(M)
+
+
 @njit(cache=True)
 def fd_of(M, q, qd, tau, fw, out):  # noqa: ANN001, ANN201
     """:func:`fd_m`, callable from Python (the Python loop's plant)."""

@@ -41,9 +41,9 @@ from .codes import ControlKind, Integrator, Status
 from .control import control_law, ct_acceleration_k, make_scratch, reference_step, resolve_acc_m
 from .kinds import (
     aba_from_angles_m,
+    bind_m,
     energy_m,
     fd_energy_tip_m,
-    fresh_m,
     inverse_dynamics_angles_m,
     same_dynamics_m,
     shares_angles_m,
@@ -105,12 +105,16 @@ __all__ = [
     "tick_finish",
     "run_loop",
     "run_batch",
+    "run_models",
+    "NO_MODEL",
     "batch_logs",
     "energy_balance_k",
     "Integrator",
     "Status",
 ]
 
+#: What a :class:`LoopParams` holds in place of its models when they travel apart (:func:`run_batch`).
+NO_MODEL = np.zeros((0, 0))
 _PID = int(ControlKind.PID)
 _COMPLETED = int(Status.COMPLETED)
 _DIVERGED = int(Status.DIVERGED)
@@ -188,8 +192,15 @@ def run_loop(p, q0, qd0, logs):  # noqa: ANN001, ANN201
     ``fout`` (4, N): q, qd, tcmd, qdd at the last tick reached (the offending values on divergence;
     ``fout[0, 0]`` the energy change for an energy stop).
     """
+    run_models(p, bind_m(p.P), bind_m(p.Pm), q0, qd0, logs)
+
+
+@njit(cache=True, nogil=True)
+def run_models(p, P, Pm, q0, qd0, logs):  # noqa: ANN001, ANN201
+    """:func:`run_loop` with the plant ``P`` and the controller's model ``Pm`` given apart from ``p`` (whose own
+    are not read), each bound to its run's workspace (:func:`~peintre._kernels.kinds.bind_m`)."""
     W, tip = make_work(q0, qd0)
-    _loop_flat(fresh_m(p.P), p.kind, p.gains, fresh_m(p.Pm), p.jref, p.tref, p.fpar, p.tau_c, p.tau_lim, p.flags,
+    _loop_flat(P, p.kind, p.gains, Pm, p.jref, p.tref, p.fpar, p.tau_c, p.tau_lim, p.flags,
                p.noise, p.n_ticks, p.nsub, p.dt, p.integ, p.max_abs, p.e_lim, p.rec, p.full, logs.q, logs.qd, logs.qdd,
                logs.tau, logs.tcmd, logs.energy, logs.ref, logs.z, logs.r, logs.sat, logs.info, logs.fout, W, tip,
                make_scratch(q0.shape[0]), make_stages(q0.shape[0]))
@@ -399,9 +410,11 @@ def batch_logs(nb, kr, n):  # noqa: ANN001, ANN201
     return np.empty((nb, kr, n)), np.empty((nb, kr, n)), np.empty((nb, kr, n))
 
 @njit(cache=True, parallel=True)
-def run_batch(p, q0s, qd0s, Qb, QDb, TAUb, SATb, infos, n_workers):  # noqa: ANN001, ANN201
+def run_batch(p, P, Pm, q0s, qd0s, Qb, QDb, TAUb, SATb, infos, n_workers):  # noqa: ANN001, ANN201
     """:func:`run_loop` over robots ``b`` in parallel (logs Q, QD, TAU every ``p.rec`` ticks; ``p.full = 0``,
-    ``p.noise`` (0, 2N)).
+    ``p.noise`` (0, 2N)), the plant ``P`` and the controller's model ``Pm`` given apart (numba's parallel loop
+    cannot take a spatial model nested in ``p``; ``p``'s own are not read: :data:`NO_MODEL` there). Each robot
+    runs on models bound to a workspace of its own.
 
     ``n_workers`` workers (``prange``, one per thread) take the next robot from a shared atomic counter
     as soon as they finish one: a worker on a core shared with another process simply runs fewer
@@ -425,8 +438,8 @@ def run_batch(p, q0s, qd0s, Qb, QDb, TAUb, SATb, infos, n_workers):  # noqa: ANN
             b = _fetch_add(counter, 1)
             if b >= nb:
                 break
-            run_loop(p, q0s[b], qd0s[b], LoopLogs(Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, r_d, SATb[b],
-                                                  infos[b], f_d))
+            logs = LoopLogs(Qb[b], QDb[b], qdd_d, TAUb[b], tcmd_d, e_d, ref_d, z_d, r_d, SATb[b], infos[b], f_d)
+            run_models(p, bind_m(P), bind_m(Pm), q0s[b], qd0s[b], logs)
             if infos[b, 0] != 0:
                 for row in range((infos[b, 1] + rec - 1) // rec, kr):
                     for i in range(n):

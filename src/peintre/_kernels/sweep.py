@@ -36,8 +36,8 @@ from numba import njit, prange
 
 from .codes import Status
 from .control import make_scratch
+from .kinds import bind_m, model_at, tip_dim, tip_m
 from .loop import _NROWS, _fetch_add, _loop_flat, make_stages
-from .planar_kinematics import fk_k
 
 __all__ = ["METRICS", "WANT_TASK", "WANT_SETTLING", "want_mask", "sweep_batch", "run_metrics"]
 
@@ -85,7 +85,8 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
     passes over the logs); those not wanted are NaN.
 
     ``q_d`` at tick k is the joint reference ``jref[min(k, Kj - 1), 0]`` (as the loop reads it); the tips
-    ``f(q)`` and ``f(q_d)`` come from ``fk_k``, bit for bit the tip the loop computes. ``tip``, ``tip_d``: (2,).
+    ``f(q)`` and ``f(q_d)`` come from the model kind's tip (``tip_m``), bit for bit the tip the loop computes.
+    ``tip``, ``tip_d``: (3,).
     """
     n = Q.shape[1]
     kj = jref.shape[0]
@@ -107,9 +108,9 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
         js, jc = _add(js, jc, e2)  # one compensated addition per sample
         ts, tc = _add(ts, tc, t2)
         if task:
-            fk_k(P, Q[k], tip)
-            fk_k(P, qd_k, tip_d)
-            tmax = max(tmax, math.hypot(tip_d[0] - tip[0], tip_d[1] - tip[1]))
+            tip_m(P, Q[k], tip)
+            tip_m(P, qd_k, tip_d)
+            tmax = max(tmax, _distance(tip, tip_d, tip_dim(P)))
     m = K * n
     out[0] = jmax
     out[1] = math.sqrt((js + jc) / m)
@@ -126,6 +127,14 @@ def run_metrics(P, Q, TAU, jref, K, h, nsat, want, tip, tip_d, out):  # noqa: AN
     out[6] = _settling(Q, K, h) if want & WANT_SETTLING else math.nan
     out[7] = _overshoot(Q, q_end, K) if want & WANT_SETTLING else math.nan
     out[8] = nsat / max(K - 1, 1)
+
+
+@njit(cache=True)
+def _distance(a, b, d):  # noqa: ANN001, ANN202
+    """``||b - a||`` over the first ``d`` coordinates (``hypot`` in the plane, as the Result's task error)."""
+    if d == 2:
+        return math.hypot(b[0] - a[0], b[1] - a[1])
+    return math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
 
 
 @njit(cache=True)
@@ -176,7 +185,9 @@ def sweep_batch(  # noqa: ANN201, PLR0913
 ):
     """Run the B points of a sweep and write their metrics ``OUT`` (B, len(METRICS)) and status ``infos`` (B, 5).
 
-    Per point b: plant ``Ps[b]`` (packed arm), gains ``G[b]`` (3, N), applied-torque limits ``TL[b]``,
+    Per point b: plant ``Ps[b]`` (packed planar arms (B, rows, cols), or the stacked
+    :class:`~peintre._kernels.kinds.SpatialPlants` of a spatial arm: :func:`~peintre._kernels.kinds.model_at`),
+    gains ``G[b]`` (3, N), applied-torque limits ``TL[b]``,
     start ``Q0[b], QD0[b]``, joint reference ``jrefs[jidx[b]]``, noise table ``noises[nidx[b]]`` (none if
     ``nidx[b] < 0``), energy-guard limit ``elims[b]`` (J); ``want``: see :func:`run_metrics`. Shared:
     the controller kind, its model ``Pm`` and the fixed arrays of its ControlSpec. ``infos`` as
@@ -197,15 +208,16 @@ def sweep_batch(  # noqa: ANN201, PLR0913
         E = np.zeros(1)
         REF = np.zeros((1, 3, n))
         Z = np.zeros((1, n))
-        R = np.zeros((1, 4))
-        tip_d = np.zeros(2)
+        R = np.zeros((1, 6))
+        tip_d = np.zeros(3)
         SAT = np.zeros(n, dtype=np.int64)
         fout = np.zeros((4, n))
         W = np.zeros((_NROWS, n))
-        tip = np.zeros(2)
+        tip = np.zeros(3)
         none = np.zeros((0, 2 * n))
         scratch = make_scratch(n)
         stages = make_stages(n)
+        Pm_run = bind_m(Pm)  # the controller's model on this worker's own workspace
         while True:
             b = _fetch_add(counter, 1)
             if b >= nb:
@@ -217,11 +229,12 @@ def sweep_batch(  # noqa: ANN201, PLR0913
                 W[1, i] = QD0[b, i]
                 W[3, i] = 1.0  # zmask
             noise = noises[nidx[b]] if nidx[b] >= 0 else none
-            _loop_flat(Ps[b], kind, G[b], Pm, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
+            P = bind_m(model_at(Ps, b))
+            _loop_flat(P, kind, G[b], Pm_run, jrefs[jidx[b]], tref, fpar, tau_c, TL[b], flags, noise, n_ticks, nsub,
                        dt, integ, max_abs, elims[b], 1, 0, Q, QD, QDD, TAU, TCMD, E, REF, Z, R, SAT, infos[b], fout, W,
                        tip, scratch, stages)
             if infos[b, 0] != _COMPLETED:
                 for j in range(_NMET):
                     OUT[b, j] = math.nan
             else:
-                run_metrics(Ps[b], Q, TAU, jrefs[jidx[b]], K, h, infos[b, 4], want, tip, tip_d, OUT[b])
+                run_metrics(P, Q, TAU, jrefs[jidx[b]], K, h, infos[b, 4], want, tip, tip_d, OUT[b])

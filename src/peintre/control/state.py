@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._kernels import packed
+from .._kernels.kinds import bind
 from ..model import PlanarArm
 
 __all__ = ["ControlState"]
@@ -40,7 +41,8 @@ class ControlState:
     tref : ndarray, shape (2K - 1, 3, 2)
         The whole tip reference on the half-tick grid ``t = j control_dt / 2`` (row ``2k`` is this tick).
     Pm : ndarray
-        The controller's model packed for the kernels (``peintre._kernels.packed(model)``).
+        The controller's model packed for the kernels (``peintre._kernels.packed(model)``), bound to this state's
+        workspace (:func:`peintre._kernels.kinds.bind`).
     fpar : ndarray, shape (8,)
         The task-space law's parameters (``kp_t, kd_t, k_null, lambda^2``), zeros for a joint law.
     tau_c : ndarray, shape (N,)
@@ -80,7 +82,8 @@ class ControlState:
         g = np.asarray(gains, dtype=float)
         return cls(model, g[0].copy(), g[1].copy(), g[2].copy(), 0, np.zeros(n), np.zeros(n), np.zeros(n),
                    np.zeros(n), tref=np.zeros((1, 3, 2)) if tref is None else np.ascontiguousarray(tref),
-                   Pm=packed(model), fpar=np.zeros(8) if fpar is None else np.ascontiguousarray(fpar, dtype=float),
+                   Pm=bind(packed(model)),  # bound to a workspace of its own (a spatial model's kernels write it)
+                   fpar=np.zeros(8) if fpar is None else np.ascontiguousarray(fpar, dtype=float),
                    tau_c=np.zeros(n) if tau_c is None else np.ascontiguousarray(tau_c, dtype=float))
 
     def at(self, k: int, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, z: np.ndarray) -> ControlState:

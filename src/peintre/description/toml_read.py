@@ -138,7 +138,8 @@ def _number(ctx: _Ctx, value: Any, rule: str, key: str, unit: str, link: int | N
     return float(value)
 
 
-def _parse_link(ctx: _Ctx, i: int, table: Any) -> dict[str, float]:
+def _parse_link(ctx: _Ctx, i: int, table: Any, last: bool = False) -> dict[str, float]:
+    """One ``[[link]]`` table, checked; the ``last`` link may have a length of 0 (the tip at its joint)."""
     path = f"link[{i}]"
     if not isinstance(table, dict):
         raise ctx.error(f"expected a table of link parameters, got {table!r}", path, table)
@@ -168,6 +169,7 @@ def _parse_link(ctx: _Ctx, i: int, table: Any) -> dict[str, float]:
             deg = _number(ctx, table[deg_key], rule, f"{path}.{deg_key}", "deg" + unit[3:], i)
             out[key] = math.radians(deg)
         elif key in table:
+            rule = "nonnegative" if key == "length" and last else rule
             out[key] = _number(ctx, table[key], rule, f"{path}.{key}", unit, i)
     if out.get("q_min", -math.inf) > out.get("q_max", math.inf):
         qmin_key = "q_min" if "q_min" in table else "q_min_deg"
@@ -219,7 +221,7 @@ def _parse_links(data: dict[str, Any], ctx: _Ctx) -> list[dict[str, float]]:
         raise ctx.error(f"expected an array of [[link]] tables, got {links!r}", "link", links)
     if not links:
         raise ctx.error("no links: expected at least one [[link]] table", "link", links)
-    return [_parse_link(ctx, i, t) for i, t in enumerate(links)]
+    return [_parse_link(ctx, i, t, last=i == len(links) - 1) for i, t in enumerate(links)]
 
 
 def _link_fields(parsed: list[dict[str, float]], ctx: _Ctx) -> dict[str, Any]:

@@ -14,7 +14,7 @@ import numpy as np
 from .._kernels import packed
 from .._kernels.clock import run_clock
 from .._kernels.codes import Integrator
-from .._kernels.loop import VARIABLES, batch_logs, loop_params, run_batch
+from .._kernels.loop import NO_MODEL, VARIABLES, batch_logs, loop_params, run_batch
 from .._validate import joint_array, positive_scalar
 from ..errors import ConfigError, ShapeError, SimulationDiverged
 from ..metrics.control import energy_ref
@@ -161,7 +161,8 @@ def simulate_batch(
     t_loop = time.perf_counter()
     params = loop_params(packed(arm), spec, np.zeros((0, 2 * n)), n_ticks, nsub, dt, Integrator.from_label(integrator),
                          positive_scalar(max_abs, "max_abs"), e_lim, rec, full=False)
-    run_batch(params, q0b, qd0b, Qb, QDb, TAUb, SATb, infos, max(1, min(numba.get_num_threads(), nb)))
+    run_batch(params._replace(P=NO_MODEL, Pm=NO_MODEL), params.P, params.Pm, q0b, qd0b, Qb, QDb, TAUb, SATb, infos,
+              max(1, min(numba.get_num_threads(), nb)))
     loop_s = time.perf_counter() - t_loop
     diverged = infos[:, 0] != 0
     n_valid = np.where(diverged, (infos[:, 1] + rec - 1) // rec, kr)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .._kernels.codes import ControlKind, Integrator
 from .._kernels.control import ControlSpec, make_scratch
-from .._kernels.kinds import energy_of, fd_of, tip_of, tip_size
+from .._kernels.kinds import bind, energy_of, fd_of, tip_of, tip_size
 from .._kernels.loop import (  # alike on purpose: the tick's pieces by name, as loop.py re-exports them
     NO_ANGLES,
     VARIABLES,
@@ -166,7 +166,9 @@ def run_python(P: np.ndarray, spec: ControlSpec | None, fn: Callable | None, noi
     k_total = times.shape[0]
     adaptive = integrator in ADAPTIVE
     integ = Integrator.RK4 if adaptive else Integrator.from_label(integrator)
+    P = bind(P)  # this run's workspace (a spatial model's kernels write it); a planar P is itself
     base = spec if spec is not None else _neutral_spec(P, n, tau_lim)
+    base = base._replace(Pm=bind(base.Pm))
     p = loop_params(P, base, noise, k_total - 1, nsub, dt, integ, max_abs, e_lim, rec)._replace(tau_lim=tau_lim)
     logs = make_logs(recorded_rows(k_total - 1, rec), n, tip_size(P))
     if attach is not None:
@@ -221,6 +223,7 @@ def run_adaptive_constant(P: np.ndarray, spec: ControlSpec, q0: np.ndarray, qd0:
     """A constant torque with an adaptive solver: one solve over the whole run, sampled at the ticks (rows
     as :func:`run_python` writes them)."""
     n = q0.shape[0]
+    P = bind(P)
     logs = make_logs(recorded_rows(times.shape[0] - 1, rec), n, tip_size(P))
     if attach is not None:
         attach(logs)

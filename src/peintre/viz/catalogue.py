@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 
 from ..errors import ConfigError
 from ..io import atomic_write_bytes
+from ..model_spatial import SpatialArm
 from ..results import Result
 from .draw import lower_task_keys, task_error_series
 from .plots import (
@@ -24,6 +25,7 @@ from .plots import (
     plot_task_error,
     plot_torques,
 )
+from .plots3d import plot_path3d
 from .style import COLORS, FIG_DPI, RC
 
 __all__ = ["FIGURE_NAMES", "figures_for", "save_figures"]
@@ -56,7 +58,9 @@ def _relevant(result: Result) -> dict[str, Any]:
     if task_error_series(result) is not None or lower_task_keys(result):
         out["task_error"] = plot_task_error
     has_arm = result.arm is not None and result.arm.n == result.n_joints
-    if "r" in ser or "r_d" in ser or has_arm:
+    if isinstance(result.arm, SpatialArm) and has_arm:
+        out["path"] = plot_path3d  # the tip in 3-D, the arm drawn by its joint origins
+    elif "r" in ser or "r_d" in ser or has_arm:
         out["path"] = plot_path
     if any(k in ser for k in ("manipulability", "sigma_min", "cond")):
         out["manipulability"] = plot_manipulability
