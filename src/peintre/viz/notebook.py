@@ -17,6 +17,7 @@ from ..errors import ArgumentTypeError, ConfigError
 from ..experiments.registry import Outcome
 from ..results import Result
 from . import player as _player
+from . import player3d as _player3d
 
 __all__ = ["Replay", "replay"]
 
@@ -77,7 +78,9 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
 
     Every run is drawn on one canvas (its arm, the traced tip path, the desired path dashed), with a time
     slider, play/pause, frame steps, speeds, ghosts and the plot of its key series (tip error, joint
-    error or tip height, as in the report) or of its joint angles under it.
+    error or tip height, as in the report) or of its joint angles under it. Runs of a spatial arm
+    (:class:`~peintre.model_spatial.SpatialArm`) get the 3-D player (:mod:`peintre.viz.player3d`): one 3-D
+    view to orbit (drag) and zoom (wheel), with the same controls.
 
     Parameters
     ----------
@@ -93,7 +96,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     -------
     Replay
         Its ``_repr_html_`` is the player: 14 kB of script and style plus the runs' data, about 50 kB per
-        run of a 4-joint arm at 400 frames (measured: one run 66 kB, two runs 117 kB).
+        run of a 4-joint arm at 400 frames (measured: one run 66 kB, two runs 117 kB); in 3-D, 27 kB of
+        script and style plus about 150 kB per run of a 7-joint arm at 400 frames.
 
     Raises
     ------
@@ -114,10 +118,16 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     Replay(runs=('slow',))
     """
     named = _named(results)
-    data = _player.part_payload(
-        "notebook", title, [_player.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
     pid = f"peintre-replay-{uuid.uuid4().hex[:12]}"
-    caption = f"{title}: " + _player.CAPTION
-    page = (f"<style>{_player.player_css()}</style>" + _player.player_block(pid, data, caption)
-            + f"<script>{_player.player_script()}</script>")
+    if any(_player3d.is_spatial(r.arm) for _, r in named):  # a planar arm among them: drawn in z = 0
+        data = _player3d.part_payload(
+            "notebook", title, [_player3d.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
+        block = _player3d.player_block(pid, data, f"{title}: " + _player3d.CAPTION)
+        script = f"<script>{_player.player_script()}</script><script>{_player3d.player_script()}</script>"
+    else:
+        data = _player.part_payload(
+            "notebook", title, [_player.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
+        block = _player.player_block(pid, data, f"{title}: " + _player.CAPTION)
+        script = f"<script>{_player.player_script()}</script>"
+    page = f"<style>{_player.player_css()}</style>" + block + script
     return Replay(page, tuple(name for name, _ in named))

@@ -4,6 +4,7 @@
 // play(), pause(), playing(), drawn().
 // The same script serves the report (one run of it for the page) and a notebook (one run per output cell):
 // each run starts the players not started yet, so a data element never gets two players.
+// window.peintrePlayerKit = {Player, frameAt, el}: what player3d.js (the 3-D view) builds on.
 (function () {
   "use strict";
   var SPEEDS = [0.25, 0.5, 1, 2, 4];
@@ -305,6 +306,8 @@
     this.clock.textContent = "t = " + this.t.toFixed(3) + " s";
     this.drawCount += 1;
   };
+
+  window.peintrePlayerKit = { Player: Player, frameAt: frameAt, el: el };
 
   function init() {
     // players whose element left the page (a notebook cell run again) are dropped

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import io as pio
 from ..kinematics import forward_kinematics, joint_positions
+from ..model import PlanarArm
 from ..results import Result
 
 __all__ = ["PlotSeries", "key_series", "decimate_indices", "run_payload", "load_run", "part_payload", "player_script",
@@ -51,7 +52,7 @@ class PlotSeries:
 
 
 def key_series(result: Result, part: str) -> PlotSeries:
-    """The one series that tells a run of ``part`` apart: task error, joint error, or the tip height.
+    """The one series that tells a run of ``part`` apart: task error, joint error, or the tip height (y, or z in 3-D).
 
     Examples
     --------
@@ -66,7 +67,10 @@ def key_series(result: Result, part: str) -> PlotSeries:
         e = np.max(np.abs(np.asarray(result["q_d"]) - result.q), axis=-1)
         return PlotSeries(e, "joint error max_i |q_d,i − q_i|", "rad", True)
     if "r" in result:
-        return PlotSeries(np.asarray(result["r"])[:, 1], "tip height y", "m", False)
+        r = np.asarray(result["r"]).reshape(result.n_samples, -1)
+        if r.shape[1] >= 3 and not isinstance(result.arm, PlanarArm):  # a spatial tip: its height is z
+            return PlotSeries(r[:, 2], "tip height z", "m", False)
+        return PlotSeries(r[:, 1], "tip height y", "m", False)
     return PlotSeries(result.q[:, 0], "q1", "rad", False)
 
 
