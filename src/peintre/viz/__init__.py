@@ -1,6 +1,7 @@
 """Plots, animations and the replay player of peintre Results — the only room that imports matplotlib.
 
-It never holds pyplot state. :func:`replay` puts the study report's player inline in a notebook cell.
+It never holds pyplot state. :func:`replay` puts the study report's player inline in a notebook cell
+(the 3-D one, :mod:`peintre.viz.player3d`, for spatial runs; :func:`animate3d` animates them).
 
 Import it on demand (``import peintre.viz``); ``import peintre`` does not load matplotlib. When no
 matplotlib backend has been chosen, the headless Agg backend is selected.
@@ -24,6 +25,7 @@ if (_get() if _get is not None else None) is None and "matplotlib.pyplot" not in
     matplotlib.use("Agg")
 
 from .animation import ArmAnimator, animate  # noqa: E402
+from .animation3d import ArmAnimator3D, animate3d  # noqa: E402
 from .catalogue import FIGURE_NAMES, figures_for, save_figures  # noqa: E402
 from .draw import frame_count, frame_poses, frame_times, tip_path  # noqa: E402
 from .encode import gif_palette, quantize, write_gif, write_mp4  # noqa: E402
@@ -41,9 +43,11 @@ from .plots import (  # noqa: E402
 
 __all__ = [
     "ArmAnimator",
+    "ArmAnimator3D",
     "FIGURE_NAMES",
     "Replay",
     "animate",
+    "animate3d",
     "figures_for",
     "frame_count",
     "frame_poses",

@@ -26,6 +26,7 @@ from ..errors import ConfigError, OutOfRangeError
 from ..io import atomic_write_bytes
 from ..kinematics import forward_kinematics, joint_positions
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..results import Result
 from ._glyphs import GlyphText
 from .draw import (
@@ -346,9 +347,9 @@ def _stretch(lim: tuple[float, float], factor: float) -> tuple[float, float]:
 
 
 def animate(result: Result, path: str | os.PathLike[str], *, fps: float = 25.0, duration: float | None = None,
-            dpi: float = 80.0, trail: bool = True, arm: PlanarArm | None = None, size: float = 6.0,
+            dpi: float = 80.0, trail: bool = True, arm: PlanarArm | SpatialArm | None = None, size: float = 6.0,
             format: str | None = None) -> Path:
-    """Write an animation of the arm drawing its path: a GIF or an MP4.
+    """Write an animation of the arm drawing its path: a GIF or an MP4 (in 3-D for a spatial arm).
 
     Parameters
     ----------
@@ -363,8 +364,9 @@ def animate(result: Result, path: str | os.PathLike[str], *, fps: float = 25.0, 
         Pixels per inch. Default 80 (a 480 x 480 frame with ``size = 6``).
     trail : bool, optional
         Draw the tip path traced so far. Default True.
-    arm : PlanarArm, optional
-        Default ``result.arm``.
+    arm : PlanarArm or SpatialArm, optional
+        Default ``result.arm``. A :class:`~peintre.model_spatial.SpatialArm` is drawn in 3-D
+        (:func:`peintre.viz.animation3d.animate3d`).
     size : float, optional
         Frame side (inches). Default 6.
     format : {"gif", "mp4"}, optional
@@ -391,6 +393,11 @@ def animate(result: Result, path: str | os.PathLike[str], *, fps: float = 25.0, 
     ...     Image.open(path).n_frames
     6
     """
+    if isinstance(arm if arm is not None else result.arm, SpatialArm):  # a spatial run: in 3-D
+        from .animation3d import animate3d
+
+        return animate3d(result, path, fps=fps, duration=duration, dpi=dpi, trail=trail, arm=arm, size=size,
+                         format=format)
     path = Path(path)
     fmt = (format or path.suffix.lstrip(".")).lower()
     if fmt not in ("gif", "mp4"):

@@ -141,12 +141,13 @@ def _view(runs: Sequence[dict[str, Any]]) -> list[float]:
 
 
 def load_run(path: str | Path, run_id: str, part: str) -> tuple[tuple[float, ...], dict[str, Any] | None]:
-    """A run's start ``q(0)`` (rounded to 1e-4 rad) and its player data, from its ``data.npz``."""
+    """A run's start ``q(0)`` (rounded to 1e-4 rad) and its player data, from its ``data.npz`` (None without a
+    planar arm: a spatial run is :func:`peintre.viz.player3d.load_run`'s)."""
     result = pio.load_result(path)
     if result.n_samples < 1:
         return (), None
     start = tuple(float(x) for x in np.round(result.q[0], 4))
-    return start, (run_payload(run_id, result, part) if result.arm is not None else None)
+    return start, (run_payload(run_id, result, part) if isinstance(result.arm, PlanarArm) else None)
 
 
 def part_payload(part: str, title: str, runs: Sequence[dict[str, Any] | None]) -> dict[str, Any] | None:

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import io as pio
+from ..errors import ConfigError
 from ..kinematics import frame_pose
 from ..model import PlanarArm
 from ..model_spatial import Frame, SpatialArm
@@ -161,10 +162,11 @@ def _arm_of(result: Result, arm: PlanarArm | SpatialArm | None) -> SpatialArm:
     if a is None and isinstance(result.meta.get("chain"), Mapping):
         a = chain_from_dict(result.meta["chain"])
     if a is None:
-        raise ValueError("this Result carries no arm: give arm=SpatialArm(...)")
+        raise ConfigError("this Result carries no arm: give arm=SpatialArm(...)", key="arm")
     a = as_spatial(a)
     if a.n != result.n_joints:
-        raise ValueError(f"the arm has {a.n} joints but result.q has {result.n_joints} columns")
+        raise ConfigError(f"the arm has {a.n} joints but result.q has {result.n_joints} columns", key="arm",
+                          value=a.name)
     return a
 
 

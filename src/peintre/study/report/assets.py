@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ...viz import player
+from ...viz import player, player3d
 from ..runner import ExperimentReport
 
 _CSS = """
@@ -69,11 +69,33 @@ def starts_of(reps: Sequence[ExperimentReport], folder: Path) -> dict[str, tuple
     return {k: v[0] for k, v in _runs_data(reps, folder).items() if v[0]}
 
 
-def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path) -> str:
+@functools.lru_cache(maxsize=128)
+def _run_data3d(key: tuple[str, int], run_id: str, part: str, chain: str) -> dict[str, Any] | None:
+    """One run's 3-D player data (:func:`peintre.viz.player3d.load_run`), loaded once per file version."""
+    try:
+        return player3d.load_run(key[0], run_id, part, chain)[1]
+    except (OSError, ValueError, KeyError) as exc:
+        warnings.warn(f"{key[0]}: left out of the 3-D replay: {exc}", stacklevel=2)
+        return None
+
+
+def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Path, arm: Any = None) -> str:
     """The replay of a part: the player's block (:func:`peintre.viz.player.player_block`, the one a notebook
-    cell shows), or "" when no run has data."""
+    cell shows), or "" when no run has data.
+
+    A part with a spatial run (its data.npz holds a spatial arm or ``meta["chain"]``, or the study's ``arm``
+    is spatial) gets the 3-D player (:func:`peintre.viz.player3d.player_block`), its planar runs drawn in
+    the plane z = 0."""
     runs = _runs_data(reps, folder)
-    data = player.part_payload(part, title, [runs[r.id][1] for r in reps if r.id in runs])
+    ids = [r.id for r in reps if r.id in runs]
+    if any(runs[i][1] is None for i in ids):  # a run the planar player cannot draw: is it spatial?
+        chain = player3d.to_json(player3d.chain_dict(arm)) if player3d.is_spatial(arm) else ""
+        keys = {r.id: _data_key(folder, r) for r in reps if r.id in runs}
+        data3d = [_run_data3d(keys[r.id], r.id, r.part, chain) for r in reps if keys.get(r.id) is not None]
+        if any(d is not None for d in data3d):
+            data = player3d.part_payload(part, title, data3d)
+            return "" if data is None else player3d.player_block(f"player-{part}", data, player3d.CAPTION)
+    data = player.part_payload(part, title, [runs[i][1] for i in ids])
     if data is None:
         return ""
     return player.player_block(f"player-{part}", data, player.CAPTION)

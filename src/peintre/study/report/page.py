@@ -12,7 +12,7 @@ from typing import Any
 from ... import io as pio
 from ...model import PlanarArm
 from ...pages import render
-from ...viz import player
+from ...viz import player, player3d
 from ..parts import PARTS
 from ..reading import reading_for
 from ..runner import ExperimentReport
@@ -44,15 +44,16 @@ def render_report(
     starts = starts_of(reports, folder)
     readings = {k: reading_for(k, by_part[k], starts) for k in order}
     summary, warned = summary_view(order, by_part, readings)
+    parts = [part_view(k, by_part[k], readings.get(k), starts, folder, arm) for k in order]
     return render(
         "report.html.j2", title=title, description=description, robot=robot,
         robot_file=str(robot_file) if robot_file else "", n_reports=len(reports),
         failed=[{"id": r.id, "error": r.error} for r in reports if not r.ok and r.status != "warning"],
         generated=time.strftime("%Y-%m-%d %H:%M:%S"), platform=platform.platform(), interrupted=interrupted,
         robot_section=robot_section(arm, robot_file), summary=summary, warned=warned,
-        parts=[part_view(k, by_part[k], readings.get(k), starts, folder) for k in order],
-        versions=", ".join(f"{k} {v}" for k, v in sorted((versions or {}).items())), css=_CSS,
-        script=player.player_script())  # the script holds no "</" (tested): it is inlined as is
+        parts=parts, versions=", ".join(f"{k} {v}" for k, v in sorted((versions or {}).items())), css=_CSS,
+        script=player.player_script(),  # the scripts hold no "</" (tested): they are inlined as they are
+        script3d=player3d.player_script() if any("peintre-player3d-data" in p["player"] for p in parts) else "")
 
 
 def write_report(reports: Sequence[ExperimentReport], folder: str | Path, **kw: Any) -> Path:

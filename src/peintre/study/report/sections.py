@@ -132,10 +132,10 @@ def _general_form_note(arm: PlanarArm) -> str:
 
 
 def part_view(key: str, reps: Sequence[ExperimentReport], reading: list[str] | None,
-              starts: dict[str, tuple], folder: Path) -> dict[str, Any]:
-    """One part of the study as data: its title, intro and equations, the reading, the replay, the table and
-    each run."""
+              starts: dict[str, tuple], folder: Path, arm: Any = None) -> dict[str, Any]:
+    """One part of the study as data: its title, intro and equations, the reading, the replay (3-D for a
+    spatial part, ``arm`` the study's), the table and each run."""
     p = part_of(key)
     return {"key": key, "title": p.title, "questions": p.questions, "intro": p.intro, "equations": list(p.equations),
-            "reading": " ".join(reading or []), "player": _player(key, p.title, reps, folder),
+            "reading": " ".join(reading or []), "player": _player(key, p.title, reps, folder, arm),
             "table": table_view(reps, p.headline, starts), "experiments": [experiment_view(r, folder) for r in reps]}
