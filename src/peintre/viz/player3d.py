@@ -10,7 +10,7 @@ docs/replay3d.md says why there is no WebGL library.
 Each run is decimated to at most ``max_frames`` of its own samples (never interpolated: a frame is exactly
 a sample of ``data.npz``) and carries, for every frame, the world positions of the base, of every joint
 origin and of the tip (m, rounded to ``digits`` decimals) and every joint's axis in the world (unit
-vectors, 3 decimals), the joint positions, the desired tip path and the key series for the plot.
+vectors, 2 decimals), the joint positions, the desired tip path and the key series for the plot.
 
 The camera is shared by ``player3d.js`` and :func:`camera_matrices` (the tests hold the two together):
 the eye orbits ``view["center"]`` at ``distance``, ``azimuth`` and ``elevation`` (z up), the projection
@@ -60,7 +60,7 @@ CAPTION = ("Every run in one 3-D view (drag to orbit, wheel to zoom, double-clic
 WIDTH, HEIGHT = 560, 420
 #: The default camera: azimuth and elevation (rad), vertical field of view (rad).
 AZIMUTH, ELEVATION, FOVY = math.radians(-55.0), math.radians(22.0), math.radians(40.0)
-AXIS_DIGITS = 3
+AXIS_DIGITS = 2
 
 
 def is_spatial(arm: Any) -> bool:
