@@ -88,9 +88,9 @@ def _player(part: str, title: str, reps: Sequence[ExperimentReport], folder: Pat
     the plane z = 0."""
     runs = _runs_data(reps, folder)
     ids = [r.id for r in reps if r.id in runs]
-    if any(runs[i][1] is None for i in ids):  # a run the planar player cannot draw: is it spatial?
+    if any(runs[i][0] and runs[i][1] is None for i in ids):  # read, but not drawable in the plane: spatial?
         chain = player3d.to_json(player3d.chain_dict(arm)) if player3d.is_spatial(arm) else ""
-        keys = {r.id: _data_key(folder, r) for r in reps if r.id in runs}
+        keys = {r.id: _data_key(folder, r) for r in reps if r.id in runs and runs[r.id][0]}
         data3d = [_run_data3d(keys[r.id], r.id, r.part, chain) for r in reps if keys.get(r.id) is not None]
         if any(d is not None for d in data3d):
             data = player3d.part_payload(part, title, data3d)
