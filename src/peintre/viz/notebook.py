@@ -64,7 +64,7 @@ def _named(runs: Any) -> list[tuple[str, Result]]:
         if not isinstance(res, Result):
             raise ArgumentTypeError(f"expected a Result or an Outcome, got {type(r).__name__}", key=f"results[{i}]",
                                     value=r)
-        if res.arm is None or res.n_samples < 1:
+        if (res.arm is None and "chain" not in res.meta) or res.n_samples < 1:
             raise ConfigError("cannot be replayed: it has no samples or no arm (give Result(..., arm=arm))",
                               key=f"results[{i}]")
         out.append((str(name) if name is not None else str(res.meta.get("experiment", f"run {i + 1}")), res))
@@ -85,7 +85,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     Parameters
     ----------
     results : Result, Outcome, sequence of them, or mapping of str to them
-        The runs to overlay; each Result must carry its arm (every simulation's does). Names: the keys of
+        The runs to overlay; each Result must carry its arm (every simulation's does), or a spatial one's
+        chain in ``meta["chain"]`` (:func:`peintre.viz.player3d.chain_dict`). Names: the keys of
         a mapping, else each run's ``meta["experiment"]``, else ``run 1``, ``run 2`` ...
     title : str, optional
         Shown in the player's caption.
@@ -119,7 +120,7 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     """
     named = _named(results)
     pid = f"peintre-replay-{uuid.uuid4().hex[:12]}"
-    if any(_player3d.is_spatial(r.arm) for _, r in named):  # a planar arm among them: drawn in z = 0
+    if any(_player3d.is_spatial(r.arm) or r.arm is None for _, r in named):  # planar arms among them: in z = 0
         data = _player3d.part_payload(
             "notebook", title, [_player3d.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
         block = _player3d.player_block(pid, data, f"{title}: " + _player3d.CAPTION)

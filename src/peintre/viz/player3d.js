@@ -210,8 +210,8 @@
       (function (p, k) {
         var o = [row[3 * k], row[3 * k + 1], row[3 * k + 2]], e = [ax[3 * (k - 1)], ax[3 * (k - 1) + 1], ax[3 * (k - 1) + 2]];
         var h = 1.9 * rad, a = P(o[0] - h * e[0], o[1] - h * e[1], o[2] - h * e[2]);
-        var b = P(o[0] + h * e[0], o[1] + h * e[1], o[2] + h * e[2]), r = 1.35 * rad * P.pix / p[2];
-        items.push({ w: p[2] - 1e-6, draw: function (ctx) {
+        var b = P(o[0] + h * e[0], o[1] + h * e[1], o[2] + h * e[2]), r = 1.6 * rad * P.pix / p[2];
+        items.push({ w: p[2] - 1.6 * rad, draw: function (ctx) {  // sorted by the sphere's near side
           // the joint: a shaded sphere and its axis through it
           var g = ctx.createRadialGradient(p[0] - r / 3, p[1] - r / 3, r / 6, p[0], p[1], r);
           g.addColorStop(0, "#ffffff");
@@ -231,7 +231,7 @@
     }
     var tip = pts[n - 1];
     if (visible(tip)) {
-      items.push({ w: tip[2] - 2e-6, draw: function (ctx) {
+      items.push({ w: tip[2] - 2 * rad, draw: function (ctx) {
         ctx.fillStyle = color;
         ctx.strokeStyle = "#ffffff";
         ctx.lineWidth = 1.5;
