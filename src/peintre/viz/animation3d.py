@@ -18,7 +18,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import matplotlib
-import mpl_toolkits.mplot3d  # noqa: F401  (registers the "3d" projection)
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -107,6 +106,8 @@ class ArmAnimator3D:
             self._build(float(dpi), float(size), float(azimuth), float(elevation))
 
     def _build(self, dpi: float, size: float, azimuth: float, elevation: float) -> None:
+        import mpl_toolkits.mplot3d  # noqa: F401  (registers the "3d" projection; loaded on first use)
+
         fig = Figure(figsize=(size, size), dpi=dpi)
         self._canvas = FigureCanvasAgg(fig)
         self._fig = fig
