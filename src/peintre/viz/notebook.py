@@ -17,6 +17,7 @@ from ..errors import ArgumentTypeError, ConfigError
 from ..experiments.registry import Outcome
 from ..results import Result
 from . import player as _player
+from . import player3d as _player3d
 
 __all__ = ["Replay", "replay"]
 
@@ -63,7 +64,7 @@ def _named(runs: Any) -> list[tuple[str, Result]]:
         if not isinstance(res, Result):
             raise ArgumentTypeError(f"expected a Result or an Outcome, got {type(r).__name__}", key=f"results[{i}]",
                                     value=r)
-        if res.arm is None or res.n_samples < 1:
+        if (res.arm is None and "chain" not in res.meta) or res.n_samples < 1:
             raise ConfigError("cannot be replayed: it has no samples or no arm (give Result(..., arm=arm))",
                               key=f"results[{i}]")
         out.append((str(name) if name is not None else str(res.meta.get("experiment", f"run {i + 1}")), res))
@@ -77,12 +78,15 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
 
     Every run is drawn on one canvas (its arm, the traced tip path, the desired path dashed), with a time
     slider, play/pause, frame steps, speeds, ghosts and the plot of its key series (tip error, joint
-    error or tip height, as in the report) or of its joint angles under it.
+    error or tip height, as in the report) or of its joint angles under it. Runs of a spatial arm
+    (:class:`~peintre.model_spatial.SpatialArm`) get the 3-D player (:mod:`peintre.viz.player3d`): one 3-D
+    view to orbit (drag) and zoom (wheel), with the same controls.
 
     Parameters
     ----------
     results : Result, Outcome, sequence of them, or mapping of str to them
-        The runs to overlay; each Result must carry its arm (every simulation's does). Names: the keys of
+        The runs to overlay; each Result must carry its arm (every simulation's does), or a spatial one's
+        chain in ``meta["chain"]`` (:func:`peintre.viz.player3d.chain_dict`). Names: the keys of
         a mapping, else each run's ``meta["experiment"]``, else ``run 1``, ``run 2`` ...
     title : str, optional
         Shown in the player's caption.
@@ -93,7 +97,8 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     -------
     Replay
         Its ``_repr_html_`` is the player: 14 kB of script and style plus the runs' data, about 50 kB per
-        run of a 4-joint arm at 400 frames (measured: one run 66 kB, two runs 117 kB).
+        run of a 4-joint arm at 400 frames (measured: one run 66 kB, two runs 117 kB); in 3-D, 27 kB of
+        script and style plus about 150 kB per run of a 7-joint arm at 400 frames.
 
     Raises
     ------
@@ -114,10 +119,16 @@ def replay(results: Any, *, title: str = "replay", max_frames: int = _player.MAX
     Replay(runs=('slow',))
     """
     named = _named(results)
-    data = _player.part_payload(
-        "notebook", title, [_player.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
     pid = f"peintre-replay-{uuid.uuid4().hex[:12]}"
-    caption = f"{title}: " + _player.CAPTION
-    page = (f"<style>{_player.player_css()}</style>" + _player.player_block(pid, data, caption)
-            + f"<script>{_player.player_script()}</script>")
+    if any(_player3d.is_spatial(r.arm) or r.arm is None for _, r in named):  # planar arms among them: in z = 0
+        data = _player3d.part_payload(
+            "notebook", title, [_player3d.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
+        block = _player3d.player_block(pid, data, f"{title}: " + _player3d.CAPTION)
+        script = f"<script>{_player.player_script()}</script><script>{_player3d.player_script()}</script>"
+    else:
+        data = _player.part_payload(
+            "notebook", title, [_player.run_payload(name, r, "", max_frames=max_frames) for name, r in named])
+        block = _player.player_block(pid, data, f"{title}: " + _player.CAPTION)
+        script = f"<script>{_player.player_script()}</script>"
+    page = f"<style>{_player.player_css()}</style>" + block + script
     return Replay(page, tuple(name for name, _ in named))
