@@ -93,7 +93,19 @@ from .simulation.clik import simulate_kinematic
 from .simulation.closed_loop import simulate
 from .simulation.guard import ControllerFailed
 from .sweeps import sweep
-from .tasks import CustomObjective, EndEffectorTask, JointLimitDistance, JointRange, JointTask, Manipulability
+from .tasks import (
+    CustomObjective,
+    EndEffectorTask,
+    FrameOrientationTask,
+    FramePoseTask,
+    FramePositionTask,
+    JointLimitDistance,
+    JointRange,
+    JointTask,
+    Manipulability,
+    RelativeFrameTask,
+)
+from .tasks.paths3d import Circle3D, HeldOrientation, Line3D, PosePath, Slerp, Spline3D
 from .trajectory import Circle, JointSpline, Line, Polyline, TimingLaw
 
 __version__ = "0.1.0"
@@ -128,6 +140,16 @@ __all__ = [
     "PlanarArm",
     "SpatialArm",
     "Frame",
+    "FramePositionTask",
+    "FrameOrientationTask",
+    "FramePoseTask",
+    "RelativeFrameTask",
+    "Circle3D",
+    "Line3D",
+    "Spline3D",
+    "HeldOrientation",
+    "Slerp",
+    "PosePath",
     "Polyline",
     "PseudoInverse",
     "REFERENCE_ROBOT",

@@ -19,14 +19,16 @@ from .._kernels.codes import Integrator, Status
 from .._validate import joint_array
 from ..engine import ENGINES, check_engine, decide
 from ..errors import ArgumentTypeError, ConfigError, IntegrationFailed, SimulationDiverged, UnknownNameError
-from ..kinematics import forward_kinematics, manipulability
+from ..kinematics import forward_kinematics, frame_jacobian, frame_pose, manipulability
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..redundancy.resolvers import PseudoInverse, Resolver, TaskPriority
 from ..results import Result, RunFinding, handed_over, record_findings
 from ..tasks.base import Objective, Task
 from ..tasks.end_effector import EndEffectorTask
+from ..tasks.frame import FrameOrientationTask, FramePoseTask, FramePositionTask
 from ..tasks.joint import JointTask
-from ..tasks.objectives import JointLimitDistance
+from ..tasks.objectives import JointLimitDistance, Manipulability
 from .clik_forms import HUGE, compiled_forms, kinematic_parts, run_compiled, run_python
 from .guard import limit_findings
 from .integrators import ADAPTIVE, check_integrator
@@ -41,6 +43,8 @@ KINEMATIC_INTEGRATORS = ("rk4", "euler") + ADAPTIVE
 MAX_GAIN_STEP = 2.0
 #: A level whose smallest singular value falls below this is reported in the warnings.
 SINGULAR_SIGMA = 1e-3
+#: Why a spatial arm runs in the Python engine (the engine rule's wording, :func:`peintre.engine.decide`).
+SPATIAL_REASON = "a SpatialArm runs in the Python engine (the compiled CLIK kernels are planar)"
 
 
 
@@ -57,6 +61,11 @@ def _as_tasks(tasks: Any, arm: PlanarArm) -> list[Task]:
     for k, task in enumerate(seq):
         if not isinstance(task, Task):
             raise ArgumentTypeError(f"expected a Task, got {task!r}", key=f"tasks[{k}]", value=task)
+        if isinstance(arm, SpatialArm) and isinstance(task, EndEffectorTask):
+            raise ArgumentTypeError(
+                f"tasks[{k}]: EndEffectorTask is planar (a tip in the plane, the angle q1 + ... + qN) and the arm "
+                "is a SpatialArm; use FramePositionTask, FrameOrientationTask or FramePoseTask (peintre.tasks)",
+                key=f"tasks[{k}]", value=task)
         task.check(arm)
     return seq
 
@@ -66,6 +75,11 @@ def _as_objectives(objectives: Any, arm: PlanarArm) -> list[Objective]:
     for k, obj in enumerate(seq):
         if not isinstance(obj, Objective):
             raise ArgumentTypeError(f"expected an Objective, got {obj!r}", key=f"objectives[{k}]", value=obj)
+        if isinstance(arm, SpatialArm) and isinstance(obj, Manipulability):
+            raise ArgumentTypeError(
+                f"objectives[{k}]: Manipulability's gradient is the planar tip's (a planar kernel) and the arm is a "
+                "SpatialArm; use a CustomObjective with your gradient, JointRange or JointLimitDistance",
+                key=f"objectives[{k}]", value=obj)
         obj.check(arm)
     return seq
 
@@ -100,10 +114,16 @@ def simulate_kinematic(
 
     Parameters
     ----------
-    arm : PlanarArm
+    arm : PlanarArm or SpatialArm
+        A :class:`~peintre.SpatialArm` runs in the Python engine (the compiled CLIK kernels are planar; the
+        engine rule says so by name, and ``engine="compiled"`` is refused), with the spatial tasks of
+        :mod:`peintre.tasks.frame`, the joint-space ones (:class:`~peintre.tasks.JointTask`,
+        :class:`~peintre.redundancy.JointLimits`, :class:`~peintre.redundancy.JointBand`) and the user's; the
+        planar :class:`~peintre.tasks.EndEffectorTask` and :class:`~peintre.tasks.Manipulability` are refused
+        on it by name.
     tasks : Task or sequence of Task
-        Levels, highest priority first (the first is usually an :class:`~peintre.tasks.EndEffectorTask`).
-        Each carries its CLIK gain K.
+        Levels, highest priority first (the first is usually an :class:`~peintre.tasks.EndEffectorTask`, or a
+        :class:`~peintre.tasks.FramePoseTask` on a spatial arm). Each carries its CLIK gain K.
     q0 : array_like, shape (N,)
         Initial configuration (rad).
     resolver : Resolver, optional
@@ -147,6 +167,11 @@ def simulate_kinematic(
         ``warnings``, ``sigma_min_min``, ``cond_max``, ``success``, ``message``, ``record_every``,
         ``wall_time_s`` (the run),
         ``compile_time_s`` (kernels compiled/loaded).
+        On a :class:`~peintre.SpatialArm`: ``r`` (K, 3) is the tip frame's origin (m); ``r_d`` (K, 3) and
+        ``task_error`` (K,) (m) come from the first :class:`~peintre.tasks.FramePositionTask` or
+        :class:`~peintre.tasks.FramePoseTask` on the tip, ``orientation_error`` (K,) (rad, ``|log(R_d R^T)|``)
+        from the first orientation or pose task on the tip, and ``manipulability`` is that of the tip's
+        position Jacobian (3 x N).
         ``warnings`` report singular matrices, steps that crossed a singularity, and joints outside their
         position or speed limits (a kinematic run does not enforce them).
 
@@ -177,8 +202,9 @@ def simulate_kinematic(
     (1001, True)
     """
     wall0 = run_clock()
-    if not isinstance(arm, PlanarArm):
-        raise ArgumentTypeError(f"expected a PlanarArm, got {type(arm).__name__}", key="arm", value=arm)
+    if not isinstance(arm, (PlanarArm, SpatialArm)):
+        raise ArgumentTypeError(f"expected a PlanarArm or a SpatialArm, got {type(arm).__name__}", key="arm",
+                                value=arm)
     task_list = _as_tasks(tasks, arm)
     obj_list = _as_objectives(objectives, arm)
     qa = joint_array(q0, arm.n, "q0").reshape(arm.n).astype(float).copy()
@@ -231,6 +257,8 @@ def simulate_kinematic(
     # before any allocation (the engine is chosen below: the plan assumes the compiled loop for a fixed step)
     rec = check_record_every(record_every)
     adaptive = [] if fixed else [f"the adaptive integrator {integrator!r} runs in Python"]
+    if isinstance(arm, SpatialArm):
+        adaptive.insert(0, SPATIAL_REASON)
     parts = kinematic_parts(resolver, task_list, obj_list)
     choice = decide(engine, parts, runs_python=adaptive, what="this kinematic run")  # the engine rule
     pre = preflight_kinematic(arm, task_list, qa, nsteps, dt, choice=choice,
@@ -280,9 +308,12 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
     t, q, qd = t_grid[ticks], out_q[:k], out_qd[:k]
     diag, err = out_diag[:k], out_err[:k]
     L = len(tasks)
-    series: dict[str, np.ndarray] = {"r": forward_kinematics(arm, q)}
-    first_ee = next((task for task in tasks if isinstance(task, EndEffectorTask)), None)
-    if first_ee is not None:
+    if isinstance(arm, SpatialArm):
+        series, first_ee = _spatial_series(arm, tasks, t, q)
+    else:
+        series = {"r": forward_kinematics(arm, q)}
+        first_ee = next((task for task in tasks if isinstance(task, EndEffectorTask)), None)
+    if isinstance(first_ee, EndEffectorTask):
         r_d = np.asarray(first_ee.reference(t)[0], dtype=float)[..., :2].reshape(k, 2)
         series["r_d"] = r_d
         series["task_error"] = np.linalg.norm(r_d - series["r"], axis=-1)
@@ -303,7 +334,8 @@ def _assemble(arm, tasks, objectives, resolver, t_grid, out_q, out_qd, out_diag,
         for lev in range(rows.shape[1]):
             series[f"sigma_min_level{lev + 1}"] = rows[:, lev, RK.D_SIGMA]
             series[f"cond_level{lev + 1}"] = rows[:, lev, RK.D_COND]
-    series["manipulability"] = manipulability(arm, q)
+    if not isinstance(arm, SpatialArm):
+        series["manipulability"] = manipulability(arm, q)
     found: list[RunFinding] = []
     if k:
         for lev in range(rows.shape[1]):
@@ -382,3 +414,30 @@ def _jump_findings(t: np.ndarray, q: np.ndarray, qd: np.ndarray, rec: int) -> li
            "singularity was crossed; use damped least squares or a smaller dt")
     return [RunFinding("unreliable-integration", msg, time=float(t[i]), joint=int(j), value=float(step[i, j]),
                        threshold=float(10.0 * sampled[i, j] + 1.0))]
+
+
+def _spatial_series(arm: SpatialArm, tasks: Sequence[Task], t: np.ndarray,
+                    q: np.ndarray) -> tuple[dict[str, np.ndarray], Task | None]:
+    """The tip's records of a spatial run: ``r`` (K, 3) (m); with a position or pose task on the tip, ``r_d``
+    (K, 3) and ``task_error`` (K,) (m) of the first such task; with an orientation or pose task on the tip,
+    ``orientation_error`` (K,) (rad, ``|log(R_d R^T)|``) of the first; ``manipulability`` (K,) of the tip's
+    position Jacobian (3 x N, m^3 when N >= 3: ``sqrt(det(J_v J_v^T))``). Returns the tip task recorded as
+    ``task_error`` (its level's own error is then not repeated)."""
+    def on_tip(task: Task, kinds: tuple[type, ...]) -> bool:
+        return isinstance(task, kinds) and task.frame in (None, arm.tip)
+
+    if not q.shape[0]:
+        return {"r": np.zeros((0, 3)), "manipulability": np.zeros(0)}, None
+    series: dict[str, np.ndarray] = {"r": frame_pose(arm, q)[..., :3, 3]}
+    first = next((x for x in tasks if on_tip(x, (FramePositionTask, FramePoseTask))), None)
+    if first is not None:
+        e = np.asarray(first.error(arm, t, q), dtype=float)[:, :3]
+        series["r_d"] = series["r"] + e
+        series["task_error"] = np.linalg.norm(e, axis=-1)
+    rot = next((x for x in tasks if on_tip(x, (FrameOrientationTask, FramePoseTask))), None)
+    if rot is not None:
+        e = np.asarray(rot.error(arm, t, q), dtype=float)[:, -3:]
+        series["orientation_error"] = np.linalg.norm(e, axis=-1)
+    Jv = frame_jacobian(arm, q)[..., :3, :]
+    series["manipulability"] = np.prod(np.linalg.svd(Jv, compute_uv=False), axis=-1)
+    return series, first

@@ -136,6 +136,13 @@ def preflight_kinematic(arm: PlanarArm, tasks: Sequence[Any], q0: Any, nsteps: i
     ``choice`` is the engine rule's answer (:func:`peintre.engine.decide`, parts ``"task 1"``, ...): a task
     whose built-in form runs is judged on its trajectory; a tip task whose own ``reference(t)`` runs is judged
     on that method, sampled; any other task of the user's is reported as not analysed.
+
+    ``arm`` may be a :class:`~peintre.SpatialArm`: the planar reach (an annulus) is then replaced by the reach
+    bound of a revolute chain (a frame's origin stays within ``sum |t_i|`` of joint 1's origin, ``t_i`` the
+    translations of the placements beyond joint 1 and of the frame), judged on the position path of a
+    :class:`~peintre.tasks.FramePositionTask` or :class:`~peintre.tasks.FramePoseTask`; a chain with a
+    prismatic joint before the frame is reported as not analysed (no bound); orientations and relative frames
+    are not judged.
     """
     plan = plan_kinematic(arm, len(tasks), nsteps, dt, compiled=choice.compiled, record_every=record_every).check()
     duration = nsteps * dt
@@ -152,9 +159,12 @@ def _task_findings(arm: PlanarArm, task: Any, k: int, part: Part | None, duratio
                    levels: int) -> list[Finding]:
     """The reach of a tip task and the limits of a joint task's target, judged on what runs (see above)."""
     from ...tasks.end_effector import EndEffectorTask
+    from ...tasks.frame import FramePoseTask, FramePositionTask
     from ...tasks.joint import JointTask
 
     what = f"the path of level {k + 1}" if levels > 1 else "the task path"
+    if isinstance(task, (FramePositionTask, FramePoseTask)):
+        return _spatial_reach_findings(arm, task, duration, what)
     own = part is not None and part.form is Form.PYTHON
     if isinstance(task, EndEffectorTask):
         if not own:
@@ -171,4 +181,50 @@ def _task_findings(arm: PlanarArm, task: Any, k: int, part: Part | None, duratio
             return [Finding("joint-limits", Severity.FAILED,
                             f"the level-{k + 1} target q{j + 1} = {task.target:.4g} rad is outside its limits "
                             f"[{arm.q_min[j]:g}, {arm.q_max[j]:g}] rad; choose a target inside the limits")]
+    return []
+
+
+def _spatial_reach_findings(arm: Any, task: Any, duration: float, what: str) -> list[Finding]:
+    """A frame task's position path against the reach bound of the chain up to its frame (see
+    :func:`preflight_kinematic`): refused when a point lies beyond it."""
+    from ...kinematics import _as_spatial
+    from ...tasks.frame import FramePoseTask, FramePositionTask
+
+    builtin = FramePositionTask if isinstance(task, FramePositionTask) else FramePoseTask
+    changed = next((m for m in ("value", "jacobian", "error", "reference", "level")
+                    if getattr(type(task), m) is not getattr(builtin, m)), None)
+    if changed is not None:
+        return [Finding("not-analysed", Severity.WARNING,
+                        f"the pre-flight did not analyse the reach of {what}: {type(task).__name__} overrides "
+                        f"{changed}(), whose own code runs")]
+    chain = _as_spatial(arm)
+    parent, placement = chain.frame(task.frame)
+    path = task.path if isinstance(task, FramePositionTask) else task.position
+    name = chain.tip if task.frame is None else task.frame
+    if parent < 0:
+        return []  # the base frame does not move: nothing the path could ask of the joints
+    if np.any(chain.prismatic[: parent + 1]):
+        j = int(np.argmax(chain.prismatic[: parent + 1]))
+        return [Finding("not-analysed", Severity.WARNING,
+                        f"the pre-flight did not analyse the reach of {what}: the chain up to the frame {name!r} has "
+                        f"a prismatic joint ({chain.joint_names[j]}), for which it has no reach bound")]
+    t = _times(duration)
+    try:
+        p = np.asarray(path.evaluate(t)[0], dtype=float).reshape(t.shape[0], 3)
+    except Exception as exc:  # noqa: BLE001 (the user's path: reported, the run decides)
+        return [Finding("not-analysed", Severity.WARNING,
+                        f"the pre-flight did not analyse the reach of {what}: its evaluate(t) raised {exc!r}")]
+    if not np.all(np.isfinite(p)):
+        return [Finding("reach", Severity.FAILED, f"{what} holds non-finite points")]
+    o1 = (chain.base @ chain.placements[0])[:3, 3]
+    bound = float(sum(np.linalg.norm(chain.placements[i][:3, 3]) for i in range(1, parent + 1))
+                  + np.linalg.norm(placement[:3, 3]))
+    d = np.linalg.norm(p - o1, axis=-1)
+    out = d > bound * (1.0 + 1e-9) + 1e-12
+    if out.any():
+        i = int(np.argmax(out))
+        return [Finding("reach", Severity.FAILED,
+                        f"{what} is out of reach of the frame {name!r} on {100 * out.mean():.1f} % of the run, first "
+                        f"at t = {t[i]:.4g} s ({d[i]:.4g} m from joint 1's origin, beyond the chain's reach bound "
+                        f"{bound:.4g} m); change the path or the robot")]
     return []
