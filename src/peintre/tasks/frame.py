@@ -58,10 +58,10 @@ def _position_path(target: Any, key: str) -> Any:
     try:
         p = np.array(target, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ArgumentTypeError(f"{key}: expected a point (3,) in m or a path with evaluate(t) -> (p, v, a), got "
+        raise ArgumentTypeError(f"expected a point (3,) in m or a path with evaluate(t) -> (p, v, a), got "
                                 f"{target!r}", key=key, value=target) from exc
     if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ShapeError(f"{key}: expected a finite point of shape (3,) (m), got shape {p.shape}", key=key)
+        raise ShapeError(f"expected a finite point of shape (3,) (m), got shape {p.shape}", key=key)
     return _HeldPoint(p)
 
 
@@ -79,10 +79,10 @@ def _pose_paths(target: Any, key: str) -> tuple[Any, Any]:
     try:
         T = np.array(target, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ArgumentTypeError(f"{key}: expected a 4 x 4 pose or a PosePath, got {target!r}", key=key,
+        raise ArgumentTypeError(f"expected a 4 x 4 pose or a PosePath, got {target!r}", key=key,
                                 value=target) from exc
     if T.shape != (4, 4) or not np.all(np.isfinite(T)) or np.abs(T[3] - (0, 0, 0, 1)).max() > 0:
-        raise ShapeError(f"{key}: expected a finite 4 x 4 pose (last row 0 0 0 1), got shape {T.shape}", key=key)
+        raise ShapeError(f"expected a finite 4 x 4 pose (last row 0 0 0 1), got shape {T.shape}", key=key)
     return _HeldPoint(T[:3, 3].copy()), _HeldRotation(rotation_matrix(T[:3, :3], key))
 
 
@@ -94,7 +94,7 @@ def _duration(*paths: Any) -> float | None:
 
 def _frame_name(frame: Any, key: str) -> str | None:
     if frame is not None and not isinstance(frame, str):
-        raise ArgumentTypeError(f"{key}: expected a frame name (str) or None (the tip), got {frame!r}", key=key,
+        raise ArgumentTypeError(f"expected a frame name (str) or None (the tip), got {frame!r}", key=key,
                                 value=frame)
     return frame
 
@@ -394,7 +394,7 @@ class RelativeFrameTask(FrameTask):
                  gain: float = 10.0):
         self.frame = _frame_name(frame, "frame")
         if not isinstance(relative_to, str):
-            raise ArgumentTypeError(f"relative_to: expected a frame name (str), got {relative_to!r}",
+            raise ArgumentTypeError(f"expected a frame name (str), got {relative_to!r}",
                                     key="relative_to", value=relative_to)
         self.relative_to = relative_to
         if position is None and rotation is None:

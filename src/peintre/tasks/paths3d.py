@@ -35,7 +35,7 @@ def _unit(v: Any, key: str) -> np.ndarray:
     a = finite_vector(v, 3, key)
     norm = float(np.linalg.norm(a))
     if norm < 1e-12:
-        raise ConfigError(f"{key}: expected a non-zero vector, got {a.tolist()}", key=key, value=a.tolist())
+        raise ConfigError(f"expected a non-zero vector, got {a.tolist()}", key=key, value=a.tolist())
     return a / norm
 
 
@@ -104,10 +104,10 @@ class Circle3D:
             try:
                 u_, v_ = self.axes
             except (TypeError, ValueError) as exc:
-                raise ShapeError(f"axes: expected two vectors (u, v), got {self.axes!r}", key="axes") from exc
+                raise ShapeError(f"expected two vectors (u, v), got {self.axes!r}", key="axes") from exc
             u, v = _unit(u_, "axes[0]"), _unit(v_, "axes[1]")
             if abs(float(u @ v)) > 1e-9:
-                raise ConfigError(f"axes: expected orthogonal in-plane axes, got u . v = {float(u @ v):.3g}",
+                raise ConfigError(f"expected orthogonal in-plane axes, got u . v = {float(u @ v):.3g}",
                                   key="axes")
             n = np.cross(u, v)
         for name, a in (("normal", n), ("u", u), ("v", v)):
@@ -232,16 +232,16 @@ class Spline3D:
         try:
             P = np.array(self.points, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise ShapeError(f"points: expected (K, 3) numbers, got {self.points!r}", key="points") from exc
+            raise ShapeError(f"expected (K, 3) numbers, got {self.points!r}", key="points") from exc
         if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2 or not np.all(np.isfinite(P)):
-            raise ShapeError(f"points: expected a finite (K, 3) array with K >= 2, got shape {P.shape}", key="points")
+            raise ShapeError(f"expected a finite (K, 3) array with K >= 2, got shape {P.shape}", key="points")
         T = positive_scalar(self.duration, "duration")
         if self.ends not in SPLINE_ENDS:
             raise UnknownNameError(f"expected one of {', '.join(SPLINE_ENDS)}, got {self.ends!r}", key="ends",
                                    value=self.ends)
         tk = np.linspace(0.0, T, P.shape[0]) if self.times is None else finite_vector(self.times, P.shape[0], "times")
         if abs(tk[0]) > 0 or abs(tk[-1] - T) > 1e-12 * T or np.any(np.diff(tk) <= 0):
-            raise ConfigError(f"times: expected strictly increasing times from 0 to duration = {T:g} s, got "
+            raise ConfigError(f"expected strictly increasing times from 0 to duration = {T:g} s, got "
                               f"{tk.tolist()}", key="times")
         P.setflags(write=False)
         object.__setattr__(self, "points", P)
@@ -381,7 +381,7 @@ class PosePath:
     def __post_init__(self) -> None:
         for key in ("position", "orientation"):
             if not callable(getattr(getattr(self, key), "evaluate", None)):
-                raise ConfigError(f"{key}: expected a path with evaluate(t), got {getattr(self, key)!r}", key=key)
+                raise ConfigError(f"expected a path with evaluate(t), got {getattr(self, key)!r}", key=key)
 
     @property
     def duration(self) -> float | None:

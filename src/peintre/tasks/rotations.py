@@ -159,12 +159,12 @@ def rotation_matrix(value: Any, key: str = "rotation") -> np.ndarray:
     try:
         R = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{key}: expected a 3 x 3 rotation matrix, got {value!r}", key=key) from exc
+        raise ShapeError(f"expected a 3 x 3 rotation matrix, got {value!r}", key=key) from exc
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
-        raise ShapeError(f"{key}: expected a finite 3 x 3 rotation matrix, got shape {R.shape}", key=key)
+        raise ShapeError(f"expected a finite 3 x 3 rotation matrix, got shape {R.shape}", key=key)
     err = float(np.abs(R.T @ R - np.eye(3)).max())
     if err > ORTHO_TOL or np.linalg.det(R) < 0:
-        raise ConfigError(f"{key}: expected a rotation (R^T R = I to {ORTHO_TOL:g}, det +1), got |R^T R - I| = "
+        raise ConfigError(f"expected a rotation (R^T R = I to {ORTHO_TOL:g}, det +1), got |R^T R - I| = "
                           f"{err:.3g}, det {np.linalg.det(R):.6g}", key=key, value=R.tolist())
     R.setflags(write=False)
     return R
