@@ -215,3 +215,29 @@ def test_spatial_tasks_run_on_a_planar_arm_too():
         res = simulate_kinematic(arm, FramePositionTask(target, gain=5.0), q0, duration=3.0, dt=1e-2)
     np.testing.assert_allclose(frame_pose(arm, res.q[-1])[:3, 3], target, atol=1e-6)
     assert res["r"].shape == (301, 2) and res.meta["engine"] == "python"
+
+
+def test_the_preflight_says_what_it_did_not_analyse():
+    """A chain with a prismatic joint has no reach bound, and a task whose own reference runs is not judged on
+    its path: both are said in the Result's warnings, and the run goes on."""
+    import dataclasses
+
+    chain = peintre.SpatialArm.from_planar(peintre.PlanarArm.default())
+    slider = dataclasses.replace(chain, prismatic=[False, True, False, False])
+    q0 = np.array([0.3, 0.2, 0.5, 0.5])
+    target = frame_pose(slider, q0 + 0.05)[:3, 3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_kinematic(slider, FramePositionTask(target, gain=5.0), q0, duration=4.0, dt=1e-2)
+    assert any("prismatic joint (joint2)" in w for w in res.meta["warnings"])
+    assert res["task_error"][-1] < 1e-6
+
+    class Shifted(FramePositionTask):
+        def reference(self, t):
+            p, v, a = super().reference(t)
+            return p + 0.01, v, a
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_kinematic(chain, Shifted(frame_pose(chain, q0)[:3, 3]), q0, duration=0.1, dt=1e-2)
+    assert any("Shifted overrides reference()" in w for w in res.meta["warnings"])

@@ -296,3 +296,20 @@ def test_log_and_exp_near_the_identity(axis, angle):
 def test_log_is_batched():
     ws = Rotation.random(50, random_state=7).as_rotvec()
     np.testing.assert_allclose(so3_log(so3_exp(ws).reshape(5, 10, 3, 3)), ws.reshape(5, 10, 3), atol=1e-10)
+
+
+def test_the_acceleration_level_gives_the_frame_acceleration_asked(arm7):
+    """``J qdd = ref - Jdot qd`` solved for qdd: the frame's twist then changes at the rate ``ref`` (checked by
+    differencing the twist ``J(q(t)) qd(t)`` along ``q(t) = q + qd t + qdd t^2 / 2``)."""
+    R0 = frame_pose(arm7, np.zeros(7))[:3, :3]
+    task = FramePoseTask(peintre.PosePath(peintre.Line3D((0.3, 0.0, 0.5), (0.4, 0.1, 0.4), 2.0),
+                                          Slerp(R0, so3_exp([0.2, 0.1, 0.0]) @ R0, 2.0)))
+    q, qd = np.linspace(-0.4, 0.6, 7), np.linspace(0.3, -0.2, 7)
+    J, jdqd, ref = task.acceleration_level(arm7, 0.7, q, qd, kp=9.0, kd=6.0)
+    qdd = np.linalg.lstsq(J, ref - jdqd, rcond=None)[0]
+    h = 1e-5
+
+    def twist(s):
+        return task.jacobian(arm7, q + qd * s + 0.5 * qdd * s * s) @ (qd + qdd * s)
+
+    np.testing.assert_allclose((twist(h) - twist(-h)) / (2 * h), ref, atol=1e-7)
