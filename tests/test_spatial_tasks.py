@@ -296,6 +296,12 @@ def test_log_and_exp_near_the_identity(axis, angle):
 def test_log_is_batched():
     ws = Rotation.random(50, random_state=7).as_rotvec()
     np.testing.assert_allclose(so3_log(so3_exp(ws).reshape(5, 10, 3, 3)), ws.reshape(5, 10, 3), atol=1e-10)
+    # one matrix at a time (the loop's case, on Python floats) and the batch give the same, near 0 and pi too
+    k = np.array([2.0, -1.0, 2.0]) / 3.0
+    ws = np.array([a * k for a in (0.0, 1e-9, 1e-5, 0.5, 3.0 - 1e-9, 3.0 + 1e-9, math.pi - 1e-7)])
+    Rs = so3_exp(ws)
+    np.testing.assert_allclose(so3_log(Rs), [so3_log(R) for R in Rs], atol=1e-15)
+    np.testing.assert_allclose(so3_log(Rs), ws, atol=1e-9)
 
 
 def test_the_acceleration_level_gives_the_frame_acceleration_asked(arm7):

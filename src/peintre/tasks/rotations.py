@@ -7,6 +7,7 @@ spatial tasks is ``log(R_d R^T)``: the rotation, in world axes, that takes ``R``
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -107,6 +108,8 @@ def so3_log(R: Any) -> np.ndarray:
     [3.14159265359, 0.0, 0.0]
     """
     R = np.asarray(R, dtype=float)
+    if R.shape == (3, 3):
+        return _log_one(R)
     v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
     s2 = np.linalg.norm(v, axis=-1)  # 2 sin(theta)
     c = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
@@ -123,7 +126,8 @@ def so3_log(R: Any) -> np.ndarray:
         col = np.take_along_axis(S, i[..., None, None], axis=-1)[..., 0]  # column i, shape (..., 3)
         dii = np.take_along_axis(d, i[..., None], axis=-1)[..., 0]
         k = col / np.sqrt(np.maximum((1.0 - c) * dii, 1e-300))[..., None]
-        k = k / np.linalg.norm(k, axis=-1, keepdims=True)
+        nk = np.linalg.norm(k, axis=-1, keepdims=True)
+        k = k / np.where(nk > 0.0, nk, 1.0)  # 0 only away from pi (the identity), where k is not used
         sign = np.where(np.sum(k * v, axis=-1) < 0.0, -1.0, 1.0)
         w = np.where(near[..., None], (sign * th)[..., None] * k, w)
     return w
@@ -168,3 +172,20 @@ def rotation_matrix(value: Any, key: str = "rotation") -> np.ndarray:
                           f"{err:.3g}, det {np.linalg.det(R):.6g}", key=key, value=R.tolist())
     R.setflags(write=False)
     return R
+
+
+def _log_one(R: np.ndarray) -> np.ndarray:
+    """:func:`so3_log` of one matrix (3, 3), the same formulas on Python floats (the CLIK loop's case)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    v = (r21 - r12, r02 - r20, r10 - r01)
+    s2 = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    c = min(1.0, max(-1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
+    th = math.atan2(0.5 * s2, c)
+    if th > _NEAR_PI:
+        S = 0.5 * (R + R.T) - c * np.eye(3)
+        i = int(np.argmax(np.diagonal(S)))
+        k = S[:, i] / math.sqrt(max((1.0 - c) * S[i, i], 1e-300))
+        k = k / np.linalg.norm(k)
+        return (-th if float(k @ v) < 0.0 else th) * k
+    ratio = 0.5 * (1.0 + th * th / 6.0) if th < _SMALL else th / s2
+    return np.array(v) * ratio
