@@ -415,6 +415,50 @@ class SpatialArm:
         """
         return dataclasses.replace(self, **changes)
 
+    def with_payload(self, mass: float, *, frame: str | None = None) -> SpatialArm:
+        """A copy with a point mass at a frame's origin (the tip by default), added to the body that frame is
+        fixed to.
+
+        Parameters
+        ----------
+        mass : float
+            Payload mass (kg), >= 0.
+        frame : str, optional
+            A name of :attr:`frame_names` on a moving body. Default the tip.
+
+        Notes
+        -----
+        The body's CoM moves to ``c' = (m c + m_p d) / (m + m_p)`` and its inertia about ``c'`` is
+        ``I_c + m S(c - c') + m_p S(d - c')``, ``S(x) = |x|^2 1 - x x^T`` (parallel axes), ``d`` the frame's origin
+        in the body.
+
+        Examples
+        --------
+        >>> arm = SpatialArm.from_planar(PlanarArm.default()).with_payload(0.5)
+        >>> float(arm.masses[-1]), arm.coms[-1].round(6).tolist()
+        (1.5, [0.133333, 0.0, 0.0])
+        """
+        msg = check_value(mass, "nonnegative")
+        if msg:
+            raise value_error(mass)(msg, key="payload", value=mass)
+        body, X = self.frame(frame)
+        if body < 0:
+            raise ConfigError(f"the frame {frame or self.tip!r} is fixed to the base: a payload there does not move",
+                              key="frame", value=frame or self.tip)
+        m, c, d = float(self.masses[body]), self.coms[body], X[:3, 3]
+        mt = m + float(mass)
+        if mt <= 0:
+            return self
+
+        def shift(x: np.ndarray) -> np.ndarray:
+            return float(x @ x) * np.eye(3) - np.outer(x, x)
+
+        c_new = (m * c + float(mass) * d) / mt
+        masses, coms, inertias = self.masses.copy(), self.coms.copy(), self.inertias.copy()
+        inertias[body] = self.inertias[body] + m * shift(c - c_new) + float(mass) * shift(d - c_new)
+        masses[body], coms[body] = mt, c_new
+        return self.replace(masses=masses, coms=coms, inertias=inertias, name=f"{self.name}+{float(mass):g}kg")
+
     def to_dict(self) -> dict[str, Any]:
         """The arm as plain JSON-able data (lists, strings; ``inf`` limits as ``"inf"``), for a Result's file.
 

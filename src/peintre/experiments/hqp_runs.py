@@ -36,11 +36,12 @@ from ..redundancy.hierarchy import LevelStatus
 from ..results import Result
 from ..simulation.clik import simulate_kinematic
 from ..simulation.closed_loop import simulate
-from ..tasks import EndEffectorTask, JointRange
+from ..tasks import JointRange
 from ..trajectory import Circle
 from .control import TASK_Q_GUESS, _start_on_circle
 from .registry import Outcome, experiment
 from .resolution import STUDY_Q0, _from_base, _joint_tasks, _start
+from .spatial_setup import tip_task
 
 __all__ = ["BAND_TOL", "TOP_GIVE_WAY_SHARE", "band_metrics", "limit_metrics", "slack_metrics", "hierarchy_warnings"]
 
@@ -210,7 +211,7 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(arm, circle, start, q0)
     vmax = float(speed_limit) if speed_limit == math.inf else _check_positive(speed_limit, "speed_limit")
-    tasks = [JointLimits(qd_max=np.full(arm.n, vmax), n=arm.n), EndEffectorTask(circle, gain=gain),
+    tasks = [JointLimits(qd_max=np.full(arm.n, vmax), n=arm.n), tip_task(arm, circle, gain),
              JointBand(list(band_joints), half_width=half, gain=band_gain, margin=band_margin)]
     res, resolver = _hqp_run("ik-hqp-band", arm, tasks, qs, dt=dt, duration=duration, solver=solver)
     res = res.with_meta(band_deg=float(band_deg), band_joints=[int(j) for j in band_joints], start=start,
@@ -237,7 +238,7 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
              f"{metrics['speed_max']:.3g} rad/s at most (limit {vmax:g})",
              _timing_note(resolver.timing(), solver, res.meta["wall_time_s"])]
     if compare:
-        ns = simulate_kinematic(arm, [EndEffectorTask(circle, gain=10.0)], qs, resolver=NullSpaceProjection(),
+        ns = simulate_kinematic(arm, [tip_task(arm, circle, 10.0)], qs, resolver=NullSpaceProjection(),
                                 objectives=[JointRange(list(band_joints), half_width=half, gain=objective_gain)],
                                 dt=dt, duration=duration, integrator="rk4")
         ref = band_metrics(ns.t, ns.q, band_joints, half)
@@ -278,7 +279,7 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(limited, circle, start, q0)
     limits = JointLimits.from_arm(limited, gain=limit_gain)
-    tasks = [limits, EndEffectorTask(circle, gain=gain)] + _joint_tasks(limited, target_joints, targets, joint_gain)
+    tasks = [limits, tip_task(arm, circle, gain)] + _joint_tasks(limited, target_joints, targets, joint_gain)
     res, resolver = _hqp_run("ik-hqp-limits", limited, tasks, qs, dt=dt, duration=duration, solver=solver)
     res = res.with_meta(limit_deg=[float(x) for x in limit_deg], speed_limit=vmax, start=start)
     metrics: dict[str, Any] = dict(kinematic_metrics(res, band_joints=[0, arm.n - 1]))  # q1, q4 on the study arm

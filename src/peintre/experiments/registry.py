@@ -18,9 +18,10 @@ import numpy as np
 from .. import _display
 from ..errors import ConfigError, UnknownNameError
 from ..model import PlanarArm
-from ..model_spatial import check_chain
+from ..model_spatial import SpatialArm, check_chain
 from ..results import Result
 from .parameters import Parameters, as_declared, signature_types
+from .spatial_setup import spatial_defaults, spatial_study
 
 __all__ = ["Outcome", "Experiment", "experiment", "EXPERIMENTS", "get", "names", "load_all", "check_forms",
            "load_plugin", "PLUGINS_ENV"]
@@ -175,9 +176,18 @@ sensor_noise, sensor_noise_qd, tau_max, zeta)
         """
         given = self.check(params)
         check_chain(arm)
-        full = {**self.defaults, **adapt_defaults(self.defaults, arm.n, given=params, limits=_limits(arm)), **given}
+        full = {**self.defaults, **self.adapted(arm, params), **given}
         bound: Any = self.params.of(full) if self.params is not None else full
         return self.resolve(arm, bound) if self.resolve is not None else bound
+
+    def adapted(self, arm: Any, given: Mapping[str, Any]) -> dict[str, Any]:
+        """The defaults adapted to ``arm`` (:func:`adapt_defaults`; on a spatial arm also its secondary joints and
+        targets, :func:`~peintre.experiments.spatial_setup.spatial_defaults`), never those in ``given``."""
+        out = adapt_defaults(self.defaults, arm.n, given=given, limits=_limits(arm))
+        if isinstance(arm, SpatialArm):
+            spatial = spatial_defaults(self.name, self.part, arm, self.defaults)
+            out.update({k: v for k, v in spatial.items() if k not in given})
+        return out
 
     def parameters(self, arm: PlanarArm, **params: Any) -> dict[str, Any]:
         """Every parameter the experiment runs with, for ``arm``, given the user's ``params`` (see :meth:`bind`).
@@ -197,7 +207,9 @@ sensor_noise, sensor_noise_qd, tau_max, zeta)
         bound = self.bind(arm, **params)
         outcome = self.fn(arm, bound) if self.params is not None else self.fn(arm, **bound)
         notes = tuple(outcome.notes)
-        adapted = adapt_defaults(self.defaults, arm.n, given=params, limits=_limits(arm))
+        adapted = self.adapted(arm, params)
+        if isinstance(arm, SpatialArm):
+            notes += (spatial_study(arm).words,)
         if adapted:
             what = ", ".join(f"{k} = {_short(v)}" for k, v in adapted.items())
             notes += (f"the defaults written for the 4-joint reference arm were adapted to this {arm.n}-joint arm "

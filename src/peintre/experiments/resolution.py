@@ -23,6 +23,7 @@ from ..errors import ConfigError, ExperimentFailed, OutOfRangeError, UnknownName
 from ..ik import solve_ik
 from ..metrics.resolution import MET_TOL, band_metric_name, kinematic_metrics
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..redundancy import (  # alike on purpose: redundancy/__init__'s import list (each resolver is used)
     Inverse,
     NullSpaceProjection,
@@ -35,11 +36,12 @@ from ..redundancy import (  # alike on purpose: redundancy/__init__'s import lis
 from ..results import Result
 from ..simulation.clik import simulate_kinematic
 from ..simulation.plan import decide, reach_findings
-from ..tasks import EndEffectorTask, JointRange, JointTask
+from ..tasks import JointRange, JointTask
 from ..trajectory import Circle
 from .free_motion import joint_vector
 from .parameters import Parameters
 from .registry import Outcome, experiment
+from .spatial_setup import spatial_start, tip_task
 
 __all__ = ["STUDY_Q0", "BAND_JOINTS"]
 
@@ -53,7 +55,7 @@ STARTS = ("initial-error", "on-path")
 def _from_base(arm: PlanarArm, center: Any) -> list[float]:
     """The study's centre, given from the base joint, in the plane's coordinates (unchanged at the origin)."""
     c = [float(x) for x in center]
-    if not arm.base_position.any():
+    if isinstance(arm, SpatialArm) or not arm.base_position.any():  # a spatial arm's circle: spatial_setup
         return c
     return [c[0] + float(arm.base_position[0]), c[1] + float(arm.base_position[1])] + c[2:]
 
@@ -68,6 +70,8 @@ def _start(arm: PlanarArm, circle: Circle, start: str, q0: Any) -> np.ndarray:
     q = joint_vector(arm, q0, "q0")
     if start == "initial-error":
         return q
+    if isinstance(arm, SpatialArm):  # the pose of the path's start, reached by damped Newton steps
+        return spatial_start(arm, circle, q)
     # the whole circle against the reachable annulus first: out of reach is a refusal (exit 2), not a failure
     decide(reach_findings(arm, circle, circle.duration, what="the circle"), what="kinematic run")
     ik = solve_ik(arm, circle.evaluate(0.0)[0], q, max_iter=500)
@@ -143,7 +147,7 @@ def ik_pinv(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: f
     circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
-    res = _run("ik-pinv", arm, [EndEffectorTask(circle, gain=gain)], qs, PseudoInverse(), start=start, dt=dt,
+    res = _run("ik-pinv", arm, [tip_task(arm, circle, gain)], qs, PseudoInverse(), start=start, dt=dt,
                integrator=integrator, band=band, record_every=record_every)
     out = _outcome(res, [], band)
     m = out.metrics
@@ -165,7 +169,7 @@ def ik_nullspace(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, ga
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
     objective = JointRange(band[0], half_width=math.radians(band[1]), gain=objective_gain)
-    res = _run("ik-nullspace", arm, [EndEffectorTask(circle, gain=gain)], qs, NullSpaceProjection(),
+    res = _run("ik-nullspace", arm, [tip_task(arm, circle, gain)], qs, NullSpaceProjection(),
                objectives=[objective], start=start, dt=dt, integrator=integrator, band=band,
                objective_gain=float(objective_gain))
     out = _outcome(res, [], band)
@@ -213,7 +217,7 @@ def _augmented(name: str, arm: PlanarArm, p: Augmented) -> Outcome:
     circle = _circle(_from_base(arm, p.center), p.radius, p.duration, p.timing)
     qs = _start(arm, circle, p.start, p.q0)
     band = _band(arm, p.band_joints, p.band_deg)
-    tasks = [EndEffectorTask(circle, gain=p.gain)] + _joint_tasks(arm, p.target_joints, p.targets, p.joint_gain)
+    tasks = [tip_task(arm, circle, p.gain)] + _joint_tasks(arm, p.target_joints, p.targets, p.joint_gain)
     resolver = TaskAugmentation(warn_cond=p.warn_cond, switch_to_dls=p.switch_to_dls)
     res = _run(name, arm, tasks, qs, resolver, start=p.start, dt=p.dt, integrator=p.integrator, band=band,
                target_joints=[int(j) for j in p.target_joints], targets=[float(x) for x in p.targets])
@@ -262,7 +266,7 @@ def ik_priority(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
-    tasks = [EndEffectorTask(circle, gain=gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
+    tasks = [tip_task(arm, circle, gain)] + _joint_tasks(arm, target_joints, targets, joint_gain)
     lower = Inverse() if lower_damping == 0 else Inverse.variable(lower_damping, lower_epsilon)
     if method == "priority":
         resolver: Resolver = TaskPriority(lower=lower)
@@ -300,7 +304,7 @@ def ik_dls(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gain: fl
     circle = _circle(_from_base(arm, center), radius, duration, timing)
     qs = _start(arm, circle, start, q0)
     band = _band(arm, band_joints, band_deg)
-    task = EndEffectorTask(circle, gain=gain)
+    task = tip_task(arm, circle, gain)
     res = _run("ik-dls", arm, [task], qs, PseudoInverse(Inverse.variable(damping, epsilon)), start=start, dt=dt,
                integrator=integrator, band=band, lambda_max=float(damping), epsilon=float(epsilon))
     out = _outcome(res, [], band)
