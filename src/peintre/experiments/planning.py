@@ -15,16 +15,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..kinematics import forward_kinematics, jacobian
+from ..kinematics import forward_kinematics, frame_pose, jacobian
 from ..metrics.resolution import kinematic_metrics
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..redundancy import PseudoInverse
 from ..simulation.clik import simulate_kinematic
-from ..tasks import EndEffectorTask
+from ..tasks import Task
 from .registry import Outcome, experiment
 from .resolution import STUDY_Q0, _circle, _start
+from .spatial_setup import tip_task
 
-__all__ = ["discrete_correction"]
+__all__ = ["discrete_correction", "task_correction"]
 
 
 def discrete_correction(arm: PlanarArm, r_d: np.ndarray, q0: np.ndarray) -> np.ndarray:
@@ -61,6 +63,39 @@ def discrete_correction(arm: PlanarArm, r_d: np.ndarray, q0: np.ndarray) -> np.n
     return q
 
 
+def task_correction(arm: SpatialArm, task: Task, times: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    """:func:`discrete_correction` on a task's own error: ``q_{k+1} = q_k + J#(q_k) e(t_{k+1}, q_k)`` at ``times``.
+
+    Parameters
+    ----------
+    arm : SpatialArm
+    task : Task
+        E.g. the spatial study's pose task (``e`` 6 rows: position (m), orientation by the log map (rad)).
+    times : ndarray, shape (K,)
+        The samples (s).
+    q0 : ndarray, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (K, N)
+        ``q[0] = q0``.
+
+    Examples
+    --------
+    >>> import peintre
+    >>> from peintre.tasks import FramePositionTask
+    >>> arm = SpatialArm.from_planar(PlanarArm.default())
+    >>> task = FramePositionTask(peintre.frame_pose(arm, np.zeros(4))[:3, 3])
+    >>> float(np.abs(task_correction(arm, task, np.array([0.0, 1.0]), np.zeros(4))).max())
+    0.0
+    """
+    q = np.empty((times.shape[0], q0.shape[0]))
+    q[0] = q0
+    for k in range(times.shape[0] - 1):
+        q[k + 1] = q[k] + np.linalg.pinv(task.jacobian(arm, q[k])) @ task.error(arm, float(times[k + 1]), q[k])
+    return q
+
+
 @experiment("ik-plan", part="redundancy",
             title="Planning with K = 0 from a start on the path, then the integrated check (question 6)",
             equation="qd = J# rd_d (K = 0), q(t) = q(0) + int qd dt; drift = ||r_d(t) - f(q(t))||")
@@ -74,7 +109,7 @@ def ik_plan(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, center:
     """
     circle = _circle(list(center), radius, duration, timing)
     qs = _start(arm, circle, "on-path", q0)
-    task = EndEffectorTask(circle, gain=0.0)
+    task = tip_task(arm, circle, 0.0)
     res = simulate_kinematic(arm, [task], qs, resolver=PseudoInverse(), dt=dt, integrator=integrator)
     check = simulate_kinematic(arm, [task], qs, resolver=PseudoInverse(), dt=dt, integrator=check_integrator)
     res = res.with_series(task_error_euler=check["task_error"])
@@ -82,8 +117,12 @@ def ik_plan(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, center:
                         check_integrator=check_integrator, report_step=float(report_step))
     k = max(1, int(round(report_step / dt)))
     r_coarse = res["r_d"][::k]
-    disc = discrete_correction(arm, r_coarse, qs)
-    drift_disc = np.linalg.norm(r_coarse - forward_kinematics(arm, disc), axis=-1)
+    if isinstance(arm, SpatialArm):  # the same Newton step on the pose task's error (position and orientation)
+        disc = task_correction(arm, task, res.t[::k], qs)
+        drift_disc = np.linalg.norm(r_coarse - frame_pose(arm, disc)[:, :3, 3], axis=-1)
+    else:
+        disc = discrete_correction(arm, r_coarse, qs)
+        drift_disc = np.linalg.norm(r_coarse - forward_kinematics(arm, disc), axis=-1)
     metrics = kinematic_metrics(res)
     e = res["task_error"]
     metrics["start_error"] = float(e[0])

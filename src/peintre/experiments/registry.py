@@ -273,7 +273,7 @@ def adapt_defaults(defaults: Mapping[str, Any], n: int, *, given: Mapping[str, A
     {'q0': [0.0, -0.5, -0.5, -0.5, -0.5, -0.5], 'band_joints': [0, 5]}
     >>> adapt_defaults({"q0": [0.0, 1.0, 2.0, 3.0]}, 2)
     {'q0': [0.0, 1.0]}
-    >>> adapt_defaults({"q_d": [0.5, 0.5]}, 2, limits=([-1.0, 1.0], [1.0, 3.0]))
+    >>> adapt_defaults({"q_d": [0.5, 0.5, 0.5, 0.5]}, 2, limits=([-1.0, 1.0], [1.0, 3.0]))
     {'q_d': [0.5, 1.2]}
     """
     out: dict[str, Any] = {}
