@@ -56,8 +56,8 @@ def ready_pose(arm: SpatialArm) -> np.ndarray:
     >>> ready_pose(SpatialArm.from_planar(peintre.PlanarArm.default())).tolist()
     [0.0, 0.0, 0.0, 0.0]
     """
-    lo, hi = arm.q_min, arm.q_max
-    return np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    limited = np.isfinite(arm.q_min) & np.isfinite(arm.q_max)
+    return np.where(limited, 0.5 * (np.where(limited, arm.q_min, 0.0) + np.where(limited, arm.q_max, 0.0)), 0.0)
 
 
 @dataclass(frozen=True)
