@@ -39,6 +39,10 @@ def _times(t: Any, name: str = "t") -> np.ndarray:
     return a
 
 
+#: How far past the ends of [0, 1] a normalised time is still the end of the path (rounding of ``k dt``).
+TAU_ROUND = 1e-12
+
+
 @dataclass(frozen=True)
 class TimingLaw:
     """A normalised timing law ``s(tau)``, ``tau = t / T`` in [0, 1], ``s(0) = 0``, ``s(1) = 1``.
@@ -68,10 +72,14 @@ class TimingLaw:
             raise ConfigError(f"expected 0 < blend <= 0.5, got {self.blend!r}", key="blend", value=self.blend)
 
     def evaluate(self, tau: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return ``s, ds/dtau, d2s/dtau2`` at ``tau`` (clipped to [0, 1], at rest outside)."""
+        """Return ``s, ds/dtau, d2s/dtau2`` at ``tau`` (clipped to [0, 1], at rest outside).
+
+        ``tau`` within ``TAU_ROUND`` of the ends counts as inside: a time ``t_k + dt`` that lands a rounding
+        error past T (an integrator's last stage) is the path's end, still moving, not its rest after it.
+        """
         tau = _times(tau, "tau")
         x = np.clip(tau, 0.0, 1.0)
-        inside = (tau >= 0.0) & (tau <= 1.0)
+        inside = (tau >= -TAU_ROUND) & (tau <= 1.0 + TAU_ROUND)
         if self.kind == "linear":
             s, sd, sdd = x, np.ones_like(x), np.zeros_like(x)
             # A constant-speed law is not at rest at its ends; outside [0, 1] it holds.
