@@ -166,8 +166,9 @@ def spatial_defaults(name: str, part: str, arm: SpatialArm, defaults: dict[str, 
     """The study's defaults for a spatial ``arm`` (:class:`SpatialStudy`): the start ``q0`` (and the task-space
     IK guess ``q_guess``) at the ready pose; bands and targets on its two secondary joints, targets 0.3 rad from
     their ready values (``ik-augmented``: as many targets as the pose task leaves free joints, so that they are
-    compatible with it; the others: two, which conflict); the kinematic experiments (part ``redundancy``) step
-    at ``KINEMATIC_DT`` (their Python engine; RK4 at 200 Hz follows the 0.1 m circle to ~1e-10 m).
+    compatible with it; the others: two, which conflict); the kinematic experiments that integrate with RK4 step
+    at ``KINEMATIC_DT`` (their Python engine; RK4 at 200 Hz follows the 0.1 m circle to ~1e-10 m; the strict
+    hierarchies' Euler keeps its 1 kHz).
 
     Examples
     --------
@@ -179,7 +180,7 @@ def spatial_defaults(name: str, part: str, arm: SpatialArm, defaults: dict[str, 
     """
     s = spatial_study(arm)
     out: dict[str, Any] = {k: [float(x) for x in s.ready] for k in ("q0", "q_guess") if k in defaults}
-    if part == "redundancy" and "dt" in defaults:
+    if part == "redundancy" and "dt" in defaults and defaults.get("integrator") == "rk4":  # not the HQP's Euler
         out["dt"] = KINEMATIC_DT
     if "band_joints" in defaults:
         out["band_joints"] = list(s.joints)

@@ -22,6 +22,8 @@ __all__ = [
     "joint_speed_max",
     "joint_path_length",
     "band_fraction",
+    "orientation_error_max",
+    "orientation_error_max_tracking",
     "band_metric_name",
     "manipulability_min",
     "jacobian_cond_max",
@@ -80,6 +82,32 @@ def task_error_final(result: Result) -> float:
     0.1
     """
     return float(result["task_error"][-1])
+
+
+def orientation_error_max(result: Result) -> float:
+    """Largest orientation error ``|log(R_d R^T)|`` of a spatial pose task (rad), series ``orientation_error``.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0], q=[[0.0]] * 2, qd=[[0.0]] * 2, series={"orientation_error": [0.3, 0.1]})
+    >>> orientation_error_max(r)
+    0.3
+    """
+    return float(np.max(result["orientation_error"]))
+
+
+def orientation_error_max_tracking(result: Result, *, from_fraction: float = 0.5) -> float:
+    """Largest orientation error over the second half of the run (rad), as :func:`task_error_max_tracking`.
+
+    Examples
+    --------
+    >>> r = Result(t=[0.0, 1.0, 2.0], q=[[0.0]] * 3, qd=[[0.0]] * 3, series={"orientation_error": [1.0, 0.2, 0.1]})
+    >>> orientation_error_max_tracking(r)
+    0.2
+    """
+    t = result.t
+    start = t[0] + from_fraction * (t[-1] - t[0])
+    return float(np.max(np.asarray(result["orientation_error"])[t >= start]))
 
 
 def task_error_max_tracking(result: Result, *, from_fraction: float = 0.5) -> float:
@@ -303,6 +331,9 @@ def kinematic_metrics(result: Result, *, band_joints: Sequence[int] = (0, 3), ba
             task_error_max_tracking=task_error_max_tracking(result),
             task_lost_fraction=task_lost_fraction(result),
         )
+    if "orientation_error" in result:  # a spatial pose task: its orientation part (rad)
+        out.update(orientation_error_max=orientation_error_max(result),
+                   orientation_error_max_tracking=orientation_error_max_tracking(result))
     out.update(joint_speed_max=joint_speed_max(result), joint_path_length=joint_path_length(result))
     out[band_metric_name(band_joints)] = band_fraction(result, joints=band_joints, band_deg=band_deg)
     if "manipulability" in result:

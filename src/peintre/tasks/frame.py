@@ -143,6 +143,22 @@ class FrameTask(Task):
     def _where(self) -> str:
         return "tip" if self.frame is None else repr(self.frame)
 
+    def _at(self, path: Any, ta: np.ndarray) -> Any:
+        """``path.evaluate(ta)``, remembered for the last scalar time of each path: a loop asks the reference and
+        the error at the same t (a memo of a function of t alone; no state of the run is kept)."""
+        if ta.ndim:
+            return path.evaluate(ta)
+        memo = self.__dict__.setdefault("_memo", {})
+        hit = memo.get(id(path))
+        t = float(ta)
+        if hit is not None and hit[0] == t:
+            return hit[1]
+        out = tuple(np.asarray(x, dtype=float) for x in path.evaluate(ta))
+        for x in out:
+            x.setflags(write=False)  # shared by the calls at this t
+        memo[id(path)] = (t, out)
+        return out
+
 
 class FramePositionTask(FrameTask):
     """A frame's origin follows a point or a path (3 rows, world axes).
@@ -198,7 +214,7 @@ class FramePositionTask(FrameTask):
         return frame_jdot_qd(arm, q, qd, self.frame)[..., :3]
 
     def reference(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        p, v, a = (np.asarray(x, dtype=float) for x in self.path.evaluate(np.asarray(t, dtype=float)))
+        p, v, a = (np.asarray(x, dtype=float) for x in self._at(self.path, np.asarray(t, dtype=float)))
         return p, v, a
 
     def __repr__(self) -> str:
@@ -267,12 +283,12 @@ class FrameOrientationTask(FrameTask):
 
     def reference(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``log(R_d(t))``, ``omega_d(t)``, ``omegadot_d(t)``, each ``t.shape + (3,)``."""
-        R, w, wd = (np.asarray(x, dtype=float) for x in self.path.evaluate(np.asarray(t, dtype=float)))
+        R, w, wd = (np.asarray(x, dtype=float) for x in self._at(self.path, np.asarray(t, dtype=float)))
         return so3_log(R), w, wd
 
     def error(self, arm: Any, t: Any, q: Any) -> np.ndarray:
         """``log(R_d(t) R(q)^T)`` (rad, world axes), shape (..., 3)."""
-        Rd = np.asarray(self.path.evaluate(np.asarray(t, dtype=float))[0], dtype=float)
+        Rd = np.asarray(self._at(self.path, np.asarray(t, dtype=float))[0], dtype=float)
         R = self.rotation(arm, q)
         return so3_log(Rd @ np.swapaxes(R, -1, -2))
 
@@ -337,15 +353,15 @@ class FramePoseTask(FrameTask):
     def reference(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(p_d, log(R_d))``, ``(v_d, omega_d)``, ``(a_d, omegadot_d)``, each ``t.shape + (6,)``."""
         ta = np.asarray(t, dtype=float)
-        p, v, a = (np.asarray(x, dtype=float) for x in self.position.evaluate(ta))
-        R, w, wd = (np.asarray(x, dtype=float) for x in self.orientation.evaluate(ta))
+        p, v, a = (np.asarray(x, dtype=float) for x in self._at(self.position, ta))
+        R, w, wd = (np.asarray(x, dtype=float) for x in self._at(self.orientation, ta))
         return np.concatenate([p, so3_log(R)], -1), np.concatenate([v, w], -1), np.concatenate([a, wd], -1)
 
     def error(self, arm: Any, t: Any, q: Any) -> np.ndarray:
         """``(p_d - p, log(R_d R^T))`` (m, rad), shape (..., 6)."""
         ta = np.asarray(t, dtype=float)
-        p_d = np.asarray(self.position.evaluate(ta)[0], dtype=float)
-        R_d = np.asarray(self.orientation.evaluate(ta)[0], dtype=float)
+        p_d = np.asarray(self._at(self.position, ta)[0], dtype=float)
+        R_d = np.asarray(self._at(self.orientation, ta)[0], dtype=float)
         T = frame_pose(arm, q, self.frame)
         return np.concatenate([p_d - T[..., :3, 3], so3_log(R_d @ np.swapaxes(T[..., :3, :3], -1, -2))], -1)
 
@@ -468,9 +484,9 @@ class RelativeFrameTask(FrameTask):
         ta = np.asarray(t, dtype=float)
         parts = []
         if self.position is not None:
-            parts.append(tuple(np.asarray(x, dtype=float) for x in self.position.evaluate(ta)))
+            parts.append(tuple(np.asarray(x, dtype=float) for x in self._at(self.position, ta)))
         if self.rotation is not None:
-            R, w, wd = (np.asarray(x, dtype=float) for x in self.rotation.evaluate(ta))
+            R, w, wd = (np.asarray(x, dtype=float) for x in self._at(self.rotation, ta))
             parts.append((so3_log(R), w, wd))
         return tuple(np.concatenate([p[i] for p in parts], -1) for i in range(3))  # type: ignore[return-value]
 
@@ -480,9 +496,9 @@ class RelativeFrameTask(FrameTask):
         p, R = self.relative_pose(arm, q)
         out = []
         if self.position is not None:
-            out.append(np.asarray(self.position.evaluate(ta)[0], dtype=float) - p)
+            out.append(np.asarray(self._at(self.position, ta)[0], dtype=float) - p)
         if self.rotation is not None:
-            Rd = np.asarray(self.rotation.evaluate(ta)[0], dtype=float)
+            Rd = np.asarray(self._at(self.rotation, ta)[0], dtype=float)
             out.append(so3_log(Rd @ np.swapaxes(R, -1, -2)))
         return np.concatenate(out, -1)
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ...model import PlanarArm
+from ...model_spatial import SpatialArm
 from ...pages import macro
 from ..parts import part_of
 from ..reading import integration_warning
@@ -80,10 +81,14 @@ def robot_view(arm: PlanarArm, robot_file: str | None = None) -> dict[str, Any]:
         a = np.asarray(v) if v is not None and not isinstance(v, str) else None
         if a is not None and a.dtype.kind in "fiub" and a.shape == (n,):
             rows.append({"name": f.name, "unit": unit, "cells": [_fmt(float(x)) for x in a]})
+        elif isinstance(arm, SpatialArm):  # placements, inertias, frames...: in the chain's summary below
+            continue
         else:
             extra.append({"name": f.name, "value": _fmt(a.tolist() if a is not None else v), "unit": unit})
+    spatial = isinstance(arm, SpatialArm)
     return {"name": arm.name, "n": n, "robot_file": str(robot_file) if robot_file else "", "rows": rows,
-            "extra": extra}
+            "extra": extra, "joints_word": "joints of a spatial chain" if spatial else "revolute joints",
+            "links_word": "" if spatial else "Each link is a bar; "}
 
 
 def robot_table(arm: PlanarArm, robot_file: str | None = None) -> str:
@@ -122,6 +127,9 @@ def robot_section(arm: PlanarArm | None, robot_file: str | None) -> dict[str, An
     """The robot (question 1) and its symbolic model (questions 2, 3, 8), as data (None without an arm)."""
     if arm is None:
         return None
+    if isinstance(arm, SpatialArm):  # its chain as text; the planar symbolic model does not apply to it
+        return {"spatial": True, "table": robot_table(arm, robot_file), "summary": arm.summary(), "general": False,
+                "math": ""}
     return {"table": robot_table(arm, robot_file), "general": not getattr(arm, "is_reference_form", True),
             "math": math_section(arm.n)}
 
