@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -51,7 +52,9 @@ def build():  # noqa: ANN201
     """``(arm, pin, model, data, fid)``: peintre's arm and Pinocchio's reduced model of the fixture."""
     import pinocchio as pin
 
-    arm = peintre.load_robot(URDF, tip=TIP)
+    with warnings.catch_warnings():  # the finger joints are off the chain: locked, as said
+        warnings.simplefilter("ignore")
+        arm = peintre.load_robot(URDF, tip=TIP)
     full = pin.buildModelFromXML(URDF.read_text())
     lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in arm.joint_names]
     model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full

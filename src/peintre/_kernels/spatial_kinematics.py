@@ -6,10 +6,11 @@ angular velocity and the velocity of the body point at the world origin; a force
 about the origin and the force. With everything in one frame, the recursions need no change of
 coordinates between bodies (measured: cheaper than local frames for M, RNEA and ABA of a 7-joint arm).
 
-The ``*_w`` kernels never allocate: their scratch is a workspace, :func:`spatial_workspace` ``(n)`` (or
-:func:`workspace_views` over a flat buffer of :func:`workspace_size` floats), so they can be called from a
-function compiled with ``_nrt=False``. A workspace holds no state between calls (every entry a kernel
-reads, it wrote first in the same call); one workspace serves any kernel of an arm of ``n`` joints.
+The ``*_w`` kernels never allocate: their scratch is a workspace, :func:`spatial_workspace` ``(n)`` (or,
+in ``_nrt=False`` code only, :func:`workspace_views` over a flat buffer of :func:`workspace_size` floats),
+so they can be called from a function compiled with ``_nrt=False``. A workspace holds no state between
+calls (every entry a kernel reads, it wrote first in the same call); one workspace serves any kernel of an
+arm of ``n`` joints.
 
 Packed parameters
 -----------------
@@ -50,7 +51,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 __all__ = [
     "ROW",
@@ -116,26 +119,59 @@ def workspace_size(n):  # noqa: ANN001, ANN201
     return 54 * n + 144
 
 
-@njit(**KOPTS)
+@intrinsic
+def _view(typingctx, buf, offset, shape):  # noqa: ANN001, ANN202
+    """``buf[offset:offset + prod(shape)].reshape(shape)`` (``buf`` 1-D float64 C, ``shape`` a tuple of ints)
+    without reshape's checks: no bounds check, so the caller sizes ``buf``."""
+    del typingctx
+    ndim = len(shape)
+    view = types.Array(types.float64, ndim, "C")
+
+    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
+        src = context.make_array(signature.args[0])(context, builder, args[0])
+        out = context.make_array(view)(context, builder)
+        dims = cgutils.unpack_tuple(builder, args[2], ndim)
+        itemsize = context.get_constant(types.intp, 8)
+        strides, step = [], itemsize
+        for dim in reversed(dims):
+            strides.insert(0, step)
+            step = builder.mul(step, dim)
+        context.populate_array(out, data=builder.gep(src.data, [args[1]]), shape=dims, strides=strides,
+                               itemsize=itemsize, meminfo=src.meminfo)
+        res = out._getvalue()
+        if context.enable_nrt:  # a new reference to buf's memory
+            context.nrt.incref(builder, view, res)
+        return res
+
+    return view(buf, offset, shape), codegen
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def workspace_views(buf, n):  # noqa: ANN001, ANN201
-    """The workspace tuple (see the module doc) as views of ``buf`` (>= ``workspace_size(n)`` floats, C);
-    allocates nothing, so it can run in an ``_nrt=False`` function."""
-    R = buf[0:9 * n].reshape((n, 3, 3))
-    o = 9 * n
-    p = buf[o:o + 3 * n].reshape((n, 3))
+    """The workspace tuple (see the module doc) as views of ``buf`` (C, at least ``workspace_size(n)``
+    floats: not checked), made without a copy, a check or an allocation (~10 ns, a tenth of ``reshape``'s).
+
+    For ``_nrt=False`` callers ONLY (it is compiled so): its views hold no reference to ``buf`` (the caller
+    keeps it alive), so a caller with numba's reference counting must not take them (they would be released
+    once too often). Such a caller uses :func:`spatial_workspace`.
+    """
+    o = 0
+    R = _view(buf, o, (n, 3, 3))
+    o += 9 * n
+    p = _view(buf, o, (n, 3))
     o += 3 * n
-    S = buf[o:o + 6 * n].reshape((n, 6))
-    V = buf[o + 6 * n:o + 12 * n].reshape((n, 6))
+    S = _view(buf, o, (n, 6))
+    V = _view(buf, o + 6 * n, (n, 6))
     o += 12 * n
-    inertia = buf[o:o + 10 * n].reshape((n, 10))
+    inertia = _view(buf, o, (n, 10))
     o += 10 * n
-    F = buf[o:o + 6 * n].reshape((n, 6))
-    A = buf[o + 6 * n:o + 12 * n].reshape((n, 6))
-    U = buf[o + 12 * n:o + 18 * n].reshape((n, 6))
+    F = _view(buf, o, (n, 6))
+    A = _view(buf, o + 6 * n, (n, 6))
+    U = _view(buf, o + 12 * n, (n, 6))
     o += 18 * n
-    d = buf[o:o + 2 * n].reshape((n, 2))
+    d = _view(buf, o, (n, 2))
     o += 2 * n
-    M6 = buf[o:o + 144].reshape((4, 6, 6))
+    M6 = _view(buf, o, (4, 6, 6))
     return (R, p, S, V, inertia, F, A, U, d, M6)
 
 
@@ -151,14 +187,16 @@ def spatial_workspace(n):  # noqa: ANN001, ANN201
     Returns
     -------
     tuple of ndarray
-        ``(R, p, S, V, I, F, A, U, d, M6)``, zero-filled, views of one buffer.
+        ``(R, p, S, V, I, F, A, U, d, M6)``, zero-filled, each its own array (the shapes of
+        :func:`workspace_views`).
 
     Examples
     --------
     >>> [a.shape for a in spatial_workspace(2)][:4]
     [(2, 3, 3), (2, 3), (2, 6), (2, 6)]
     """
-    return workspace_views(np.zeros(workspace_size(n)), n)
+    return (np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 10)),
+            np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 2)), np.zeros((4, 6, 6)))
 
 
 @njit(**KOPTS)
