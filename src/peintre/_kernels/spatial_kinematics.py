@@ -200,36 +200,53 @@ def spatial_workspace(n):  # noqa: ANN001, ANN201
 
 
 @njit(**KOPTS)
-def _rot_axis(kx, ky, kz, qi):  # noqa: ANN001, ANN202
-    """``Rot(k, qi)`` row-major (Rodrigues), the identity for a zero angular axis (a prismatic joint)."""
-    if kx == 0.0 and ky == 0.0 and kz == 0.0:
-        return 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-    c, s = math.cos(qi), math.sin(qi)
-    t = 1.0 - c
-    return (c + t * kx * kx, t * kx * ky - s * kz, t * kx * kz + s * ky,
-            t * kx * ky + s * kz, c + t * ky * ky, t * ky * kz - s * kx,
-            t * kx * kz - s * ky, t * ky * kz + s * kx, c + t * kz * kz)
-
-
-@njit(**KOPTS)
 def cross3(ax, ay, az, bx, by, bz):  # noqa: ANN001, ANN201
     """``a x b`` of two 3-vectors given by their entries."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
 @njit(**KOPTS)
+def _rotate(Pi, qi, j0, j1, j2, j3, j4, j5, j6, j7, j8):  # noqa: ANN001, ANN202
+    """``(Rj Rot(a, qi), Rj a)``: the body's rotation row-major and the world axis ``w`` of a revolute joint
+    of unit axis ``a = Pi[12:15]``, in its joint frame ``Rj``; an axis along x, y or z turns two columns only."""
+    kx, ky, kz = Pi[12], Pi[13], Pi[14]
+    c, s = math.cos(qi), math.sin(qi)
+    if kx == 0.0 and ky == 0.0 and (kz == 1.0 or kz == -1.0):
+        s *= kz
+        return (j0 * c + j1 * s, j1 * c - j0 * s, j2, j3 * c + j4 * s, j4 * c - j3 * s, j5,
+                j6 * c + j7 * s, j7 * c - j6 * s, j8, j2 * kz, j5 * kz, j8 * kz)
+    if ky == 0.0 and kz == 0.0 and (kx == 1.0 or kx == -1.0):
+        s *= kx
+        return (j0, j1 * c + j2 * s, j2 * c - j1 * s, j3, j4 * c + j5 * s, j5 * c - j4 * s,
+                j6, j7 * c + j8 * s, j8 * c - j7 * s, j0 * kx, j3 * kx, j6 * kx)
+    if kx == 0.0 and kz == 0.0 and (ky == 1.0 or ky == -1.0):
+        s *= ky
+        return (j0 * c - j2 * s, j1, j2 * c + j0 * s, j3 * c - j5 * s, j4, j5 * c + j3 * s,
+                j6 * c - j8 * s, j7, j8 * c + j6 * s, j1 * ky, j4 * ky, j7 * ky)
+    t = 1.0 - c  # Rodrigues
+    k0, k1, k2 = c + t * kx * kx, t * kx * ky - s * kz, t * kx * kz + s * ky
+    k3, k4, k5 = t * kx * ky + s * kz, c + t * ky * ky, t * ky * kz - s * kx
+    k6, k7, k8 = t * kx * kz - s * ky, t * ky * kz + s * kx, c + t * kz * kz
+    return (j0 * k0 + j1 * k3 + j2 * k6, j0 * k1 + j1 * k4 + j2 * k7, j0 * k2 + j1 * k5 + j2 * k8,
+            j3 * k0 + j4 * k3 + j5 * k6, j3 * k1 + j4 * k4 + j5 * k7, j3 * k2 + j4 * k5 + j5 * k8,
+            j6 * k0 + j7 * k3 + j8 * k6, j6 * k1 + j7 * k4 + j8 * k7, j6 * k2 + j7 * k5 + j8 * k8,
+            j0 * kx + j1 * ky + j2 * kz, j3 * kx + j4 * ky + j5 * kz, j6 * kx + j7 * ky + j8 * kz)
+
+
+@njit(**KOPTS)
 def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
     """Rotations ``R``, origins ``p``, world motion axes ``S`` and (if ``vel``) velocities ``V`` of bodies 0..m-1.
 
-    Joint i's frame in the world is ``Rj = R_{i-1} Rplace_i`` at ``o = p_{i-1} + R_{i-1} pplace_i``; body i
-    is ``R_i = Rj Rot(axis, q_i)`` at ``p_i = o + Rj d q_i`` (``d`` the linear axis). Its motion axis is
-    ``S_i = (w, p_i x w + Rj d)``, ``w = Rj a``, and ``V_i = V_{i-1} + S_i qd_i``.
+    Joint i's frame in the world is ``Rj = R_{i-1} Rplace_i`` at ``o = p_{i-1} + R_{i-1} pplace_i``. A
+    revolute joint (angular axis ``a``): body i is ``R_i = Rj Rot(a, q_i)`` at ``p_i = o``, ``S_i = (w, p_i x
+    w)``, ``w = Rj a``; a prismatic one (linear axis ``d``, ``a = 0``): ``R_i = Rj`` at ``p_i = o + l q_i``,
+    ``S_i = (0, l)``, ``l = Rj d``. Then ``V_i = V_{i-1} + S_i qd_i``.
     """
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px = py = pz = 0.0
     v0 = v1 = v2 = v3 = v4 = v5 = 0.0
     for i in range(m):
-        Pi = P[i]
+        Pi, qi = P[i], q[i]
         j0 = r0 * Pi[0] + r1 * Pi[3] + r2 * Pi[6]
         j1 = r0 * Pi[1] + r1 * Pi[4] + r2 * Pi[7]
         j2 = r0 * Pi[2] + r1 * Pi[5] + r2 * Pi[8]
@@ -239,36 +256,30 @@ def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
         j6 = r6 * Pi[0] + r7 * Pi[3] + r8 * Pi[6]
         j7 = r6 * Pi[1] + r7 * Pi[4] + r8 * Pi[7]
         j8 = r6 * Pi[2] + r7 * Pi[5] + r8 * Pi[8]
-        qi = q[i]
-        lx = j0 * Pi[15] + j1 * Pi[16] + j2 * Pi[17]
-        ly = j3 * Pi[15] + j4 * Pi[16] + j5 * Pi[17]
-        lz = j6 * Pi[15] + j7 * Pi[16] + j8 * Pi[17]
-        px += r0 * Pi[9] + r1 * Pi[10] + r2 * Pi[11] + lx * qi
-        py += r3 * Pi[9] + r4 * Pi[10] + r5 * Pi[11] + ly * qi
-        pz += r6 * Pi[9] + r7 * Pi[10] + r8 * Pi[11] + lz * qi
-        wx = j0 * Pi[12] + j1 * Pi[13] + j2 * Pi[14]
-        wy = j3 * Pi[12] + j4 * Pi[13] + j5 * Pi[14]
-        wz = j6 * Pi[12] + j7 * Pi[13] + j8 * Pi[14]
-        k0, k1, k2, k3, k4, k5, k6, k7, k8 = _rot_axis(Pi[12], Pi[13], Pi[14], qi)
-        r0, r1, r2 = j0 * k0 + j1 * k3 + j2 * k6, j0 * k1 + j1 * k4 + j2 * k7, j0 * k2 + j1 * k5 + j2 * k8
-        r3, r4, r5 = j3 * k0 + j4 * k3 + j5 * k6, j3 * k1 + j4 * k4 + j5 * k7, j3 * k2 + j4 * k5 + j5 * k8
-        r6, r7, r8 = j6 * k0 + j7 * k3 + j8 * k6, j6 * k1 + j7 * k4 + j8 * k7, j6 * k2 + j7 * k5 + j8 * k8
+        px += r0 * Pi[9] + r1 * Pi[10] + r2 * Pi[11]
+        py += r3 * Pi[9] + r4 * Pi[10] + r5 * Pi[11]
+        pz += r6 * Pi[9] + r7 * Pi[10] + r8 * Pi[11]
+        Si = S[i]
+        if Pi[12] == 0.0 and Pi[13] == 0.0 and Pi[14] == 0.0:  # prismatic
+            lx = j0 * Pi[15] + j1 * Pi[16] + j2 * Pi[17]
+            ly = j3 * Pi[15] + j4 * Pi[16] + j5 * Pi[17]
+            lz = j6 * Pi[15] + j7 * Pi[16] + j8 * Pi[17]
+            px, py, pz = px + lx * qi, py + ly * qi, pz + lz * qi
+            r0, r1, r2, r3, r4, r5, r6, r7, r8 = j0, j1, j2, j3, j4, j5, j6, j7, j8
+            Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = 0.0, 0.0, 0.0, lx, ly, lz
+        else:
+            r0, r1, r2, r3, r4, r5, r6, r7, r8, wx, wy, wz = _rotate(Pi, qi, j0, j1, j2, j3, j4, j5, j6, j7, j8)
+            tx, ty, tz = cross3(px, py, pz, wx, wy, wz)
+            Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = wx, wy, wz, tx, ty, tz
         Ri = R[i]
         Ri[0, 0], Ri[0, 1], Ri[0, 2] = r0, r1, r2
         Ri[1, 0], Ri[1, 1], Ri[1, 2] = r3, r4, r5
         Ri[2, 0], Ri[2, 1], Ri[2, 2] = r6, r7, r8
         p[i, 0], p[i, 1], p[i, 2] = px, py, pz
-        tx, ty, tz = cross3(px, py, pz, wx, wy, wz)
-        Si = S[i]
-        Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = wx, wy, wz, tx + lx, ty + ly, tz + lz
         if vel:
             u = qd[i]
-            v0 += Si[0] * u
-            v1 += Si[1] * u
-            v2 += Si[2] * u
-            v3 += Si[3] * u
-            v4 += Si[4] * u
-            v5 += Si[5] * u
+            v0, v1, v2 = v0 + Si[0] * u, v1 + Si[1] * u, v2 + Si[2] * u
+            v3, v4, v5 = v3 + Si[3] * u, v4 + Si[4] * u, v5 + Si[5] * u
             Vi = V[i]
             Vi[0], Vi[1], Vi[2], Vi[3], Vi[4], Vi[5] = v0, v1, v2, v3, v4, v5
 
