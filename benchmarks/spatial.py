@@ -15,9 +15,12 @@ Rows (peintre's public call, then Pinocchio's thinnest call for the same number)
 * ``aba``: ``peintre.forward_dynamics(arm, q, qd, tau)``; ``pin.aba``.
 * ``jacobian``: ``peintre.frame_jacobian(arm, q)`` (the tip, world axes); ``pin.computeFrameJacobian``
   (LOCAL_WORLD_ALIGNED).
-* ``fk``: ``peintre.frame_pose(arm, q)``; ``pin.framesForwardKinematics`` + ``data.oMf[tip]`` (the pose of
-  every frame, Pinocchio's thinnest frame call), and ``pin.forwardKinematics`` + ``updateFramePlacement``.
+* ``fk``: ``peintre.frame_pose(arm, q)`` (the tip); ``pin.forwardKinematics`` + ``updateFramePlacement`` (also
+  shown: ``pin.framesForwardKinematics``, which places every frame).
 * ``batch``: ``peintre.mass_matrix(arm, Q)`` with ``Q`` (1000, 7) against a Python loop of ``pin.crba``.
+
+Each row is also timed through ``peintre._spatial`` (the spatial form the public function hands a SpatialArm
+to): the difference is the cost of the public function's dispatch on the model's kind.
 """
 
 from __future__ import annotations
@@ -109,6 +112,7 @@ def calls() -> dict[tuple[str, str], Callable[[], object]]:
         pin.updateFramePlacement
     mm, idyn, fdyn = peintre.mass_matrix, peintre.inverse_dynamics, peintre.forward_dynamics
     fj, fp = peintre.frame_jacobian, peintre.frame_pose
+    sp = peintre._spatial  # the spatial forms behind the public functions, without their dispatch on the kind
 
     def pin_fk_all() -> object:
         ffk(model, data, q)
@@ -128,8 +132,13 @@ def calls() -> dict[tuple[str, str], Callable[[], object]]:
         ("peintre", "jacobian"): lambda: fj(arm, q),
         ("pinocchio", "jacobian"): lambda: fjac(model, data, q, fid, lwa),
         ("peintre", "fk"): lambda: fp(arm, q),
-        ("pinocchio", "fk"): pin_fk_all,
-        ("pinocchio", "fk_one_frame"): pin_fk_one,
+        ("pinocchio", "fk"): pin_fk_one,
+        ("pinocchio", "fk_all_frames"): pin_fk_all,
+        ("spatial", "mass"): lambda: sp.mass_matrix(arm, q),
+        ("spatial", "rnea"): lambda: sp.inverse_dynamics(arm, q, qd, qdd),
+        ("spatial", "aba"): lambda: sp.forward_dynamics(arm, q, qd, tau),
+        ("spatial", "jacobian"): lambda: sp.frame_jacobian(arm, q),
+        ("spatial", "fk"): lambda: sp.frame_pose(arm, q),
     }
 
 
@@ -139,9 +148,10 @@ def per_call(quick: bool = False) -> dict[str, dict]:
     t = timing.per_call_interleaved(calls(), repeat=repeat, target=target)
     out: dict[str, dict] = {}
     for row in CALLS:
-        ours, theirs = t[("peintre", row)]["median"], t[("pinocchio", row)]["median"]
-        out[row] = {"peintre": ours, "pinocchio": theirs, "ratio": ours / theirs}
-    out["fk"]["pinocchio_one_frame"] = t[("pinocchio", "fk_one_frame")]["median"]
+        ours, theirs, inner = (t[(lib, row)]["median"] for lib in ("peintre", "pinocchio", "spatial"))
+        out[row] = {"peintre": ours, "pinocchio": theirs, "ratio": ours / theirs, "spatial": inner,
+                    "spatial_ratio": inner / theirs}
+    out["fk"]["pinocchio_all_frames"] = t[("pinocchio", "fk_all_frames")]["median"]
     return out
 
 
@@ -162,15 +172,17 @@ def batch(size: int = BATCH, quick: bool = False) -> dict[str, float]:
 
 
 def _table(res: dict) -> str:
-    lines = ["| call | peintre | Pinocchio | ratio |", "|---|---|---|---|"]
-    for row in (*CALLS, "batch"):
+    lines = ["| call | peintre | Pinocchio | ratio | peintre._spatial | ratio |", "|---|---|---|---|---|---|"]
+    for row in CALLS:
         r = res[row]
-        unit, scale = ("ms", 1e3) if row == "batch" else ("us", 1e6)
-        name = f"batch M ({r['size']} states)" if row == "batch" else row
-        lines.append(f"| {name} | {r['peintre'] * scale:.2f} {unit} | {r['pinocchio'] * scale:.2f} {unit} "
-                     f"| {r['ratio']:.2f}x |")
-    one = res["fk"]["pinocchio_one_frame"] * 1e6
-    lines.append(f"\n(fk: Pinocchio's forwardKinematics + updateFramePlacement of the tip alone: {one:.2f} us)")
+        lines.append(f"| {row} | {r['peintre'] * 1e6:.2f} us | {r['pinocchio'] * 1e6:.2f} us | {r['ratio']:.2f}x "
+                     f"| {r['spatial'] * 1e6:.2f} us | {r['spatial_ratio']:.2f}x |")
+    r = res["batch"]
+    lines.append(f"| batch M ({r['size']} states) | {r['peintre'] * 1e3:.2f} ms | {r['pinocchio'] * 1e3:.2f} ms "
+                 f"| {r['ratio']:.2f}x | | |")
+    every = res["fk"]["pinocchio_all_frames"] * 1e6
+    lines.append(f"\n(fk: Pinocchio's forwardKinematics + updateFramePlacement of the tip; framesForwardKinematics, "
+                 f"every frame: {every:.2f} us)")
     return "\n".join(lines)
 
 

@@ -107,3 +107,16 @@ def test_report_renders_a_synthetic_run() -> None:
     table = report.render_table(out)
     assert "| closed loop" in table and "not installed" in table
     assert report.fmt_time(1.5e-6) == "1.5 us" and report.fmt_time(0.0123) == "12.3 ms"
+
+
+def test_spatial_benchmark_agrees_with_pinocchio_and_its_calls_run() -> None:
+    """benchmarks/spatial.py (issue 22): peintre's 7-joint arm and Pinocchio's reduced model agree to 1e-9 on
+    every timed row, and each timed call and the batch row run (no timing)."""
+    pytest.importorskip("pinocchio")
+    from benchmarks import spatial
+
+    worst = spatial.agreement(samples=2)
+    assert set(worst) == set(spatial.CALLS) and max(worst.values()) <= spatial.TOL
+    for fn in spatial.calls().values():
+        fn()
+    assert spatial.batch(size=4, quick=True)["size"] == 4

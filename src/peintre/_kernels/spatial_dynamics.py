@@ -224,7 +224,7 @@ def _coriolis_tensor(I, v, B):  # noqa: ANN001, ANN202
             B[a, k] = 0.5 * (c[a] + h[a] - it[a])
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _mv(M, x0, x1, x2, x3, x4, x5):  # noqa: ANN001, ANN202
     """``M x`` for a (6, 6) ``M``."""
     return (_dot6(M[0], x0, x1, x2, x3, x4, x5), _dot6(M[1], x0, x1, x2, x3, x4, x5),

@@ -205,12 +205,12 @@ def cross3(ax, ay, az, bx, by, bz):  # noqa: ANN001, ANN201
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(**KOPTS)
-def _rotate(Pi, qi, j0, j1, j2, j3, j4, j5, j6, j7, j8):  # noqa: ANN001, ANN202
-    """``(Rj Rot(a, qi), Rj a)``: the body's rotation row-major and the world axis ``w`` of a revolute joint
-    of unit axis ``a = Pi[12:15]``, in its joint frame ``Rj``; an axis along x, y or z turns two columns only."""
+@njit(inline="always", **KOPTS)
+def _rotate(Pi, c, s, j0, j1, j2, j3, j4, j5, j6, j7, j8):  # noqa: ANN001, ANN202
+    """``(Rj Rot(a, q), Rj a)`` (``c, s = cos q, sin q``): the body's rotation row-major and the world axis
+    ``w`` of a revolute joint of unit axis ``a = Pi[12:15]``, in its joint frame ``Rj``; an axis along x, y or
+    z turns two columns only."""
     kx, ky, kz = Pi[12], Pi[13], Pi[14]
-    c, s = math.cos(qi), math.sin(qi)
     if kx == 0.0 and ky == 0.0 and (kz == 1.0 or kz == -1.0):
         s *= kz
         return (j0 * c + j1 * s, j1 * c - j0 * s, j2, j3 * c + j4 * s, j4 * c - j3 * s, j5,
@@ -242,6 +242,8 @@ def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
     w)``, ``w = Rj a``; a prismatic one (linear axis ``d``, ``a = 0``): ``R_i = Rj`` at ``p_i = o + l q_i``,
     ``S_i = (0, l)``, ``l = Rj d``. Then ``V_i = V_{i-1} + S_i qd_i``.
     """
+    for i in range(m):  # the sines first, parked in R[i, 0, :2]: no call inside the chain (it would spill it)
+        R[i, 0, 0], R[i, 0, 1] = math.cos(q[i]), math.sin(q[i])
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px = py = pz = 0.0
     v0 = v1 = v2 = v3 = v4 = v5 = 0.0
@@ -268,7 +270,8 @@ def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
             r0, r1, r2, r3, r4, r5, r6, r7, r8 = j0, j1, j2, j3, j4, j5, j6, j7, j8
             Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = 0.0, 0.0, 0.0, lx, ly, lz
         else:
-            r0, r1, r2, r3, r4, r5, r6, r7, r8, wx, wy, wz = _rotate(Pi, qi, j0, j1, j2, j3, j4, j5, j6, j7, j8)
+            r0, r1, r2, r3, r4, r5, r6, r7, r8, wx, wy, wz = _rotate(Pi, R[i, 0, 0], R[i, 0, 1], j0, j1, j2, j3, j4,
+                                                                     j5, j6, j7, j8)
             tx, ty, tz = cross3(px, py, pz, wx, wy, wz)
             Si[0], Si[1], Si[2], Si[3], Si[4], Si[5] = wx, wy, wz, tx, ty, tz
         Ri = R[i]
