@@ -147,7 +147,7 @@ def coriolis_matrix(arm: SpatialArm, q: Any, qd: Any) -> np.ndarray:
     try:
         P, n, buf, _, _ = arm.__dict__[_FAST]
         Q, QD = _arr(q), _arr(qd)
-        if Q.ndim == 1 and QD.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D:
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty((n, n))
             if _CORIOLIS.call(P, Q, QD, buf, out):
                 return out
@@ -175,7 +175,7 @@ def bias_forces(arm: SpatialArm, q: Any, qd: Any) -> np.ndarray:
     try:
         P, n, buf, _, _ = arm.__dict__[_FAST]
         Q, QD = _arr(q), _arr(qd)
-        if Q.ndim == 1 and QD.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D:
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(n)
             if _BIAS.call(P, Q, QD, buf, out):
                 return out
@@ -195,8 +195,7 @@ def inverse_dynamics(arm: SpatialArm, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     try:
         P, n, buf, fr, _ = arm.__dict__[_FAST]
         Q, QD, QDD = _arr(q), _arr(qd), _arr(qdd)
-        if Q.ndim == 1 and QD.ndim == 1 and QDD.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D \
-                and QDD.dtype is _F64D:
+        if Q.ndim == QD.ndim == QDD.ndim == 1 and Q.dtype is QD.dtype is QDD.dtype is _F64D:
             out = np.empty(n)
             if _INVERSE.call(P, fr, Q, QD, QDD, buf, out):
                 return out
@@ -211,8 +210,7 @@ def forward_dynamics(arm: SpatialArm, q: Any, qd: Any, tau: Any) -> np.ndarray:
     try:
         P, n, buf, fr, _ = arm.__dict__[_FAST]
         Q, QD, TAU = _arr(q), _arr(qd), _arr(tau)
-        if Q.ndim == 1 and QD.ndim == 1 and TAU.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D \
-                and TAU.dtype is _F64D:
+        if Q.ndim == QD.ndim == TAU.ndim == 1 and Q.dtype is QD.dtype is TAU.dtype is _F64D:
             out = np.empty(n)
             if _FORWARD.call(P, fr, Q, QD, TAU, buf, out):
                 return out
@@ -227,7 +225,7 @@ def energies(arm: SpatialArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
     try:
         P, n, buf, _, _ = arm.__dict__[_FAST]
         Q, QD = _arr(q), _arr(qd)
-        if Q.ndim == 1 and QD.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D:
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(2)
             if _ENERGY.call(P, Q, QD, buf, out):
                 return out[..., 0], out[..., 1]
@@ -287,7 +285,7 @@ def frame_jdot_qd(arm: SpatialArm, q: Any, qd: Any, frame: str | None = None) ->
         P, n, buf, _, frames = arm.__dict__[_FAST]
         parent, X = frames[frame]
         Q, QD = _arr(q), _arr(qd)
-        if Q.ndim == 1 and QD.ndim == 1 and Q.dtype is _F64D and QD.dtype is _F64D:
+        if Q.ndim == QD.ndim == 1 and Q.dtype is QD.dtype is _F64D:
             out = np.empty(6)
             if _JDOT.call(P, Q, QD, parent, X, buf, out):
                 return out
