@@ -6,6 +6,9 @@ the fixtures (hypothesis).
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -227,7 +230,8 @@ def _w_kernels_with_a_tuple_workspace(P, q, qd, qdd, ws, vec, mat):  # noqa: ANN
     return vec[0] + mat[0, 0]
 
 
-def test_the_w_kernels_compile_without_numbas_runtime() -> None:
+def test_the_w_kernels_run_inside_an_nrt_free_function() -> None:
+    """In this process (where the kernels may come from numba's cache: see the empty-cache test below)."""
     arm = arm_named("mixed")
     P, n = _spatial.packed_spatial(arm), arm.n
     q, qd, qdd = state(n, 9)
@@ -243,8 +247,58 @@ def test_the_w_kernels_compile_without_numbas_runtime() -> None:
     assert np.array_equal(mat, dyn.mass_matrix(arm, q))
 
 
+_NRT_FREE_CODE = """
+import numpy as np
+from numba import njit
+from peintre import PlanarArm, _spatial
+from peintre._kernels import spatial_dynamics as sd, spatial_kinematics as sk
+from peintre.model_spatial import SpatialArm
+
+@njit(_nrt=False)
+def every_kernel(P, q, parent, X, buf, vec, mat, pose, jac, six):
+    ws = sk.workspace_views(buf, q.shape[0])
+    sd.spatial_aba_w(P, q, q, q, ws, vec)
+    sd.spatial_rnea_w(P, q, q, q, ws, vec)
+    sd.spatial_gravity_w(P, q, ws, vec)
+    sd.spatial_bias_w(P, q, q, ws, vec)
+    sd.spatial_mass_w(P, q, ws, mat)
+    sd.spatial_coriolis_w(P, q, q, ws, mat)
+    T, U = sd.spatial_energy_w(P, q, q, ws)
+    sk.frame_pose_w(P, q, parent, X, ws, pose)
+    sk.frame_jacobian_w(P, q, parent, X, ws, jac)
+    sk.frame_jdot_qd_w(P, q, q, parent, X, ws, six)
+    return T + U
+
+@njit(_nrt=False)
+def tuple_workspace(P, q, ws, vec):
+    sd.spatial_aba_w(P, q, q, q, ws, vec)
+
+arm = SpatialArm.from_planar(PlanarArm.default())
+P, n = _spatial.packed_spatial(arm), arm.n
+parent, X = _spatial._frame(arm, None)
+q = np.full(n, 0.3)
+every_kernel(P, q, parent, X, np.zeros(sk.workspace_size(n)), np.empty(n), np.empty((n, n)), np.empty((4, 4)),
+             np.empty((6, n)), np.empty(6))
+tuple_workspace(P, q, sk.spatial_workspace(n), np.empty(n))
+print("compiled")
+"""
+
+
+@pytest.mark.slow
+def test_the_w_kernels_compile_without_numbas_runtime_from_an_empty_cache(tmp_path: Path) -> None:
+    """The proof proper: numba's on-disk cache does not tell a kernel compiled for a caller with reference
+    counting from one compiled for an ``_nrt=False`` caller, so a warm cache would hand the ``_nrt=False``
+    callers above a version compiled elsewhere (allocations and all) without checking it. Here every kernel
+    is compiled afresh (an empty cache) for an ``_nrt=False`` caller: an allocation would not compile."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+           "PYTHONPATH": os.pathsep.join([str(Path(peintre.__file__).parents[1]), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", _NRT_FREE_CODE], env=env, capture_output=True, text=True,
+                          timeout=900, check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == "compiled", proc.stderr[-3000:]
+
+
 def test_the_nrt_check_is_not_vacuous() -> None:
-    """A kernel that allocates does not compile inside an ``_nrt=False`` caller: the test above proves something."""
+    """A kernel that allocates does not compile inside an ``_nrt=False`` caller (compiled afresh: not cached)."""
 
     @njit(cache=False)
     def allocates(x):  # noqa: ANN001, ANN202
