@@ -34,6 +34,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
@@ -41,6 +42,9 @@ if str(ROOT) not in sys.path:
 
 import peintre  # noqa: E402
 from benchmarks import timing  # noqa: E402
+from peintre import _spatial  # noqa: E402
+from peintre._kernels import spatial_dynamics as sd  # noqa: E402
+from peintre._kernels import spatial_kinematics as sk  # noqa: E402
 
 URDF = ROOT / "tests" / "robots" / "arm7_hand.urdf"
 TIP = "arm7_hand_tcp"
@@ -48,7 +52,7 @@ TOL = 1e-9
 BATCH = 1000
 CALLS = ("mass", "rnea", "aba", "jacobian", "fk")
 
-__all__ = ["build", "states", "agreement", "calls", "per_call", "batch", "main"]
+__all__ = ["build", "states", "agreement", "calls", "per_call", "kernels", "batch", "main"]
 
 
 def build():  # noqa: ANN201
@@ -144,14 +148,64 @@ def calls() -> dict[tuple[str, str], Callable[[], object]]:
 
 def per_call(quick: bool = False) -> dict[str, dict]:
     """Median seconds per call of each row for both libraries, and the ratio peintre / Pinocchio."""
-    repeat, target = (3, 0.02) if quick else (9, 0.05)
+    repeat, target = (3, 0.02) if quick else (21, 0.02)
     t = timing.per_call_interleaved(calls(), repeat=repeat, target=target)
     out: dict[str, dict] = {}
     for row in CALLS:
         ours, theirs, inner = (t[(lib, row)]["median"] for lib in ("peintre", "pinocchio", "spatial"))
+        best = {lib: t[(lib, row)]["min"] for lib in ("peintre", "pinocchio", "spatial")}
         out[row] = {"peintre": ours, "pinocchio": theirs, "ratio": ours / theirs, "spatial": inner,
-                    "spatial_ratio": inner / theirs}
+                    "spatial_ratio": inner / theirs, "min": best,
+                    "min_ratio": best["peintre"] / best["pinocchio"],
+                    "min_spatial_ratio": best["spatial"] / best["pinocchio"]}
     out["fk"]["pinocchio_all_frames"] = t[("pinocchio", "fk_all_frames")]["median"]
+    return out
+
+
+@njit(cache=True, _nrt=False)
+def _kernel_loop(which, P, q, qd, qdd, parent, X, buf, vec, mat, pose, jac, reps):  # noqa: ANN001, ANN202
+    """``reps`` calls of one ``*_w`` kernel (0 M, 1 RNEA, 2 ABA, 3 Jacobian, 4 pose), q moved a little each time."""
+    ws = sk.workspace_views(buf, q.shape[0])
+    s = 0.0
+    for _ in range(reps):
+        q[0] += 1e-12
+        if which == 0:
+            sd.spatial_mass_w(P, q, ws, mat)
+            s += mat[0, 0]
+        elif which == 1:
+            sd.spatial_rnea_w(P, q, qd, qdd, ws, vec)
+            s += vec[0]
+        elif which == 2:
+            sd.spatial_aba_w(P, q, qd, qdd, ws, vec)
+            s += vec[0]
+        elif which == 3:
+            sk.frame_jacobian_w(P, q, parent, X, ws, jac)
+            s += jac[0, 0]
+        else:
+            sk.frame_pose_w(P, q, parent, X, ws, pose)
+            s += pose[0, 3]
+    return s
+
+
+def kernels(reps: int = 100_000, repeat: int = 7) -> dict[str, float]:
+    """Seconds per call of each row's compiled kernel alone, from inside a compiled loop (min of ``repeat``)."""
+    import time
+
+    arm = build()[0]
+    n = arm.n
+    P, (parent, X) = _spatial.packed_spatial(arm), _spatial._frame(arm, None)
+    q, qd, qdd, _ = states(n)
+    args = (P, q.copy(), qd, qdd, parent, X, np.zeros(sk.workspace_size(n)), np.empty(n), np.empty((n, n)),
+            np.empty((4, 4)), np.empty((6, n)))
+    out = {}
+    for which, row in enumerate(CALLS):
+        _kernel_loop(which, *args, 10)  # compile or load
+        runs = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            _kernel_loop(which, *args, reps)
+            runs.append((time.perf_counter() - t0) / reps)
+        out[row] = float(min(runs))
     return out
 
 
@@ -172,14 +226,19 @@ def batch(size: int = BATCH, quick: bool = False) -> dict[str, float]:
 
 
 def _table(res: dict) -> str:
-    lines = ["| call | peintre | Pinocchio | ratio | peintre._spatial | ratio |", "|---|---|---|---|---|---|"]
+    lines = ["| call | peintre | Pinocchio | ratio (of the mins) | peintre._spatial | ratio (of the mins) |",
+             "|---|---|---|---|---|---|"]
     for row in CALLS:
         r = res[row]
         lines.append(f"| {row} | {r['peintre'] * 1e6:.2f} us | {r['pinocchio'] * 1e6:.2f} us | {r['ratio']:.2f}x "
-                     f"| {r['spatial'] * 1e6:.2f} us | {r['spatial_ratio']:.2f}x |")
+                     f"({r['min_ratio']:.2f}x) | {r['spatial'] * 1e6:.2f} us | {r['spatial_ratio']:.2f}x "
+                     f"({r['min_spatial_ratio']:.2f}x) |")
     r = res["batch"]
     lines.append(f"| batch M ({r['size']} states) | {r['peintre'] * 1e3:.2f} ms | {r['pinocchio'] * 1e3:.2f} ms "
                  f"| {r['ratio']:.2f}x | | |")
+    lines.append("\nTimes are medians of the interleaved rounds; in brackets the ratio of the fastest rounds.")
+    kern = ", ".join(f"{row} {res['kernel'][row] * 1e9:.0f} ns" for row in CALLS)
+    lines.append(f"\nThe kernels alone, in a compiled loop: {kern}.")
     every = res["fk"]["pinocchio_all_frames"] * 1e6
     lines.append(f"\n(fk: Pinocchio's forwardKinematics + updateFramePlacement of the tip; framesForwardKinematics, "
                  f"every frame: {every:.2f} us)")
@@ -192,7 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the results as JSON here")
     args = ap.parse_args(argv)
     load = os.getloadavg()
-    res = {"agreement": agreement(), **per_call(args.quick), "batch": batch(quick=args.quick)}
+    res = {"agreement": agreement(), **per_call(args.quick), "batch": batch(quick=args.quick),
+           "kernel": kernels(reps=20_000 if args.quick else 100_000)}
     res["load"] = [load, os.getloadavg()]
     print(_table(res))
     print(f"load average before / after: {load[0]:.2f} / {res['load'][1][0]:.2f}")
