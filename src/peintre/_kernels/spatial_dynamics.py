@@ -80,7 +80,7 @@ def _imul(I, w0, w1, w2, v0, v1, v2):  # noqa: ANN001, ANN202
     return _imul10(I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8], I[9], w0, w1, w2, v0, v1, v2)
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _inertias(P, R, p, m, out):  # noqa: ANN001, ANN202
     """Bodies 0..m-1's compact spatial inertias at the world origin: ``Io = R Ib R^T + m (|c|^2 1 - c c^T)``."""
     for i in range(m):

@@ -287,7 +287,7 @@ def motion_w(P, q, qd, m, vel, R, p, S, V):  # noqa: ANN001, ANN201
             Vi[0], Vi[1], Vi[2], Vi[3], Vi[4], Vi[5] = v0, v1, v2, v3, v4, v5
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _frame_world(R, p, parent, X, out):  # noqa: ANN001, ANN202
     """``out = T_parent @ X`` (4, 4), with the base's pose folded into body 0 (parent -1: X itself)."""
     if parent < 0:
@@ -305,7 +305,7 @@ def _frame_world(R, p, parent, X, out):  # noqa: ANN001, ANN202
     out[3, 3] = 1.0
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _frame_origin(R, p, parent, X):  # noqa: ANN001, ANN202
     """The world position of the frame's origin (the translation of :func:`_frame_world`)."""
     if parent < 0:
