@@ -4,7 +4,8 @@ Internal: no validation. Every quantity is in the world frame, and the spatial v
 Plücker coordinates) are taken at the world origin, angular part first: a motion ``(w, v_O)`` is the
 angular velocity and the velocity of the body point at the world origin; a force ``(n_O, f)`` the moment
 about the origin and the force. With everything in one frame, the recursions need no change of
-coordinates between bodies (measured: cheaper than local frames for M, RNEA and ABA of a 7-joint arm).
+coordinates between bodies, and a composite inertia is a plain sum (a local-frame form, as Pinocchio's, was
+not written to compare).
 
 The ``*_w`` kernels never allocate: their scratch is a workspace, :func:`spatial_workspace` ``(n)`` (or,
 in ``_nrt=False`` code only, :func:`workspace_views` over a flat buffer of :func:`workspace_size` floats),
@@ -112,7 +113,6 @@ def pack_spatial(arm) -> np.ndarray:  # noqa: ANN001
     return P
 
 
-
 @njit(cache=True)
 def workspace_size(n):  # noqa: ANN001, ANN201
     """The number of float64 a workspace of ``n`` joints holds: ``54 n + 144``."""
@@ -149,7 +149,8 @@ def _view(typingctx, buf, offset, shape):  # noqa: ANN001, ANN202
 @njit(cache=True, error_model="numpy", _nrt=False)
 def workspace_views(buf, n):  # noqa: ANN001, ANN201
     """The workspace tuple (see the module doc) as views of ``buf`` (C, at least ``workspace_size(n)``
-    floats: not checked), made without a copy, a check or an allocation (~10 ns, a tenth of ``reshape``'s).
+    floats: not checked), made without a copy, a check or an allocation (a few ns; ``reshape`` takes ~20 ns
+per array).
 
     For ``_nrt=False`` callers ONLY (it is compiled so): its views hold no reference to ``buf`` (the caller
     keeps it alive), so a caller with numba's reference counting must not take them (they would be released
