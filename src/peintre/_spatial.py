@@ -124,7 +124,8 @@ def _run(arm: SpatialArm, driver: Any, named: tuple[tuple[str, Any], ...], tail:
     """The validating path: run the batch ``driver`` over the broadcast joint arrays, shape ``(..., *tail)``."""
     flat, shape = _batch(arm, named)
     out = np.empty((flat[0].shape[0], *tail))
-    driver(_fast(arm)[0], *flat, *extra, _fast(arm)[2], out)
+    P, _, buf, _, _ = _fast(arm)
+    driver(P, *flat, *extra, buf, out)
     return out.reshape(*shape, *tail)
 
 
