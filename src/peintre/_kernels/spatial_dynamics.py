@@ -80,7 +80,7 @@ def _imul(I, w0, w1, w2, v0, v1, v2):  # noqa: ANN001, ANN202
     return _imul10(I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8], I[9], w0, w1, w2, v0, v1, v2)
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _inertias(P, R, p, m, out):  # noqa: ANN001, ANN202
     """Bodies 0..m-1's compact spatial inertias at the world origin: ``Io = R Ib R^T + m (|c|^2 1 - c c^T)``."""
     for i in range(m):
@@ -224,7 +224,7 @@ def _coriolis_tensor(I, v, B):  # noqa: ANN001, ANN202
             B[a, k] = 0.5 * (c[a] + h[a] - it[a])
 
 
-@njit(**KOPTS)
+@njit(inline="always", **KOPTS)
 def _mv(M, x0, x1, x2, x3, x4, x5):  # noqa: ANN001, ANN202
     """``M x`` for a (6, 6) ``M``."""
     return (_dot6(M[0], x0, x1, x2, x3, x4, x5), _dot6(M[1], x0, x1, x2, x3, x4, x5),
