@@ -6,11 +6,14 @@ inside its compiled loop at the control rate (zero-order hold). Each also has it
 overrides it runs in the Python loop around the same compiled plant. A user's own Python function
 ``controller(t, q, qd) -> tau`` works too, through that slower path with the same semantics;
 :class:`HQPTaskSpace` is one (a strict hierarchy with torque, acceleration, velocity and position
-limits as its first level).
+limits as its first level). :class:`FrameOneLayer`, :class:`FrameTwoLayer` and :class:`FrameHQP` drive a
+spatial arm's frame tasks (position and orientation) in the Python loop.
 """
 
 from __future__ import annotations
 
+from .frame_hqp import FrameHQP
+from .frame_space import FrameOneLayer, FrameTwoLayer
 from .gains import PRESETS, Gains, joint_inertia
 from .hqp_task_space import HQPTaskSpace
 from .joint_space import (
@@ -51,4 +54,7 @@ __all__ = [
     "task_table",
     "ControlState",
     "HQPTaskSpace",
+    "FrameOneLayer",
+    "FrameTwoLayer",
+    "FrameHQP",
 ]

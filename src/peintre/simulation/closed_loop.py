@@ -422,6 +422,7 @@ def simulate(
                   stop is None, message, noise, rtol=rtol if adaptive else None, atol=atol if adaptive else None,
                   rec=rec, held=fn is None and _constant(spec))
     record_findings(res.meta, [RunFinding("preflight", w) for w in pre])
+    res = _own_record(ctrl, arm, res)
     if stop is not None and not ignore_errors:
         if stop.kind == "diverged":
             raise SimulationDiverged(message, result=res, time=float(times[min(stop.tick, n_ticks)]),
@@ -506,6 +507,14 @@ def _result(arm: PlanarArm, logs: Logs, k: int, times: np.ndarray, spec: Control
     handed_over(*series.values())
     return Result(t=t_rec, q=q, qd=qd, qdd=qdd, tau=tau, series=series, meta=meta,
                   arm=arm)
+
+
+def _own_record(ctrl: Any, arm: PlanarArm | SpatialArm, res: Result) -> Result:
+    """The Result completed by the controller's own ``record_run(arm, res) -> Result``, if it has one: a Python
+    controller whose task is not in the loop's spec records its series and findings there (the spatial
+    task-space controllers of :mod:`peintre.control.frame_space` and :mod:`peintre.control.frame_hqp`)."""
+    record = getattr(ctrl, "record_run", None)
+    return record(arm, res) if callable(record) else res
 
 
 def _label(ctrl: Any, spec: ControlSpec | None) -> str:
