@@ -38,6 +38,7 @@ from ..model import PlanarArm
 from ..model_spatial import SpatialArm
 from ..redundancy.linalg import RCOND
 from ..results import Result
+from ..tasks.end_effector import EndEffectorTask
 from ..tasks.frame import FrameOrientationTask, FramePoseTask, FramePositionTask, FrameTask
 from .joint_space import ComputedTorque, JointController, torque_limits
 from .state import ControlState
@@ -58,8 +59,7 @@ def check_frame_task(task: Any, key: str = "task") -> FrameTask:
     """
     if isinstance(task, FrameTask):
         return task
-    planar = hasattr(task, "path") and hasattr(task, "level")
-    what = "a planar task (a 2-D tip path)" if planar else "not a frame task"
+    what = "a planar task (a 2-D tip path)" if isinstance(task, EndEffectorTask) else "not a frame task"
     raise ConfigError(f"{type(task).__name__} is {what}: a spatial arm's task-space controllers take a "
                       "FramePositionTask, FrameOrientationTask, FramePoseTask or RelativeFrameTask",
                       key=key, value=type(task).__name__)
