@@ -79,7 +79,8 @@ class FrameHQP:
     --------
     >>> import peintre
     >>> from peintre.tasks import FramePoseTask
-    >>> arm = peintre.load_robot("tests/robots/arm6_tool0.urdf", tip="tool0")
+    >>> from pathlib import Path  # the fixture of the repository's tests, wherever the doctest runs from
+    >>> arm = peintre.load_robot(Path(peintre.__file__).parents[2] / "tests/robots/arm6_tool0.urdf", tip="tool0")
     >>> q = np.array([0.1, -0.5, 0.8, 0.0, 0.6, 0.0])
     >>> ctrl = FrameHQP(FramePoseTask(peintre.frame_pose(arm, q)), model=arm, dt=1e-3, tau_max=5.0)
     >>> tau = ctrl(0.0, q, np.zeros(6))

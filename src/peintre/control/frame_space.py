@@ -97,7 +97,8 @@ def frame_acceleration(model: SpatialArm, task: FrameTask, t: float, q: np.ndarr
     Examples
     --------
     >>> import peintre
-    >>> arm = peintre.load_robot("tests/robots/arm6_tool0.urdf", tip="tool0")
+    >>> from pathlib import Path  # the fixture of the repository's tests, wherever the doctest runs from
+    >>> arm = peintre.load_robot(Path(peintre.__file__).parents[2] / "tests/robots/arm6_tool0.urdf", tip="tool0")
     >>> q = np.array([0.1, -0.5, 0.8, 0.0, 0.6, 0.0])
     >>> task = FramePoseTask(peintre.frame_pose(arm, q))
     >>> frame_acceleration(arm, task, 0.0, q, np.zeros(6), kp=100.0, kd=20.0, k_null=10.0).round(9).tolist()
@@ -132,7 +133,8 @@ def task_series(arm: SpatialArm, task: FrameTask, t: np.ndarray, q: np.ndarray) 
     Examples
     --------
     >>> import peintre
-    >>> arm = peintre.load_robot("tests/robots/arm6_tool0.urdf", tip="tool0")
+    >>> from pathlib import Path  # the fixture of the repository's tests, wherever the doctest runs from
+    >>> arm = peintre.load_robot(Path(peintre.__file__).parents[2] / "tests/robots/arm6_tool0.urdf", tip="tool0")
     >>> q = np.zeros((2, 6))
     >>> s = task_series(arm, FramePoseTask(peintre.frame_pose(arm, q[0])), np.array([0.0, 1.0]), q)
     >>> sorted(s), s["task_error"].tolist()
@@ -224,7 +226,8 @@ class FrameOneLayer(_FrameBase):
     Examples
     --------
     >>> import peintre
-    >>> arm = peintre.load_robot("tests/robots/arm6_tool0.urdf", tip="tool0")
+    >>> from pathlib import Path  # the fixture of the repository's tests, wherever the doctest runs from
+    >>> arm = peintre.load_robot(Path(peintre.__file__).parents[2] / "tests/robots/arm6_tool0.urdf", tip="tool0")
     >>> q = np.array([0.1, -0.5, 0.8, 0.0, 0.6, 0.0])
     >>> ctrl = FrameOneLayer(FramePoseTask(peintre.frame_pose(arm, q)))
     >>> tau = ctrl.torque(0.0, q, np.zeros(6), ControlState.start(arm, np.zeros((3, 6))))
@@ -287,7 +290,8 @@ class FrameTwoLayer(_FrameBase):
     Examples
     --------
     >>> import peintre
-    >>> arm = peintre.load_robot("tests/robots/arm6_tool0.urdf", tip="tool0")
+    >>> from pathlib import Path  # the fixture of the repository's tests, wherever the doctest runs from
+    >>> arm = peintre.load_robot(Path(peintre.__file__).parents[2] / "tests/robots/arm6_tool0.urdf", tip="tool0")
     >>> q0 = np.array([0.1, -0.5, 0.8, 0.0, 0.6, 0.0])
     >>> ctrl = FrameTwoLayer(FramePositionTask(peintre.frame_pose(arm, q0)[:3, 3] + [0.0, 0.0, 0.05]))
     >>> ref = ctrl.reference(arm, np.arange(3) * 1e-3, q0)
