@@ -103,3 +103,11 @@ def test_wrong_inputs_are_refused_by_name(arm7):
         assert err.value.key == key
     with pytest.raises(ConfigError, match="compiled engine cannot run"):
         peintre.simulate(arm7, Q0, None, 0.01, controller=FrameHQP(pose, model=arm7, dt=1e-3), engine="compiled")
+
+
+def test_a_period_that_differs_from_the_run_is_reported(arm7):
+    ctrl = FrameHQP(FramePoseTask(peintre.frame_pose(arm7, Q0)), model=arm7, dt=1e-3)
+    res = peintre.simulate(arm7, Q0, None, 0.02, controller=ctrl, control_dt=2e-3)
+    found = [f for f in res.meta["findings"] if f["kind"] == "hierarchy"]
+    assert len(found) == 1 and "differs from the run's control period 0.002 s" in found[0]["message"]
+    assert res["task_slack"].shape == (res.n_samples,)

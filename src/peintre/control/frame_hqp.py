@@ -220,13 +220,18 @@ class FrameHQP:
         ``"hierarchy"`` when the task gave way (``simulate`` calls it)."""
         extra: dict[str, np.ndarray] = {}
         slack = np.asarray(self.slacks, dtype=float).reshape(len(self.slacks), -1)
-        ticks = np.rint(res.t / self.dt).astype(int)
+        ticks = np.rint(res.t / float(res.meta.get("control_dt", self.dt))).astype(int)
         if slack.shape[0] and ticks.max() < slack.shape[0]:
             extra["task_slack"] = slack[ticks, self.task_level]
         out = res.with_series(**extra, **task_series(arm, self.task, res.t, res.q)).with_meta(hqp=self.describe())
         gave = self.give_way()
+        h = float(res.meta.get("control_dt", self.dt))
+        if abs(h - self.dt) > 1e-12 * self.dt:
+            record_findings(out.meta, [RunFinding(
+                "hierarchy", f"FrameHQP's dt = {self.dt:g} s differs from the run's control period {h:g} s: its speed "
+                "and position bounds look ahead over the wrong time", value=self.dt, threshold=h)])
         if gave.any():
-            first = float(np.argmax(gave) * self.dt)
+            first = float(np.argmax(gave) * h)
             d = out.meta["hqp"]
             record_findings(out.meta, [RunFinding(
                 "hierarchy", f"the task gave way to the limits on {d['task_give_way_ticks']} of {gave.size} control "
