@@ -25,23 +25,25 @@ from typing import Any
 
 import numpy as np
 
-from ..control import HQPTaskSpace, TaskSpaceOneLayer
+from ..control import FrameHQP, FrameOneLayer, HQPTaskSpace, TaskSpaceOneLayer
 from ..dynamics import gravity_vector
 from ..errors import ConfigError, ExperimentFailed
 from ..metrics.control import task_space_metrics
 from ..metrics.resolution import kinematic_metrics
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..redundancy import HierarchicalQP, JointBand, JointLimits, NullSpaceProjection
 from ..redundancy.hierarchy import LevelStatus
 from ..results import Result
 from ..simulation.clik import simulate_kinematic
 from ..simulation.closed_loop import simulate
-from ..tasks import JointRange
+from ..tasks import FramePoseTask, JointRange
 from ..trajectory import Circle
 from .control import TASK_Q_GUESS, _start_on_circle
+from .free_motion import joint_vector
 from .registry import Outcome, experiment
 from .resolution import STUDY_Q0, _from_base, _joint_tasks, _start
-from .spatial_setup import tip_task
+from .spatial_setup import spatial_start, spatial_study, tip_task
 
 __all__ = ["BAND_TOL", "TOP_GIVE_WAY_SHARE", "band_metrics", "limit_metrics", "slack_metrics", "hierarchy_warnings"]
 
@@ -331,6 +333,9 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
     lost and the run ends with status ``warning``)."""
     frac = _check_positive(torque_fraction, "torque_fraction")
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
+    if isinstance(arm, SpatialArm):
+        return _spatial_hqp_torque(arm, circle, q_guess, frac, dict(kp=kp_task, kd=kd_task, k_null=k_null), dt,
+                                   control_dt)
     q0 = _start_on_circle(arm, circle, q_guess)
     law = dict(kp=kp_task, kd=kd_task, k_null=k_null, model=arm)
     free = _torque_run(arm, q0, duration, TaskSpaceOneLayer(circle, **law), dt, control_dt)
@@ -379,5 +384,49 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
              + (" (none: the limits bind, the circle stays feasible)" if metrics["gravity_over_limit_fraction"] == 0
                 else f", so at {100 * frac:g} % no controller can hold that path"),
              _timing_note(ctrl.session.timing(), solver, res.meta["wall_time_s"])]
+    notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
+    return Outcome(res, metrics, tuple(notes))
+
+
+def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: float, gains: dict[str, float],
+                        dt: float, control_dt: float) -> Outcome:
+    """``task-space-hqp-torque`` on a spatial arm: the spatial study's pose task (spatial_setup), the one-layer
+    frame law's peak torques scaled by ``frac`` (and the file's efforts) as the top level of :class:`FrameHQP`,
+    against clipping the one-layer law's torque to the same limits."""
+    task = FramePoseTask(spatial_study(arm).path(circle.duration, circle.timing))
+    q0 = spatial_start(arm, circle, joint_vector(arm, q_guess, "q_guess"))
+    law = dict(gains, model=arm)
+    free = _torque_run(arm.replace(tau_max=np.full(arm.n, np.inf)), q0, circle.duration, FrameOneLayer(task, **law),
+                       dt, control_dt)
+    peak = np.max(np.abs(free.tau), axis=0)
+    tau_lim = np.minimum(frac * peak, arm.tau_max)
+    ctrl = FrameHQP(task, model=arm, dt=control_dt, tau_max=tau_lim, **gains)
+    res = _torque_run(arm, q0, circle.duration, ctrl, dt, control_dt)
+    clipped = _torque_run(arm.replace(tau_max=tau_lim), q0, circle.duration, FrameOneLayer(task, **law), dt,
+                          control_dt)
+    hqp = res.meta["hqp"]
+    metrics: dict[str, Any] = dict(task_space_metrics(res))
+    metrics["torque_violation_max"] = max(0.0, float(np.max(np.abs(res.tau) - tau_lim)))
+    metrics["torque_limit_min"] = float(tau_lim.min())
+    metrics["unconstrained_task_error_max"] = float(np.max(free["task_error"]))
+    metrics["clipped_task_error_max"] = float(np.max(clipped["task_error"]))
+    metrics["clipped_task_error_rms"] = float(np.sqrt(np.mean(clipped["task_error"] ** 2)))
+    metrics["clipped_saturated_fraction"] = float(clipped.meta.get("saturated_fraction", 0.0))
+    metrics["top_task_give_way_fraction"] = float(hqp["task_give_way_fraction"])
+    metrics["task_slack_max"] = float(hqp["task_slack_max"])
+    gave = res["task_slack"] > 0 if "task_slack" in res else np.zeros(res.n_samples, dtype=bool)
+    when = (f" (first at t = {res.t[gave][0]:.3g} s, last at {res.t[gave][-1]:.3g} s)" if gave.any() else "")
+    res = res.with_series(task_error_clipped=clipped["task_error"], tau_clipped=clipped.tau, tau_free=free.tau)
+    res = res.with_meta(experiment="task-space-hqp-torque", tau_limit=tau_lim.tolist())
+    notes = [f"torque limits {', '.join(f'{x:.3g}' for x in tau_lim)} N m ({100 * frac:g} % of the unconstrained "
+             f"one-layer run's peak per joint, at most the file's efforts); the HQP torque exceeds them by "
+             f"{metrics['torque_violation_max']:.3g} N m at most (goal: 0 at every tick)",
+             f"tip error: HQP {metrics['task_error_max']:.3g} m max, clipped one-layer law "
+             f"{metrics['clipped_task_error_max']:.3g} m max (saturated on "
+             f"{100 * metrics['clipped_saturated_fraction']:.1f} % of the ticks), unconstrained "
+             f"{metrics['unconstrained_task_error_max']:.3g} m",
+             f"the pose task (level {ctrl.task_level + 1}) gave way to the limits on {hqp['task_give_way_ticks']} "
+             f"control ticks ({100 * metrics['top_task_give_way_fraction']:.1f} %){when}, largest slack "
+             f"{metrics['task_slack_max']:.3g}; the levels: {', '.join(hqp['hqp_levels'])}"]
     notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
     return Outcome(res, metrics, tuple(notes))

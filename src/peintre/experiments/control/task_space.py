@@ -10,16 +10,28 @@ from typing import Any
 import numpy as np
 
 from ..._validate import positive_scalar
-from ...control import ComputedTorque, JointController, PDFeedforward, PDGravity, TaskSpaceOneLayer, TaskSpaceTwoLayer
+from ...control import (
+    ComputedTorque,
+    FrameOneLayer,
+    FrameTwoLayer,
+    JointController,
+    PDFeedforward,
+    PDGravity,
+    TaskSpaceOneLayer,
+    TaskSpaceTwoLayer,
+)
 from ...errors import ExperimentFailed, UnknownNameError
 from ...ik import solve_ik
 from ...metrics.control import task_space_metrics
 from ...model import PlanarArm
+from ...model_spatial import SpatialArm
 from ...simulation.plan import decide, reach_findings
+from ...tasks import FramePoseTask
 from ...trajectory import Circle
 from ..free_motion import joint_vector
 from ..registry import Outcome, experiment
 from ..resolution import _from_base
+from ..spatial_setup import spatial_start, spatial_study
 from .common import ControlRun, JointGains, _gain_record, _gains, _outcome, _plant, _ran_with, _run
 
 __all__ = ["TASK_Q_GUESS", "INNER", "TASK_GAIN_FORMS", "OneLayer", "TwoLayer", "task_space_two_layer",
@@ -111,7 +123,18 @@ def _task_circle(arm: PlanarArm, p: OneLayer) -> Circle:
 
 
 def _task_start(arm: PlanarArm, circle: Circle, p: OneLayer) -> np.ndarray:
+    if isinstance(arm, SpatialArm):  # on the spatial study's pose path (spatial_setup), from the guess
+        return spatial_start(arm, circle, joint_vector(arm, p.q_guess, "q_guess")) + float(p.q0_offset)
     return _start_on_circle(arm, circle, p.q_guess) + float(p.q0_offset)
+
+
+def _schemes(arm: Any, circle: Circle) -> tuple[Any, Any, Any]:
+    """``(two-layer class, one-layer class, the task they follow)``: the planar controllers on the circle, or on a
+    spatial arm the frame controllers on the spatial study's pose task (the circle in a vertical plane, the
+    orientation held)."""
+    if isinstance(arm, SpatialArm):
+        return FrameTwoLayer, FrameOneLayer, FramePoseTask(spatial_study(arm).path(circle.duration, circle.timing))
+    return TaskSpaceTwoLayer, TaskSpaceOneLayer, circle
 
 
 def _inner(name: Any) -> type[JointController]:
@@ -128,17 +151,18 @@ def _task_space(name: str, arm: PlanarArm, p: OneLayer) -> Outcome:
     kp_t, kd_t = _task_gains(p)
     task = dict(kp=kp_t, kd=kd_t, k_null=p.k_null, damping=p.damping, model=arm)
     ran: dict[str, Any] = {"kp_task": float(kp_t), "kd_task": float(kd_t)}
+    two, one, path = _schemes(arm, circle)
     if two_layer:
         cls = _inner(p.inner)
         g = _gains(arm, p, lambda: q0, unit=cls is ComputedTorque)
-        ctrl: Any = TaskSpaceTwoLayer(circle, inner=cls(gains=g, model=arm), **task)
+        ctrl: Any = two(path, inner=cls(gains=g, model=arm), **task)
         ran.update(_ran_with(g))
     else:
-        ctrl = TaskSpaceOneLayer(circle, **task)
+        ctrl = one(path, **task)
     res = _run(plant, q0, ctrl, name, p)
     if not two_layer:
         # compare the joints with the reference the two-layer scheme would generate from the same start
-        ref = TaskSpaceTwoLayer(circle, **task).reference(arm, res.t, q0)
+        ref = two(path, **task).reference(arm, res.t, q0)
         res = res.with_series(q_d=ref[:, 0], qd_d=ref[:, 1], qdd_d=ref[:, 2])
     metrics = task_space_metrics(res)
     notes = [f"one turn of the circle ({p.duration:g} s at {1 / p.control_dt:g} Hz) in "
