@@ -112,6 +112,8 @@ def mass_matrix(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
     >>> mass_matrix(arm, [0.3]).tolist()
     [[1.0]]
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.mass_matrix(arm, q)
     try:  # fast path: one (N,) state of a cached arm, a single compiled call (written out on purpose: _KEY)
         P, n = arm.__dict__[_KEY]
         Q = _arr(q)
@@ -121,8 +123,6 @@ def mass_matrix(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.mass_matrix(arm, q)
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty((Q.shape[0], n, n))
@@ -158,6 +158,8 @@ def coriolis_matrix(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.abs(S + S.T).max() < 1e-12)
     True
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.coriolis_matrix(arm, q, qd)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q), _arr(qd)
@@ -167,8 +169,6 @@ def coriolis_matrix(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.coriolis_matrix(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty((Q.shape[0], n, n))
@@ -201,6 +201,8 @@ def gravity_vector(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
     >>> gravity_vector(arm, [0.0]).round(6).tolist()
     [9.81]
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.gravity_vector(arm, q)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q = _arr(q)
@@ -210,8 +212,6 @@ def gravity_vector(arm: PlanarArm | SpatialArm, q: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.gravity_vector(arm, q)
     P, n = _arm(arm)
     (Q,), shape = _slow(n, (("q", q),))
     out = np.empty(Q.shape)
@@ -244,6 +244,8 @@ def bias_forces(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
     >>> bool(np.allclose(bias_forces(arm, q, [0, 0, 0, 0]), gravity_vector(arm, q)))
     True
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.bias_forces(arm, q, qd)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q), _arr(qd)
@@ -253,8 +255,6 @@ def bias_forces(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.bias_forces(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     out = np.empty(Q.shape)
@@ -286,6 +286,8 @@ def friction_torque(arm: PlanarArm | SpatialArm, qd: Any) -> np.ndarray:
     >>> friction_torque(arm, [2.0, -1.0]).tolist()
     [1.1, -0.6]
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.friction_torque(arm, qd)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         QD = _arr(qd)
@@ -295,8 +297,6 @@ def friction_torque(arm: PlanarArm | SpatialArm, qd: Any) -> np.ndarray:
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.friction_torque(arm, qd)
     P, n = _arm(arm)
     (QD,), shape = _slow(n, (("qd", qd),))
     out = np.empty(QD.shape)
@@ -330,6 +330,8 @@ def inverse_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, qdd: Any) -> 
     >>> inverse_dynamics(arm, [0.0], [0.0], [2.0]).tolist()  # (m l^2 / 3) qdd
     [2.0]
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.inverse_dynamics(arm, q, qd, qdd)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD, QDD = _arr(q), _arr(qd), _arr(qdd)
@@ -339,8 +341,6 @@ def inverse_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, qdd: Any) -> 
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.inverse_dynamics(arm, q, qd, qdd)
     P, n = _arm(arm)
     (Q, QD, QDD), shape = _slow(n, (("q", q), ("qd", qd), ("qdd", qdd)))
     out = np.empty(Q.shape)
@@ -376,6 +376,8 @@ def forward_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, tau: Any) -> 
     >>> forward_dynamics(arm, q, [0, 0, 0, 0], gravity_vector(arm, q)).round(12).tolist()  # held still
     [0.0, 0.0, 0.0, 0.0]
     """
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.forward_dynamics(arm, q, qd, tau)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD, TAU = _arr(q), _arr(qd), _arr(tau)
@@ -385,8 +387,6 @@ def forward_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, tau: Any) -> 
                 return out
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.forward_dynamics(arm, q, qd, tau)
     P, n = _arm(arm)
     (Q, QD, TAU), shape = _slow(n, (("q", q), ("qd", qd), ("tau", tau)))
     out = np.empty(Q.shape)
@@ -395,6 +395,8 @@ def forward_dynamics(arm: PlanarArm | SpatialArm, q: Any, qd: Any, tau: Any) -> 
 
 
 def _energies(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
+    if type(arm) is SpatialArm:  # the model's kind, at the boundary
+        return _spatial.energies(arm, q, qd)
     try:  # the single-state fast path, written out in each function on purpose (see _KEY above)
         P, n = arm.__dict__[_KEY]
         Q, QD = _arr(q), _arr(qd)
@@ -404,8 +406,6 @@ def _energies(arm: PlanarArm | SpatialArm, q: Any, qd: Any) -> tuple[np.ndarray,
                 return out[0], out[1]
     except _FAST_MISS:
         pass
-    if type(arm) is SpatialArm:  # the model's kind, at the boundary
-        return _spatial.energies(arm, q, qd)
     P, n = _arm(arm)
     (Q, QD), shape = _slow(n, (("q", q), ("qd", qd)))
     kin, pot = np.empty(Q.shape[0]), np.empty(Q.shape[0])

@@ -229,6 +229,9 @@ def reduce_chain(
     base_xy = plane.project(pos_parent + origins[0])
     fields = _planar_fields(source, joints, rots, origins, tip, tip_name, plane, base_xy, g2)
     fields["axis_sign"] = np.array([1.0 if a @ n > 0 else -1.0 for a in axes])
+    if fields["lengths"][-1] == 0.0:
+        notes.append(f"the tip {tip_name!r} is at joint {joints[-1].name!r}: the last link has length 0 (its mass "
+                     "and inertia are kept; the dynamics need no tip)")
     return Reduced(fields, plane, notes)
 
 
