@@ -409,14 +409,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the results as JSON here")
     ap.add_argument("--engine", default="auto", help="peintre's engine for (a) (python: a diagnosis)")
     ap.add_argument("--no-batch", action="store_true", help="skip the batch")
+    ap.add_argument("--smoke", action="store_true", help="0.05 s runs, a batch of 20: the checks (the smoke test)")
     args = ap.parse_args(argv)
     global ENGINE
     ENGINE = args.engine
     load = os.getloadavg()
-    res = {"closed_loop": closed_loop(1.0 if args.quick else 5.0, quick=args.quick),
-           "engine": ENGINE}
+    quick = args.quick or args.smoke
+    duration = 0.05 if args.smoke else (1.0 if args.quick else 5.0)
+    res = {"closed_loop": closed_loop(duration, quick=quick), "engine": ENGINE}
     if not args.no_batch:
-        res["batch"] = batch(duration=0.2 if args.quick else 1.0, quick=args.quick)
+        res["batch"] = batch(20 if args.smoke else BATCH, duration=0.05 if args.smoke else (0.2 if args.quick else 1.0),
+                             quick=quick)
     res["load"] = [load, os.getloadavg()]
     print(_table(res))
     print(f"load average before / after: {', '.join(f'{x:.2f}' for x in load)} / "

@@ -107,3 +107,76 @@ def test_report_renders_a_synthetic_run() -> None:
     table = report.render_table(out)
     assert "| closed loop" in table and "not installed" in table
     assert report.fmt_time(1.5e-6) == "1.5 us" and report.fmt_time(0.0123) == "12.3 ms"
+
+
+# -- the spatial closed loop (benchmarks/spatial_loops.py) and the IK peers (benchmarks/peers_spatial.py) --------
+def test_spatial_mjcf_is_peintres_model_and_the_reference_loops_agree() -> None:
+    """MuJoCo's qM and qfrc_bias are peintre's M and C qd + G (1e-8); Pinocchio's and MuJoCo's loops agree."""
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pinocchio")
+    from benchmarks import spatial_loops as sl
+
+    arm = sl.arm7()
+    pin_h, mj_h = sl.pin_model(arm), sl.mujoco_model(arm)
+    worst = sl.model_check(arm, mj_h, samples=3)
+    assert max(worst.values()) <= sl.TOL
+    assert mj_h[1].nv == arm.n and mj_h[1].nsite == len(arm.frames)
+    assert mj_h[1].opt.integrator == mj_h[0].mjtIntegrator.mjINT_RK4
+    ref = sl.reference(0.05)
+    Qp, QDp, _ = sl.pinocchio_loop(pin_h, 0.05, ref)
+    Qm, QDm, _ = sl.mujoco_loop(mj_h, 0.05, ref)
+    assert Qp.shape == (51, 7) and np.abs(Qp - Qm).max() <= 1e-10 and np.abs(QDp - QDm).max() <= 1e-8
+
+
+def test_spatial_mjcf_refuses_a_wrong_model() -> None:
+    pytest.importorskip("mujoco")
+    from benchmarks import spatial_loops as sl
+
+    arm = sl.arm7()
+    heavier = arm.replace(masses=np.asarray(arm.masses) + np.array([0, 0, 0, 0, 0, 0, 1e-3]))
+    with pytest.raises(RuntimeError, match="not peintre's"):
+        sl.model_check(arm, sl.mujoco_model(heavier), samples=2)
+
+
+def test_spatial_loops_script_runs_and_agrees_with_simulate() -> None:
+    """The script end to end (a fresh process: a crash of the compiled loop is a failure, not pytest's abort):
+    peintre.simulate's trajectory equals the Pinocchio and MuJoCo loops' to 1e-8 before anything is timed."""
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pinocchio")
+    import json
+    import os
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "res.json"
+        env = dict(os.environ, PYTHONPATH=str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "spatial_loops.py"), "--smoke",
+                               "--out", str(out)], capture_output=True, text=True, env=env, timeout=900, check=False)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        res = json.loads(out.read_text())
+    ag = res["closed_loop"]["agreement"]
+    assert max(ag["pinocchio_q"], ag["pinocchio_qd"], ag["mujoco_q"], ag["mujoco_qd"]) <= 1e-8
+    assert res["batch"]["batch_vs_simulate"] == 0.0 and res["batch"]["peintre"]["robot_steps_per_s"] > 0
+
+
+@pytest.mark.parametrize("case", ["nominal", "elbow"])
+def test_peers_spatial_hold_their_levels(case: str) -> None:
+    """A few steps of each IK solver; peintre's strict hierarchy keeps its higher levels (limits, the elbow)."""
+    from benchmarks import peers_spatial as ps
+
+    s = ps.setup(case, duration=0.05)
+    targets = ps._targets(s)
+    mine = ps.errors(s, ps.run_peintre(s)["q"], targets)
+    assert mine["limit_violation"] <= 1e-9 and mine["speed_violation"] <= 1e-9
+    assert mine["position_error_max"] < 1e-3
+    if case == "elbow":
+        assert mine["elbow_error_max"] < 1e-5
+    for name, run in (("pink", ps.run_pink), ("mink", ps.run_mink)):
+        try:
+            r = run(s, targets)
+        except ImportError:
+            continue  # that peer is not installed
+        err = ps.errors(s, r["q"], targets)
+        assert err["limit_violation"] <= 1e-9, name
+        assert err["position_error_max"] < 1e-2, name
