@@ -30,7 +30,8 @@ on random states, and the trajectories of (b) and (c) must equal (a)'s to 1e-8.
 
 Batch: ``peintre.simulate_batch`` of 1000 arms from starts ``Q0 + U(-0.1, 0.1)`` under the same computed
 torque, 1 s, against ``mujoco.rollout`` of the same MJCF model (open loop, zero control, the same robots and
-steps, ``nthread`` = the cores), in robot-steps per second.
+steps, ``nthread`` = the cores), in robot-steps per second; peintre also recording one tick in 100
+(``record_every=100``: the default records q, qd, tau of every tick, 170 MB for 1000 robots x 1 s).
 """
 
 from __future__ import annotations
@@ -338,7 +339,8 @@ def batch(size: int = BATCH, duration: float = 1.0, *, quick: bool = False) -> d
     one = peintre.simulate(arm, q0s[1], None, 0.2, **kw)
     out: dict = {"size": size, "steps": steps, "batch_vs_simulate": float(np.abs(b.q[1] - one.q).max())}
     nthread = os.cpu_count() or 1
-    fns = {"peintre": lambda: peintre.simulate_batch(arm, q0s, None, duration, **kw)}
+    fns = {"peintre": lambda: peintre.simulate_batch(arm, q0s, None, duration, **kw),
+           "peintre_rec100": lambda: peintre.simulate_batch(arm, q0s, None, duration, record_every=100, **kw)}
     try:
         import mujoco
         from mujoco import rollout
@@ -367,6 +369,7 @@ def batch(size: int = BATCH, duration: float = 1.0, *, quick: bool = False) -> d
     out["nthread"] = nthread
     if "mujoco" in out:
         out["ratio"] = out["peintre"]["robot_steps_per_s"] / out["mujoco"]["robot_steps_per_s"]
+        out["ratio_rec100"] = out["peintre_rec100"]["robot_steps_per_s"] / out["mujoco"]["robot_steps_per_s"]
     return out
 
 
@@ -398,6 +401,8 @@ def _table(res: dict) -> str:
             f"| {b['peintre']['robot_steps_per_s']:.3g} robot-steps/s ({b['peintre']['median'] * 1e3:.0f} ms) "
             f"| {b.get('mujoco', {}).get('robot_steps_per_s', float('nan')):.3g} robot-steps/s "
             f"({b.get('mujoco', {}).get('median', float('nan')) * 1e3:.0f} ms) | {b.get('ratio', float('nan')):.2f}x |",
+            f"(recording 1 tick in 100: {b['peintre_rec100']['robot_steps_per_s']:.3g} robot-steps/s, "
+            f"{b.get('ratio_rec100', float('nan')):.2f}x)",
             f"(batch robot 1 vs simulate from its start: {b['batch_vs_simulate']:.1e} rad)",
         ]
     return "\n".join(lines)
