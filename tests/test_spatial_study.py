@@ -89,3 +89,16 @@ def test_the_study_runs_on_a_spatial_arm_and_says_how_it_was_adapted(tmp_path):
     assert runs["reg-pd-gravity"]["metrics"]["steady_state_error"] < 1e-2
     page = (tmp_path / "out" / "report.html").read_text()
     assert "on this spatial arm the study" in page and "arm7_hand" in page
+
+
+def test_the_hierarchy_keeps_the_files_limits_while_a_lower_level_gives_way(arm7):
+    """ik-hqp-limits on the spatial arm: the file's joint and speed limits on top, never exceeded by more than
+    1e-9; the lowest joint target (no free joint left for it) gives way."""
+    from peintre.experiments import registry
+
+    registry.load_all()
+    out = registry.get("ik-hqp-limits").run(arm7, duration=2.0)
+    m = out.metrics
+    assert m["position_limit_violation_max"] <= 1e-9 and m["speed_limit_violation_max"] <= 1e-9
+    assert m["slack_level4_fraction"] > 0.5  # the third task: 6 + 1 rows use the 7 joints
+    assert any("the file's speed limits" in n for n in out.notes)

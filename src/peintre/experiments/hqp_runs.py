@@ -277,7 +277,10 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     if limit_gain * dt > 1.0:
         raise ConfigError(f"limit_gain * dt = {limit_gain * dt:g} > 1: the damper would let Euler steps cross the "
                           "limits", key="limit_gain", value=limit_gain)
-    limited = arm.replace(q_min=-lim, q_max=lim, qd_max=np.full(arm.n, vmax))
+    if isinstance(arm, SpatialArm):  # the file's own joint and speed limits (speed_limit where it gives none)
+        limited = arm.replace(qd_max=np.where(np.isfinite(arm.qd_max), arm.qd_max, vmax))
+    else:
+        limited = arm.replace(q_min=-lim, q_max=lim, qd_max=np.full(arm.n, vmax))
     circle = Circle(center=_from_base(arm, center), radius=radius, duration=duration, timing=timing)
     qs = _start(limited, circle, start, q0)
     limits = JointLimits.from_arm(limited, gain=limit_gain)
@@ -293,8 +296,10 @@ def ik_hqp_limits(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, g
     metrics.update(status_m)
     res = _with_warnings(res, warns)
     gave = slacks[:, 1] > GIVE_WAY_TOL
+    speeds = (f"the file's speed limits ({', '.join(f'{v:.3g}' for v in limited.qd_max)} rad/s)"
+              if isinstance(arm, SpatialArm) else f"{vmax:g} rad/s")
     notes = [f"limits: worst excess {metrics['position_limit_violation_max']:.3g} rad over the position limits and "
-             f"{metrics['speed_limit_violation_max']:.3g} rad/s over {vmax:g} rad/s at any sample (goal <= 1e-9)"]
+             f"{metrics['speed_limit_violation_max']:.3g} rad/s over {speeds} at any sample (goal <= 1e-9)"]
     if gave.any():
         when = res.t[gave]
         notes.append(f"the circle gave way on {100 * gave.mean():.1f} % of the samples (t in [{when[0]:.3g}, "
