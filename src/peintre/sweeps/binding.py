@@ -18,6 +18,7 @@ import numpy as np
 
 from .._kernels import packed
 from .._kernels.codes import Integrator
+from .._kernels.kinds import loop_model, stack_plants
 from .._validate import positive_scalar
 from ..control import PD, PID, ComputedTorque, JointController, PDFeedforward, PDGravity
 from ..errors import ConfigError
@@ -26,7 +27,9 @@ from ..experiments.free_motion import joint_vector
 from ..experiments.parameters import Parameters
 from ..experiments.registry import adapt_defaults
 from ..experiments.registry import get as get_experiment
+from ..metrics.control import energy_ref
 from ..model import PlanarArm
+from ..model_spatial import SpatialArm
 from ..simulation.closed_loop import _noise, check_start, compiled_controller, grid
 from ..simulation.guard import ENERGY_RATIO, MAX_ABS
 from ..simulation.integrators import ADAPTIVE, check_integrator
@@ -182,7 +185,8 @@ def batch_arrays(b: Binding, points: Sequence[Any]) -> Batch:
     jrefs: list[np.ndarray] = []
     noises: list[np.ndarray] = []
     B = len(points)
-    Ps = np.empty((B, *P0.shape))
+    spatial = isinstance(b.arm, SpatialArm)
+    Ps: Any = [None] * B if spatial else np.empty((B, *P0.shape))
     G = np.empty((B, 3, n))
     TL = np.empty((B, n))
     Q0 = np.empty((B, n))
@@ -210,6 +214,7 @@ def batch_arrays(b: Binding, points: Sequence[Any]) -> Batch:
             nidx[j] = len(noises)
             noises.append(table)
     spec = specs[0]
+    Ps = stack_plants(Ps) if spatial else Ps  # a spatial arm's plants, stacked for the kernel's model_at
     return Batch(
         kind=int(spec.kind), Pm=spec.Pm, tref=spec.tref, fpar=spec.fpar, tau_c=spec.tau_c, flags=spec.flags,
         Ps=Ps, G=G, TL=TL, Q0=Q0, QD0=np.zeros((B, n)), jrefs=_stack(jrefs, (1, 3, n)), jidx=jidx,
@@ -285,6 +290,10 @@ def _plant(b: Binding, P0: np.ndarray, p: Any) -> tuple[np.ndarray, np.ndarray, 
     payload, lim = float(p.payload), float(p.tau_max)
     if payload < 0 or not lim > 0:  # the experiment's own check names the parameter
         ctl._plant(b.arm, payload, lim)
+    if isinstance(b.arm, SpatialArm):  # the spatial kind: its plant with the payload (the loop takes TL apart)
+        arm = b.arm.with_payload(payload) if payload else b.arm
+        tl = np.minimum(arm.tau_max, lim) if math.isfinite(lim) else np.array(arm.tau_max, dtype=float)
+        return loop_model(arm), tl, ENERGY_RATIO * (energy_ref(arm) or 1.0)
     P = plant_column(b.arm, P0, payload)
     tl = np.minimum(b.arm.tau_max, lim) if math.isfinite(lim) else np.array(b.arm.tau_max, dtype=float)
     P[6, : b.arm.n] = tl

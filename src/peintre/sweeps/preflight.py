@@ -34,7 +34,9 @@ import numpy as np
 from .._kernels.planar_dynamics import mass_k
 from .._kernels.sweep import METRICS
 from ..control import ComputedTorque
+from ..dynamics import mass_matrix
 from ..errors import ConfigError, Infeasible, RunTooLarge, locate
+from ..model_spatial import SpatialArm
 from ..simulation import plan as rp
 from .binding import STRUCTURAL, Batch, Binding, batch_arrays, binding, own_tables, start_in_range, time_grid
 from .design import Design, design_points
@@ -341,6 +343,9 @@ def point_verdicts(b: Binding, x: Batch, points: list[Any]) -> list[list[rp.Find
         found = list(refs[k])
         if unit:
             m = np.ones(n)
+        elif isinstance(b.arm, SpatialArm):  # its point's plant, by the public function (the spatial kind)
+            pay = float(p.payload)
+            m = np.diag(mass_matrix(arms.setdefault(pay, b.arm.with_payload(pay) if pay else b.arm), q_chk))
         else:
             mass_k(x.Ps[j], q_chk, M)
             m = np.diag(M)

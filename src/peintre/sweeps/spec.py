@@ -6,7 +6,7 @@
     experiment = "track-computed-torque"   # a sweepable control experiment (see SWEEPABLE)
     design = "grid"                        # "grid", "random" (seeded: samples, seed) or "latin"
     metrics = ["joint_error_max", "joint_error_rms", "torque_peak", "diverged"]
-    # optional: samples = 1000, seed = 0, chunk_size = 500, robot = "arm.toml",
+    # optional: samples = 1000, seed = 0, chunk_size = 500, robot = "arm.toml" (tip = "tool0" for a URDF/MJCF),
     #           noise_seeds = "shared" (every point uses the experiment's seed) or "per-point"
     [fixed]                                # parameters held at a value other than the default
     duration = 1.0
@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._kernels import packed
 from .._validate import seed_value
 from ..errors import ConfigError
@@ -46,7 +48,7 @@ DESIGNS = ("grid", "random", "latin")
 #: Ranges of the random and latin designs; grid helpers.
 DISTRIBUTIONS = ("uniform", "loguniform", "integers")
 GRID_HELPERS = ("linspace", "logspace")
-_TOP = ("experiment", "design", "metrics", "samples", "seed", "chunk_size", "robot", "noise_seeds", "fixed",
+_TOP = ("experiment", "design", "metrics", "samples", "seed", "chunk_size", "robot", "tip", "noise_seeds", "fixed",
         "factors", "report")
 NOISE_SEEDS = ("shared", "per-point")
 
@@ -89,7 +91,11 @@ class SweepSpec:
         body = {k: getattr(self, k) for k in ("experiment", "design", "metrics", "samples", "seed", "noise_seeds")}
         body["fixed"] = dict(self.fixed)
         body["factors"] = [[f.name, f.levels, f.distribution, f.low, f.high] for f in self.factors]
-        body["arm"] = [self.arm.name, hashlib.sha256(packed(self.arm).tobytes()).hexdigest()]
+        model = packed(self.arm)  # a planar array, or a spatial plant's arrays (its friction, its tip frame)
+        blob = model.tobytes() if isinstance(model, np.ndarray) else b"".join(
+            np.ascontiguousarray(x, dtype=float).tobytes() for x in (model.P, model.friction, model.tip_X,
+                                                                    float(model.tip_parent)))
+        body["arm"] = [self.arm.name, hashlib.sha256(blob).hexdigest()]
         return hashlib.sha256(json.dumps(body, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
@@ -135,7 +141,7 @@ def read_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") ->
             raise _err(source, k, f"unknown key (expected one of {', '.join(_TOP)})", k)
     if "experiment" not in data:
         raise _err(source, "experiment", "missing: name the control experiment to sweep")
-    arm = _arm(data.get("robot"), source)
+    arm = _arm(data.get("robot"), source, data.get("tip"))
     try:
         b = binding(_typed(source, "experiment", data["experiment"], str), arm)
     except ConfigError as exc:
@@ -170,13 +176,16 @@ def read_spec(data: Mapping[str, Any] | SweepSpec, *, source: str = "<spec>") ->
     return spec
 
 
-def _arm(robot: Any, source: str) -> PlanarArm:
+def _arm(robot: Any, source: str, tip: Any = None) -> PlanarArm:
     if robot is None:
+        if tip is not None:
+            raise _err(source, "tip", "applies to a URDF/MJCF robot file only: give robot = FILE", tip)
         return PlanarArm.default()
     from ..description import load_robot
 
     try:
-        return load_robot(_typed(source, "robot", robot, str))
+        path = _typed(source, "robot", robot, str)
+        return load_robot(path) if tip is None else load_robot(path, tip=_typed(source, "tip", tip, str))
     except ConfigError as exc:  # the robot file's own words, after the spec file and its key
         if exc.source == source:
             raise
