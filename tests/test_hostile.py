@@ -180,7 +180,7 @@ def test_solve_ik_and_simulations_refuse_a_non_arm():
         lambda: simulate_batch("arm", np.zeros((2, 4)), None, 0.01),
         lambda: simulate_kinematic({"n": 4}, EndEffectorTask(circle), [0.1] * 4),
     ):
-        with pytest.raises(ArgumentTypeError, match=r"^arm: expected a PlanarArm, got "):
+        with pytest.raises(ArgumentTypeError, match=r"^arm: expected a PlanarArm( or a SpatialArm)?, got "):
             call_it()
 
 

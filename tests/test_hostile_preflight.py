@@ -137,8 +137,13 @@ def test_cli_joint_target_outside_a_robot_files_limits(tmp_path, capsys) -> None
 
     robot = tmp_path / "robot.toml"
     save_robot(LIMITED.replace(q_max=[2.0, 2.0, 0.5, 2.0]), robot)
-    code, text = _cli(capsys, "run", "reg-pd", "--robot", str(robot), "--out", str(tmp_path / "o"), *FAST)
+    q_d = "q_d=[0.7853981633974483, -0.7853981633974483, 0.7853981633974483, 0.7853981633974483]"
+    code, text = _cli(capsys, "run", "reg-pd", "--robot", str(robot), "--out", str(tmp_path / "o"), *FAST, "--set", q_d)
     assert code == 2 and "the target q3 = 0.7854 rad is outside its limits [-2, 0.5] rad" in text
+    # the study's default target, written for the reference arm, is moved inside the file's limits and said so
+    code, text = _cli(capsys, "run", "reg-pd", "--robot", str(robot), "--out", str(tmp_path / "d"), *FAST)
+    notes = (tmp_path / "d" / "reg-pd" / "metrics.json").read_text()
+    assert code in (0, 1) and "moves 10 % of the range inside" in notes
 
 
 def test_cli_strict_without_warnings_exits_0(tmp_path, capsys) -> None:

@@ -20,7 +20,8 @@ from enum import IntEnum
 
 from ..errors import PeintreError
 
-__all__ = ["Integrator", "Status", "ControlKind", "ResolveMethod", "TaskKind", "Variable", "UnknownKind"]
+__all__ = ["Integrator", "Status", "ControlKind", "ResolveMethod", "TaskKind", "Variable", "UnknownKind",
+           "CompiledOnly"]
 
 
 class Integrator(IntEnum):
@@ -99,6 +100,11 @@ class Variable(IntEnum):
 
 class UnknownKind(PeintreError, RuntimeError):
     """A compiled dispatch met a kind it has no branch for (an internal error, named)."""
+
+
+class CompiledOnly(PeintreError, TypeError):
+    """A name of the compiled loops (:mod:`peintre._kernels.kinds`) was called from Python: it exists only as a
+    numba overload; its message names the function to call from Python instead."""
 
 
 _INTEGRATORS = {m.label: m for m in Integrator}

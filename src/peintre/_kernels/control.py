@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from .codes import ControlKind, UnknownKind
+from .codes import CompiledOnly, ControlKind, UnknownKind
 from .kinds import gravity_m, inverse_dynamics_m, is_planar, is_spatial
 from .planar_kinematics import fk_k, jac_k, jdot_qd_k
 
@@ -109,7 +109,7 @@ def resolve_acc_k(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out): 
 
 def resolve_acc_m(P, q, qd, tref, j, kp_t, kd_t, k_null, lam2, J, r, jdq, out):  # noqa: ANN001, ANN201
     """:func:`resolve_acc_k` for a planar model (the task-space laws are planar-only: a spatial model raises)."""
-    raise NotImplementedError("resolve_acc_m is called from compiled code; from Python call resolve_acc_k")
+    raise CompiledOnly("resolve_acc_m is called from compiled code; from Python call resolve_acc_k")
 
 
 @overload(resolve_acc_m, jit_options={"cache": True, "_nrt": False})

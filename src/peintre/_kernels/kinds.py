@@ -45,7 +45,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from .articulated import aba_from_angles_k, forward_dynamics_aba_k, forward_dynamics_energy_k, tick_angles_k
-from .codes import ControlKind, UnknownKind
+from .codes import CompiledOnly, ControlKind, UnknownKind
 from .planar_dynamics import energy_k, gravity_k, inverse_dynamics_angles_k, inverse_dynamics_k
 from .planar_kinematics import fk_k
 from .spatial_dynamics import spatial_aba_w, spatial_energy_w, spatial_gravity_w, spatial_rnea_w
@@ -230,7 +230,7 @@ def _spatial_inverse_dynamics(M, q, qd, qdd, out):  # noqa: ANN001, ANN202
 # ---------------------------------------------------------------------------------------------- the names
 def fd_m(M, q, qd, tau, fw, out):  # noqa: ANN001, ANN201
     """``out = qdd = M^-1 (tau - C qd - G - tau_f)`` (compiled code only; see the module doc)."""
-    raise NotImplementedError("fd_m is called from compiled code; from Python call fd_of")
+    raise CompiledOnly("fd_m is called from compiled code; from Python call fd_of")
 
 
 @overload(fd_m, jit_options=_OPTS)
@@ -244,7 +244,7 @@ def _fd_m(M, q, qd, tau, fw, out):  # noqa: ANN001, ANN202
 
 def fd_energy_tip_m(M, q, qd, tau, fw, out, tip):  # noqa: ANN001, ANN201
     """``out = qdd``, returns ``(T, U)`` and writes the tip's position into ``tip`` (compiled code only)."""
-    raise NotImplementedError("fd_energy_tip_m is called from compiled code")
+    raise CompiledOnly("fd_energy_tip_m is called from compiled code")
 
 
 @overload(fd_energy_tip_m, jit_options=_OPTS)
@@ -258,7 +258,7 @@ def _fd_energy_tip_m(M, q, qd, tau, fw, out, tip):  # noqa: ANN001, ANN202
 
 def energy_m(M, q, qd):  # noqa: ANN001, ANN201
     """``(T, U)`` (J) (compiled code only; from Python: :func:`energy_of`)."""
-    raise NotImplementedError("energy_m is called from compiled code; from Python call energy_of")
+    raise CompiledOnly("energy_m is called from compiled code; from Python call energy_of")
 
 
 @overload(energy_m, jit_options=_OPTS)
@@ -272,7 +272,7 @@ def _energy_m(M, q, qd):  # noqa: ANN001, ANN202
 
 def tip_m(M, q, tip):  # noqa: ANN001, ANN201
     """The tip's position into ``tip`` (2 entries planar, 3 spatial) (compiled code only)."""
-    raise NotImplementedError("tip_m is called from compiled code; from Python call tip_of")
+    raise CompiledOnly("tip_m is called from compiled code; from Python call tip_of")
 
 
 @overload(tip_m, jit_options=_OPTS)
@@ -286,7 +286,7 @@ def _tip_m(M, q, tip):  # noqa: ANN001, ANN202
 
 def tip_dim(M):  # noqa: ANN001, ANN201
     """The number of coordinates of the tip's position: 2 (planar) or 3 (spatial)."""
-    raise NotImplementedError("tip_dim is called from compiled code")
+    raise CompiledOnly("tip_dim is called from compiled code")
 
 
 @overload(tip_dim, jit_options=_OPTS)
@@ -300,7 +300,7 @@ def _tip_dim(M):  # noqa: ANN001, ANN202
 
 def gravity_m(M, q, out):  # noqa: ANN001, ANN201
     """``out = G(q)`` (compiled code only)."""
-    raise NotImplementedError("gravity_m is called from compiled code")
+    raise CompiledOnly("gravity_m is called from compiled code")
 
 
 @overload(gravity_m, jit_options=_OPTS)
@@ -314,7 +314,7 @@ def _gravity_m(M, q, out):  # noqa: ANN001, ANN202
 
 def inverse_dynamics_m(M, q, qd, qdd, out):  # noqa: ANN001, ANN201
     """``out = M qdd + C qd + G + tau_f`` (compiled code only)."""
-    raise NotImplementedError("inverse_dynamics_m is called from compiled code")
+    raise CompiledOnly("inverse_dynamics_m is called from compiled code")
 
 
 @overload(inverse_dynamics_m, jit_options=_OPTS)
@@ -356,7 +356,7 @@ def same_dynamics(P, Pm):  # noqa: ANN001, ANN201
 
 def shares_angles_m(kind, P, Pm, noise):  # noqa: ANN001, ANN201
     """:func:`shares_angles` for a planar model; False for a spatial one (it has no fused tick)."""
-    raise NotImplementedError("shares_angles_m is called from compiled code")
+    raise CompiledOnly("shares_angles_m is called from compiled code")
 
 
 @overload(shares_angles_m, jit_options=_OPTS)
@@ -370,7 +370,7 @@ def _shares_angles_m(kind, P, Pm, noise):  # noqa: ANN001, ANN202
 
 def same_dynamics_m(P, Pm):  # noqa: ANN001, ANN201
     """:func:`same_dynamics` for a planar model; False for a spatial one (only the fused tick asks)."""
-    raise NotImplementedError("same_dynamics_m is called from compiled code")
+    raise CompiledOnly("same_dynamics_m is called from compiled code")
 
 
 @overload(same_dynamics_m, jit_options=_OPTS)
@@ -385,7 +385,7 @@ def _same_dynamics_m(P, Pm):  # noqa: ANN001, ANN202
 def bind_m(M):  # noqa: ANN001, ANN201
     """The model a loop runs: planar ``M`` itself; a :class:`SpatialPlant` bound to a new workspace (a
     :class:`SpatialModel`, one per run); a :class:`SpatialModel` itself."""
-    raise NotImplementedError("bind_m is called from compiled code; from Python call bind")
+    raise CompiledOnly("bind_m is called from compiled code; from Python call bind")
 
 
 @overload(bind_m, jit_options={"cache": True})
@@ -403,7 +403,7 @@ def _bind_m(M):  # noqa: ANN001, ANN202
 
 def model_at(Ps, b):  # noqa: ANN001, ANN201
     """Point ``b``'s plant among a sweep's stacked plants: ``Ps[b]`` (planar), a :class:`SpatialPlant` (spatial)."""
-    raise NotImplementedError("model_at is called from compiled code")
+    raise CompiledOnly("model_at is called from compiled code")
 
 
 @overload(model_at, jit_options={"cache": True})
@@ -417,7 +417,7 @@ def _model_at(Ps, b):  # noqa: ANN001, ANN202
 
 def tick_angles_m(P, q, qd, fw, tip):  # noqa: ANN001, ANN201
     """The fused tick's angle pass (planar: :func:`~peintre._kernels.articulated.tick_angles_k`)."""
-    raise NotImplementedError("tick_angles_m is called from compiled code")
+    raise CompiledOnly("tick_angles_m is called from compiled code")
 
 
 @overload(tick_angles_m, jit_options=_OPTS)
@@ -436,7 +436,7 @@ def _tick_angles_m(P, q, qd, fw, tip):  # noqa: ANN001, ANN202
 
 def inverse_dynamics_angles_m(Pm, fw, qd, v, out):  # noqa: ANN001, ANN201
     """The fused tick's inverse dynamics (planar: ``planar_dynamics.inverse_dynamics_angles_k``)."""
-    raise NotImplementedError("inverse_dynamics_angles_m is called from compiled code")
+    raise CompiledOnly("inverse_dynamics_angles_m is called from compiled code")
 
 
 @overload(inverse_dynamics_angles_m, jit_options=_OPTS)
@@ -453,7 +453,7 @@ def _inverse_dynamics_angles_m(Pm, fw, qd, v, out):  # noqa: ANN001, ANN202
 
 def aba_from_angles_m(P, qd, tau, fw, qdd, om):  # noqa: ANN001, ANN201
     """The fused tick's forward dynamics (planar: :func:`~peintre._kernels.articulated.aba_from_angles_k`)."""
-    raise NotImplementedError("aba_from_angles_m is called from compiled code")
+    raise CompiledOnly("aba_from_angles_m is called from compiled code")
 
 
 @overload(aba_from_angles_m, jit_options=_OPTS)

@@ -189,6 +189,11 @@ class FramePositionTask(FrameTask):
 
     label = "frame-position"
 
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """Declared: none (the compiled CLIK kernels are planar)."""
+        del times
+        return None
+
     def __init__(self, target: Any, *, frame: str | None = None, gain: float = 10.0):
         self.path = _position_path(target, "target")
         self.frame = _frame_name(frame, "frame")
@@ -252,6 +257,11 @@ class FrameOrientationTask(FrameTask):
     """
 
     label = "frame-orientation"
+
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """Declared: none (the compiled CLIK kernels are planar)."""
+        del times
+        return None
 
     def __init__(self, target: Any, *, frame: str | None = None, gain: float = 10.0):
         self.path = _rotation_path(target, "target")
@@ -324,6 +334,11 @@ class FramePoseTask(FrameTask):
     """
 
     label = "frame-pose"
+
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """Declared: none (the compiled CLIK kernels are planar)."""
+        del times
+        return None
 
     def __init__(self, target: Any, *, frame: str | None = None, gain: float = 10.0):
         self.position, self.orientation = _pose_paths(target, "target")
@@ -405,6 +420,11 @@ class RelativeFrameTask(FrameTask):
     """
 
     label = "relative-frame"
+
+    def compiled_form(self, times: np.ndarray) -> TaskForm | None:
+        """Declared: none (the compiled CLIK kernels are planar)."""
+        del times
+        return None
 
     def __init__(self, frame: str | None, *, relative_to: str, position: Any = None, rotation: Any = None,
                  gain: float = 10.0):
