@@ -10,6 +10,7 @@ runs are compared only when they share their start.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Sequence
 
@@ -110,6 +111,37 @@ def _band(reports: Sequence[ExperimentReport], key: str) -> float | None:
     return _m(reports, key, names[0]) if names else None
 
 
+def _angle(x: float) -> str:
+    """An angle as the study writes it: ``0``, ``π/2``, ``π/3``, ... when it is one, else its value in rad."""
+    for den in (1, 2, 3, 4, 6):
+        k = x * den / math.pi
+        if abs(k - round(k)) < 1e-9:
+            k = int(round(k))
+            if k == 0:
+                return "0"
+            num = "π" if abs(k) == 1 else f"{abs(k)}π"
+            return ("-" if k < 0 else "") + (num if den == 1 else f"{num}/{den}")
+    return f"{x:.3g} rad"
+
+
+def _targets(reports: Sequence[ExperimentReport], key: str, default: str) -> str:
+    """``"q4 = π/2, q1 = π/3"``: the joint targets the run ``key`` ran with (``default`` when it records none)."""
+    r = _rep(reports, key)
+    ps = r.parameters if r is not None else {}
+    joints, values = ps.get("target_joints"), ps.get("targets")
+    if not joints or not values or len(joints) != len(values):
+        return default
+    return ", ".join(f"q{int(j) + 1} = {_angle(float(v))}" for j, v in zip(joints, values, strict=True))
+
+
+def _band_joints(reports: Sequence[ExperimentReport], key: str) -> str:
+    """``"q1 and q4"``: the joints of the run's band (its ``band_joints``)."""
+    r = _rep(reports, key)
+    joints = (r.parameters if r is not None else {}).get("band_joints") or [0, 3]
+    names = [f"q{int(j) + 1}" for j in joints]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + f" and {names[-1]}"
+
+
 def _same_start(reports: Sequence[ExperimentReport], starts: dict[str, tuple] | None, a: str, b: str) -> bool:
     if starts is None:
         return True
@@ -143,7 +175,8 @@ def _projection(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None)
     pinv_err = _m(rs, "ik-pinv", "task_error_max_tracking")
     if pinv_err is not None:
         out.append(f"The pseudo-inverse {word_hold(pinv_err)} ({pinv_err:.2g} m over the second half)"
-                   + (f"; q1 and q4 are both in the ±10° band on {100 * pinv_band:.0f} % of the samples."
+                   + (f"; {_band_joints(rs, 'ik-pinv')} are both in the ±10° band on {100 * pinv_band:.0f} % of the "
+                      "samples."
                       if pinv_band is not None else "."))
     if ns_band is not None:
         ns_err = _m(rs, "ik-nullspace", "task_error_max_tracking")
@@ -162,13 +195,15 @@ def _augmentation(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | Non
     out = []
     aug = _m(rs, "ik-augmented", "task_error_max_tracking")
     if aug is not None:
-        out.append(f"Augmentation with the report's compatible targets (q4 = π/2, q1 = π/3) {word_hold(aug)} "
+        out.append(f"Augmentation with the compatible targets ({_targets(rs, 'ik-augmented', 'q4 = π/2, q1 = π/3')}) "
+                   f"{word_hold(aug)} "
                    f"({aug:.2g} m over the second half).")
     conflict = _rep(rs, "ik-augmented-conflict")
     if conflict is not None:
         lost = _m(rs, "ik-augmented-conflict", "task_lost_fraction")
         warned = integration_warning(conflict)
-        txt = "With the conflicting targets (q4 = π/2, q1 = 0) stacked in J_A"
+        txt = (f"With the conflicting targets ({_targets(rs, 'ik-augmented-conflict', 'q4 = π/2, q1 = 0')}) "
+               "stacked in J_A")
         if lost is not None:
             txt += (f" the tip is more than {100 * LOST_TOL:g} cm off the circle on {100 * lost:.0f} % of the second "
                     "half")
@@ -189,7 +224,8 @@ def _priority(rs: Sequence[ExperimentReport], starts: dict[str, tuple] | None) -
         s3 = _m(rs, "ik-priority", "sigma_min_level3")
         txt = f"Task priority with the same conflicting tasks {word_hold(pr)} ({pr:.2g} m over the second half)"
         if f2 is not None and f3 is not None:
-            txt += (f"; q4 = π/2 is met on {100 * f2:.0f} % and q1 = 0 on {100 * f3:.0f} % of the window "
+            second, third = (_targets(rs, "ik-priority", "q4 = π/2, q1 = 0").split(", ") + ["", ""])[:2]
+            txt += (f"; {second} is met on {100 * f2:.0f} % and {third} on {100 * f3:.0f} % of the window "
                     f"({MET_DEFINITION})")
         if s3 is not None:
             txt += f"; the matrix inverted at level 3 reaches σ_min = {s3:.2g}"
