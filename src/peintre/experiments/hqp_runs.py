@@ -393,6 +393,12 @@ def task_space_hqp_torque(arm: PlanarArm, *, center: Sequence[float] = [0.5, 0.5
     return Outcome(res, metrics, tuple(notes))
 
 
+#: On a spatial arm, the share of the file's effort a joint keeps at least in ``task-space-hqp-torque`` (a joint
+#: that barely moves in the unconstrained run would get a limit of a few hundredths of a N m, which the self-motion
+#: of the others' accelerations already exceeds: the arm then drifts off the path and into its joint limits).
+EFFORT_FLOOR = 0.1
+
+
 def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: float, gains: dict[str, float],
                         dt: float, control_dt: float) -> Outcome:
     """``task-space-hqp-torque`` on a spatial arm: the spatial study's pose task (spatial_setup), the one-layer
@@ -404,7 +410,11 @@ def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: flo
     free = _torque_run(arm.replace(tau_max=np.full(arm.n, np.inf)), q0, circle.duration, FrameOneLayer(task, **law),
                        dt, control_dt)
     peak = np.max(np.abs(free.tau), axis=0)
-    tau_lim = np.minimum(frac * peak, arm.tau_max)
+    # the run starts at rest on the path: the peaks of the shoulder and the elbow are their gravity torques, and
+    # limits below gravity cannot hold the arm up at all; the share ``frac`` scales what lies above gravity
+    grav = np.max(np.abs(gravity_vector(arm, free.q)), axis=0)
+    floor = EFFORT_FLOOR * np.where(np.isfinite(arm.tau_max), arm.tau_max, peak)  # a joint that barely moves keeps
+    tau_lim = np.minimum(np.maximum(grav + frac * np.maximum(peak - grav, 0.0), floor), arm.tau_max)  # some effort
     ctrl = FrameHQP(task, model=arm, dt=control_dt, tau_max=tau_lim, **gains)
     res = _torque_run(arm, q0, circle.duration, ctrl, dt, control_dt)
     clipped = _torque_run(arm.replace(tau_max=tau_lim), q0, circle.duration, FrameOneLayer(task, **law), dt,
@@ -419,12 +429,14 @@ def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: flo
     metrics["clipped_saturated_fraction"] = float(clipped.meta.get("saturated_fraction", 0.0))
     metrics["top_task_give_way_fraction"] = float(hqp["task_give_way_fraction"])
     metrics["task_slack_max"] = float(hqp["task_slack_max"])
-    gave = res["task_slack"] > 0 if "task_slack" in res else np.zeros(res.n_samples, dtype=bool)
+    gave = res["task_slack"] > GIVE_WAY_TOL if "task_slack" in res else np.zeros(res.n_samples, dtype=bool)
     when = (f" (first at t = {res.t[gave][0]:.3g} s, last at {res.t[gave][-1]:.3g} s)" if gave.any() else "")
     res = res.with_series(task_error_clipped=clipped["task_error"], tau_clipped=clipped.tau, tau_free=free.tau)
     res = res.with_meta(experiment="task-space-hqp-torque", tau_limit=tau_lim.tolist())
-    notes = [f"torque limits {', '.join(f'{x:.3g}' for x in tau_lim)} N m ({100 * frac:g} % of the unconstrained "
-             f"one-layer run's peak per joint, at most the file's efforts); the HQP torque exceeds them by "
+    notes = [f"torque limits {', '.join(f'{x:.3g}' for x in tau_lim)} N m: per joint the largest gravity torque of "
+             f"the unconstrained one-layer run plus {100 * frac:g} % of its peak above it (the run starts at rest: "
+             f"the shoulder's and the elbow's peaks are gravity, which a limit below cannot hold), at least "
+             f"{100 * EFFORT_FLOOR:g} % and at most 100 % of the file's efforts; the HQP torque exceeds them by "
              f"{metrics['torque_violation_max']:.3g} N m at most (goal: 0 at every tick)",
              f"tip error: HQP {metrics['task_error_max']:.3g} m max, clipped one-layer law "
              f"{metrics['clipped_task_error_max']:.3g} m max (saturated on "
