@@ -102,3 +102,16 @@ def test_the_hierarchy_keeps_the_files_limits_while_a_lower_level_gives_way(arm7
     assert m["position_limit_violation_max"] <= 1e-9 and m["speed_limit_violation_max"] <= 1e-9
     assert m["slack_level4_fraction"] > 0.5  # the third task: 6 + 1 rows use the 7 joints
     assert any("the file's speed limits" in n for n in out.notes)
+
+
+def test_the_torque_level_hierarchy_keeps_its_limits_and_says_which_level_gave_way(arm7):
+    """task-space-hqp-torque on the spatial arm (2 s): the torque never over its limits, the pose task's
+    give-way (which level, how many ticks, the largest slack) in the notes."""
+    from peintre.experiments import registry
+
+    registry.load_all()
+    out = registry.get("task-space-hqp-torque").run(arm7, duration=2.0)
+    m = out.metrics
+    assert m["torque_violation_max"] == 0.0 and m["task_error_max"] < 1e-2
+    assert any("the pose task (level 3) gave way to the limits on" in n for n in out.notes)
+    assert np.all(np.abs(out.result.tau) <= np.asarray(out.result.meta["tau_limit"]) * (1 + 1e-9))

@@ -33,10 +33,11 @@ from ..metrics.resolution import kinematic_metrics
 from ..model import PlanarArm
 from ..model_spatial import SpatialArm
 from ..redundancy import HierarchicalQP, JointBand, JointLimits, NullSpaceProjection
-from ..redundancy.hierarchy import LevelStatus
+from ..redundancy.hierarchy import LevelStatus, QPFailed
 from ..results import Result
 from ..simulation.clik import simulate_kinematic
 from ..simulation.closed_loop import simulate
+from ..simulation.guard import ControllerFailed
 from ..tasks import FramePoseTask, JointRange
 from ..trajectory import Circle
 from .control import TASK_Q_GUESS, _start_on_circle
@@ -254,6 +255,25 @@ def ik_hqp_band(arm: PlanarArm, *, duration: float = 10.0, dt: float = 1e-3, gai
     return Outcome(res, metrics, tuple(notes))
 
 
+def _frame_hqp_run(arm: SpatialArm, q0: np.ndarray, duration: float, ctrl: FrameHQP, dt: float,
+                   control_dt: float) -> tuple[Result, str]:
+    """The FrameHQP run, and ``""`` or, when its cascade failed at a tick, what the run shows up to there: the
+    partial run (with the task's series) and a sentence with the time, the solver's reason and how far the joints
+    had gone past their limits (the torque-limited arm that cannot follow drifts into them)."""
+    try:
+        return _torque_run(arm, q0, duration, ctrl, dt, control_dt), ""
+    except ControllerFailed as exc:
+        if exc.result is None or not isinstance(exc.__cause__, QPFailed):
+            raise
+        res, when, why = ctrl.record_run(arm, exc.result), exc.time, str(exc.__cause__)
+    lim = limit_metrics(res.q, res.qd, arm.q_min, arm.q_max, arm.qd_max)
+    return res, (f"the run stopped at t = {when:.4g} s of {duration:g} s: FrameHQP's cascade failed there ({why}); "
+                 f"by then the joints were up to {lim['position_limit_violation_max']:.3g} rad past their position "
+                 f"limits and {lim['speed_limit_violation_max']:.3g} rad/s past their speed limits (the arm, held "
+                 "under these torque limits, could not follow the path and drifted into them); the numbers above "
+                 "are those of the run up to that tick")
+
+
 @experiment("ik-hqp-limits", part="redundancy",
             title="Strict hierarchy (HQP): joint and speed limits, then the circle, q4 = pi/2, q1 = 0",
             equation="level 0: max(-qd_max, K (q_min - q)) <= qd <= min(qd_max, K (q_max - q)); then the "
@@ -416,7 +436,7 @@ def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: flo
     floor = EFFORT_FLOOR * np.where(np.isfinite(arm.tau_max), arm.tau_max, peak)  # a joint that barely moves keeps
     tau_lim = np.minimum(np.maximum(grav + frac * np.maximum(peak - grav, 0.0), floor), arm.tau_max)  # some effort
     ctrl = FrameHQP(task, model=arm, dt=control_dt, tau_max=tau_lim, **gains)
-    res = _torque_run(arm, q0, circle.duration, ctrl, dt, control_dt)
+    res, stopped = _frame_hqp_run(arm, q0, circle.duration, ctrl, dt, control_dt)
     clipped = _torque_run(arm.replace(tau_max=tau_lim), q0, circle.duration, FrameOneLayer(task, **law), dt,
                           control_dt)
     hqp = res.meta["hqp"]
@@ -431,7 +451,9 @@ def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: flo
     metrics["task_slack_max"] = float(hqp["task_slack_max"])
     gave = res["task_slack"] > GIVE_WAY_TOL if "task_slack" in res else np.zeros(res.n_samples, dtype=bool)
     when = (f" (first at t = {res.t[gave][0]:.3g} s, last at {res.t[gave][-1]:.3g} s)" if gave.any() else "")
-    res = res.with_series(task_error_clipped=clipped["task_error"], tau_clipped=clipped.tau, tau_free=free.tau)
+    k = res.n_samples  # the whole run, or the ticks before the cascade failed
+    res = res.with_series(task_error_clipped=clipped["task_error"][:k], tau_clipped=clipped.tau[:k],
+                          tau_free=free.tau[:k])
     res = res.with_meta(experiment="task-space-hqp-torque", tau_limit=tau_lim.tolist())
     notes = [f"torque limits {', '.join(f'{x:.3g}' for x in tau_lim)} N m: per joint the largest gravity torque of "
              f"the unconstrained one-layer run plus {100 * frac:g} % of its peak above it (the run starts at rest: "
@@ -445,5 +467,8 @@ def _spatial_hqp_torque(arm: SpatialArm, circle: Circle, q_guess: Any, frac: flo
              f"the pose task (level {ctrl.task_level + 1}) gave way to the limits on {hqp['task_give_way_ticks']} "
              f"control ticks ({100 * metrics['top_task_give_way_fraction']:.1f} %){when}, largest slack "
              f"{metrics['task_slack_max']:.3g}; the levels: {', '.join(hqp['hqp_levels'])}"]
+    if stopped:
+        notes.append(stopped)
+        res = _with_warnings(res, [stopped])
     notes += [f"warning: {w}" for w in res.meta.get("warnings", [])]
     return Outcome(res, metrics, tuple(notes))
