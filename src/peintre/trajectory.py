@@ -17,7 +17,7 @@ import numpy as np
 from ._validate import finite_vector, positive_scalar, real_number, refuse_complex
 from .errors import ConfigError, ShapeError, UnknownNameError
 
-__all__ = ["TimingLaw", "Circle", "Line", "Polyline", "JointSpline", "TIMING_LAWS"]
+__all__ = ["TimingLaw", "Circle", "Line", "Polyline", "JointSpline", "TIMING_LAWS", "circle_phase", "on_circle"]
 
 TIMING_LAWS = ("linear", "cubic", "quintic", "trapezoidal")
 
@@ -112,6 +112,38 @@ def _timing(timing: str | TimingLaw) -> TimingLaw:
     return timing if isinstance(timing, TimingLaw) else TimingLaw(timing)
 
 
+def circle_phase(timing: TimingLaw, t: np.ndarray, duration: float, turns: float,
+                 phi0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A circle's angle and its derivatives: ``phi = phi0 + 2 pi turns s(t / T)`` (rad, rad/s, rad/s^2).
+
+    Examples
+    --------
+    >>> phi, phid, _ = circle_phase(TimingLaw("linear"), np.array([0.0, 1.0]), 2.0, 1.0, 0.0)
+    >>> phi.round(6).tolist(), phid.round(6).tolist()
+    ([0.0, 3.141593], [3.141593, 3.141593])
+    """
+    T = float(duration)
+    s, sd, sdd = timing.evaluate(t / T)
+    span = 2 * math.pi * float(turns)
+    return phi0 + span * s, span * sd / T, span * sdd / T**2
+
+
+def on_circle(center: Any, radius: float, radial: np.ndarray, tangent: np.ndarray, phid: np.ndarray,
+              phidd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``r = c + R e_r``, ``rd = R phid e_t``, ``rdd = R phidd e_t - R phid^2 e_r`` from the unit radial and tangent
+    directions ``e_r``, ``e_t`` (``t.shape + (d,)``) of a circle of centre ``c`` and radius ``R`` (m), in 2-D or 3-D.
+
+    Examples
+    --------
+    >>> r, rd, _ = on_circle(np.zeros(2), 2.0, np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]]), np.ones(1), np.zeros(1))
+    >>> r.tolist(), rd.tolist()
+    ([[2.0, 0.0]], [[0.0, 2.0]])
+    """
+    R = float(radius)
+    return (center + R * radial, R * phid[..., None] * tangent,
+            R * phidd[..., None] * tangent - R * (phid**2)[..., None] * radial)
+
+
 @dataclass(frozen=True)
 class Circle:
     """A circle in the plane, ``r(t) = c + R (cos phi(t), sin phi(t))``.
@@ -173,17 +205,10 @@ class Circle:
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (m), velocity (m/s) and acceleration (m/s^2), each of shape ``t.shape + (2,)``."""
         t = _times(t)
-        T = float(self.duration)
-        s, sd, sdd = self.timing.evaluate(t / T)
-        span = 2 * math.pi * float(self.turns) * self.direction
-        phi, phid, phidd = self.phi0 + span * s, span * sd / T, span * sdd / T**2
+        phi, phid, phidd = circle_phase(self.timing, t, self.duration, self.turns * self.direction, self.phi0)
         u = np.stack([np.cos(phi), np.sin(phi)], -1)
         v = np.stack([-np.sin(phi), np.cos(phi)], -1)
-        R = float(self.radius)
-        r = self.center + R * u
-        rd = R * phid[..., None] * v
-        rdd = R * phidd[..., None] * v - R * (phid**2)[..., None] * u
-        return r, rd, rdd
+        return on_circle(self.center, self.radius, u, v, phid, phidd)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validate import finite_vector, positive_scalar, real_number
 from ..errors import ConfigError, ShapeError, UnknownNameError
-from ..trajectory import TimingLaw, _times
+from ..trajectory import TimingLaw, _times, circle_phase, on_circle
 from .rotations import rotation_matrix, so3_exp, so3_log
 
 __all__ = ["Circle3D", "Line3D", "Spline3D", "HeldOrientation", "Slerp", "PosePath"]
@@ -128,19 +128,10 @@ class Circle3D:
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (m), velocity (m/s) and acceleration (m/s^2), each of shape ``t.shape + (3,)``."""
         t = _times(t)
-        T = float(self.duration)
-        s, sd, sdd = self.timing.evaluate(t / T)
-        span = 2 * math.pi * float(self.turns)
-        phi, phid, phidd = self.phi0 + span * s, span * sd / T, span * sdd / T**2
+        phi, phid, phidd = circle_phase(self.timing, t, self.duration, self.turns, self.phi0)
         u, v, _ = self.plane
         c, sn = np.cos(phi)[..., None], np.sin(phi)[..., None]
-        radial = c * u + sn * v
-        tangent = -sn * u + c * v
-        R = float(self.radius)
-        r = self.center + R * radial
-        rd = R * phid[..., None] * tangent
-        rdd = R * phidd[..., None] * tangent - R * (phid**2)[..., None] * radial
-        return r, rd, rdd
+        return on_circle(self.center, self.radius, c * u + sn * v, -sn * u + c * v, phid, phidd)
 
 
 @dataclass(frozen=True)
